@@ -1,0 +1,8 @@
+# Google Benchmark fixtures per scene, both backends in one binary.
+file(GLOB IDVR_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+if(IDVR_BENCH_SOURCES)
+  add_executable(idvr_bench ${IDVR_BENCH_SOURCES})
+  target_link_libraries(idvr_bench PRIVATE idvr::common idvr::reference_impl idvr::fast_impl
+                                           benchmark::benchmark)
+  target_compile_definitions(idvr_bench PRIVATE IDVR_DATA_DIR="${IDVR_DATA_DIR}")
+endif()

@@ -1,0 +1,42 @@
+// Closed triangle meshes: region boundaries of label and value-range objects, and proxy
+// geometry (box, sphere, cylinder tessellated here, or read from OBJ/PLY/OFF files).
+#pragma once
+
+#include <filesystem>
+#include <optional>
+#include <vector>
+
+#include <glm/glm.hpp>
+
+#include "idvr/camera.hpp"
+
+namespace idvr {
+
+struct TriangleMesh {
+  std::vector<glm::dvec3> vertices;      // world coordinates
+  std::vector<glm::uvec3> triangles;     // indices into vertices, counter-clockwise seen outside
+
+  bool empty() const { return triangles.empty(); }
+  TriangleMesh transformed(const glm::dmat4& m) const;
+  void append(const TriangleMesh& other);
+};
+
+TriangleMesh tessellateBox(const glm::dvec3& lo, const glm::dvec3& hi);
+// Sphere and cylinder are tessellated finely enough that the mesh is within `tolerance` (world
+// units) of the analytic surface; the mesh is what renders, in both backends.
+TriangleMesh tessellateSphere(const glm::dvec3& centre, double radius, double tolerance);
+// Cylinder with axis from `base` to `top`, capped at both ends.
+TriangleMesh tessellateCylinder(const glm::dvec3& base, const glm::dvec3& top, double radius,
+                                double tolerance);
+
+// Reads a closed mesh (.obj, .ply ascii/binary, .off). InputError naming the file and line.
+TriangleMesh readMesh(const std::filesystem::path& path);
+
+// Every crossing of the ray with the mesh, sorted by t, with t >= 0. Brute force over every
+// triangle (Möller–Trumbore, watertight enough for closed meshes; see docs/model.md).
+std::vector<double> intersectAll(const TriangleMesh& mesh, const Ray& ray);
+
+// Whether p is inside the closed mesh: parity of crossings along a fixed, irrational direction.
+bool insideMesh(const TriangleMesh& mesh, const glm::dvec3& p);
+
+}  // namespace idvr

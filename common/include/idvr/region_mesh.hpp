@@ -1,0 +1,28 @@
+// Boundary meshes of nearest-voxel regions: the faces between voxels inside and outside a region
+// (and the grid's outer faces of inside voxels), in world coordinates. A lattice sample lies in
+// the region exactly when it lies between an entering and a leaving crossing of this mesh, so the
+// fast backend can trace footprints with Embree and the reference by brute force and agree.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <vector>
+
+#include "idvr/mesh.hpp"
+#include "idvr/scene.hpp"
+#include "idvr/volume.hpp"
+
+namespace idvr {
+
+// inside[v] for every voxel (linear index as Volume::index). Adjacent coplanar faces are merged
+// into rectangles where they share a row, to keep the mesh small.
+TriangleMesh regionBoundaryMesh(const Grid& grid, const std::vector<std::uint8_t>& inside);
+
+// The voxel membership of a label or value-range region at a time step (1 inside, 0 outside).
+std::vector<std::uint8_t> regionVoxels(const Scene& scene, const Region& region, int step);
+
+// Nearest voxel of a continuous index-space position, or false when outside the grid
+// (the cell of voxel i is [i - 0.5, i + 0.5)).
+bool nearestVoxel(const Grid& grid, const glm::dvec3& indexPos, std::array<int, 3>& voxel);
+
+}  // namespace idvr

@@ -1,0 +1,79 @@
+// A scalar voxel grid with its index-to-world placement. Voxels keep their stored type so that
+// memory stays at the raw size (uint8 volumes are not widened to float); value() converts.
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <glm/glm.hpp>
+
+namespace idvr {
+
+enum class VoxelType : std::uint8_t { UInt8, Int16, UInt16, Float32 };
+
+std::size_t voxelSize(VoxelType type);
+const char* voxelTypeName(VoxelType type);
+
+// Placement of a voxel grid. Voxel (i,j,k) has its centre at indexToWorld * (i,j,k,1); the grid
+// covers index space [-0.5, dims-0.5] on each axis (nearest-voxel cells). indexToWorld includes
+// spacing, direction cosines and origin, as ITK reports them (LPS world for medical formats).
+struct Grid {
+  std::array<int, 3> dims{0, 0, 0};
+  glm::dvec3 spacing{1.0, 1.0, 1.0};
+  glm::dmat4 indexToWorld{1.0};
+
+  std::size_t voxelCount() const {
+    return std::size_t(dims[0]) * std::size_t(dims[1]) * std::size_t(dims[2]);
+  }
+  glm::dmat4 worldToIndex() const { return glm::inverse(indexToWorld); }
+  // Two grids match when dimensions agree and their placements agree to 1e-4 of a voxel.
+  bool sameAs(const Grid& other) const;
+};
+
+class Volume {
+ public:
+  Volume() = default;
+  Volume(Grid grid, VoxelType type);  // zero-filled
+
+  const Grid& grid() const { return grid_; }
+  Grid& grid() { return grid_; }
+  VoxelType type() const { return type_; }
+  const std::array<int, 3>& dims() const { return grid_.dims; }
+
+  std::size_t index(int i, int j, int k) const {
+    return std::size_t(i) + std::size_t(grid_.dims[0]) *
+                                (std::size_t(j) + std::size_t(grid_.dims[1]) * std::size_t(k));
+  }
+  // Value of voxel (i,j,k) as float; indices must be inside the grid.
+  float value(int i, int j, int k) const { return valueAt(index(i, j, k)); }
+  float valueAt(std::size_t linear) const {
+    switch (type_) {
+      case VoxelType::UInt8: return float(bytes_[linear]);
+      case VoxelType::Int16: return float(reinterpret_cast<const std::int16_t*>(bytes_.data())[linear]);
+      case VoxelType::UInt16: return float(reinterpret_cast<const std::uint16_t*>(bytes_.data())[linear]);
+      case VoxelType::Float32: return reinterpret_cast<const float*>(bytes_.data())[linear];
+    }
+    return 0.0f;
+  }
+  void setValueAt(std::size_t linear, float v);  // converts (rounds and saturates) to the type
+
+  template <typename T> T* data() { return reinterpret_cast<T*>(bytes_.data()); }
+  template <typename T> const T* data() const { return reinterpret_cast<const T*>(bytes_.data()); }
+  std::size_t byteCount() const { return bytes_.size(); }
+
+  // Smallest and largest value over all voxels (finite values only for float volumes).
+  std::pair<float, float> valueRange() const;
+
+  // Where it came from, for messages ("../shared/data/brats/t1c.nii.gz").
+  std::string sourcePath;
+
+ private:
+  Grid grid_;
+  VoxelType type_ = VoxelType::UInt8;
+  std::vector<std::uint8_t> bytes_;
+};
+
+}  // namespace idvr

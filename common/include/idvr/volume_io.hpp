@@ -1,0 +1,54 @@
+// Reading and writing volumes. Formats: NIfTI (.nii, .nii.gz), NRRD (.nrrd, detached .nhdr),
+// MetaImage (.mha, .mhd) and DICOM series (a folder) through ITK; 2D image stacks (a folder of
+// PNG/TIFF slices, or a printf pattern like "slice%04d.png") through OpenImageIO; raw files with
+// explicit dimensions and type. Every failure is an InputError naming the file.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <string>
+
+#include "idvr/volume.hpp"
+
+namespace idvr {
+
+// A raw file has no header: the caller states its layout.
+struct RawLayout {
+  std::array<int, 3> dims{0, 0, 0};
+  VoxelType type = VoxelType::UInt8;
+  glm::dvec3 spacing{1.0, 1.0, 1.0};
+  bool bigEndian = false;
+  std::uint64_t headerBytes = 0;  // bytes to skip before the first voxel
+};
+
+// What to do with NaN and ±Inf voxels of a float volume.
+enum class NonFinitePolicy : std::uint8_t {
+  Reject,   // InputError naming the file, the count and the first such voxel (the default)
+  Replace,  // NaN -> replaceWith, +Inf -> largest finite value, -Inf -> smallest finite value
+};
+
+struct VolumeReadOptions {
+  std::optional<RawLayout> raw;  // required for .raw files (and any file read as raw)
+  NonFinitePolicy nonFinite = NonFinitePolicy::Reject;
+  float replaceWith = 0.0f;
+  // Checked against the header's claims before any voxel memory is allocated.
+  std::uint64_t memoryBudgetBytes = std::uint64_t(8) << 30;
+  int maxDimension = 16384;  // per axis
+};
+
+// Reads a volume; the kind is chosen from the path: a folder is a DICOM series or an image stack
+// (whichever its files are), a pattern with '%' is an image stack, .raw (or options.raw set) is
+// raw, anything else goes to ITK. float64 data is read as float32; other voxel types
+// (int32, RGB, ...) are an InputError.
+Volume readVolume(const std::filesystem::path& path, const VolumeReadOptions& options = {});
+
+// Writes through ITK by extension (.nii, .nii.gz, .nrrd, .nhdr, .mha, .mhd) or as headerless
+// .raw; written to a temporary file and renamed. Used by `idvr phantom` and by tests.
+void writeVolume(const std::filesystem::path& path, const Volume& volume);
+
+// One-line-per-fact description for `idvr info`: format, dimensions, voxel type, spacing, value
+// range, and the index-to-world transform.
+std::string describeVolume(const std::filesystem::path& path, const Volume& volume);
+
+}  // namespace idvr

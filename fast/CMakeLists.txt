@@ -1,0 +1,14 @@
+# idvr::fast_impl: SIMD (Highway, runtime dispatch), TBB tiles, Embree footprints
+# (namespace idvr::fast). idvr::fast: the thin library with the public entry point.
+file(GLOB IDVR_FAST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+list(REMOVE_ITEM IDVR_FAST_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/entry_point.cpp)
+add_library(idvr_fast_impl STATIC ${IDVR_FAST_SOURCES})
+add_library(idvr::fast_impl ALIAS idvr_fast_impl)
+target_include_directories(idvr_fast_impl PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
+                                          PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(idvr_fast_impl PUBLIC idvr::common PRIVATE hwy::hwy embree TBB::tbb)
+target_compile_options(idvr_fast_impl PRIVATE ${IDVR_WARNINGS})
+
+add_library(idvr_fast STATIC entry_point.cpp)
+add_library(idvr::fast ALIAS idvr_fast)
+target_link_libraries(idvr_fast PUBLIC idvr::fast_impl)
