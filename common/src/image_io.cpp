@@ -1,0 +1,251 @@
+// Image files through OpenImageIO. Integer formats (PNG 8-bit, TIFF 16-bit) hold what a viewer
+// should show: the premultiplied colour composited over the background, sRGB-encoded, with the
+// alpha kept alongside; EXR holds the premultiplied linear values exactly as rendered. So
+// readImage(writeImage(x)) is x itself for EXR and x composited over the background (within
+// quantisation) for PNG and TIFF.
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cctype>
+#include <cmath>
+#include <cstdint>
+#include <set>
+#include <string>
+#include <system_error>
+#include <vector>
+
+#include <OpenImageIO/imageio.h>
+
+#include "idvr/error.hpp"
+#include "idvr/image.hpp"
+
+namespace idvr {
+
+namespace {
+
+namespace fs = std::filesystem;
+
+enum class FileKind { Png, Exr, Tiff };
+
+std::string lowerExtension(const fs::path& path) {
+  std::string ext = path.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char c) { return char(std::tolower(c)); });
+  return ext;
+}
+
+FileKind kindFromPath(const fs::path& path) {
+  const std::string ext = lowerExtension(path);
+  if (ext == ".png") return FileKind::Png;
+  if (ext == ".exr") return FileKind::Exr;
+  if (ext == ".tif" || ext == ".tiff") return FileKind::Tiff;
+  throw InputError(
+      path.string(), "",
+      "unsupported image format '" + path.extension().string() + "' (use .png, .exr, .tif)");
+}
+
+// NaN (and anything below 0) maps to 0 so that a stray NaN cannot turn into an undefined
+// integer conversion.
+float clampUnit(float v) { return v > 0.0f ? (v < 1.0f ? v : 1.0f) : 0.0f; }
+
+float srgbEncode(float linear) {
+  return linear <= 0.0031308f ? 12.92f * linear : 1.055f * std::pow(linear, 1.0f / 2.4f) - 0.055f;
+}
+
+float srgbDecode(float encoded) {
+  return encoded <= 0.04045f ? encoded / 12.92f : std::pow((encoded + 0.055f) / 1.055f, 2.4f);
+}
+
+void validateImage(const fs::path& path, const Image& image) {
+  if (image.width() <= 0 || image.height() <= 0)
+    throw InputError(path.string(), "",
+                     "image is empty (" + std::to_string(image.width()) + "x" +
+                         std::to_string(image.height()) + ")");
+  if (image.pixels().size() != std::size_t(image.width()) * std::size_t(image.height()))
+    throw InputError(path.string(), "", "image pixel count does not match its size");
+}
+
+// Temporary name in the destination folder (so the rename cannot cross file systems) that keeps
+// the real extension, because OpenImageIO chooses the writer from it.
+fs::path temporaryPathFor(const fs::path& path) {
+  static std::atomic<unsigned> counter{0};
+  const std::string name = "." + path.stem().string() + ".tmp-" + std::to_string(::getpid()) + "-" +
+                           std::to_string(counter++) + path.extension().string();
+  return path.parent_path() / name;
+}
+
+// Writes `pixels` (interleaved, spec.nchannels per pixel, of spec.format) to a temporary file and
+// renames it into place; on any failure the temporary is removed and InputError names `path`.
+void writeAtomically(const fs::path& path, const OIIO::ImageSpec& spec, const void* pixels) {
+  const fs::path temporary = temporaryPathFor(path);
+  auto fail = [&](const std::string& why) {
+    std::error_code ignored;
+    fs::remove(temporary, ignored);
+    throw InputError(path.string(), "", "cannot write image: " + why);
+  };
+  {
+    std::unique_ptr<OIIO::ImageOutput> out = OIIO::ImageOutput::create(temporary.string());
+    if (!out) fail(OIIO::geterror());
+    if (!out->open(temporary.string(), spec)) {
+      std::string why = out->geterror();
+      out.reset();
+      fail(why.empty() ? "cannot open for writing" : why);
+    }
+    if (!out->write_image(spec.format, pixels)) {
+      std::string why = out->geterror();
+      out->close();
+      out.reset();
+      fail(why);
+    }
+    if (!out->close()) {
+      std::string why = out->geterror();
+      out.reset();
+      fail(why);
+    }
+  }
+  std::error_code ec;
+  fs::rename(temporary, path, ec);
+  if (ec) fail(ec.message());
+}
+
+template <typename T>
+std::vector<T> encodeForDisplay(const Image& image, const glm::vec3& background, float scale) {
+  std::vector<T> out(image.pixels().size() * 4);
+  std::size_t o = 0;
+  for (const glm::vec4& p : image.pixels()) {
+    const float alpha = clampUnit(p.a);
+    for (int c = 0; c < 3; ++c) {
+      const float composited = clampUnit(p[c] + (1.0f - alpha) * background[c]);
+      out[o++] = T(std::lround(srgbEncode(composited) * scale));
+    }
+    out[o++] = T(std::lround(alpha * scale));
+  }
+  return out;
+}
+
+OIIO::ImageSpec rgbaSpec(const Image& image, OIIO::TypeDesc format) {
+  OIIO::ImageSpec spec(image.width(), image.height(), 4, format);
+  spec.channelnames = {"R", "G", "B", "A"};
+  spec.alpha_channel = 3;
+  return spec;
+}
+
+}  // namespace
+
+void writeImage(const fs::path& path, const Image& image, const glm::vec3& background) {
+  const FileKind kind = kindFromPath(path);
+  validateImage(path, image);
+  if (kind == FileKind::Exr) {
+    OIIO::ImageSpec spec = rgbaSpec(image, OIIO::TypeDesc::FLOAT);
+    spec.attribute("compression", "zip");
+    writeAtomically(path, spec, image.pixels().data());
+    return;
+  }
+  const bool eightBit = kind == FileKind::Png;
+  OIIO::ImageSpec spec = rgbaSpec(image, eightBit ? OIIO::TypeDesc::UINT8 : OIIO::TypeDesc::UINT16);
+  // The colour is already composited; OpenImageIO must not divide it by alpha again.
+  spec.attribute("oiio:UnassociatedAlpha", 1);
+  spec.attribute("oiio:ColorSpace", "sRGB");
+  if (eightBit) {
+    const auto bytes = encodeForDisplay<std::uint8_t>(image, background, 255.0f);
+    writeAtomically(path, spec, bytes.data());
+  } else {
+    spec.attribute("compression", "zip");
+    const auto words = encodeForDisplay<std::uint16_t>(image, background, 65535.0f);
+    writeAtomically(path, spec, words.data());
+  }
+}
+
+void writeAovs(const fs::path& path, const Image& image, const std::vector<Channel>& channels) {
+  if (lowerExtension(path) != ".exr")
+    throw InputError(path.string(), "",
+                     "auxiliary outputs are written as OpenEXR; use a .exr file name (got '" +
+                         path.extension().string() + "')");
+  validateImage(path, image);
+  std::set<std::string> names = {"R", "G", "B", "A"};
+  for (const Channel& channel : channels) {
+    if (channel.name.empty()) throw InputError(path.string(), "", "an AOV channel has no name");
+    if (!names.insert(channel.name).second)
+      throw InputError(path.string(), channel.name, "duplicate channel name");
+    if (channel.width != image.width() || channel.height != image.height() ||
+        channel.values.size() != std::size_t(image.width()) * std::size_t(image.height()))
+      throw InputError(path.string(), channel.name,
+                       "channel is " + std::to_string(channel.width) + "x" +
+                           std::to_string(channel.height) + " with " +
+                           std::to_string(channel.values.size()) + " values, image is " +
+                           std::to_string(image.width()) + "x" + std::to_string(image.height()));
+  }
+
+  const int channelCount = 4 + int(channels.size());
+  OIIO::ImageSpec spec(image.width(), image.height(), channelCount, OIIO::TypeDesc::FLOAT);
+  spec.channelnames = {"R", "G", "B", "A"};
+  for (const Channel& channel : channels) spec.channelnames.push_back(channel.name);
+  spec.alpha_channel = 3;
+  spec.attribute("compression", "zip");
+
+  const std::size_t pixelCount = image.pixels().size();
+  std::vector<float> interleaved(pixelCount * std::size_t(channelCount));
+  for (std::size_t i = 0; i < pixelCount; ++i) {
+    float* out = &interleaved[i * std::size_t(channelCount)];
+    for (int c = 0; c < 4; ++c) out[c] = image.pixels()[i][c];
+    for (std::size_t k = 0; k < channels.size(); ++k) out[4 + k] = channels[k].values[i];
+  }
+  writeAtomically(path, spec, interleaved.data());
+}
+
+Image readImage(const fs::path& path) {
+  std::error_code ec;
+  if (!fs::is_regular_file(path, ec)) throw InputError(path.string(), "", "no such image file");
+  OIIO::ImageSpec config;
+  // Return the stored colour as is: our PNG/TIFF colour is composited, not straight.
+  config.attribute("oiio:UnassociatedAlpha", 1);
+  std::unique_ptr<OIIO::ImageInput> in = OIIO::ImageInput::open(path.string(), &config);
+  if (!in) throw InputError(path.string(), "", "cannot read image: " + OIIO::geterror());
+  const OIIO::ImageSpec& spec = in->spec();
+  if (spec.deep) throw InputError(path.string(), "", "deep images are not supported");
+  if (spec.width <= 0 || spec.height <= 0 || spec.depth > 1 || spec.nchannels <= 0)
+    throw InputError(path.string(), "",
+                     "not a 2D image (" + std::to_string(spec.width) + "x" +
+                         std::to_string(spec.height) + "x" + std::to_string(spec.depth) + ", " +
+                         std::to_string(spec.nchannels) + " channels)");
+  const std::size_t pixelCount = std::size_t(spec.width) * std::size_t(spec.height);
+  if (pixelCount > (std::size_t(1) << 28) || spec.nchannels > 4096)
+    throw InputError(path.string(), "", "image is too large");
+
+  const int nc = spec.nchannels;
+  std::vector<float> data(pixelCount * std::size_t(nc));
+  if (!in->read_image(0, 0, 0, nc, OIIO::TypeDesc::FLOAT, data.data()))
+    throw InputError(path.string(), "", "cannot read image: " + in->geterror());
+  const bool encoded = !spec.format.is_floating_point();
+
+  auto channelNamed = [&](const char* name) {
+    for (int c = 0; c < nc; ++c)
+      if (c < int(spec.channelnames.size()) && spec.channelnames[c] == name) return c;
+    return -1;
+  };
+  int r, g, b, a;
+  if (nc < 3) {
+    r = g = b = 0;
+    a = nc == 2 ? 1 : -1;
+  } else {
+    r = channelNamed("R");
+    g = channelNamed("G");
+    b = channelNamed("B");
+    if (r < 0 || g < 0 || b < 0) r = 0, g = 1, b = 2;
+    a = channelNamed("A");
+    if (a < 0) a = spec.alpha_channel >= 0 ? spec.alpha_channel : (nc >= 4 ? 3 : -1);
+  }
+
+  Image image(spec.width, spec.height);
+  for (std::size_t i = 0; i < pixelCount; ++i) {
+    const float* p = &data[i * std::size_t(nc)];
+    glm::vec4 out(p[r], p[g], p[b], a >= 0 ? p[a] : 1.0f);
+    if (encoded)
+      for (int c = 0; c < 3; ++c) out[c] = srgbDecode(out[c]);
+    image.pixels()[i] = out;
+  }
+  return image;
+}
+
+}  // namespace idvr
