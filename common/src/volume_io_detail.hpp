@@ -1,0 +1,75 @@
+// Shared pieces of the volume readers and writers (volume_io*.cpp); not part of the public API.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "idvr/volume.hpp"
+#include "idvr/volume_io.hpp"
+
+namespace idvr::detail {
+
+// What the header of a file claims, before any voxel is read.
+struct VolumeClaim {
+  std::array<std::uint64_t, 3> dims{0, 0, 0};
+  VoxelType type = VoxelType::UInt8;
+  // Memory needed beyond the volume itself while reading (conversion buffers, ITK's own image).
+  std::uint64_t extraBytes = 0;
+};
+
+// InputError unless every axis is in [1, maxDimension] and the bytes fit the budget. Called
+// before allocating, so that a header that lies about its size fails fast.
+void checkClaim(const std::filesystem::path& file, const VolumeClaim& claim,
+                const VolumeReadOptions& options);
+
+// Index-to-world from ITK's description of a grid: [direction * diag(spacing) | origin].
+// InputError if spacing is not positive and finite or the direction is singular.
+Grid makeGrid(const std::filesystem::path& file, const std::array<int, 3>& dims,
+              const glm::dvec3& spacing, const glm::dvec3& origin, const glm::dmat3& direction);
+
+// Applies the NaN/Inf policy to a float volume (no-op for integer volumes).
+void applyNonFinitePolicy(const std::filesystem::path& file, Volume& volume,
+                          const VolumeReadOptions& options);
+
+// Strings compared with digit runs as numbers: "slice2.png" < "slice10.png".
+bool naturalLess(const std::string& a, const std::string& b);
+
+std::string lowerExtension(const std::filesystem::path& path);  // ".nii.gz", ".png", ...
+
+// Regular, non-hidden files of a folder whose extension is one of `extensions`, naturally sorted.
+std::vector<std::filesystem::path> filesWithExtensions(const std::filesystem::path& folder,
+                                                       const std::vector<std::string>& extensions);
+
+inline const std::vector<std::string>& stackExtensions() {
+  static const std::vector<std::string> extensions{".png", ".tif", ".tiff"};
+  return extensions;
+}
+
+// Writes through `writeInto(tempPath)` into a fresh sibling folder, then renames every file it
+// produced next to `target` (the main file last), so that readers never see a partial file.
+void writeAtomically(const std::filesystem::path& target,
+                     const std::function<void(const std::filesystem::path&)>& writeInto);
+
+// Readers and writers of each family.
+Volume readItkFile(const std::filesystem::path& path, const VolumeReadOptions& options);
+bool folderHasDicomSeries(const std::filesystem::path& folder);
+Volume readDicomSeries(const std::filesystem::path& folder, const VolumeReadOptions& options);
+Volume readImageStackFolder(const std::filesystem::path& folder, const VolumeReadOptions& options);
+Volume readImageStackPattern(const std::filesystem::path& pattern,
+                             const VolumeReadOptions& options);
+Volume readRawFile(const std::filesystem::path& path, const RawLayout& layout,
+                   const VolumeReadOptions& options);
+
+void writeItkFile(const std::filesystem::path& path, const Volume& volume);
+void writeRawFile(const std::filesystem::path& path, const Volume& volume);
+
+inline const char* supportedFormatsText() {
+  return "supported: NIfTI (.nii, .nii.gz), NRRD (.nrrd, .nhdr), MetaImage (.mha, .mhd), a "
+         "folder holding one DICOM series, PNG/TIFF slice stacks (a folder or a printf pattern "
+         "such as slice%04d.png), and .raw with a stated layout";
+}
+
+}  // namespace idvr::detail

@@ -1,0 +1,353 @@
+// Volumes through ITK: NIfTI, NRRD, MetaImage and DICOM. The header is read first and checked
+// against the limits; only then are the voxels read, straight into the Volume's buffer when the
+// file's component type is one of ours.
+#include <climits>
+#include <cstring>
+#include <mutex>
+
+#include <itkGDCMImageIO.h>
+#include <itkGDCMSeriesFileNames.h>
+#include <itkImage.h>
+#include <itkImageFileWriter.h>
+#include <itkImageIOBase.h>
+#include <itkImageSeriesReader.h>
+#include <itkMetaImageIO.h>
+#include <itkNiftiImageIO.h>
+#include <itkNrrdImageIO.h>
+
+#include "idvr/error.hpp"
+#include "volume_io_detail.hpp"
+
+namespace fs = std::filesystem;
+
+namespace idvr::detail {
+
+namespace {
+
+using Component = itk::IOComponentEnum;
+
+void quietItk() {
+  // ITK prints warnings (e.g. about NIfTI qform/sform disagreements) to stderr; our callers
+  // report problems through InputError instead.
+  static std::once_flag once;
+  std::call_once(once, [] { itk::Object::GlobalWarningDisplayOff(); });
+}
+
+std::string itkMessage(const itk::ExceptionObject& e) {
+  std::string text = e.GetDescription();
+  while (!text.empty() && (text.back() == '\n' || text.back() == ' ')) text.pop_back();
+  return text.empty() ? std::string("ITK could not read it") : text;
+}
+
+template <typename Body>
+auto withItkErrors(const fs::path& file, Body&& body) {
+  try {
+    return body();
+  } catch (const itk::ExceptionObject& e) {
+    throw InputError(file.string(), "", itkMessage(e));
+  }
+}
+
+// The candidates in a fixed order, rather than ITK's factory registry, so that the set of formats
+// does not depend on which ITK modules happen to register themselves at link time.
+std::vector<itk::ImageIOBase::Pointer> candidateIOs() {
+  return {itk::NiftiImageIO::New().GetPointer(), itk::NrrdImageIO::New().GetPointer(),
+          itk::MetaImageIO::New().GetPointer(), itk::GDCMImageIO::New().GetPointer()};
+}
+
+// Where the file's voxels go and what they become. Empty when the type is not supported.
+std::optional<VoxelType> targetType(Component component) {
+  switch (component) {
+    case Component::UCHAR: return VoxelType::UInt8;
+    case Component::CHAR: return VoxelType::Int16;  // int8 widened
+    case Component::SHORT: return VoxelType::Int16;
+    case Component::USHORT: return VoxelType::UInt16;
+    case Component::FLOAT: return VoxelType::Float32;
+    case Component::DOUBLE: return VoxelType::Float32;  // narrowed
+    default: return std::nullopt;
+  }
+}
+
+bool storedAsIs(Component component) {
+  return component == Component::UCHAR || component == Component::SHORT ||
+         component == Component::USHORT || component == Component::FLOAT;
+}
+
+void requireScalarSupported(const fs::path& file, const itk::ImageIOBase& io) {
+  if (io.GetNumberOfComponents() != 1 || io.GetPixelType() != itk::IOPixelEnum::SCALAR) {
+    throw InputError(file.string(), "pixel type",
+                     std::string("pixels of type ") +
+                         itk::ImageIOBase::GetPixelTypeAsString(io.GetPixelType()) + " with " +
+                         std::to_string(io.GetNumberOfComponents()) +
+                         " components are not supported; only scalar volumes are");
+  }
+  if (!targetType(io.GetComponentType())) {
+    throw InputError(file.string(), "voxel type",
+                     "voxel type " +
+                         itk::ImageIOBase::GetComponentTypeAsString(io.GetComponentType()) +
+                         " is not supported; supported: uint8, int8 (read as int16), int16, "
+                         "uint16, float32, float64 (read as float32)");
+  }
+}
+
+struct HeaderGeometry {
+  std::array<int, 3> dims{1, 1, 1};
+  std::array<std::uint64_t, 3> claimedDims{1, 1, 1};
+  glm::dvec3 spacing{1.0};
+  glm::dvec3 origin{0.0};
+  glm::dmat3 direction{1.0};  // column c = direction of index axis c
+};
+
+// Geometry from an ImageIO header. 2-D images become one slice (z = 1); trailing axes of size 1
+// (NIfTI's 4-D files with one time point) are dropped; anything else beyond 3-D is an error.
+HeaderGeometry headerGeometry(const fs::path& file, const itk::ImageIOBase& io) {
+  const unsigned n = io.GetNumberOfDimensions();
+  if (n < 2) {
+    throw InputError(file.string(), "dimensions",
+                     std::to_string(n) + "-D images are not supported; expected 2-D or 3-D");
+  }
+  for (unsigned axis = 3; axis < n; ++axis) {
+    if (io.GetDimensions(axis) != 1) {
+      throw InputError(file.string(), "dimensions",
+                       std::to_string(n) + "-D image with " +
+                           std::to_string(io.GetDimensions(axis)) + " samples on axis " +
+                           std::to_string(axis) + " is not supported; only 3-D volumes are");
+    }
+  }
+  HeaderGeometry g;
+  const unsigned used = std::min(n, 3u);
+  for (unsigned axis = 0; axis < used; ++axis) {
+    g.claimedDims[axis] = io.GetDimensions(axis);
+    // Clamped only so that it fits an int; checkClaim rejects anything above maxDimension.
+    g.dims[axis] = int(std::min<std::uint64_t>(g.claimedDims[axis], INT_MAX));
+    g.spacing[axis] = io.GetSpacing(axis);
+    g.origin[axis] = io.GetOrigin(axis);
+    const std::vector<double> column = io.GetDirection(axis);
+    for (unsigned row = 0; row < used && row < column.size(); ++row) {
+      g.direction[axis][row] = column[row];
+    }
+  }
+  return g;
+}
+
+template <typename From, typename To>
+void convertInto(const std::vector<std::uint8_t>& source, To* target, std::size_t count) {
+  const From* from = reinterpret_cast<const From*>(source.data());
+  for (std::size_t n = 0; n < count; ++n) target[n] = To(from[n]);
+}
+
+template <typename T>
+void readSeriesInto(const std::vector<std::string>& files, itk::GDCMImageIO* io, Volume& volume,
+                    HeaderGeometry& geometry) {
+  using ImageType = itk::Image<T, 3>;
+  auto reader = itk::ImageSeriesReader<ImageType>::New();
+  reader->SetImageIO(io);
+  reader->SetFileNames(files);
+  reader->Update();
+  ImageType* image = reader->GetOutput();
+  const auto size = image->GetLargestPossibleRegion().GetSize();
+  for (int axis = 0; axis < 3; ++axis) {
+    if (int(size[axis]) != volume.dims()[axis]) {
+      throw InputError(files.front(), "dimensions",
+                       "the series has " + std::to_string(size[axis]) + " samples on axis " +
+                           std::to_string(axis) + " but its first slice promised " +
+                           std::to_string(volume.dims()[axis]));
+    }
+    geometry.spacing[axis] = image->GetSpacing()[axis];
+    geometry.origin[axis] = image->GetOrigin()[axis];
+    for (int row = 0; row < 3; ++row) {
+      geometry.direction[axis][row] = image->GetDirection()[row][axis];
+    }
+  }
+  std::memcpy(volume.data<std::uint8_t>(), image->GetBufferPointer(), volume.byteCount());
+}
+
+}  // namespace
+
+Volume readItkFile(const fs::path& path, const VolumeReadOptions& options) {
+  quietItk();
+  return withItkErrors(path, [&] {
+    itk::ImageIOBase::Pointer io;
+    for (auto& candidate : candidateIOs()) {
+      if (candidate->CanReadFile(path.c_str())) {
+        io = candidate;
+        break;
+      }
+    }
+    if (!io) {
+      throw InputError(
+          path.string(), "",
+          std::string("not a volume format that idvr reads; ") + supportedFormatsText());
+    }
+    io->SetFileName(path.string());
+    io->ReadImageInformation();
+    requireScalarSupported(path, *io);
+    HeaderGeometry g = headerGeometry(path, *io);
+
+    const Component component = io->GetComponentType();
+    const VoxelType type = *targetType(component);
+    VolumeClaim claim;
+    claim.dims = g.claimedDims;
+    claim.type = type;
+    const std::uint64_t fileVoxelBytes =
+        g.claimedDims[0] * g.claimedDims[1] * g.claimedDims[2] * io->GetComponentSize();
+    if (!storedAsIs(component)) claim.extraBytes = fileVoxelBytes;
+    checkClaim(path, claim, options);
+
+    Volume volume(makeGrid(path, g.dims, g.spacing, g.origin, g.direction), type);
+    const unsigned n = io->GetNumberOfDimensions();
+    itk::ImageIORegion region(n);
+    for (unsigned axis = 0; axis < n; ++axis) {
+      region.SetIndex(axis, 0);
+      region.SetSize(axis, axis < 3 ? g.claimedDims[axis] : 1);
+    }
+    io->SetIORegion(region);
+    if (storedAsIs(component)) {
+      io->Read(volume.data<std::uint8_t>());
+    } else {
+      std::vector<std::uint8_t> fileVoxels(fileVoxelBytes);
+      io->Read(fileVoxels.data());
+      const std::size_t count = volume.grid().voxelCount();
+      if (component == Component::CHAR) {
+        convertInto<std::int8_t>(fileVoxels, volume.data<std::int16_t>(), count);
+      } else {
+        convertInto<double>(fileVoxels, volume.data<float>(), count);
+      }
+    }
+    return volume;
+  });
+}
+
+bool folderHasDicomSeries(const fs::path& folder) {
+  quietItk();
+  try {
+    auto names = itk::GDCMSeriesFileNames::New();
+    names->SetDirectory(folder.string());
+    return !names->GetSeriesUIDs().empty();
+  } catch (const itk::ExceptionObject&) {
+    return false;
+  }
+}
+
+Volume readDicomSeries(const fs::path& folder, const VolumeReadOptions& options) {
+  quietItk();
+  return withItkErrors(folder, [&] {
+    auto names = itk::GDCMSeriesFileNames::New();
+    names->SetDirectory(folder.string());
+    const std::vector<std::string> uids = names->GetSeriesUIDs();
+    if (uids.empty()) throw InputError(folder.string(), "", "the folder holds no DICOM series");
+    if (uids.size() > 1) {
+      throw InputError(folder.string(), "series",
+                       "the folder holds " + std::to_string(uids.size()) + " DICOM series (first " +
+                           uids[0] + "); give a folder with one series");
+    }
+    const std::vector<std::string> files = names->GetFileNames(uids[0]);
+    if (files.empty()) throw InputError(folder.string(), "", "the DICOM series has no files");
+
+    auto io = itk::GDCMImageIO::New();
+    io->SetFileName(files.front());
+    io->ReadImageInformation();
+    requireScalarSupported(files.front(), *io);
+    HeaderGeometry g = headerGeometry(files.front(), *io);
+    if (files.size() > 1) {
+      if (g.claimedDims[2] != 1) {
+        throw InputError(files.front(), "dimensions",
+                         "a series of multi-frame DICOM files is not supported");
+      }
+      g.claimedDims[2] = files.size();
+      g.dims[2] = int(std::min<std::size_t>(files.size(), INT_MAX));
+    }
+    const VoxelType type = *targetType(io->GetComponentType());
+    VolumeClaim claim;
+    claim.dims = g.claimedDims;
+    claim.type = type;
+    // The series reader fills an ITK image of the target type, which is then copied.
+    claim.extraBytes = g.claimedDims[0] * g.claimedDims[1] * g.claimedDims[2] * voxelSize(type);
+    checkClaim(folder, claim, options);
+
+    Grid provisional;
+    provisional.dims = g.dims;
+    Volume volume(provisional, type);
+    switch (type) {
+      case VoxelType::UInt8: readSeriesInto<std::uint8_t>(files, io, volume, g); break;
+      case VoxelType::Int16: readSeriesInto<std::int16_t>(files, io, volume, g); break;
+      case VoxelType::UInt16: readSeriesInto<std::uint16_t>(files, io, volume, g); break;
+      case VoxelType::Float32: readSeriesInto<float>(files, io, volume, g); break;
+    }
+    volume.grid() = makeGrid(folder, g.dims, g.spacing, g.origin, g.direction);
+    return volume;
+  });
+}
+
+namespace {
+
+template <typename T>
+void writeWithItk(const fs::path& staged, const Volume& volume, itk::ImageIOBase* io,
+                  bool compress) {
+  using ImageType = itk::Image<T, 3>;
+  const Grid& grid = volume.grid();
+  auto image = ImageType::New();
+  typename ImageType::RegionType region;
+  typename ImageType::SpacingType spacing;
+  typename ImageType::PointType origin;
+  typename ImageType::DirectionType direction;
+  for (int axis = 0; axis < 3; ++axis) {
+    region.SetIndex(axis, 0);
+    region.SetSize(axis, grid.dims[axis]);
+    const glm::dvec3 column(grid.indexToWorld[axis]);
+    spacing[axis] = glm::length(column);
+    origin[axis] = grid.indexToWorld[3][axis];
+    for (int row = 0; row < 3; ++row) direction[row][axis] = column[row] / spacing[axis];
+  }
+  image->SetRegions(region);
+  image->SetSpacing(spacing);
+  image->SetOrigin(origin);
+  image->SetDirection(direction);
+  // The image borrows the volume's voxels; ITK only reads them.
+  image->GetPixelContainer()->SetImportPointer(const_cast<T*>(volume.data<T>()), grid.voxelCount(),
+                                               false);
+  auto writer = itk::ImageFileWriter<ImageType>::New();
+  writer->SetImageIO(io);
+  writer->SetFileName(staged.string());
+  writer->SetInput(image);
+  writer->SetUseCompression(compress);
+  writer->Update();
+}
+
+}  // namespace
+
+void writeItkFile(const fs::path& path, const Volume& volume) {
+  quietItk();
+  const Grid& grid = volume.grid();
+  for (int axis = 0; axis < 3; ++axis) {
+    const double length = glm::length(glm::dvec3(grid.indexToWorld[axis]));
+    if (!(length > 0.0) || std::abs(length - grid.spacing[axis]) > 1e-6 * grid.spacing[axis]) {
+      throw InputError(path.string(), "spacing",
+                       "the grid's spacing on axis " + std::to_string(axis) + " (" +
+                           std::to_string(grid.spacing[axis]) +
+                           ") disagrees with its index-to-world transform (" +
+                           std::to_string(length) + ")");
+    }
+  }
+  const std::string ext = lowerExtension(path);
+  itk::ImageIOBase::Pointer io;
+  if (ext == ".nii" || ext == ".nii.gz") io = itk::NiftiImageIO::New().GetPointer();
+  if (ext == ".nrrd" || ext == ".nhdr") io = itk::NrrdImageIO::New().GetPointer();
+  if (ext == ".mha" || ext == ".mhd") io = itk::MetaImageIO::New().GetPointer();
+  if (!io) throw InputError(path.string(), "", "not a format that ITK writes here");
+  // Single-file formats are compressed; detached headers keep a plain .raw beside them so that
+  // other tools can read the data file directly.
+  const bool compress = ext == ".nrrd" || ext == ".mha";
+  writeAtomically(path, [&](const fs::path& staged) {
+    withItkErrors(path, [&] {
+      switch (volume.type()) {
+        case VoxelType::UInt8: writeWithItk<std::uint8_t>(staged, volume, io, compress); break;
+        case VoxelType::Int16: writeWithItk<std::int16_t>(staged, volume, io, compress); break;
+        case VoxelType::UInt16: writeWithItk<std::uint16_t>(staged, volume, io, compress); break;
+        case VoxelType::Float32: writeWithItk<float>(staged, volume, io, compress); break;
+      }
+    });
+  });
+}
+
+}  // namespace idvr::detail
