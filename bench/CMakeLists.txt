@@ -1,6 +1,6 @@
 # Google Benchmark fixtures per scene, both backends in one binary.
 file(GLOB IDVR_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
-if(IDVR_BENCH_SOURCES)
+if(IDVR_BENCH_SOURCES AND TARGET idvr_fast_impl)
   add_executable(idvr_bench ${IDVR_BENCH_SOURCES})
   target_link_libraries(idvr_bench PRIVATE idvr::common idvr::reference_impl idvr::fast_impl
                                            benchmark::benchmark)

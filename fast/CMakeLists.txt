@@ -2,6 +2,10 @@
 # (namespace idvr::fast). idvr::fast: the thin library with the public entry point.
 file(GLOB IDVR_FAST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 list(REMOVE_ITEM IDVR_FAST_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/entry_point.cpp)
+if(NOT IDVR_FAST_SOURCES)
+  message(WARNING "fast/ has no sources yet: the fast backend and idvr are not built")
+  return()
+endif()
 add_library(idvr_fast_impl STATIC ${IDVR_FAST_SOURCES})
 add_library(idvr::fast_impl ALIAS idvr_fast_impl)
 target_include_directories(idvr_fast_impl PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include

@@ -4,8 +4,11 @@ add_library(idvr_test_support STATIC)
 file(GLOB IDVR_TEST_SUPPORT_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/support/*.cpp)
 target_sources(idvr_test_support PRIVATE ${IDVR_TEST_SUPPORT_SOURCES})
 target_include_directories(idvr_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(idvr_test_support PUBLIC idvr::common idvr::reference_impl idvr::fast_impl
+target_link_libraries(idvr_test_support PUBLIC idvr::common idvr::reference_impl
                                                GTest::gtest nlohmann_json::nlohmann_json)
+if(TARGET idvr_fast_impl)
+  target_link_libraries(idvr_test_support PUBLIC idvr::fast_impl)
+endif()
 target_compile_definitions(idvr_test_support PUBLIC
   IDVR_DATA_DIR="${IDVR_DATA_DIR}"
   IDVR_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
@@ -30,7 +33,7 @@ foreach(area IN LISTS IDVR_TEST_AREAS)
 endforeach()
 
 # The command-line programs, end to end (exit codes, no partial output files).
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/cli/cli_tests.sh)
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/cli/cli_tests.sh AND TARGET idvr AND TARGET idvr-reference)
   add_test(NAME cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/cli_tests.sh
            $<TARGET_FILE:idvr> $<TARGET_FILE:idvr-reference> ${PROJECT_SOURCE_DIR} ${IDVR_DATA_DIR})
   set_tests_properties(cli PROPERTIES LABELS cli)
