@@ -59,6 +59,17 @@ void checkSpheres(int n) {
   glm::dvec3 insideSum(0.0), tumourSum(0.0);
   const float valueOf[4] = {0.0f, 0.3f, 0.6f, 1.0f};
   bool valuesMatch = true, tumourInsideOrgan = true, tumourInsideItsBall = true;
+  std::size_t wrongLabels = 0;
+  // The stated rule per voxel centre: the innermost ball containing it. Centres within 1e-9 of
+  // a sphere are skipped, where the float rounding of the radius decides.
+  auto expectedLabel = [&](const glm::dvec3& x) {
+    const double toTumour = glm::length(x - p.tumourCentre), toCentre = glm::length(x - p.centre);
+    for (double d : {toTumour - p.tumourRadius, toCentre - p.organRadius, toCentre - p.shellRadius})
+      if (std::abs(d) < 1e-9) return -1;
+    if (toTumour <= p.tumourRadius) return 3;
+    if (toCentre <= p.organRadius) return 2;
+    return toCentre <= p.shellRadius ? 1 : 0;
+  };
   forEachVoxel(p.labels, [&](int i, int j, int k) {
     const int label = int(p.labels.value(i, j, k));
     ASSERT_LE(label, 3);
@@ -71,7 +82,10 @@ void checkSpheres(int n) {
       tumourInsideItsBall &= glm::length(x - p.tumourCentre) <= p.tumourRadius + 1e-9;
     }
     valuesMatch &= p.field.value(i, j, k) == valueOf[label];
+    const int expected = expectedLabel(x);
+    if (expected >= 0 && expected != label) ++wrongLabels;
   });
+  EXPECT_EQ(wrongLabels, 0u);
   EXPECT_TRUE(valuesMatch) << "field value is not that of the voxel's label";
   EXPECT_TRUE(tumourInsideOrgan);
   EXPECT_TRUE(tumourInsideItsBall);
@@ -183,9 +197,10 @@ TEST(SwirlPhantom, MoistureIsHighNearTheCoreAndFieldsAreSmooth) {
     EXPECT_GE(lo, 0.0f);
     EXPECT_LE(hi, 1.0f);
     // Smooth fields change by a fraction of their range between neighbours at this size: the
-    // pressure spans about 1.2 with features of width 0.08 n = 3.8 voxels; a discontinuity
-    // (e.g. at the axis, where the angle is undefined) would show as a jump near the full range.
-    EXPECT_LT(steepestPressure, 0.45f);
+    // steepest slope of the core term is depth / (sigma sqrt(e)) = 0.16 per voxel (sigma = 0.08 n
+    // = 3.8 voxels) and of the spiral arms about 0.16; the moisture band's Gaussian (width
+    // 0.045 n = 2.2 voxels) has slope at most 0.28. A jump or a too-narrow feature exceeds 0.35.
+    EXPECT_LT(steepestPressure, 0.35f);
     EXPECT_LT(steepestMoisture, 0.35f);
   }
   EXPECT_THROW(idvr::makeSwirlPhantom(48, 0), idvr::InputError);

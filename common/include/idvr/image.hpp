@@ -46,12 +46,17 @@ struct Channel {
 void writeImage(const std::filesystem::path& path, const Image& image,
                 const glm::vec3& background = glm::vec3(0.0f));
 
-// Writes the auxiliary channels, together with the RGBA image, as one multi-channel EXR.
+// Writes the auxiliary channels, together with the RGBA image, as one multi-channel float EXR
+// (channels R, G, B, A, then each Channel under its name). InputError when the path is not .exr,
+// or a channel's size differs from the image's, or a name is empty, repeated or one of R, G, B, A.
 void writeAovs(const std::filesystem::path& path, const Image& image,
                const std::vector<Channel>& channels);
 
 // Reads an image written by writeImage (or any 8/16-bit or float image OpenImageIO reads).
-// PNG and TIFF are decoded back to linear premultiplied values.
+// Integer formats (PNG, TIFF) are decoded from sRGB to linear; their colour is returned as stored,
+// i.e. already composited over the writer's background, with the stored alpha: readImage of
+// writeImage(x, bg) is x composited over bg within quantisation. EXR comes back bit-exact.
+// Grey images give R = G = B; images without alpha give A = 1.
 Image readImage(const std::filesystem::path& path);
 
 // Comparison metrics over the RGBA channels, shared by the tests and `idvr compare`.
