@@ -1,0 +1,343 @@
+// The "objects" and "rest" sections of a scene file: regions, appearance, transfer functions.
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+#include "idvr/error.hpp"
+#include "idvr/mesh.hpp"
+#include "scene_internal.hpp"
+
+namespace idvr::scene_detail {
+
+namespace {
+
+using json_input::formatNumber;
+using json_input::Node;
+
+// Tessellation cost grows with radius / tolerance; beyond this the mesh would be needlessly huge.
+constexpr double kMaxRadiusOverTolerance = 1e6;
+
+// Rethrows an error from a file the scene refers to (a preset, a mesh) at the scene's key.
+template <typename Read>
+auto readReferenced(const Node& where, Read&& read) {
+  try {
+    return read();
+  } catch (const InputError& e) {
+    where.fail(e.what());
+  } catch (const std::invalid_argument& e) {
+    where.fail(e.what());
+  }
+}
+
+float unitInterval(const Node& node, const char* what) {
+  const double v = node.number();
+  if (v < 0.0 || v > 1.0) node.fail(std::string(what) + " must be in [0, 1], got " + formatNumber(v));
+  return float(v);
+}
+
+// [[value, a], ...] with strictly increasing values: a piecewise-linear opacity.
+std::vector<std::pair<float, float>> readOpacityPoints(const Node& node) {
+  std::vector<std::pair<float, float>> out;
+  for (const Node& p : node.elements(1)) {
+    const std::vector<Node> e = p.elementsExactly(2);
+    const float x = e[0].numberAsFloat();
+    if (!out.empty() && !(x > out.back().first))
+      e[0].fail("opacity point values must be strictly increasing (" + formatNumber(x) +
+                " after " + formatNumber(out.back().first) + ")");
+    out.emplace_back(x, unitInterval(e[1], "opacity"));
+  }
+  return out;
+}
+
+float interpolateOpacity(const std::vector<std::pair<float, float>>& points, float x) {
+  if (x <= points.front().first) return points.front().second;
+  if (x >= points.back().first) return points.back().second;
+  const auto upper = std::upper_bound(points.begin(), points.end(), x,
+                                      [](float v, const auto& p) { return v < p.first; });
+  const auto& b = *upper;
+  const auto& a = *(upper - 1);
+  return a.second + (x - a.first) / (b.first - a.first) * (b.second - a.second);
+}
+
+TransferFunction parsePoints(const Node& node) {
+  std::vector<ControlPoint> points;
+  for (const Node& p : node.elements(1)) {
+    const std::vector<Node> e = p.elementsExactly(5);
+    ControlPoint cp;
+    cp.value = e[0].numberAsFloat();
+    if (!points.empty() && !(cp.value > points.back().value))
+      e[0].fail("transfer function values must be strictly increasing (" + formatNumber(cp.value) +
+                " after " + formatNumber(points.back().value) + ")");
+    for (int c = 0; c < 4; ++c) cp.rgba[c] = unitInterval(e[1 + c], c < 3 ? "colour" : "opacity");
+    points.push_back(cp);
+  }
+  return TransferFunction(std::move(points));
+}
+
+TransferFunction parsePreset(const Node& node, const SceneParseContext& context) {
+  const Node presetNode = node["preset"];
+  const std::string name = node.has("name") ? node["name"].string() : "";
+  float constantOpacity = 1.0f;
+  std::vector<std::pair<float, float>> opacity;
+  if (const auto o = node.find("opacity")) {
+    if (o->isNumber())
+      constantOpacity = unitInterval(*o, "opacity");
+    else
+      opacity = readOpacityPoints(*o);
+  }
+  const std::filesystem::path file = context.resolvePath(presetNode);
+  TransferFunction preset =
+      readReferenced(presetNode, [&] { return readParaViewPreset(file, name, constantOpacity); });
+  std::vector<ControlPoint> points = preset.points();
+
+  if (const auto range = node.find("range")) {
+    const std::vector<Node> e = range->elementsExactly(2);
+    const float lo = e[0].numberAsFloat(), hi = e[1].numberAsFloat();
+    if (!(lo < hi)) range->fail("range must have min < max");
+    const float x0 = points.front().value, x1 = points.back().value;
+    for (ControlPoint& p : points)
+      p.value = points.size() == 1 ? lo : lo + (p.value - x0) / (x1 - x0) * (hi - lo);
+  }
+  if (!opacity.empty()) {
+    // Colour and opacity are both piecewise linear: sample both on the union of their knots.
+    const TransferFunction colours(points);
+    std::vector<float> xs;
+    for (const ControlPoint& p : points) xs.push_back(p.value);
+    for (const auto& o : opacity) xs.push_back(o.first);
+    std::sort(xs.begin(), xs.end());
+    xs.erase(std::unique(xs.begin(), xs.end()), xs.end());
+    points.clear();
+    for (float x : xs) points.push_back({x, glm::vec4(glm::vec3(colours.evaluate(x)),
+                                                      interpolateOpacity(opacity, x))});
+  }
+  return readReferenced(node, [&] { return TransferFunction(std::move(points)); });
+}
+
+TransferFunction parseTransferFunction(const Node& node, const SceneParseContext& context) {
+  node.expectObject({"points", "preset", "name", "opacity", "range"});
+  const bool hasPoints = node.has("points"), hasPreset = node.has("preset");
+  if (hasPoints == hasPreset) node.fail("needs exactly one of 'points' and 'preset'");
+  if (hasPoints) {
+    for (const char* key : {"name", "opacity", "range"})
+      if (node.has(key)) node[key].fail(std::string("'") + key + "' only applies to a 'preset'");
+    const Node points = node["points"];
+    return readReferenced(points, [&] { return parsePoints(points); });
+  }
+  return parsePreset(node, context);
+}
+
+LocalStyle parseStyle(const Node& node) {
+  return node.choice<LocalStyle>({{"dvr", LocalStyle::Dvr},
+                                  {"mip", LocalStyle::Mip},
+                                  {"xray", LocalStyle::Xray},
+                                  {"contour", LocalStyle::Contour}},
+                                 "style");
+}
+
+ContourSettings parseContour(const Node& node) {
+  node.expectObject({"sharpness", "gradient_low", "gradient_high", "colour"});
+  ContourSettings c;
+  c.sharpness = float(node.number("sharpness", c.sharpness));
+  c.gradientLow = float(node.number("gradient_low", c.gradientLow));
+  c.gradientHigh = float(node.number("gradient_high", c.gradientHigh));
+  if (const auto colour = node.find("colour")) c.colour = colour->colour();
+  return c;
+}
+
+Sparseness parseSparseness(const Node& node) {
+  node.expectObject({"scheme", "saturation", "style", "period", "minimum"});
+  Sparseness s;
+  if (const auto scheme = node.find("scheme"))
+    s.scheme = scheme->choice<SparsenessScheme>({{"opacity", SparsenessScheme::Opacity},
+                                                 {"screen-door", SparsenessScheme::ScreenDoor},
+                                                 {"thinning", SparsenessScheme::Thinning},
+                                                 {"style", SparsenessScheme::Style}},
+                                                "sparseness scheme");
+  s.saturation = node.boolean("saturation", s.saturation);
+  if (const auto style = node.find("style")) s.sparseStyle = parseStyle(*style);
+  if (const auto period = node.find("period")) s.screenDoorPeriod = int(period->integer(1, 1024));
+  s.minimum = float(node.number("minimum", s.minimum));
+  return s;
+}
+
+// The default field: the first field volume in file order.
+int defaultField(const Node& object, const SceneParseContext& context) {
+  for (std::size_t i = 0; i < context.volumeRoles.size(); ++i)
+    if (context.volumeRoles[i] == VolumeRole::Field) return int(i);
+  object.fail("no field volume to render; add a volume without \"role\": \"labels\"");
+}
+
+Appearance parseAppearance(const Node& object, const SceneParseContext& context) {
+  Appearance a;
+  if (const auto field = object.find("field"))
+    a.field = context.volumeReference(*field, VolumeRole::Field, "'field'");
+  else
+    a.field = defaultField(object, context);
+  a.transferFunction = parseTransferFunction(object["transfer_function"], context);
+  a.shading = object.boolean("shading", a.shading);
+  if (const auto style = object.find("style")) a.style = parseStyle(*style);
+  if (const auto contour = object.find("contour")) a.contour = parseContour(*contour);
+  return a;
+}
+
+double positive(const Node& node, const char* what) {
+  const double v = node.number();
+  if (!(v > 0.0)) node.fail(std::string(what) + " must be positive, got " + formatNumber(v));
+  return v;
+}
+
+double proxyTolerance(const Node& proxy, double radius) {
+  if (!proxy.has("tolerance")) return radius / 1000.0;
+  const Node node = proxy["tolerance"];
+  const double tolerance = positive(node, "tolerance");
+  if (radius / tolerance > kMaxRadiusOverTolerance)
+    node.fail("tolerance " + formatNumber(tolerance) + " is too fine for radius " +
+              formatNumber(radius) + " (at most radius / " + formatNumber(kMaxRadiusOverTolerance) +
+              ")");
+  return tolerance;
+}
+
+std::vector<ProxyKeyframe> parseKeyframes(const Node& node) {
+  std::vector<ProxyKeyframe> keys;
+  for (const Node& k : node.elements()) {
+    k.expectObject({"time", "translate", "rotate", "scale"});
+    ProxyKeyframe key;
+    const Node time = k["time"];
+    key.time = time.number();
+    if (!keys.empty() && !(key.time > keys.back().time))
+      time.fail("keyframe times must be strictly increasing (" + formatNumber(key.time) +
+                " after " + formatNumber(keys.back().time) + ")");
+    if (const auto t = k.find("translate")) key.translate = t->vec3();
+    if (const auto r = k.find("rotate")) key.rotateDegrees = r->vec3();
+    if (const auto s = k.find("scale")) {
+      key.scale = s->vec3();
+      if (!(key.scale.x > 0 && key.scale.y > 0 && key.scale.z > 0))
+        s->fail("scale components must be positive");
+    }
+    keys.push_back(key);
+  }
+  return keys;
+}
+
+ProxyRegion parseProxy(const Node& node, const SceneParseContext& context) {
+  node.expectObject({"cylinder", "sphere", "box", "mesh", "tolerance", "keyframes"});
+  ProxyRegion proxy;
+  int shapes = 0;
+  for (const char* key : {"cylinder", "sphere", "box", "mesh"}) shapes += node.has(key) ? 1 : 0;
+  if (shapes != 1) node.fail("needs exactly one of 'cylinder', 'sphere', 'box' and 'mesh'");
+
+  if (const auto c = node.find("cylinder")) {
+    c->expectObject({"base", "top", "radius"});
+    const glm::dvec3 base = (*c)["base"].vec3(), top = (*c)["top"].vec3();
+    const double radius = positive((*c)["radius"], "radius");
+    if (!(glm::length(top - base) > 1e-9 * std::max(1.0, radius)))
+      c->fail("degenerate cylinder: base and top coincide, so the axis has no direction");
+    proxy.mesh = tessellateCylinder(base, top, radius, proxyTolerance(node, radius));
+    proxy.description = "cylinder r=" + formatNumber(radius);
+  } else if (const auto s = node.find("sphere")) {
+    s->expectObject({"centre", "radius"});
+    const glm::dvec3 centre = (*s)["centre"].vec3();
+    const double radius = positive((*s)["radius"], "radius");
+    proxy.mesh = tessellateSphere(centre, radius, proxyTolerance(node, radius));
+    proxy.description = "sphere r=" + formatNumber(radius);
+  } else if (const auto b = node.find("box")) {
+    b->expectObject({"min", "max"});
+    const glm::dvec3 lo = (*b)["min"].vec3(), hi = (*b)["max"].vec3();
+    if (!(lo.x < hi.x && lo.y < hi.y && lo.z < hi.z))
+      b->fail("degenerate box: min must be below max on every axis");
+    if (node.has("tolerance")) positive(node["tolerance"], "tolerance");
+    proxy.mesh = tessellateBox(lo, hi);
+    proxy.description = "box";
+  } else {
+    const Node meshNode = node["mesh"];
+    const std::filesystem::path file = context.resolvePath(meshNode);
+    if (node.has("tolerance")) positive(node["tolerance"], "tolerance");
+    proxy.mesh = readReferenced(meshNode, [&] { return readMesh(file); });
+    if (proxy.mesh.empty()) meshNode.fail("mesh " + file.string() + " has no triangles");
+    proxy.description = "mesh " + file.filename().string();
+  }
+  if (const auto k = node.find("keyframes")) proxy.keyframes = parseKeyframes(*k);
+  return proxy;
+}
+
+Region parseRegion(const Node& node, const SceneParseContext& context) {
+  node.expectObject({"labels", "value_range", "proxy"});
+  int kinds = 0;
+  for (const char* key : {"labels", "value_range", "proxy"}) kinds += node.has(key) ? 1 : 0;
+  if (kinds != 1) node.fail("needs exactly one of 'labels', 'value_range' and 'proxy'");
+
+  if (const auto l = node.find("labels")) {
+    l->expectObject({"volume", "values"});
+    LabelRegion region;
+    region.volume = context.volumeReference((*l)["volume"], VolumeRole::Labels, "a label region");
+    for (const Node& v : (*l)["values"].elements(1))
+      region.labels.push_back(int(v.integer(std::numeric_limits<int>::min(),
+                                             std::numeric_limits<int>::max())));
+    return region;
+  }
+  if (const auto v = node.find("value_range")) {
+    ValueRangeRegion region;
+    for (const Node& r : v->elements(1)) {
+      r.expectObject({"volume", "min", "max"});
+      ValueRange range;
+      range.volume = context.volumeReference(r["volume"], VolumeRole::Field, "a value range");
+      range.lo = r["min"].numberAsFloat();
+      range.hi = r["max"].numberAsFloat();
+      if (range.lo > range.hi)
+        r.fail("min " + formatNumber(range.lo) + " is above max " + formatNumber(range.hi));
+      region.ranges.push_back(range);
+    }
+    return region;
+  }
+  return parseProxy(node["proxy"], context);
+}
+
+}  // namespace
+
+std::vector<Object> parseObjects(const Node& root, const SceneParseContext& context) {
+  std::vector<Object> objects;
+  if (const auto list = root.find("objects")) {
+    for (const Node& node : list->elements()) {
+      node.expectObject({"name", "importance", "region", "field", "transfer_function", "shading",
+                         "style", "contour", "sparseness"});
+      Object object;
+      const Node name = node["name"];
+      object.name = name.string();
+      if (object.name.empty()) name.fail("object name is empty");
+      object.importance = node.number("importance", object.importance);
+      object.region = parseRegion(node["region"], context);
+      object.appearance = parseAppearance(node, context);
+      if (const auto s = node.find("sparseness")) object.sparseness = parseSparseness(*s);
+      objects.push_back(std::move(object));
+    }
+  }
+
+  Object rest;
+  rest.name = "rest";
+  rest.region = RestRegion{};
+  if (const auto node = root.find("rest")) {
+    node->expectObject(
+        {"field", "transfer_function", "shading", "style", "contour", "sparseness", "importance"});
+    rest.importance = node->number("importance", rest.importance);
+    rest.appearance = parseAppearance(*node, context);
+    if (const auto s = node->find("sparseness")) rest.sparseness = parseSparseness(*s);
+  } else {
+    // Invisible: an empty transfer function classifies everything as transparent.
+    for (std::size_t i = 0; i < context.volumeRoles.size(); ++i) {
+      if (context.volumeRoles[i] == VolumeRole::Field) {
+        rest.appearance.field = int(i);
+        break;
+      }
+    }
+  }
+  objects.push_back(std::move(rest));
+  return objects;
+}
+
+std::string objectPath(const Scene& scene, std::size_t index) {
+  if (index < scene.objects.size() && scene.objects[index].isRest()) return "/rest";
+  return "/objects/" + std::to_string(index);
+}
+
+}  // namespace idvr::scene_detail
