@@ -94,6 +94,9 @@ struct Sparseness {
   LocalStyle sparseStyle = LocalStyle::Contour;  // style scheme: how the sparse part renders
   int screenDoorPeriod = 4;          // screen-door: lattice period in voxels
   float minimum = 0.0f;              // S never goes below this (a floor for context)
+  // thinning: the fraction of the object's voxels, by gradient magnitude, that count as strong
+  // iso-surfaces and are thinned by curvature last (docs/model.md, volume thinning)
+  double thinningSurfaceFraction = 0.25;
 };
 
 struct Appearance {
@@ -125,9 +128,12 @@ enum class ChamferMask : std::uint8_t { ThreeFour, FiveSevenEleven };
 
 struct CompositingSettings {
   CompositingMode mode = CompositingMode::Dvr;
-  double countersinkSlope = 1.0;      // s_c of Eq. 1: depth (world units) per pixel of distance
+  // s_c of Eq. 1: depth per unit of lateral distance from the focus footprint, both in world
+  // units (the pixel distance d_i is scaled by the pixel's world size at the focus depth e_max)
+  double countersinkSlope = 1.0;
   ChamferMask chamferMask = ChamferMask::FiveSevenEleven;
-  double footprintDilationPixels = 4.0;   // AImC image space: dilation radius
+  // AImC image space: dilation radius; at least smoothing·sqrt(2) keeps f~ = 1 on the footprint
+  double footprintDilationPixels = 6.0;
   double footprintSmoothingPixels = 4.0;  // AImC image space: averaging (box) radius
 };
 

@@ -1,0 +1,77 @@
+#include "idvr/camera.hpp"
+
+#include <cmath>
+
+#include <glm/gtc/constants.hpp>
+
+#include "idvr/error.hpp"
+
+namespace idvr {
+
+namespace {
+bool finite(const glm::dvec3& v) {
+  return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z);
+}
+}  // namespace
+
+void Camera::validate() const {
+  if (!finite(eye) || !finite(target) || !finite(up))
+    throw InputError("", "camera", "eye, target and up must be finite");
+  const glm::dvec3 view = target - eye;
+  if (glm::length(view) < 1e-12) throw InputError("", "camera", "eye and target coincide");
+  if (glm::length(up) < 1e-12) throw InputError("", "camera/up", "up vector is zero");
+  const double sine = glm::length(glm::cross(glm::normalize(view), glm::normalize(up)));
+  if (sine < 1e-6) throw InputError("", "camera/up", "up vector is parallel to the view direction");
+  if (projection == Projection::Perspective && !(fovYDegrees > 0.0 && fovYDegrees < 180.0))
+    throw InputError("", "camera/fov", "field of view must be in (0, 180) degrees");
+  if (projection == Projection::Orthographic && !(orthoHeight > 0.0 && std::isfinite(orthoHeight)))
+    throw InputError("", "camera/height", "orthographic height must be positive");
+}
+
+glm::dvec3 Camera::forward() const { return glm::normalize(target - eye); }
+glm::dvec3 Camera::right() const { return glm::normalize(glm::cross(forward(), up)); }
+glm::dvec3 Camera::trueUp() const { return glm::cross(right(), forward()); }
+
+Ray Camera::ray(int x, int y, int width, int height) const {
+  return rayThrough(x + 0.5, y + 0.5, width, height);
+}
+
+Ray Camera::rayThrough(double px, double py, int width, int height) const {
+  const glm::dvec3 f = forward(), r = right(), u = trueUp();
+  const double aspect = double(width) / double(height);
+  // Normalised device coordinates in [-1, 1], y up.
+  const double ndcX = 2.0 * px / width - 1.0;
+  const double ndcY = 1.0 - 2.0 * py / height;
+  if (projection == Projection::Perspective) {
+    const double halfHeight = std::tan(glm::radians(fovYDegrees) * 0.5);
+    const glm::dvec3 dir = f + (ndcX * halfHeight * aspect) * r + (ndcY * halfHeight) * u;
+    return {eye, glm::normalize(dir)};
+  }
+  const double halfHeight = orthoHeight * 0.5;
+  return {eye + (ndcX * halfHeight * aspect) * r + (ndcY * halfHeight) * u, f};
+}
+
+Camera orbitCamera(const glm::dvec3& centre, double distance, double azimuthDegrees,
+                   double elevationDegrees, const glm::dvec3& up, const glm::dvec3& front,
+                   Projection projection, double fovYDegrees, double orthoHeight) {
+  const glm::dvec3 z = glm::normalize(up);
+  // The front axis made orthogonal to up, so azimuth 0 is well defined for any front.
+  const glm::dvec3 x = glm::normalize(front - glm::dot(front, z) * z);
+  const glm::dvec3 y = glm::cross(z, x);
+  const double az = glm::radians(azimuthDegrees), el = glm::radians(elevationDegrees);
+  const glm::dvec3 offset =
+      distance * (std::cos(el) * (std::cos(az) * x + std::sin(az) * y) + std::sin(el) * z);
+  Camera camera;
+  camera.projection = projection;
+  camera.eye = centre + offset;
+  camera.target = centre;
+  // At the poles the world up is parallel to the view; turn up with the azimuth instead.
+  camera.up = std::abs(std::abs(elevationDegrees) - 90.0) < 1e-9
+                  ? -(std::cos(az) * x + std::sin(az) * y) * (elevationDegrees > 0 ? 1.0 : -1.0)
+                  : z;
+  camera.fovYDegrees = fovYDegrees;
+  camera.orthoHeight = orthoHeight;
+  return camera;
+}
+
+}  // namespace idvr

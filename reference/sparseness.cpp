@@ -1,0 +1,146 @@
+#include "sparseness.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+#include "sampling.hpp"
+
+namespace idvr::reference {
+
+namespace {
+
+int bitsFor(int period) {
+  int bits = 0;
+  while ((1 << bits) < period) ++bits;
+  return bits;
+}
+
+int reverseBits(int v, int bits) {
+  int r = 0;
+  for (int b = 0; b < bits; ++b)
+    if (v & (1 << b)) r |= 1 << (bits - 1 - b);
+  return r;
+}
+
+// Interleaved bits of the reversed coordinates: neighbouring ranks land far apart in the cell.
+long dispersedKey(int a, int b, int c, int bits) {
+  const int ra = reverseBits(a, bits), rb = reverseBits(b, bits), rc = reverseBits(c, bits);
+  long key = 0;
+  for (int bit = bits - 1; bit >= 0; --bit)
+    key = (key << 3) | (((ra >> bit) & 1) << 2) | (((rb >> bit) & 1) << 1) | ((rc >> bit) & 1);
+  return key;
+}
+
+int positiveMod(int v, int p) { return ((v % p) + p) % p; }
+
+}  // namespace
+
+int screenDoorRank(const std::array<int, 3>& voxel, int period) {
+  // The ranking of one cell is recomputed per call: slow, but it states the order plainly.
+  const int bits = bitsFor(period);
+  struct Entry {
+    int cls;
+    long key;
+    int a, b, c;
+  };
+  std::vector<Entry> cell;
+  for (int c = 0; c < period; ++c)
+    for (int b = 0; b < period; ++b)
+      for (int a = 0; a < period; ++a)
+        cell.push_back({(a != 0) + (b != 0) + (c != 0), dispersedKey(a, b, c, bits), a, b, c});
+  std::sort(cell.begin(), cell.end(), [](const Entry& x, const Entry& y) {
+    return x.cls != y.cls ? x.cls < y.cls : x.key < y.key;
+  });
+  const int a = positiveMod(voxel[0], period), b = positiveMod(voxel[1], period),
+            c = positiveMod(voxel[2], period);
+  for (int rank = 0; rank < int(cell.size()); ++rank)
+    if (cell[rank].a == a && cell[rank].b == b && cell[rank].c == c) return rank;
+  return 0;
+}
+
+bool screenDoorVisible(const std::array<int, 3>& voxel, int period, double level) {
+  const double cells = double(period) * period * period;
+  return (screenDoorRank(voxel, period) + 0.5) / cells < level;
+}
+
+ThinningKeys thinningKeys(const Volume& field, const std::array<int, 3>& voxel) {
+  const auto& dims = field.dims();
+  auto f = [&](int dx, int dy, int dz) {
+    return double(field.value(std::clamp(voxel[0] + dx, 0, dims[0] - 1),
+                              std::clamp(voxel[1] + dy, 0, dims[1] - 1),
+                              std::clamp(voxel[2] + dz, 0, dims[2] - 1)));
+  };
+  auto offset = [](int axis, int amount) {
+    std::array<int, 3> o{0, 0, 0};
+    o[axis] = amount;
+    return o;
+  };
+  glm::dvec3 g;
+  glm::dmat3 h(0.0);
+  const double centre = f(0, 0, 0);
+  for (int a = 0; a < 3; ++a) {
+    const auto p = offset(a, 1), m = offset(a, -1);
+    g[a] = 0.5 * (f(p[0], p[1], p[2]) - f(m[0], m[1], m[2]));
+    h[a][a] = f(p[0], p[1], p[2]) - 2.0 * centre + f(m[0], m[1], m[2]);
+    for (int b = a + 1; b < 3; ++b) {
+      auto at = [&](int sa, int sb) {
+        std::array<int, 3> o{0, 0, 0};
+        o[a] += sa;
+        o[b] += sb;
+        return f(o[0], o[1], o[2]);
+      };
+      h[a][b] = h[b][a] = 0.25 * (at(1, 1) - at(1, -1) - at(-1, 1) + at(-1, -1));
+    }
+  }
+  // World space: g_w = A g, H_w = A H A^T with A the inverse transpose of index-to-world.
+  const glm::dmat3 A = gradientToWorld(field.grid());
+  const glm::dvec3 gw = A * g;
+  const glm::dmat3 hw = A * h * glm::transpose(A);
+  ThinningKeys keys;
+  keys.gradientMagnitude = glm::length(gw);
+  if (keys.gradientMagnitude <= 0.0) return keys;
+  const glm::dvec3 n = -gw / keys.gradientMagnitude;
+  const glm::dmat3 P = glm::dmat3(1.0) - glm::outerProduct(n, n);
+  const glm::dmat3 G = -(P * hw * P) / keys.gradientMagnitude;
+  double frob = 0.0;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) frob += G[i][j] * G[i][j];
+  keys.curvatureMagnitude = std::sqrt(frob);
+  return keys;
+}
+
+std::vector<double> thinningRanks(const Volume& field, const std::vector<std::uint8_t>& inside,
+                                 double surfaceFraction) {
+  std::vector<double> rank(inside.size(), 1.0);
+  struct Voxel {
+    std::size_t index;
+    ThinningKeys keys;
+  };
+  std::vector<Voxel> voxels;
+  const auto& dims = field.dims();
+  for (int k = 0; k < dims[2]; ++k)
+    for (int j = 0; j < dims[1]; ++j)
+      for (int i = 0; i < dims[0]; ++i) {
+        const std::size_t v = field.index(i, j, k);
+        if (inside[v]) voxels.push_back({v, thinningKeys(field, {i, j, k})});
+      }
+  if (voxels.empty()) return rank;
+  std::sort(voxels.begin(), voxels.end(), [](const Voxel& a, const Voxel& b) {
+    if (a.keys.gradientMagnitude != b.keys.gradientMagnitude)
+      return a.keys.gradientMagnitude > b.keys.gradientMagnitude;
+    return a.index < b.index;
+  });
+  const std::size_t surface =
+      std::size_t(std::llround(std::clamp(surfaceFraction, 0.0, 1.0) * double(voxels.size())));
+  std::sort(voxels.begin(), voxels.begin() + surface, [](const Voxel& a, const Voxel& b) {
+    if (a.keys.curvatureMagnitude != b.keys.curvatureMagnitude)
+      return a.keys.curvatureMagnitude > b.keys.curvatureMagnitude;
+    return a.index < b.index;
+  });
+  const double count = double(voxels.size());
+  for (std::size_t r = 0; r < voxels.size(); ++r) rank[voxels[r].index] = double(r) / count;
+  return rank;
+}
+
+}  // namespace idvr::reference
