@@ -13,8 +13,8 @@
 namespace idvr {
 
 struct TriangleMesh {
-  std::vector<glm::dvec3> vertices;      // world coordinates
-  std::vector<glm::uvec3> triangles;     // indices into vertices, counter-clockwise seen outside
+  std::vector<glm::dvec3> vertices;   // world coordinates
+  std::vector<glm::uvec3> triangles;  // indices into vertices, counter-clockwise seen outside
 
   bool empty() const { return triangles.empty(); }
   TriangleMesh transformed(const glm::dmat4& m) const;
@@ -32,8 +32,24 @@ TriangleMesh tessellateCylinder(const glm::dvec3& base, const glm::dvec3& top, d
 // Reads a closed mesh (.obj, .ply ascii/binary, .off). InputError naming the file and line.
 TriangleMesh readMesh(const std::filesystem::path& path);
 
+// A ray prepared for the watertight ray/triangle test of Woop, Benthin and Wald (2013), in double
+// precision with exact edge-function signs and a consistent tie-break for rays through edges
+// and vertices: every crossing of a closed mesh is counted exactly once (see mesh.cpp).
+class RayTriangleTest {
+ public:
+  explicit RayTriangleTest(const Ray& ray);
+  // The ray parameter of the crossing with triangle (a, b, c) (of any sign), or nullopt.
+  std::optional<double> intersect(const glm::dvec3& a, const glm::dvec3& b,
+                                  const glm::dvec3& c) const;
+
+ private:
+  glm::dvec3 origin_;
+  int kx_ = 0, ky_ = 1, kz_ = 2;
+  double shearX_ = 0.0, shearY_ = 0.0, shearZ_ = 1.0;
+};
+
 // Every crossing of the ray with the mesh, sorted by t, with t >= 0. Brute force over every
-// triangle (Möller–Trumbore, watertight enough for closed meshes; see docs/model.md).
+// triangle with RayTriangleTest, so a ray through a shared edge or vertex counts once.
 std::vector<double> intersectAll(const TriangleMesh& mesh, const Ray& ray);
 
 // Whether p is inside the closed mesh: parity of crossings along a fixed, irrational direction.

@@ -1,0 +1,328 @@
+// Boundary meshes of voxel regions and the voxel membership of scene regions.
+#include "idvr/region_mesh.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <string>
+#include <unordered_map>
+#include <unordered_set>
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include "idvr/error.hpp"
+
+namespace idvr {
+
+namespace {
+
+// Mesh vertices live on the lattice of voxel corners (index i - 0.5 .. dims - 0.5) and, for the
+// fan centres of rectangles, its half-steps; both are named by doubled integer coordinates
+// h = 2 * (index + 0.5). Every vertex position is computed from its name by this one function,
+// so a corner shared by several faces has bitwise one position, which the watertight ray test
+// needs to see shared edges as shared.
+glm::dvec3 latticeToWorld(const glm::dmat4& indexToWorld, const std::array<int, 3>& doubled) {
+  const glm::dvec4 index(double(doubled[0]) * 0.5 - 0.5, double(doubled[1]) * 0.5 - 0.5,
+                         double(doubled[2]) * 0.5 - 0.5, 1.0);
+  return glm::dvec3(indexToWorld * index);
+}
+
+constexpr int kKeyBits = 21;
+
+std::uint64_t latticeKey(const std::array<int, 3>& doubled) {
+  return std::uint64_t(doubled[0]) | (std::uint64_t(doubled[1]) << kKeyBits) |
+         (std::uint64_t(doubled[2]) << (2 * kKeyBits));
+}
+
+// A maximal rectangle of coplanar boundary faces: the plane is corner index `plane` on `axis`,
+// the rectangle spans corners [u0, u1] x [v0, v1] on the axes u = axis+1, v = axis+2 (mod 3);
+// `positive`: the inside voxels are on the lower side of the plane (outward normal +axis).
+struct Rectangle {
+  int axis;
+  bool positive;
+  int plane;
+  int u0, u1, v0, v1;
+
+  std::array<int, 3> corner(int u, int v) const {
+    std::array<int, 3> c{};
+    c[axis] = 2 * plane;
+    c[(axis + 1) % 3] = 2 * u;
+    c[(axis + 2) % 3] = 2 * v;
+    return c;
+  }
+};
+
+// Greedy meshing of one plane's face mask (cells nu x nv, consumed): take the first free cell,
+// widen it along u, then grow it along v while whole rows fit.
+void greedyRectangles(std::vector<std::uint8_t>& mask, int nu, int nv, int axis, bool positive,
+                      int plane, std::vector<Rectangle>& out) {
+  for (int v = 0; v < nv; ++v)
+    for (int u = 0; u < nu; ++u) {
+      if (!mask[std::size_t(u) + std::size_t(nu) * v]) continue;
+      int width = 1;
+      while (u + width < nu && mask[std::size_t(u + width) + std::size_t(nu) * v]) ++width;
+      int height = 1;
+      for (; v + height < nv; ++height) {
+        const std::uint8_t* row = &mask[std::size_t(u) + std::size_t(nu) * (v + height)];
+        if (!std::all_of(row, row + width, [](std::uint8_t m) { return m != 0; })) break;
+      }
+      for (int dv = 0; dv < height; ++dv)
+        std::fill_n(&mask[std::size_t(u) + std::size_t(nu) * (v + dv)], width, std::uint8_t(0));
+      out.push_back({axis, positive, plane, u, u + width, v, v + height});
+      u += width - 1;
+    }
+}
+
+template <class... Ts>
+struct Overloaded : Ts... {
+  using Ts::operator()...;
+};
+template <class... Ts>
+Overloaded(Ts...) -> Overloaded<Ts...>;
+
+}  // namespace
+
+// Why the merged mesh still classifies every ray correctly: greedy rectangles meet neighbours of
+// other sizes in T-junctions, where one rectangle's edge passes through another's corner. Such
+// a mesh is not watertight for the ray test: the long edge and the two short ones are different
+// segments once rounded, and a ray through the junction can slip between them or hit both. So
+// every rectangle edge is split at every rectangle corner lying on it, and rectangles with
+// split points are triangulated as a fan around their centre (no zero-area triangles). Then
+// every edge is shared: on an axis line, all rectangle edges end at rectangle corners and are
+// cut at all corners in between, so they consist of the same elementary segments; a unit edge
+// inside a rectangle has no other face at it (its four voxels split two and two across that
+// rectangle's plane), so each elementary segment is bounded by the 2 or 4 faces of its unit
+// edges, in opposite pairs. With shared edges and vertices, the watertight test counts each
+// crossing once and parity along any ray matches nearest-voxel membership.
+TriangleMesh regionBoundaryMesh(const Grid& grid, const std::vector<std::uint8_t>& inside) {
+  if (inside.size() != grid.voxelCount())
+    throw InputError("", "inside",
+                     "membership has " + std::to_string(inside.size()) + " entries for " +
+                         std::to_string(grid.voxelCount()) + " voxels");
+  const std::array<int, 3> dims = grid.dims;
+  for (int a = 0; a < 3; ++a)
+    if (dims[a] < 0 || 2 * std::int64_t(dims[a]) >= (std::int64_t(1) << kKeyBits))
+      throw InputError("", "grid", "grid dimensions out of range for a region mesh");
+  auto isInside = [&](std::array<int, 3> voxel) {
+    for (int a = 0; a < 3; ++a)
+      if (voxel[a] < 0 || voxel[a] >= dims[a]) return false;
+    return inside[std::size_t(voxel[0]) +
+                  std::size_t(dims[0]) *
+                      (std::size_t(voxel[1]) + std::size_t(dims[1]) * std::size_t(voxel[2]))] != 0;
+  };
+
+  std::vector<Rectangle> rectangles;
+  for (int axis = 0; axis < 3; ++axis) {
+    const int ua = (axis + 1) % 3, va = (axis + 2) % 3;
+    const int nu = dims[ua], nv = dims[va];
+    std::vector<std::uint8_t> plus(std::size_t(nu) * nv), minus(std::size_t(nu) * nv);
+    for (int plane = 0; plane <= dims[axis]; ++plane) {
+      bool anyFace = false;
+      for (int v = 0; v < nv; ++v)
+        for (int u = 0; u < nu; ++u) {
+          std::array<int, 3> below{};
+          below[axis] = plane - 1;
+          below[ua] = u;
+          below[va] = v;
+          std::array<int, 3> above = below;
+          above[axis] = plane;
+          const bool in0 = isInside(below), in1 = isInside(above);
+          const std::size_t cell = std::size_t(u) + std::size_t(nu) * v;
+          plus[cell] = in0 && !in1;
+          minus[cell] = in1 && !in0;
+          anyFace = anyFace || in0 != in1;
+        }
+      if (!anyFace) continue;
+      greedyRectangles(plus, nu, nv, axis, true, plane, rectangles);
+      greedyRectangles(minus, nu, nv, axis, false, plane, rectangles);
+    }
+  }
+
+  std::unordered_set<std::uint64_t> corners;
+  corners.reserve(rectangles.size() * 4);
+  for (const Rectangle& r : rectangles)
+    for (const auto& c :
+         {r.corner(r.u0, r.v0), r.corner(r.u1, r.v0), r.corner(r.u1, r.v1), r.corner(r.u0, r.v1)})
+      corners.insert(latticeKey(c));
+
+  TriangleMesh mesh;
+  std::unordered_map<std::uint64_t, unsigned> vertexOf;
+  vertexOf.reserve(corners.size());
+  auto vertex = [&](const std::array<int, 3>& doubled) {
+    const auto [it, inserted] =
+        vertexOf.emplace(latticeKey(doubled), unsigned(mesh.vertices.size()));
+    if (inserted) mesh.vertices.push_back(latticeToWorld(grid.indexToWorld, doubled));
+    return it->second;
+  };
+  // A mirroring placement (negative determinant, common for LPS images) turns index-space
+  // counter-clockwise into world clockwise.
+  const bool mirrored = glm::determinant(glm::dmat3(grid.indexToWorld)) < 0.0;
+  std::vector<unsigned> polygon;
+  for (const Rectangle& r : rectangles) {
+    // Counter-clockwise in (u, v), which faces +axis since (u, v, axis) is right-handed.
+    polygon.clear();
+    auto walk = [&](int uFrom, int vFrom, int du, int dv, int steps) {
+      polygon.push_back(vertex(r.corner(uFrom, vFrom)));
+      for (int s = 1; s < steps; ++s) {
+        const auto c = r.corner(uFrom + s * du, vFrom + s * dv);
+        if (corners.count(latticeKey(c))) polygon.push_back(vertex(c));
+      }
+    };
+    walk(r.u0, r.v0, 1, 0, r.u1 - r.u0);
+    walk(r.u1, r.v0, 0, 1, r.v1 - r.v0);
+    walk(r.u1, r.v1, -1, 0, r.u1 - r.u0);
+    walk(r.u0, r.v1, 0, -1, r.v1 - r.v0);
+    const bool reverse = r.positive == mirrored;
+    auto emit = [&](unsigned a, unsigned b, unsigned c) {
+      mesh.triangles.push_back(reverse ? glm::uvec3(a, c, b) : glm::uvec3(a, b, c));
+    };
+    if (polygon.size() == 4) {
+      emit(polygon[0], polygon[1], polygon[2]);
+      emit(polygon[0], polygon[2], polygon[3]);
+      continue;
+    }
+    std::array<int, 3> centre{};
+    centre[r.axis] = 2 * r.plane;
+    centre[(r.axis + 1) % 3] = r.u0 + r.u1;
+    centre[(r.axis + 2) % 3] = r.v0 + r.v1;
+    const unsigned middle = vertex(centre);
+    for (std::size_t i = 0; i < polygon.size(); ++i)
+      emit(middle, polygon[i], polygon[(i + 1) % polygon.size()]);
+  }
+  return mesh;
+}
+
+bool nearestVoxel(const Grid& grid, const glm::dvec3& indexPos, std::array<int, 3>& voxel) {
+  std::array<int, 3> result{};
+  for (int a = 0; a < 3; ++a) {
+    const double cell = std::floor(indexPos[a] + 0.5);
+    if (!(cell >= 0.0 && cell < double(grid.dims[a]))) return false;  // also rejects NaN
+    result[a] = int(cell);
+  }
+  voxel = result;
+  return true;
+}
+
+namespace {
+
+// Voxel centres inside a closed mesh, one ray per voxel row: in index space the row (j, k) is
+// the line (x, j, k), and a centre is inside when an odd number of crossings precede it on a
+// ray starting outside the mesh. Triangles are binned by the rows their bounds cover, so each
+// row tests only the triangles it can hit. Centres within rounding of the surface may go either
+// way, exactly as for insideMesh.
+std::vector<std::uint8_t> voxelsInsideMesh(const Grid& grid, const TriangleMesh& worldMesh) {
+  std::vector<std::uint8_t> result(grid.voxelCount(), 0);
+  if (worldMesh.empty() || result.empty()) return result;
+  const TriangleMesh mesh = worldMesh.transformed(grid.worldToIndex());
+  struct Bounds {
+    double yMin, yMax, zMin, zMax;
+  };
+  std::vector<Bounds> bounds;
+  bounds.reserve(mesh.triangles.size());
+  double xMin = 0.0;
+  for (const glm::dvec3& v : mesh.vertices) xMin = std::min(xMin, v.x);
+  for (const glm::uvec3& t : mesh.triangles) {
+    const glm::dvec3 &a = mesh.vertices[t.x], &b = mesh.vertices[t.y], &c = mesh.vertices[t.z];
+    bounds.push_back({std::min({a.y, b.y, c.y}), std::max({a.y, b.y, c.y}),
+                      std::min({a.z, b.z, c.z}), std::max({a.z, b.z, c.z})});
+  }
+  const double originX = std::floor(xMin) - 1.0;
+  const auto [nx, ny, nz] = grid.dims;
+  tbb::parallel_for(tbb::blocked_range<int>(0, nz), [&](const tbb::blocked_range<int>& slabs) {
+    std::vector<std::vector<unsigned>> rows(ny);
+    std::vector<double> hits;
+    for (int k = slabs.begin(); k < slabs.end(); ++k) {
+      for (auto& row : rows) row.clear();
+      for (std::size_t t = 0; t < bounds.size(); ++t) {
+        const Bounds& b = bounds[t];
+        if (!(b.zMin <= k && k <= b.zMax)) continue;
+        const int j0 = std::max(0, int(std::ceil(std::max(b.yMin, -1.0))));
+        const int j1 = std::min(ny - 1, int(std::floor(std::min(b.yMax, double(ny)))));
+        for (int j = j0; j <= j1; ++j) rows[j].push_back(unsigned(t));
+      }
+      for (int j = 0; j < ny; ++j) {
+        if (rows[j].empty()) continue;
+        const RayTriangleTest test(Ray{{originX, double(j), double(k)}, {1.0, 0.0, 0.0}});
+        hits.clear();
+        for (const unsigned t : rows[j]) {
+          const glm::uvec3& tri = mesh.triangles[t];
+          if (const auto hit =
+                  test.intersect(mesh.vertices[tri.x], mesh.vertices[tri.y], mesh.vertices[tri.z]))
+            hits.push_back(*hit);
+        }
+        std::sort(hits.begin(), hits.end());
+        std::size_t before = 0;
+        const std::size_t rowStart = std::size_t(nx) * (std::size_t(j) + std::size_t(ny) * k);
+        for (int i = 0; i < nx; ++i) {
+          const double t = double(i) - originX;
+          while (before < hits.size() && hits[before] < t) ++before;
+          result[rowStart + i] = before % 2;
+        }
+      }
+    }
+  });
+  return result;
+}
+
+const Volume& regionVolume(const Scene& scene, int index, int step, const char* what) {
+  const std::string file = scene.file.string();
+  if (index < 0 || index >= int(scene.volumes.size()))
+    throw InputError(file, what, "volume index " + std::to_string(index) + " out of range");
+  const VolumeSeries& series = scene.volumes[index];
+  if (series.steps.empty() ||
+      (series.steps.size() != 1 && std::size_t(step) >= series.steps.size()))
+    throw InputError(file, what,
+                     "volume '" + series.name + "' has no time step " + std::to_string(step));
+  const Volume& volume = series.at(step);
+  if (volume.dims() != scene.grid().dims)
+    throw InputError(file, what, "volume '" + series.name + "' is not on the scene's grid");
+  return volume;
+}
+
+}  // namespace
+
+std::vector<std::uint8_t> regionVoxels(const Scene& scene, const Region& region, int step) {
+  const std::string file = scene.file.string();
+  if (scene.volumes.empty() || scene.volumes.front().steps.empty())
+    throw InputError(file, "volumes", "the scene has no volumes");
+  if (step < 0 || step >= std::max(1, scene.stepCount()))
+    throw InputError(file, "step", "time step " + std::to_string(step) + " out of range");
+  const Grid& grid = scene.grid();
+  const std::size_t count = grid.voxelCount();
+  return std::visit(
+      Overloaded{
+          [&](const RestRegion&) { return std::vector<std::uint8_t>(count, 1); },
+          [&](const LabelRegion& labels) {
+            const Volume& volume = regionVolume(scene, labels.volume, step, "labels");
+            std::vector<int> sorted = labels.labels;
+            std::sort(sorted.begin(), sorted.end());
+            std::vector<std::uint8_t> result(count, 0);
+            for (std::size_t v = 0; v < count; ++v) {
+              const float value = volume.valueAt(v);
+              if (!(std::fabs(value) < 2.0e9f)) continue;  // also NaN; no label is that large
+              result[v] =
+                  std::binary_search(sorted.begin(), sorted.end(), int(std::lround(double(value))));
+            }
+            return result;
+          },
+          [&](const ValueRangeRegion& ranges) {
+            std::vector<std::uint8_t> result(count, 1);
+            for (const ValueRange& range : ranges.ranges) {
+              const Volume& volume = regionVolume(scene, range.volume, step, "ranges");
+              for (std::size_t v = 0; v < count; ++v) {
+                const float value = volume.valueAt(v);
+                if (!(range.lo <= value && value <= range.hi)) result[v] = 0;
+              }
+            }
+            return result;
+          },
+          [&](const ProxyRegion& proxy) {
+            const double time = scene.times.empty() ? 0.0 : scene.times[step];
+            return voxelsInsideMesh(grid, proxy.mesh.transformed(proxy.transformAt(time)));
+          },
+      },
+      region);
+}
+
+}  // namespace idvr
