@@ -229,6 +229,9 @@ std::string formatName(const fs::path& path) {
   return "unknown";
 }
 
+// For printing: no "-0", and float noise from NIfTI's single-precision transform shown as 0.
+double tidy(double v) { return std::abs(v) < 1e-9 ? 0.0 : v; }
+
 }  // namespace
 
 Volume readVolume(const fs::path& path, const VolumeReadOptions& options) {
@@ -291,18 +294,18 @@ std::string describeVolume(const fs::path& path, const Volume& volume) {
   out << "spacing: " << grid.spacing[0] << " x " << grid.spacing[1] << " x " << grid.spacing[2]
       << "\n";
   out << "value range: " << lo << " .. " << hi << "\n";
-  out << "origin: " << m[3][0] << " " << m[3][1] << " " << m[3][2] << "\n";
+  out << "origin: " << tidy(m[3][0]) << " " << tidy(m[3][1]) << " " << tidy(m[3][2]) << "\n";
   for (int row = 0; row < 3; ++row) {
     out << "direction row " << row << ":";
     for (int column = 0; column < 3; ++column) {
       const double length = glm::length(glm::dvec3(m[column]));
-      out << " " << (length > 0 ? m[column][row] / length : 0.0);
+      out << " " << tidy(length > 0 ? m[column][row] / length : 0.0);
     }
     out << "\n";
   }
   for (int row = 0; row < 3; ++row) {
     out << "index to world row " << row << ":";
-    for (int column = 0; column < 4; ++column) out << " " << m[column][row];
+    for (int column = 0; column < 4; ++column) out << " " << tidy(m[column][row]);
     out << "\n";
   }
   return out.str();

@@ -4,6 +4,7 @@
 #include <climits>
 #include <cstring>
 #include <mutex>
+#include <sstream>
 
 #include <itkGDCMImageIO.h>
 #include <itkGDCMSeriesFileNames.h>
@@ -33,10 +34,33 @@ void quietItk() {
   std::call_once(once, [] { itk::Object::GlobalWarningDisplayOff(); });
 }
 
+// ITK descriptions start with "itk::ERROR: NrrdImageIO(0x...): " and libraries like teem add a
+// trace of nested calls; keep ITK's summary and the innermost cause.
 std::string itkMessage(const itk::ExceptionObject& e) {
-  std::string text = e.GetDescription();
-  while (!text.empty() && (text.back() == '\n' || text.back() == ' ')) text.pop_back();
-  return text.empty() ? std::string("ITK could not read it") : text;
+  std::vector<std::string> lines;
+  std::istringstream text(e.GetDescription());
+  for (std::string line; std::getline(text, line);) {
+    while (!line.empty() && (line.back() == ' ' || line.back() == '\r')) line.pop_back();
+    if (!line.empty()) lines.push_back(line);
+  }
+  if (lines.empty()) return "ITK could not read it";
+  auto stripPrefix = [](std::string line) {
+    if (line.rfind("itk::ERROR", 0) == 0 || line.rfind("ITK ERROR", 0) == 0) {
+      const std::size_t end = line.find("): ");
+      if (end != std::string::npos) line = line.substr(end + 3);
+    }
+    if (line.rfind("[", 0) == 0) {  // "[nrrd] function: cause"
+      const std::size_t end = line.find(": ");
+      if (end != std::string::npos) line = line.substr(end + 2);
+    }
+    return line;
+  };
+  std::string message = stripPrefix(lines.front());
+  if (lines.size() > 1) {
+    if (!message.empty() && message.back() == ':') message.pop_back();
+    message += ": " + stripPrefix(lines.back());
+  }
+  return message;
 }
 
 template <typename Body>
@@ -175,9 +199,13 @@ Volume readItkFile(const fs::path& path, const VolumeReadOptions& options) {
       }
     }
     if (!io) {
-      throw InputError(
-          path.string(), "",
-          std::string("not a volume format that idvr reads; ") + supportedFormatsText());
+      const std::string ext = lowerExtension(path);
+      const bool knownExtension = ext == ".nii" || ext == ".nii.gz" || ext == ".nrrd" ||
+                                  ext == ".nhdr" || ext == ".mha" || ext == ".mhd";
+      throw InputError(path.string(), "",
+                       knownExtension ? "not a valid " + ext + " file (damaged or truncated header)"
+                                      : std::string("not a volume format that idvr reads; ") +
+                                            supportedFormatsText());
     }
     io->SetFileName(path.string());
     io->ReadImageInformation();
