@@ -34,8 +34,8 @@ glm::dvec3 shade(const FrameContext& c, const glm::dvec3& colour, const glm::dve
     diffuse += std::abs(glm::dot(normal, l)) * lc;
     specular += std::pow(std::abs(glm::dot(normal, h)), double(s.shininess)) * lc;
   }
-  const glm::dvec3 lit = colour * (double(s.ambient) + double(s.diffuse) * diffuse) +
-                         double(s.specular) * specular;
+  const glm::dvec3 lit =
+      colour * (double(s.ambient) + double(s.diffuse) * diffuse) + double(s.specular) * specular;
   return glm::clamp(lit, 0.0, 1.0);
 }
 

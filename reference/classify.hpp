@@ -10,9 +10,9 @@
 namespace idvr::reference {
 
 struct Classified {
-  float value = 0.0f;        // interpolated field value
-  glm::dvec4 rgba{0.0};      // transfer function output, after the opacity/saturation level
-  double alpha = 0.0;        // opacity for this step (corrected for Δt)
+  float value = 0.0f;             // interpolated field value
+  glm::dvec4 rgba{0.0};           // transfer function output, after the opacity/saturation level
+  double alpha = 0.0;             // opacity for this step (corrected for Δt)
   glm::dvec4 premultiplied{0.0};  // shaded colour · alpha, alpha
 };
 

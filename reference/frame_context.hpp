@@ -31,12 +31,12 @@ FrameContext makeFrameContext(const Scene& scene, const FrameRequest& request);
 
 // One lattice sample of a ray inside the grid.
 struct RaySample {
-  long k = 0;              // lattice index: t = k·Δt
-  double t = 0.0;          // world distance from the ray origin
-  double depth = 0.0;      // view depth: t·(direction·forward), what footprints store
-  glm::dvec3 indexPos;     // continuous index-space position
+  long k = 0;                  // lattice index: t = k·Δt
+  double t = 0.0;              // world distance from the ray origin
+  double depth = 0.0;          // view depth: t·(direction·forward), what footprints store
+  glm::dvec3 indexPos;         // continuous index-space position
   std::array<int, 3> voxel{};  // nearest voxel
-  int owner = -1;          // the object the sample belongs to (docs/model.md, membership)
+  int owner = -1;              // the object the sample belongs to (docs/model.md, membership)
 };
 
 // The samples of the ray through pixel (x, y), front to back, with their owners.

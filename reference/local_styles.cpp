@@ -66,9 +66,9 @@ double contourIntensity(const ContourSettings& settings, const glm::dvec3& gradi
   if (settings.gradientHigh <= settings.gradientLow)
     window = magnitude >= settings.gradientHigh ? 1.0 : 0.0;
   else
-    window = std::clamp((magnitude - settings.gradientLow) /
-                            double(settings.gradientHigh - settings.gradientLow),
-                        0.0, 1.0);
+    window = std::clamp(
+        (magnitude - settings.gradientLow) / double(settings.gradientHigh - settings.gradientLow),
+        0.0, 1.0);
   const double facing = std::abs(glm::dot(gradient / magnitude, viewDirection));
   return window * std::pow(1.0 - facing, double(settings.sharpness));
 }

@@ -40,7 +40,8 @@ class ThinningCache {
   static std::vector<std::uint8_t> ownedVoxels(const FrameContext& c, int object) {
     std::vector<std::uint8_t> owned(c.grid.voxelCount(), 0), claimed(c.grid.voxelCount(), 0);
     for (int o : c.priority) {
-      const std::vector<std::uint8_t> region = regionVoxels(*c.scene, c.object(o).region, c.frame.step);
+      const std::vector<std::uint8_t> region =
+          regionVoxels(*c.scene, c.object(o).region, c.frame.step);
       for (std::size_t v = 0; v < owned.size(); ++v) {
         if (!region[v] || claimed[v]) continue;
         claimed[v] = 1;
@@ -147,7 +148,8 @@ class ReferenceRenderer final : public Renderer {
     RenderResult result;
     result.image = Image(w, h);
     Plane before(w, h), after(w, h);
-    const VisibilityCorrection vc = vpimc ? visibilityCorrection(c, maps, pixels) : VisibilityCorrection{};
+    const VisibilityCorrection vc =
+        vpimc ? visibilityCorrection(c, maps, pixels) : VisibilityCorrection{};
     for (int y = 0; y < h; ++y)
       for (int x = 0; x < w; ++x) {
         const PixelResult& p = pixels[std::size_t(y) * w + x];
@@ -215,10 +217,11 @@ class ReferenceRenderer final : public Renderer {
       if (!drawn(c, s, rule.level)) continue;
       // Screen-door and thinning draw the kept voxels densely; the others apply S themselves.
       const SparsenessScheme scheme = c.object(s.owner).sparseness.scheme;
-      const double level = (scheme == SparsenessScheme::ScreenDoor ||
-                            scheme == SparsenessScheme::Thinning) ? 1.0 : rule.level;
-      comp.add(s, s.owner, level, rule.occluding && c.frame.mode == CompositingMode::Vpimc,
-               normal);
+      const double level =
+          (scheme == SparsenessScheme::ScreenDoor || scheme == SparsenessScheme::Thinning)
+              ? 1.0
+              : rule.level;
+      comp.add(s, s.owner, level, rule.occluding && c.frame.mode == CompositingMode::Vpimc, normal);
       if (comp.opaque() && s.depth >= occludingUntil) {
         comp.result.terminated = true;
         break;
@@ -244,8 +247,8 @@ class ReferenceRenderer final : public Renderer {
   // Eq. 3: alpha_new = alpha_accum * S_o / alpha_avg over the focus footprint.
   struct VisibilityCorrection {
     double factor = 1.0;
-    double desiredLevel = 1.0;   // S_o
-    double averageOpacity = 0.0; // alpha_avg
+    double desiredLevel = 1.0;    // S_o
+    double averageOpacity = 0.0;  // alpha_avg
   };
   static VisibilityCorrection visibilityCorrection(const FrameContext& c, const ImportanceMaps& m,
                                                    const std::vector<PixelResult>& pixels) {
@@ -292,7 +295,8 @@ class ReferenceRenderer final : public Renderer {
   }
 
   static std::vector<Channel> auxiliaryOutputs(const FrameContext& c, const ImportanceMaps& m,
-                                               bool vpimc, const Plane& before, const Plane& after) {
+                                               bool vpimc, const Plane& before,
+                                               const Plane& after) {
     std::vector<Channel> out;
     auto add = [&](const std::string& name, const Plane& p) {
       out.push_back({name, p.width, p.height, p.values});

@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
+#include <mutex>
 #include <numeric>
 
 #include "sampling.hpp"
@@ -36,27 +38,40 @@ int positiveMod(int v, int p) { return ((v % p) + p) % p; }
 
 }  // namespace
 
-int screenDoorRank(const std::array<int, 3>& voxel, int period) {
-  // The ranking of one cell is recomputed per call: slow, but it states the order plainly.
+namespace {
+// rank[a + P (b + P c)] for the cell coordinates (a, b, c).
+std::vector<int> screenDoorCellRanks(int period) {
   const int bits = bitsFor(period);
   struct Entry {
     int cls;
     long key;
-    int a, b, c;
+    int offset;
   };
   std::vector<Entry> cell;
   for (int c = 0; c < period; ++c)
     for (int b = 0; b < period; ++b)
       for (int a = 0; a < period; ++a)
-        cell.push_back({(a != 0) + (b != 0) + (c != 0), dispersedKey(a, b, c, bits), a, b, c});
+        cell.push_back({(a != 0) + (b != 0) + (c != 0), dispersedKey(a, b, c, bits),
+                        a + period * (b + period * c)});
   std::sort(cell.begin(), cell.end(), [](const Entry& x, const Entry& y) {
     return x.cls != y.cls ? x.cls < y.cls : x.key < y.key;
   });
+  std::vector<int> rank(cell.size());
+  for (int r = 0; r < int(cell.size()); ++r) rank[cell[r].offset] = r;
+  return rank;
+}
+}  // namespace
+
+int screenDoorRank(const std::array<int, 3>& voxel, int period) {
+  // One table per period, built on first use (the order itself is screenDoorCellRanks).
+  static std::mutex mutex;
+  static std::map<int, std::vector<int>> tables;
+  std::lock_guard lock(mutex);
+  auto it = tables.find(period);
+  if (it == tables.end()) it = tables.emplace(period, screenDoorCellRanks(period)).first;
   const int a = positiveMod(voxel[0], period), b = positiveMod(voxel[1], period),
             c = positiveMod(voxel[2], period);
-  for (int rank = 0; rank < int(cell.size()); ++rank)
-    if (cell[rank].a == a && cell[rank].b == b && cell[rank].c == c) return rank;
-  return 0;
+  return it->second[a + period * (b + period * c)];
 }
 
 bool screenDoorVisible(const std::array<int, 3>& voxel, int period, double level) {
@@ -111,7 +126,7 @@ ThinningKeys thinningKeys(const Volume& field, const std::array<int, 3>& voxel) 
 }
 
 std::vector<double> thinningRanks(const Volume& field, const std::vector<std::uint8_t>& inside,
-                                 double surfaceFraction) {
+                                  double surfaceFraction) {
   std::vector<double> rank(inside.size(), 1.0);
   struct Voxel {
     std::size_t index;

@@ -32,6 +32,6 @@ ThinningKeys thinningKeys(const Volume& field, const std::array<int, 3>& voxel);
 // iso-surfaces and come first, among themselves by decreasing curvature magnitude; the others
 // follow by decreasing gradient magnitude. Ties go to the lower linear voxel index.
 std::vector<double> thinningRanks(const Volume& field, const std::vector<std::uint8_t>& inside,
-                                 double surfaceFraction);
+                                  double surfaceFraction);
 
 }  // namespace idvr::reference

@@ -3,7 +3,8 @@
 add_library(idvr_test_support STATIC)
 file(GLOB IDVR_TEST_SUPPORT_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/support/*.cpp)
 target_sources(idvr_test_support PRIVATE ${IDVR_TEST_SUPPORT_SOURCES})
-target_include_directories(idvr_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+# Tests reach backend internals as "reference/importance.hpp", "fast/...".
+target_include_directories(idvr_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR})
 target_link_libraries(idvr_test_support PUBLIC idvr::common idvr::reference_impl
                                                GTest::gtest nlohmann_json::nlohmann_json)
 if(TARGET idvr_fast_impl)
@@ -31,6 +32,13 @@ foreach(area IN LISTS IDVR_TEST_AREAS)
   target_compile_options(idvr_test_${area} PRIVATE ${IDVR_WARNINGS})
   gtest_discover_tests(idvr_test_${area} PROPERTIES LABELS ${area} DISCOVERY_TIMEOUT 60)
 endforeach()
+
+# The io tests write DICOM series and foreign voxel types with ITK itself, to read them back.
+if(TARGET idvr_test_io)
+  target_include_directories(idvr_test_io SYSTEM PRIVATE ${ITK_INCLUDE_DIRS})
+  target_link_libraries(idvr_test_io PRIVATE ${ITK_LIBRARIES})
+  target_compile_definitions(idvr_test_io PRIVATE ${ITK_DEFINITIONS})
+endif()
 
 # The command-line programs, end to end (exit codes, no partial output files).
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/cli/cli_tests.sh AND TARGET idvr AND TARGET idvr-reference)

@@ -26,7 +26,8 @@ ResolvedFrame resolveFrame(const Scene& scene, const FrameRequest& request) {
   } catch (const InputError& e) {
     throw InputError(scene.file.string(), e.field(), e.what());
   }
-  if (!std::isfinite(request.time)) throw InputError(scene.file.string(), "time", "time is not finite");
+  if (!std::isfinite(request.time))
+    throw InputError(scene.file.string(), "time", "time is not finite");
   frame.time = request.time;
   frame.step = scene.stepAt(request.time);
   frame.sampleDistance = scene.effectiveSampleDistance();

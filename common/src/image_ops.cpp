@@ -22,7 +22,7 @@ Plane chamferDistance(const Plane& inside, ChamferMask mask) {
     forward = {{-1, 0, 3}, {-1, -1, 4}, {0, -1, 3}, {1, -1, 4}};
     unit = 3.0f;
   } else {
-    forward = {{-1, 0, 5},   {-1, -1, 7}, {0, -1, 5},  {1, -1, 7},
+    forward = {{-1, 0, 5},   {-1, -1, 7},  {0, -1, 5},  {1, -1, 7},
                {-2, -1, 11}, {-1, -2, 11}, {1, -2, 11}, {2, -1, 11}};
     unit = 5.0f;
   }

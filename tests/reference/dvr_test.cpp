@@ -1,0 +1,128 @@
+// Plain DVR of the reference against analytic answers, and the invariants every mode keeps
+// for scenes without importance differences.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "idvr/phantom.hpp"
+#include "idvr/reference/renderer.hpp"
+#include "reference/frame_context.hpp"
+#include "support/scene_builder.hpp"
+
+namespace idvr {
+namespace {
+
+using test::SceneBuilder;
+
+// A grid filled with the constant 1: every lattice sample inside has the same opacity, so the
+// accumulated opacity is exactly 1 - (1 - a0)^(N dt/du) with N the number of samples.
+TEST(ReferenceDvr, ConstantSlabFollowsBeerLambert) {
+  const int n = 16;
+  for (double alpha0 : {0.02, 0.1, 0.3}) {
+    SceneBuilder b;
+    const int field = b.addField("slab", makeSlabPhantom(n, n, n, 0, n - 1));
+    b.setRest(field, test::constantTf(glm::vec3(1.0f, 0.5f, 0.25f), float(alpha0)));
+    b.orthographicAlongZ();
+    b.scene().render.earlyTermination = 1.0;
+    b.scene().render.sampleDistance = 0.37;  // not a divisor of the voxel size
+    b.scene().render.opacityUnitDistance = 1.0;
+    auto scene = [&] {
+      auto s = b.build();
+      auto copy = std::make_shared<Scene>(*s);
+      copy->objects.back().appearance.shading = false;
+      return std::shared_ptr<const Scene>(copy);
+    }();
+    auto renderer = reference::makeRenderer(scene);
+    const RenderResult r = renderer->render({});
+    // Every ray runs along z through [-0.5, n - 0.5]; count its lattice points.
+    const reference::FrameContext c = reference::makeFrameContext(*scene, {});
+    const Ray ray = c.frame.camera.ray(3, 5, n, n);
+    const long samples = long(reference::marchRay(c, ray).size());
+    const double thickness = double(n);  // world units (unit spacing)
+    EXPECT_NEAR(double(samples) * 0.37, thickness, 0.37 + 1e-9);
+    const double expected = 1.0 - std::pow(1.0 - alpha0, samples * 0.37 / 1.0);
+    for (int y = 0; y < n; ++y)
+      for (int x = 0; x < n; ++x) {
+        const glm::vec4 p = r.image.at(x, y);
+        ASSERT_NEAR(p.a, expected, 1e-6) << "pixel " << x << "," << y << " alpha0 " << alpha0;
+        EXPECT_NEAR(p.r, expected * 1.0, 1e-6);
+        EXPECT_NEAR(p.g, expected * 0.5, 1e-6);
+        EXPECT_NEAR(p.b, expected * 0.25, 1e-6);
+      }
+    // The continuous Beer–Lambert law differs only by the lattice's rounding of the thickness.
+    const double sigma = -std::log(1.0 - alpha0);
+    EXPECT_NEAR(r.image.at(0, 0).a, 1.0 - std::exp(-sigma * thickness),
+                sigma * 0.37 * std::exp(-sigma * (thickness - 0.37)) + 1e-9);
+  }
+}
+
+TEST(ReferenceDvr, EarlyTerminationStopsAtThreshold) {
+  const int n = 16;
+  SceneBuilder b;
+  const int field = b.addField("slab", makeSlabPhantom(n, n, n, 0, n - 1));
+  b.setRest(field, test::constantTf(glm::vec3(1.0f), 0.5f));
+  b.orthographicAlongZ();
+  b.scene().render.earlyTermination = 0.9;
+  b.scene().render.sampleDistance = 1.0;
+  b.scene().render.opacityUnitDistance = 1.0;
+  auto renderer = reference::makeRenderer(b.build());
+  const RenderResult r = renderer->render({});
+  // 1 - 0.5^k first reaches 0.9 at k = 4: 0.9375.
+  EXPECT_NEAR(r.image.at(4, 4).a, 0.9375, 1e-6);
+  EXPECT_EQ(r.stats.raysTerminatedEarly, std::uint64_t(n) * n);
+  EXPECT_EQ(r.stats.samples, std::uint64_t(n) * n * 4);
+}
+
+// A scene with one visible object, or with objects of equal importance, renders the same in
+// every compositing mode: nothing is more important than anything else.
+TEST(ReferenceDvr, NoImportanceDifferenceMeansPlainDvrInEveryMode) {
+  const SpheresPhantom p = makeSpheresPhantom(24);
+  for (bool equalObjects : {false, true}) {
+    SceneBuilder b;
+    const int field = b.addField("field", p.field);
+    const int labels = b.addLabels("labels", p.labels);
+    if (equalObjects) {
+      b.addLabelObject("tumour", 1.0, labels, {3}, field,
+                       test::rampTf(0.5f, 1.0f, glm::vec3(1, 0.8f, 0.2f), 0.8f));
+      b.addLabelObject("organ", 1.0, labels, {2}, field,
+                       test::rampTf(0.4f, 0.6f, glm::vec3(0.8f, 0.2f, 0.2f), 0.3f));
+    }
+    b.setRest(field, test::rampTf(0.1f, 0.3f, glm::vec3(0.9f), 0.2f));
+    b.orbit(30, 20);
+    b.scene().render.width = b.scene().render.height = 32;
+    auto renderer = reference::makeRenderer(b.build());
+    const Image dvr = renderer->render({}).image;
+    // Image-space AImC is the exception for overlapping equal objects: Eq. 2 gives each S = 1/2
+    // where their footprints overlap, so it is checked only for the single object.
+    std::vector<CompositingMode> modes = {CompositingMode::MimpCylindrical,
+                                          CompositingMode::MimpConical, CompositingMode::AimcObject,
+                                          CompositingMode::Vpimc};
+    if (!equalObjects) modes.push_back(CompositingMode::AimcImage);
+    for (CompositingMode mode : modes) {
+      FrameRequest request;
+      request.mode = mode;
+      const Image image = renderer->render(request).image;
+      ASSERT_EQ(image.pixels().size(), dvr.pixels().size());
+      for (std::size_t i = 0; i < dvr.pixels().size(); ++i)
+        ASSERT_EQ(image.pixels()[i], dvr.pixels()[i])
+            << compositingModeName(mode) << " pixel " << i << " equal objects " << equalObjects;
+    }
+  }
+}
+
+TEST(ReferenceDvr, ImageDoesNotDependOnThreadCount) {
+  const SpheresPhantom p = makeSpheresPhantom(20);
+  SceneBuilder b;
+  const int field = b.addField("field", p.field);
+  b.setRest(field, test::rampTf(0.1f, 1.0f, glm::vec3(0.9f, 0.7f, 0.5f), 0.4f));
+  b.orbit(45, 30);
+  b.scene().render.width = b.scene().render.height = 24;
+  auto renderer = reference::makeRenderer(b.build());
+  FrameRequest one, two;
+  one.threads = 1;
+  two.threads = 2;
+  EXPECT_EQ(renderer->render(one).image.pixels(), renderer->render(two).image.pixels());
+}
+
+}  // namespace
+}  // namespace idvr

@@ -1,0 +1,255 @@
+// Importance compositing modes of the reference against the paper's definitions (IV-A to IV-C),
+// on analytic phantoms seen orthographically along z (pixel (x, y) = voxel column (x, y)).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <map>
+
+#include "idvr/image_ops.hpp"
+#include "idvr/phantom.hpp"
+#include "idvr/reference/renderer.hpp"
+#include "support/scene_builder.hpp"
+
+namespace idvr {
+namespace {
+
+using test::SceneBuilder;
+
+const Channel& channel(const RenderResult& r, const std::string& name) {
+  for (const Channel& c : r.aovs)
+    if (c.name == name) return c;
+  throw std::runtime_error("no channel " + name);
+}
+
+RenderResult renderMode(const std::shared_ptr<const Scene>& scene, CompositingMode mode,
+                        bool aovs = true) {
+  FrameRequest request;
+  request.mode = mode;
+  request.auxiliaryOutputs = aovs;
+  return reference::makeRenderer(scene)->render(request);
+}
+
+struct SpheresScene {
+  SpheresPhantom phantom;
+  std::shared_ptr<const Scene> scene;
+};
+
+SpheresScene spheresScene(int n, Volume labels, double contextOpacity = 0.15,
+                          bool removedObject = false) {
+  SpheresScene s{makeSpheresPhantom(n), nullptr};
+  SceneBuilder b;
+  const int field = b.addField("field", s.phantom.field);
+  const int lab = b.addLabels("labels", std::move(labels));
+  b.addLabelObject("tumour", 10.0, lab, {3}, field,
+                   test::rampTf(0.7f, 1.0f, glm::vec3(1.0f, 0.85f, 0.1f), 0.9f));
+  if (removedObject)
+    b.addLabelObject("removed", 5.0, lab, {4}, field, test::constantTf(glm::vec3(1.0f), 0.0f));
+  b.setRest(field, test::rampTf(0.1f, 0.6f, glm::vec3(0.6f, 0.7f, 0.9f), float(contextOpacity)));
+  b.orthographicAlongZ();
+  b.scene().render.sampleDistance = 0.5;
+  s.scene = b.build();
+  return s;
+}
+
+// Cylindrical MImP: inside the focus footprint the image is the focus over the context behind
+// it (built here as a scene whose context in front of the focus's last voxel is relabelled to an
+// invisible object); outside the footprint it is plain DVR.
+TEST(ReferenceModes, CylindricalMimpIsFocusOverContextBehind) {
+  const int n = 28;
+  const SpheresPhantom p = makeSpheresPhantom(n);
+  const SpheresScene a = spheresScene(n, p.labels);
+  Volume cutLabels = p.labels;
+  int footprintPixels = 0;
+  for (int y = 0; y < n; ++y)
+    for (int x = 0; x < n; ++x) {
+      int last = -1;
+      for (int z = 0; z < n; ++z)
+        if (p.labels.value(x, y, z) == 3.0f) last = z;
+      if (last < 0) continue;
+      ++footprintPixels;
+      for (int z = 0; z < last; ++z)
+        if (p.labels.value(x, y, z) != 3.0f) cutLabels.setValueAt(cutLabels.index(x, y, z), 4.0f);
+    }
+  ASSERT_GT(footprintPixels, 10);
+  const SpheresScene b = spheresScene(n, cutLabels, 0.15, /*removedObject=*/true);
+
+  const RenderResult mimp = renderMode(a.scene, CompositingMode::MimpCylindrical);
+  const RenderResult dvr = renderMode(a.scene, CompositingMode::Dvr, false);
+  const RenderResult expectedInside = renderMode(b.scene, CompositingMode::Dvr, false);
+  const Channel& coverage = channel(mimp, "footprint.tumour.coverage");
+  int differsFromDvr = 0;
+  for (int y = 0; y < n; ++y)
+    for (int x = 0; x < n; ++x) {
+      if (coverage.at(x, y) != 0.0f) {
+        ASSERT_EQ(mimp.image.at(x, y), expectedInside.image.at(x, y)) << x << "," << y;
+        differsFromDvr += mimp.image.at(x, y) != dvr.image.at(x, y);
+      } else {
+        ASSERT_EQ(mimp.image.at(x, y), dvr.image.at(x, y)) << x << "," << y;
+      }
+    }
+  EXPECT_GT(differsFromDvr, footprintPixels / 2) << "the cut should change the footprint";
+}
+
+// Conical MImP: the countersink depth follows Eq. 1, e_i = e_max - d_i * s_c (d_i in world units
+// at the focus depth: here one pixel is one unit), and a steeper slope narrows the cut.
+TEST(ReferenceModes, ConicalCountersinkFollowsEquationOne) {
+  const int n = 28;
+  const SpheresPhantom p = makeSpheresPhantom(n);
+  std::map<double, int> cutPixels;
+  for (double slope : {0.5, 2.0}) {
+    const SpheresScene s = spheresScene(n, p.labels);
+    auto scene = std::make_shared<Scene>(*s.scene);
+    scene->compositing.countersinkSlope = slope;
+    const RenderResult r = renderMode(scene, CompositingMode::MimpConical);
+    const Channel& cover = channel(r, "footprint.tumour.coverage");
+    const Channel& last = channel(r, "footprint.tumour.last");
+    const Channel& depth = channel(r, "countersink.depth");
+    const Channel& distance = channel(r, "countersink.distance");
+    double eMax = -1e30;
+    for (int i = 0; i < n * n; ++i)
+      if (cover.values[i] != 0.0f) eMax = std::max(eMax, double(last.values[i]));
+    const double pixel = scene->camera.orthoHeight / n;
+    for (int y = 0; y < n; ++y)
+      for (int x = 0; x < n; ++x) {
+        ASSERT_NEAR(depth.at(x, y), eMax - distance.at(x, y) * pixel * slope, 1e-4)
+            << x << "," << y << " slope " << slope;
+        // The chamfer distance is 0 on the footprint and within 8% + 1 px of the Euclidean one.
+        double euclid = 1e30;
+        for (int v = 0; v < n; ++v)
+          for (int u = 0; u < n; ++u)
+            if (cover.at(u, v) != 0.0f) euclid = std::min(euclid, std::hypot(u - x, v - y));
+        ASSERT_NEAR(distance.at(x, y), euclid, 0.08 * euclid + 1.0) << x << "," << y;
+        if (depth.at(x, y) > eMax - 4.0) ++cutPixels[slope];
+      }
+  }
+  EXPECT_GT(cutPixels[0.5], cutPixels[2.0]) << "a steeper countersink must cut fewer pixels";
+}
+
+// AImC: the levels of all objects at a pixel sum to 1 where any footprint reaches, and equal
+// Eq. 2 computed from the footprints (dilated, averaged) and the importances.
+TEST(ReferenceModes, AverageImportanceLevelsFollowEquationTwo) {
+  const int n = 28;
+  const SpheresPhantom p = makeSpheresPhantom(n);
+  const SpheresScene s = spheresScene(n, p.labels);
+  const RenderResult r = renderMode(s.scene, CompositingMode::AimcImage);
+  const CompositingSettings& cs = s.scene->compositing;
+  std::vector<Plane> smoothed;
+  std::vector<double> importance;
+  for (const Object& o : s.scene->objects) {
+    const Channel& cov = channel(r, "footprint." + o.name + ".coverage");
+    Plane plane(n, n);
+    plane.values = cov.values;
+    smoothed.push_back(
+        boxAverage(dilate(plane, cs.footprintDilationPixels), cs.footprintSmoothingPixels));
+    importance.push_back(o.importance);
+  }
+  int overlapping = 0;
+  for (int i = 0; i < n * n; ++i) {
+    double sum = 0.0, weights = 0.0;
+    for (std::size_t o = 0; o < smoothed.size(); ++o)
+      weights += importance[o] * smoothed[o].values[i];
+    for (std::size_t o = 0; o < smoothed.size(); ++o) {
+      const double level = channel(r, "sparseness." + s.scene->objects[o].name).values[i];
+      sum += level;
+      if (weights > 0.0) ASSERT_NEAR(level, importance[o] * smoothed[o].values[i] / weights, 1e-6);
+    }
+    if (weights > 0.0) ASSERT_NEAR(sum, 1.0, 1e-5) << "pixel " << i;
+    overlapping += smoothed[0].values[i] > 0.0f && smoothed[1].values[i] > 0.0f;
+  }
+  EXPECT_GT(overlapping, 20);
+}
+
+// Two boxes along z, seen along +z: object-space AImC leaves context *behind* the focus dense
+// (the image equals DVR), image-space AImC suppresses it; with the context *in front*, both
+// suppress it alike inside the footprint.
+struct Boxes {
+  std::shared_ptr<const Scene> scene;
+  int n;
+};
+Boxes boxesScene(bool contextInFront) {
+  const int n = 24;
+  Grid grid;
+  grid.dims = {n, n, n};
+  Volume field(grid, VoxelType::Float32), labels(grid, VoxelType::UInt8);
+  for (int z = 0; z < n; ++z)
+    for (int y = 6; y < 18; ++y)
+      for (int x = 6; x < 18; ++x) {
+        const bool focus = z >= 10 && z < 14;
+        const bool context = contextInFront ? (z >= 2 && z < 8) : (z >= 16 && z < 22);
+        if (focus) labels.setValueAt(labels.index(x, y, z), 1);
+        if (context) labels.setValueAt(labels.index(x, y, z), 2);
+        if (focus || context) field.setValueAt(field.index(x, y, z), focus ? 1.0f : 0.5f);
+      }
+  SceneBuilder b;
+  const int f = b.addField("field", field);
+  const int l = b.addLabels("labels", labels);
+  b.addLabelObject("focus", 10.0, l, {1}, f,
+                   test::rampTf(0.6f, 1.0f, glm::vec3(1.0f, 0.3f, 0.1f), 0.5f));
+  b.addLabelObject("context", 1.0, l, {2}, f,
+                   test::rampTf(0.2f, 0.5f, glm::vec3(0.2f, 0.6f, 1.0f), 0.4f));
+  b.orthographicAlongZ();
+  b.scene().render.sampleDistance = 0.5;
+  b.scene().lights.clear();  // unshaded: the comparison is about opacity only
+  return {b.build(), n};
+}
+
+TEST(ReferenceModes, ObjectSpaceAimcLeavesContextBehindFocusDense) {
+  const Boxes behind = boxesScene(false);
+  const RenderResult dvr = renderMode(behind.scene, CompositingMode::Dvr, false);
+  const RenderResult object = renderMode(behind.scene, CompositingMode::AimcObject, false);
+  const RenderResult image = renderMode(behind.scene, CompositingMode::AimcImage, false);
+  EXPECT_EQ(object.image.pixels(), dvr.image.pixels());
+  // Image space suppresses the context behind the focus too: the centre pixel loses opacity.
+  EXPECT_LT(image.image.at(12, 12).a, dvr.image.at(12, 12).a - 0.01);
+
+  const Boxes front = boxesScene(true);
+  const RenderResult objectFront = renderMode(front.scene, CompositingMode::AimcObject, false);
+  const RenderResult imageFront = renderMode(front.scene, CompositingMode::AimcImage, false);
+  const RenderResult dvrFront = renderMode(front.scene, CompositingMode::Dvr, false);
+  EXPECT_LT(objectFront.image.at(12, 12).a, dvrFront.image.at(12, 12).a - 0.01);
+  // Both give the occluding context the same S; image space also thins the focus (S = 10/11).
+  EXPECT_LT(imageFront.image.at(12, 12).a, objectFront.image.at(12, 12).a);
+}
+
+// VPImC (Eq. 3): whatever the occluder's thickness, its average accumulated opacity over the
+// focus footprint becomes S_o; here S_o = 1 / (1 + 10).
+TEST(ReferenceModes, VisibilityPreservingKeepsAverageOccluderOpacity) {
+  const int n = 40;
+  const SpheresPhantom p = makeSpheresPhantom(n);
+  std::vector<double> before;
+  for (double azimuth : {0.0, 70.0, 200.0}) {
+    SceneBuilder b;
+    const int field = b.addField("field", p.field);
+    const int lab = b.addLabels("labels", p.labels);
+    b.addLabelObject("tumour", 10.0, lab, {3}, field,
+                     test::rampTf(0.7f, 1.0f, glm::vec3(1.0f, 0.85f, 0.1f), 0.9f));
+    b.setRest(field, test::rampTf(0.1f, 0.6f, glm::vec3(0.6f, 0.7f, 0.9f), 0.04f));
+    b.orbit(azimuth, 25.0, 2.5, Projection::Orthographic);
+    b.scene().render.width = b.scene().render.height = 96;
+    const RenderResult r = renderMode(b.build(), CompositingMode::Vpimc);
+    const Channel& cover = channel(r, "footprint.tumour.coverage");
+    const Channel& a0 = channel(r, "vpimc.alpha_before");
+    const Channel& a1 = channel(r, "vpimc.alpha_after");
+    const Channel& s = channel(r, "sparseness.rest");
+    double sum0 = 0.0, sum1 = 0.0, level = 0.0;
+    int count = 0;
+    for (std::size_t i = 0; i < cover.values.size(); ++i) {
+      if (cover.values[i] == 0.0f) continue;
+      sum0 += a0.values[i];
+      sum1 += a1.values[i];
+      level += s.values[i];
+      ++count;
+      ASSERT_LT(a1.values[i], 1.0f) << "no ray may clamp in this scene";
+    }
+    ASSERT_GT(count, 30);
+    EXPECT_NEAR(level / count, 1.0 / 11.0, 1e-6);
+    EXPECT_NEAR(sum1 / count, 1.0 / 11.0, 1e-3) << "azimuth " << azimuth;
+    before.push_back(sum0 / count);
+  }
+  // The views differ in occluder thickness, so the uncorrected opacities differ.
+  const auto [lo, hi] = std::minmax_element(before.begin(), before.end());
+  EXPECT_GT(*hi - *lo, 0.01);
+}
+
+}  // namespace
+}  // namespace idvr
