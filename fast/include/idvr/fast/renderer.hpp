@@ -8,6 +8,14 @@
 
 namespace idvr::fast {
 
+// Switches for tests and benchmarks. Turning skipping off renders the same image bit for bit:
+// it only decides which samples are classified, never where samples are.
+struct FastOptions {
+  bool emptySpaceSkipping = true;  // macrocell test before classifying a sample
+};
+
 std::unique_ptr<Renderer> makeRenderer(std::shared_ptr<const Scene> scene);
+std::unique_ptr<Renderer> makeRenderer(std::shared_ptr<const Scene> scene,
+                                       const FastOptions& options);
 
 }  // namespace idvr::fast

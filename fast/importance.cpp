@@ -1,0 +1,92 @@
+#include "importance.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace idvr::fast {
+
+ImportanceMaps computeImportanceMaps(const Scene& scene, const ResolvedFrame& frame,
+                                     const std::vector<double>& levels,
+                                     const std::vector<int>& levelOf, Footprints footprints) {
+  ImportanceMaps m;
+  m.footprints = std::move(footprints);
+  const int w = frame.width, h = frame.height, n = int(scene.objects.size());
+  const CompositingSettings& cs = scene.compositing;
+  const Footprints& fp = m.footprints;
+
+  for (int o = 0; o < n; ++o)
+    m.smoothed.push_back(boxAverage(dilate(fp.coverage[o], cs.footprintDilationPixels),
+                                    cs.footprintSmoothingPixels));
+  m.level.assign(n, Plane(w, h));
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      double sum = 0.0;
+      for (int o = 0; o < n; ++o) sum += scene.objects[o].importance * m.smoothed[o].at(x, y);
+      if (sum <= 0.0) continue;
+      for (int o = 0; o < n; ++o)
+        m.level[o].at(x, y) = float(scene.objects[o].importance * m.smoothed[o].at(x, y) / sum);
+    }
+
+  const int levelCount = int(levels.size());
+  const double inf = std::numeric_limits<double>::infinity();
+  m.levelCoverage.assign(levelCount, Plane(w, h));
+  m.distance.assign(levelCount, Plane(w, h, float(inf)));
+  m.cut.assign(levelCount, Plane(w, h, float(-inf)));
+  m.front.assign(levelCount, Plane(w, h, float(-inf)));
+  m.maxLastDepth.assign(levelCount, 0.0);
+  m.pixelSize.assign(levelCount, 0.0);
+  for (int l = 1; l < levelCount; ++l) {
+    Plane& cover = m.levelCoverage[l];
+    Plane levelFirst(w, h, float(inf)), levelLast(w, h, float(-inf));
+    bool any = false;
+    for (int o = 0; o < n; ++o) {
+      if (levelOf[o] != l) continue;
+      for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) {
+          if (fp.coverage[o].at(x, y) == 0.0f) continue;
+          any = true;
+          cover.at(x, y) = 1.0f;
+          levelFirst.at(x, y) = std::min(levelFirst.at(x, y), fp.first[o].at(x, y));
+          levelLast.at(x, y) = std::max(levelLast.at(x, y), fp.last[o].at(x, y));
+        }
+    }
+    if (!any) continue;
+    m.topLevel = l;
+    double eMax = -inf;
+    for (int y = 0; y < h; ++y)
+      for (int x = 0; x < w; ++x)
+        if (cover.at(x, y) != 0.0f) eMax = std::max(eMax, double(levelLast.at(x, y)));
+    m.maxLastDepth[l] = eMax;
+    const Camera& cam = frame.camera;
+    m.pixelSize[l] = cam.projection == Projection::Orthographic
+                         ? cam.orthoHeight / h
+                         : 2.0 * eMax * std::tan(glm::radians(cam.fovYDegrees) * 0.5) / h;
+    m.distance[l] = chamferDistance(cover, cs.chamferMask);
+    for (int y = 0; y < h; ++y)
+      for (int x = 0; x < w; ++x) {
+        const bool inside = cover.at(x, y) != 0.0f;
+        double cut;
+        if (frame.mode == CompositingMode::MimpCylindrical)
+          cut = inside ? double(levelLast.at(x, y)) : -inf;
+        else
+          cut = eMax - double(m.distance[l].at(x, y)) * m.pixelSize[l] * cs.countersinkSlope;
+        m.cut[l].at(x, y) = float(cut);
+        m.front[l].at(x, y) = float(inside ? std::min(cut, double(levelFirst.at(x, y))) : cut);
+      }
+  }
+  if (m.topLevel < 0 && levelCount > 0) m.topLevel = 0;
+  return m;
+}
+
+glm::dvec3 countersinkNormal(const Scene& scene, const ResolvedFrame& frame,
+                             const ImportanceMaps& m, int l, int x, int y) {
+  const Plane& d = m.distance[l];
+  const double dx = 0.5 * (double(d.clampedAt(x + 1, y)) - double(d.clampedAt(x - 1, y)));
+  const double dy = 0.5 * (double(d.clampedAt(x, y + 1)) - double(d.clampedAt(x, y - 1)));
+  const double s = scene.compositing.countersinkSlope;
+  const Camera& cam = frame.camera;
+  return cam.forward() + s * dx * cam.right() - s * dy * cam.trueUp();
+}
+
+}  // namespace idvr::fast

@@ -1,0 +1,34 @@
+// The importance maps of one frame (docs/model.md section 8): footprints in, levels of
+// sparseness (Eq. 2), cut depths (cylindrical, conical Eq. 1) and front depths out. 2D work in
+// double precision with the shared image_ops, written as the reference writes it, so every map
+// agrees with the reference's bit for bit once the footprints do.
+#pragma once
+
+#include <vector>
+
+#include "idvr/frame.hpp"
+#include "idvr/image_ops.hpp"
+
+namespace idvr::fast {
+
+struct Footprints {
+  std::vector<Plane> coverage, first, last;  // per object
+};
+
+struct ImportanceMaps {
+  Footprints footprints;
+  std::vector<Plane> smoothed, level;                      // per object
+  std::vector<Plane> levelCoverage, distance, cut, front;  // per importance level
+  std::vector<double> maxLastDepth, pixelSize;
+  int topLevel = -1;
+};
+
+ImportanceMaps computeImportanceMaps(const Scene& scene, const ResolvedFrame& frame,
+                                     const std::vector<double>& levels,
+                                     const std::vector<int>& levelOf, Footprints footprints);
+
+// The countersink normal of level l at pixel (x, y) (unnormalised, as the reference).
+glm::dvec3 countersinkNormal(const Scene& scene, const ResolvedFrame& frame,
+                             const ImportanceMaps& maps, int level, int x, int y);
+
+}  // namespace idvr::fast

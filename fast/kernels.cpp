@@ -1,0 +1,196 @@
+// Per-target compilation: this file includes itself once per Highway target (foreach_target.h);
+// classifyBatch dispatches to the best target the CPU supports. HWY_COMPILE_ALL_ATTAINABLE
+// builds the emulated scalar target (EMU128) next to SSE4, AVX2 and AVX-512, so tests can
+// compare each target against it.
+#ifndef HWY_COMPILE_ALL_ATTAINABLE
+#define HWY_COMPILE_ALL_ATTAINABLE
+#endif
+
+#include "kernels.hpp"
+
+#undef HWY_TARGET_INCLUDE
+#define HWY_TARGET_INCLUDE "kernels.cpp"
+#include <hwy/foreach_target.h>  // must come before highway.h
+
+#include <hwy/contrib/math/math-inl.h>
+#include <hwy/highway.h>
+
+HWY_BEFORE_NAMESPACE();
+namespace idvr {
+namespace fast {
+namespace HWY_NAMESPACE {
+namespace hn = hwy::HWY_NAMESPACE;
+
+using DF = hn::ScalableTag<float>;
+using DI = hn::RebindToSigned<DF>;
+using VF = hn::Vec<DF>;
+using VI = hn::Vec<DI>;
+
+// Trilinear interpolation at index position (x, y, z), each coordinate clamped to [0, n-1] as the
+// reference does; the padding makes corner i0 + 1 always readable. Same lerp order as the
+// reference (c00 from x, then y, then z), in float.
+HWY_INLINE VF Trilinear(DF d, const PaddedField& f, VF x, VF y, VF z) {
+  const DI di;
+  const VF zero = hn::Zero(d), one = hn::Set(d, 1.0f);
+  x = hn::Min(hn::Max(x, zero), hn::Set(d, float(f.dims[0] - 1)));
+  y = hn::Min(hn::Max(y, zero), hn::Set(d, float(f.dims[1] - 1)));
+  z = hn::Min(hn::Max(z, zero), hn::Set(d, float(f.dims[2] - 1)));
+  const VF bx = hn::Floor(x), by = hn::Floor(y), bz = hn::Floor(z);
+  const VF fx = x - bx, fy = y - by, fz = z - bz;
+  const VI sy = hn::Set(di, f.strideY), sz = hn::Set(di, f.strideZ), i1 = hn::Set(di, 1);
+  const VI base = hn::ConvertTo(di, bx) + hn::ConvertTo(di, by) * sy + hn::ConvertTo(di, bz) * sz;
+  const float* p = f.data;
+  const VF v000 = hn::GatherIndex(d, p, base), v100 = hn::GatherIndex(d, p, base + i1);
+  const VF v010 = hn::GatherIndex(d, p, base + sy), v110 = hn::GatherIndex(d, p, base + sy + i1);
+  const VI bz1 = base + sz;
+  const VF v001 = hn::GatherIndex(d, p, bz1), v101 = hn::GatherIndex(d, p, bz1 + i1);
+  const VF v011 = hn::GatherIndex(d, p, bz1 + sy), v111 = hn::GatherIndex(d, p, bz1 + sy + i1);
+  const VF gx = one - fx, gy = one - fy, gz = one - fz;
+  const VF c00 = hn::MulAdd(v100, fx, v000 * gx), c10 = hn::MulAdd(v110, fx, v010 * gx);
+  const VF c01 = hn::MulAdd(v101, fx, v001 * gx), c11 = hn::MulAdd(v111, fx, v011 * gx);
+  const VF c0 = hn::MulAdd(c10, fy, c00 * gy), c1 = hn::MulAdd(c11, fy, c01 * gy);
+  return hn::MulAdd(c1, fz, c0 * gz);
+}
+
+// The transfer function exactly as TransferFunction::evaluate: clamped at the end points, linear
+// between the two control points around the value. The bin table starts the search at or below
+// the right segment; the loop advances each lane until the next point lies above its value.
+HWY_INLINE void EvaluateTf(DF d, const TransferTable& tf, VF v, VF out[4]) {
+  const DI di;
+  const VF first = hn::Set(d, tf.values[0]), last = hn::Set(d, tf.values[tf.count - 1]);
+  const auto below = hn::Not(v > first);  // also NaN, like the reference
+  const auto above = v >= last;
+  if (tf.count == 1) {
+    for (int c = 0; c < 4; ++c) out[c] = hn::Set(d, tf.rgba[c][0]);
+    return;
+  }
+  // Lanes outside (first, last) are evaluated at `first` and replaced below.
+  const VF vin = hn::IfThenElse(hn::Or(below, above), hn::Set(d, tf.values[0]), v);
+  VF binF = hn::Floor((vin - hn::Set(d, tf.binOrigin)) * hn::Set(d, tf.binScale));
+  binF = hn::Min(hn::Max(binF, hn::Zero(d)), hn::Set(d, float(tf.bins - 1)));
+  VI upper = hn::GatherIndex(di, tf.binStart, hn::ConvertTo(di, binF));
+  const VI lastIndex = hn::Set(di, tf.count - 1), one = hn::Set(di, 1);
+  for (;;) {
+    const VF next = hn::GatherIndex(d, tf.values, upper);
+    const auto advance = hn::And(hn::RebindMask(di, next <= vin), upper < lastIndex);
+    if (hn::AllFalse(di, advance)) break;
+    upper = hn::IfThenElse(advance, upper + one, upper);
+  }
+  const VI lower = upper - one;
+  const VF a = hn::GatherIndex(d, tf.values, lower), b = hn::GatherIndex(d, tf.values, upper);
+  const VF t = (vin - a) / (b - a);
+  for (int c = 0; c < 4; ++c) {
+    const VF ca = hn::GatherIndex(d, tf.rgba[c], lower), cb = hn::GatherIndex(d, tf.rgba[c], upper);
+    VF r = ca + t * (cb - ca);
+    r = hn::IfThenElse(below, hn::Set(d, tf.rgba[c][0]), r);
+    r = hn::IfThenElse(above, hn::Set(d, tf.rgba[c][tf.count - 1]), r);
+    out[c] = r;
+  }
+}
+
+// x^e for x in [0, 1]; 0^e = 0 for e > 0 and 1 for e = 0, as std::pow.
+HWY_INLINE VF PowUnit(DF d, VF x, float e) {
+  if (e == 0.0f) return hn::Set(d, 1.0f);
+  const VF safe = hn::Max(x, hn::Set(d, 1e-30f));
+  const VF r = hn::Exp(d, hn::Set(d, e) * hn::Log(d, safe));
+  return hn::IfThenElseZero(x > hn::Zero(d), r);
+}
+
+void ClassifyBatchImpl(const ClassifyParams& P, const ClassifyBatch& B, std::size_t count) {
+  const DF d;
+  const DI di;
+  const std::size_t N = hn::Lanes(d);
+  const VF zero = hn::Zero(d), one = hn::Set(d, 1.0f), half = hn::Set(d, 0.5f);
+  for (std::size_t i = 0; i < count; i += N) {
+    const VF x = hn::LoadU(d, B.position[0] + i), y = hn::LoadU(d, B.position[1] + i),
+             z = hn::LoadU(d, B.position[2] + i);
+    const VF value = Trilinear(d, P.field, x, y, z);
+    hn::StoreU(value, d, B.value + i);
+    VF g[3] = {zero, zero, zero};
+    if (P.gradient) {
+      const VF gi[3] = {
+          half * (Trilinear(d, P.field, x + one, y, z) - Trilinear(d, P.field, x - one, y, z)),
+          half * (Trilinear(d, P.field, x, y + one, z) - Trilinear(d, P.field, x, y - one, z)),
+          half * (Trilinear(d, P.field, x, y, z + one) - Trilinear(d, P.field, x, y, z - one))};
+      const auto override = hn::RebindMask(d, hn::LoadU(di, B.hasNormal + i) != hn::Zero(di));
+      for (int r = 0; r < 3; ++r) {
+        VF w = gi[0] * hn::Set(d, P.gradientToWorld[3 * r]);
+        w = hn::MulAdd(gi[1], hn::Set(d, P.gradientToWorld[3 * r + 1]), w);
+        w = hn::MulAdd(gi[2], hn::Set(d, P.gradientToWorld[3 * r + 2]), w);
+        g[r] = hn::IfThenElse(override, hn::LoadU(d, B.normal[r] + i), w);
+        hn::StoreU(g[r], d, B.gradient[r] + i);
+      }
+    }
+    if (!P.classify) continue;
+    VF rgba[4];
+    EvaluateTf(d, P.tf, value, rgba);
+    if (P.opacityScheme) {
+      const VF level = hn::LoadU(d, B.level + i);
+      if (P.saturation) {
+        const VF grey =
+            hn::MulAdd(hn::Set(d, 0.0722f), rgba[2],
+                       hn::MulAdd(hn::Set(d, 0.7152f), rgba[1], hn::Set(d, 0.2126f) * rgba[0]));
+        for (int c = 0; c < 3; ++c) rgba[c] = hn::MulAdd(level, rgba[c] - grey, grey);
+      }
+      rgba[3] = rgba[3] * level;
+    }
+    for (int c = 0; c < 4; ++c) hn::StoreU(rgba[c], d, B.tf[c] + i);
+    // 1 - (1 - a)^e = -expm1(e · log1p(-a)): accurate for the small opacities of thin steps.
+    const VF a0 = rgba[3];
+    VF alpha =
+        zero -
+        hn::Expm1(d, hn::Set(d, P.opacityExponent) *
+                         hn::Log1p(d, zero - hn::Min(hn::Max(a0, zero), hn::Set(d, 0.99999994f))));
+    alpha = hn::IfThenElse(a0 >= one, one, alpha);
+    alpha = hn::IfThenElseZero(a0 > zero, alpha);
+    VF colour[3] = {rgba[0], rgba[1], rgba[2]};
+    if (P.shading) {
+      const VF len2 = hn::MulAdd(g[2], g[2], hn::MulAdd(g[1], g[1], g[0] * g[0]));
+      const auto lit = len2 > zero;
+      const VF inv = one / hn::Sqrt(hn::IfThenElse(lit, len2, one));
+      const VF n[3] = {g[0] * inv, g[1] * inv, g[2] * inv};
+      VF diffuse[3] = {zero, zero, zero}, specular[3] = {zero, zero, zero};
+      for (int l = 0; l < P.lightCount; ++l) {
+        const VF nl = hn::Abs(hn::MulAdd(
+            n[2], hn::Set(d, P.light[l][2]),
+            hn::MulAdd(n[1], hn::Set(d, P.light[l][1]), n[0] * hn::Set(d, P.light[l][0]))));
+        const VF nh = hn::Abs(hn::MulAdd(
+            n[2], hn::Set(d, P.halfway[l][2]),
+            hn::MulAdd(n[1], hn::Set(d, P.halfway[l][1]), n[0] * hn::Set(d, P.halfway[l][0]))));
+        const VF spec = PowUnit(d, hn::Min(nh, one), P.shininess);
+        for (int c = 0; c < 3; ++c) {
+          diffuse[c] = hn::MulAdd(nl, hn::Set(d, P.lightColour[l][c]), diffuse[c]);
+          specular[c] = hn::MulAdd(spec, hn::Set(d, P.lightColour[l][c]), specular[c]);
+        }
+      }
+      for (int c = 0; c < 3; ++c) {
+        VF shaded = hn::MulAdd(
+            hn::Set(d, P.specular), specular[c],
+            colour[c] * hn::MulAdd(hn::Set(d, P.diffuse), diffuse[c], hn::Set(d, P.ambient)));
+        shaded = hn::Min(hn::Max(shaded, zero), one);
+        colour[c] = hn::IfThenElse(lit, shaded, colour[c]);
+      }
+    }
+    for (int c = 0; c < 3; ++c) hn::StoreU(colour[c] * alpha, d, B.premultiplied[c] + i);
+    hn::StoreU(alpha, d, B.premultiplied[3] + i);
+  }
+}
+
+}  // namespace HWY_NAMESPACE
+}  // namespace fast
+}  // namespace idvr
+HWY_AFTER_NAMESPACE();
+
+#if HWY_ONCE
+namespace idvr::fast {
+
+HWY_EXPORT(ClassifyBatchImpl);
+
+void classifyBatch(const ClassifyParams& params, const ClassifyBatch& batch, std::size_t count) {
+  HWY_DYNAMIC_DISPATCH(ClassifyBatchImpl)(params, batch, count);
+}
+
+std::int64_t compiledTargets() { return HWY_TARGETS; }
+
+}  // namespace idvr::fast
+#endif

@@ -1,0 +1,69 @@
+// The SIMD part of the fast backend: classification of a batch of samples of one object along
+// one ray (trilinear by 32-bit gathers from the padded float copy, world gradients, the exact
+// piecewise-linear transfer function, the opacity/saturation level, opacity correction and
+// Blinn–Phong). Compiled for every Highway target; dispatched at run time (kernels.cpp).
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+
+namespace idvr::fast {
+
+// Batches are padded to a multiple of this many lanes (the widest target, AVX-512 floats).
+inline constexpr int kMaxLanes = 16;
+inline constexpr int kMaxLights = 8;
+
+// A field padded by one replicated voxel at the high end of each axis, so that the trilinear
+// corner i0 + 1 never needs a bounds test (coordinates are clamped to [0, n-1] first).
+struct PaddedField {
+  const float* data = nullptr;
+  int dims[3] = {0, 0, 0};  // of the original grid
+  std::int32_t strideY = 0, strideZ = 0;
+};
+
+// The transfer function as structure-of-arrays plus a bin table that gives, for any value, a
+// control point index at or below the first point above it (see kernels.cpp).
+struct TransferTable {
+  const float* values = nullptr;
+  const float* rgba[4] = {nullptr, nullptr, nullptr, nullptr};
+  int count = 0;
+  const std::int32_t* binStart = nullptr;
+  int bins = 0;
+  float binOrigin = 0.0f, binScale = 0.0f;
+};
+
+struct ClassifyParams {
+  PaddedField field;
+  TransferTable tf;
+  float gradientToWorld[9];      // row-major: g_world[r] = sum_c m[3r + c] g_index[c]
+  float opacityExponent = 1.0f;  // Δt/Δu
+  bool opacityScheme = false;    // scale opacity (and saturation) by the level
+  bool saturation = false;
+  bool classify = true;   // transfer function and premultiplied colour
+  bool gradient = false;  // world gradient (or the given normal) into the outputs
+  bool shading = false;   // Blinn–Phong with the gradient (classify must be on)
+  float ambient = 0, diffuse = 0, specular = 0, shininess = 0;
+  int lightCount = 0;
+  float light[kMaxLights][3];    // unit vector towards the light
+  float halfway[kMaxLights][3];  // normalise(light + view)
+  float lightColour[kMaxLights][3];
+};
+
+// Structure-of-arrays batch; every array holds `count` rounded up to kMaxLanes entries.
+struct ClassifyBatch {
+  const float* position[3];  // continuous index-space position
+  const float* level;        // level of sparseness S used by the opacity scheme
+  const float* normal[3];    // override normal (countersink), where hasNormal != 0
+  const std::int32_t* hasNormal;
+  float* value;             // interpolated field value
+  float* tf[4];             // transfer function RGBA after the opacity/saturation level
+  float* premultiplied[4];  // shaded colour · alpha, alpha (alpha step-corrected)
+  float* gradient[3];       // world gradient, or the override normal
+};
+
+void classifyBatch(const ClassifyParams& params, const ClassifyBatch& batch, std::size_t count);
+
+// The targets compiled into this binary and the one the dispatcher would pick (for tests).
+std::int64_t compiledTargets();
+
+}  // namespace idvr::fast

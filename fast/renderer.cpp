@@ -1,0 +1,840 @@
+// The fast renderer: the reference's model (docs/model.md) with a different execution plan
+// (docs/fast.md). Each ray walks the same lattice t_k = k·Δt in double precision (so positions,
+// nearest voxels and owners are the reference's), collects a chunk of samples, classifies them
+// per object with the SIMD kernel (kernels.cpp), then composites them in order. Tiles of pixels
+// run in parallel under TBB; every pixel depends on nothing but its own ray.
+#include "idvr/fast/renderer.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <map>
+
+#include <tbb/enumerable_thread_specific.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include "idvr/error.hpp"
+#include "idvr/frame.hpp"
+#include "idvr/scene_io.hpp"
+#include "importance.hpp"
+#include "kernels.hpp"
+#include "scene_data.hpp"
+#include "sparseness.hpp"
+
+namespace idvr::fast {
+
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr int kTile = 16;
+constexpr int kMaxChunk = 256;
+
+double msSince(std::chrono::steady_clock::time_point t) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t).count();
+}
+
+// Everything one frame needs, resolved once.
+struct Frame {
+  const Scene* scene = nullptr;
+  ResolvedFrame frame;
+  Grid grid;
+  glm::dmat4 worldToIndex{1.0};
+  std::vector<int> priority, rankOf, levelOf;
+  std::vector<double> levels;
+  std::vector<TriangleMesh> proxyMeshes;
+  std::vector<int> proxies;  // proxy objects in priority order
+  const std::vector<std::uint16_t>* owners = nullptr;
+  std::vector<const FieldData*> field;                        // per object, null without a field
+  std::vector<const std::vector<std::uint8_t>*> contributes;  // per object, null: never skipped
+  std::vector<const std::vector<double>*> thinning;           // per object, thinning scheme only
+  std::vector<const std::vector<int>*> screenDoor;            // per object, screen-door only
+  std::vector<ClassifyParams> params;                         // per object, lights filled per ray
+  const ImportanceMaps* maps = nullptr;
+  bool skipping = true;
+
+  const Object& object(int o) const { return scene->objects[o]; }
+};
+
+// One lattice sample inside the grid.
+struct Sample {
+  double t = 0.0, depth = 0.0;
+  glm::dvec3 pos{0.0};
+  std::size_t voxel = 0;
+  std::array<int, 3> ijk{};
+  int owner = -1;
+};
+
+// The lattice of one ray and its membership, exactly as reference/frame_context.cpp decides it.
+class RayWalker {
+ public:
+  RayWalker(const Frame& f, const Ray& ray) : f_(f), ray_(ray) {
+    origin_ = glm::dvec3(f.worldToIndex * glm::dvec4(ray.origin, 1.0));
+    direction_ = glm::dvec3(f.worldToIndex * glm::dvec4(ray.direction, 0.0));
+    dt_ = f.frame.sampleDistance;
+    depthPerT_ = glm::dot(ray.direction, f.frame.camera.forward());
+    clip();
+    if (first_ > last_) return;
+    crossings_.resize(f.proxies.size());
+    cursor_.assign(f.proxies.size(), 0);
+    for (std::size_t p = 0; p < f.proxies.size(); ++p)
+      crossings_[p] = intersectAll(f.proxyMeshes[f.proxies[p]], ray);
+  }
+  long first() const { return first_; }
+  long last() const { return last_; }
+  const glm::dvec3& indexDirection() const { return direction_; }
+
+  // False when lattice point k's nearest voxel is outside the grid.
+  bool sample(long k, Sample& s) {
+    s.t = double(k) * dt_;
+    s.pos = origin_ + s.t * direction_;
+    const auto& dims = f_.grid.dims;
+    for (int a = 0; a < 3; ++a) {
+      const double cell = std::floor(s.pos[a] + 0.5);
+      if (!(cell >= 0.0 && cell < double(dims[a]))) return false;
+      s.ijk[a] = int(cell);
+    }
+    s.voxel = std::size_t(s.ijk[0]) +
+              std::size_t(dims[0]) * (std::size_t(s.ijk[1]) + std::size_t(dims[1]) * s.ijk[2]);
+    s.depth = s.t * depthPerT_;
+    const std::uint16_t voxelOwner = (*f_.owners)[s.voxel];
+    s.owner = voxelOwner == kNoOwner ? -1 : int(voxelOwner);
+    const int ownerRank = s.owner < 0 ? int(f_.priority.size()) : f_.rankOf[s.owner];
+    for (std::size_t p = 0; p < f_.proxies.size(); ++p) {
+      const int proxy = f_.proxies[p];
+      if (f_.rankOf[proxy] >= ownerRank) break;
+      // Crossings strictly before t, as lower_bound in the reference; t only grows.
+      const auto& cross = crossings_[p];
+      std::size_t& c = cursor_[p];
+      while (c < cross.size() && cross[c] < s.t) ++c;
+      if (c % 2 == 1) {
+        s.owner = proxy;
+        break;
+      }
+    }
+    return true;
+  }
+
+ private:
+  void clip() {
+    double tNear = 0.0, tFar = kInf;
+    for (int axis = 0; axis < 3; ++axis) {
+      const double lo = -0.5, hi = f_.grid.dims[axis] - 0.5;
+      const double o = origin_[axis], d = direction_[axis];
+      if (d == 0.0) {
+        if (o < lo || o >= hi) return;
+        continue;
+      }
+      double t0 = (lo - o) / d, t1 = (hi - o) / d;
+      if (t0 > t1) std::swap(t0, t1);
+      tNear = std::max(tNear, t0);
+      tFar = std::min(tFar, t1);
+    }
+    if (!(tNear <= tFar)) return;
+    first_ = long(std::ceil(tNear / dt_));
+    last_ = long(std::floor(tFar / dt_));
+  }
+
+  const Frame& f_;
+  const Ray& ray_;
+  glm::dvec3 origin_{0.0}, direction_{0.0};
+  double dt_ = 1.0, depthPerT_ = 1.0;
+  long first_ = 0, last_ = -1;
+  std::vector<std::vector<double>> crossings_;
+  std::vector<std::size_t> cursor_;
+};
+
+Footprints traceFootprints(const Frame& f) {
+  const int w = f.frame.width, h = f.frame.height, n = int(f.scene->objects.size());
+  Footprints fp;
+  fp.coverage.assign(n, Plane(w, h));
+  fp.first.assign(n, Plane(w, h));
+  fp.last.assign(n, Plane(w, h));
+  const int tilesX = (w + kTile - 1) / kTile, tilesY = (h + kTile - 1) / kTile;
+  tbb::parallel_for(0, tilesX * tilesY, [&](int tile) {
+    const int x0 = (tile % tilesX) * kTile, y0 = (tile / tilesX) * kTile;
+    for (int y = y0; y < std::min(h, y0 + kTile); ++y)
+      for (int x = x0; x < std::min(w, x0 + kTile); ++x) {
+        const Ray ray = f.frame.camera.ray(x, y, w, h);
+        RayWalker walker(f, ray);
+        Sample s;
+        for (long k = walker.first(); k <= walker.last(); ++k) {
+          if (!walker.sample(k, s) || s.owner < 0) continue;
+          const int o = s.owner;
+          if (fp.coverage[o].at(x, y) == 0.0f) {
+            fp.coverage[o].at(x, y) = 1.0f;
+            fp.first[o].at(x, y) = float(s.depth);
+          }
+          fp.last[o].at(x, y) = float(s.depth);
+        }
+      }
+  });
+  return fp;
+}
+
+// What one drawn sample needs from the kernel.
+enum Need : std::uint8_t { kNeedValue = 1, kNeedClassify = 2, kNeedGradient = 4 };
+
+struct Event {
+  bool cut = false;  // cut away by MImP: ends the pending segment
+  int owner = -1;
+  double level = 1.0;
+  bool occluding = false;
+  double depth = 0.0;
+  float pos[3] = {0, 0, 0};
+  bool hasNormal = false;
+  float normal[3] = {0, 0, 0};
+  std::uint8_t needs = 0;  // 0: contributes nothing (invisible, or skipped)
+  float kernelLevel = 1.0f;
+};
+
+// Per-event kernel results.
+struct Results {
+  std::vector<float> value, tf[4], pre[4], grad[3];
+  void resize(std::size_t n) {
+    value.assign(n, 0.0f);
+    for (auto& v : tf) v.assign(n, 0.0f);
+    for (auto& v : pre) v.assign(n, 0.0f);
+    for (auto& v : grad) v.assign(n, 0.0f);
+  }
+};
+
+struct Batch {
+  std::vector<float> pos[3], level, normal[3], value, tf[4], pre[4], grad[3];
+  std::vector<std::int32_t> hasNormal;
+  std::vector<int> eventIndex;
+  void resize(std::size_t n) {
+    for (auto* v :
+         {&pos[0], &pos[1], &pos[2], &level, &normal[0], &normal[1], &normal[2], &value, &tf[0],
+          &tf[1], &tf[2], &tf[3], &pre[0], &pre[1], &pre[2], &pre[3], &grad[0], &grad[1], &grad[2]})
+      v->assign(n, 0.0f);
+    hasNormal.assign(n, 0);
+  }
+};
+
+struct Scratch {
+  std::vector<Event> events;
+  Results results;
+  Batch batch;
+  std::vector<std::pair<int, int>> work;  // (object, event)
+};
+
+struct PixelResult {
+  glm::dvec4 colour{0.0}, occluder{0.0};
+  std::uint64_t classified = 0, skipped = 0;
+  bool terminated = false;
+};
+
+double contourIntensity(const ContourSettings& settings, const glm::dvec3& gradient,
+                        const glm::dvec3& viewDirection) {
+  const double magnitude = glm::length(gradient);
+  if (magnitude <= 0.0) return 0.0;
+  double window;
+  if (settings.gradientHigh <= settings.gradientLow)
+    window = magnitude >= settings.gradientHigh ? 1.0 : 0.0;
+  else
+    window = std::clamp(
+        (magnitude - settings.gradientLow) / double(settings.gradientHigh - settings.gradientLow),
+        0.0, 1.0);
+  const double facing = std::abs(glm::dot(gradient / magnitude, viewDirection));
+  return window * std::pow(1.0 - facing, double(settings.sharpness));
+}
+
+glm::dvec4 modulate(const glm::dvec4& rgba, double level, bool saturation) {
+  glm::dvec4 out = rgba;
+  out.a = rgba.a * level;
+  if (saturation) {
+    const double grey = 0.2126 * rgba.r + 0.7152 * rgba.g + 0.0722 * rgba.b;
+    for (int ch = 0; ch < 3; ++ch) out[ch] = grey + level * (rgba[ch] - grey);
+  }
+  return out;
+}
+
+void over(glm::dvec4& acc, const glm::dvec4& s) { acc += (1.0 - acc.a) * s; }
+
+// The accumulators of one ray, with the pending segment of a non-DVR style reduced as its
+// samples arrive (each style's reduction in sample order, as the reference's loops).
+class Compositor {
+ public:
+  Compositor(const Frame& f, const Ray& ray) : f_(f), ray_(ray) {}
+
+  void add(const Event& e, const Results& r, std::size_t i) {
+    const Object& obj = f_.object(e.owner);
+    const bool blended = obj.sparseness.scheme == SparsenessScheme::Style && e.level < 1.0;
+    if (obj.appearance.style == LocalStyle::Dvr && !blended) {
+      flush();
+      ++result.classified;
+      over(target(e.occluding), glm::dvec4(r.pre[0][i], r.pre[1][i], r.pre[2][i], r.pre[3][i]));
+      return;
+    }
+    if (count_ > 0 && (e.owner != object_ || e.level != level_ || e.occluding != occluding_))
+      flush();
+    if (count_ == 0) {
+      object_ = e.owner;
+      level_ = e.level;
+      occluding_ = e.occluding;
+      seg_ = Segment{};
+    }
+    ++count_;
+    if (!(e.needs & kNeedValue)) return;  // no field: every style gives zero
+    over(seg_.dvr, glm::dvec4(r.pre[0][i], r.pre[1][i], r.pre[2][i], r.pre[3][i]));
+    seg_.maxValue = std::max(seg_.maxValue, r.value[i]);
+    const double a = r.tf[3][i];
+    seg_.weighted += glm::dvec3(r.tf[0][i], r.tf[1][i], r.tf[2][i]) * a;
+    seg_.alphaSum += a;
+    if (e.needs & kNeedGradient)
+      seg_.contour = std::max(
+          seg_.contour,
+          contourIntensity(obj.appearance.contour,
+                           glm::dvec3(r.grad[0][i], r.grad[1][i], r.grad[2][i]), ray_.direction));
+  }
+
+  void flush() {
+    if (count_ == 0) return;
+    const Object& obj = f_.object(object_);
+    glm::dvec4 seg;
+    if (obj.sparseness.scheme == SparsenessScheme::Style && level_ < 1.0) {
+      const glm::dvec4 dense = style(obj.appearance.style, obj, 1.0);
+      const glm::dvec4 sparse = style(obj.sparseness.sparseStyle, obj, 1.0);
+      seg = level_ * dense + (1.0 - level_) * sparse;
+    } else {
+      seg = style(obj.appearance.style, obj, level_);
+    }
+    over(target(occluding_), seg);
+    count_ = 0;
+  }
+
+  bool opaque() const { return result.colour.a >= f_.scene->render.earlyTermination; }
+
+  PixelResult result;
+
+ private:
+  struct Segment {
+    glm::dvec4 dvr{0.0};
+    float maxValue = -INFINITY;
+    glm::dvec3 weighted{0.0};
+    double alphaSum = 0.0;
+    double contour = 0.0;
+  };
+
+  glm::dvec4 style(LocalStyle s, const Object& obj, double level) {
+    const Appearance& look = obj.appearance;
+    const bool hasField = look.field >= 0;
+    const bool visible = hasField && !look.transferFunction.empty();
+    const double n = double(count_);
+    switch (s) {
+      case LocalStyle::Dvr: result.classified += count_; return seg_.dvr;
+      case LocalStyle::Mip: {
+        if (!visible) return glm::dvec4(0.0);
+        result.classified += count_;
+        glm::dvec4 rgba(look.transferFunction.evaluate(seg_.maxValue));
+        if (obj.sparseness.scheme == SparsenessScheme::Opacity)
+          rgba = modulate(rgba, level, obj.sparseness.saturation);
+        return glm::dvec4(glm::dvec3(rgba) * rgba.a, rgba.a);
+      }
+      case LocalStyle::Xray:
+        if (!visible) return glm::dvec4(0.0);
+        result.classified += count_;
+        return glm::dvec4(seg_.weighted / n, seg_.alphaSum / n);
+      case LocalStyle::Contour: {
+        if (!hasField) return glm::dvec4(0.0);
+        result.classified += count_;
+        const bool scaled = obj.sparseness.scheme == SparsenessScheme::Opacity;
+        const double alpha = std::clamp(seg_.contour * (scaled ? level : 1.0), 0.0, 1.0);
+        return glm::dvec4(glm::dvec3(look.contour.colour) * alpha, alpha);
+      }
+    }
+    return glm::dvec4(0.0);
+  }
+
+  glm::dvec4& target(bool occluding) { return occluding ? result.occluder : result.colour; }
+
+  const Frame& f_;
+  const Ray& ray_;
+  Segment seg_;
+  std::size_t count_ = 0;
+  int object_ = -1;
+  double level_ = 1.0;
+  bool occluding_ = false;
+};
+
+struct Rule {
+  bool skip = false;
+  double level = 1.0;
+  bool occluding = false;
+  int cutBy = -1;
+};
+
+Rule sampleRule(const Frame& f, int x, int y, const Sample& s) {
+  Rule rule;
+  if (!f.maps) return rule;
+  const ImportanceMaps& m = *f.maps;
+  const int o = s.owner, own = f.levelOf[o];
+  const double floor = f.object(o).sparseness.minimum;
+  switch (f.frame.mode) {
+    case CompositingMode::Dvr: break;
+    case CompositingMode::MimpCylindrical:
+    case CompositingMode::MimpConical:
+      for (int l = int(f.levels.size()) - 1; l > own; --l)
+        if (s.depth < m.cut[l].at(x, y)) {
+          rule.skip = true;
+          rule.cutBy = l;
+          break;
+        }
+      break;
+    case CompositingMode::AimcImage:
+      rule.level = std::max(double(m.level[o].at(x, y)), floor);
+      break;
+    case CompositingMode::AimcObject:
+    case CompositingMode::Vpimc:
+      for (int l = int(f.levels.size()) - 1; l > own; --l)
+        if (s.depth < m.front[l].at(x, y)) {
+          rule.occluding = true;
+          break;
+        }
+      if (rule.occluding && f.frame.mode == CompositingMode::AimcObject)
+        rule.level = std::max(double(m.level[o].at(x, y)), floor);
+      break;
+  }
+  return rule;
+}
+
+bool drawn(const Frame& f, const Sample& s, double level) {
+  if (level >= 1.0) return true;
+  const Sparseness& sp = f.object(s.owner).sparseness;
+  if (sp.scheme == SparsenessScheme::ScreenDoor) {
+    const int p = sp.screenDoorPeriod;
+    auto mod = [p](int v) { return ((v % p) + p) % p; };
+    const int rank =
+        (*f.screenDoor[s.owner])[mod(s.ijk[0]) + p * (mod(s.ijk[1]) + p * mod(s.ijk[2]))];
+    return (rank + 0.5) / (double(p) * p * p) < level;
+  }
+  if (sp.scheme == SparsenessScheme::Thinning) {
+    const std::vector<double>& ranks = *f.thinning[s.owner];
+    return !ranks.empty() && ranks[s.voxel] < level;
+  }
+  return true;
+}
+
+// Which kernel outputs a drawn sample of object o at add-level `level` needs.
+std::uint8_t needsOf(const Frame& f, int o, double level) {
+  const Object& obj = f.object(o);
+  const Appearance& look = obj.appearance;
+  if (look.field < 0) return 0;
+  const bool visible = !look.transferFunction.empty();
+  const bool blended = obj.sparseness.scheme == SparsenessScheme::Style && level < 1.0;
+  std::uint8_t needs = kNeedValue;
+  auto addStyle = [&](LocalStyle s) {
+    if (s == LocalStyle::Dvr && visible)
+      needs |= kNeedClassify | (look.shading ? kNeedGradient : 0);
+    if (s == LocalStyle::Xray && visible) needs |= kNeedClassify;
+    if (s == LocalStyle::Contour) needs |= kNeedGradient;
+  };
+  addStyle(look.style);
+  if (blended) addStyle(obj.sparseness.sparseStyle);
+  return needs;
+}
+
+void runKernels(const Frame& f, const Ray& ray, Scratch& sc, PixelResult& px) {
+  std::vector<Event>& events = sc.events;
+  sc.work.clear();
+  for (int i = 0; i < int(events.size()); ++i)
+    if (!events[i].cut && events[i].needs) sc.work.push_back({events[i].owner, i});
+  if (sc.work.empty()) return;
+  std::stable_sort(sc.work.begin(), sc.work.end(),
+                   [](const auto& a, const auto& b) { return a.first < b.first; });
+  const glm::dvec3 v = -ray.direction;
+  for (std::size_t begin = 0; begin < sc.work.size();) {
+    const int o = sc.work[begin].first;
+    std::size_t end = begin;
+    std::uint8_t needs = 0;
+    while (end < sc.work.size() && sc.work[end].first == o)
+      needs |= events[sc.work[end++].second].needs;
+    const std::size_t n = end - begin;
+    const std::size_t padded = (n + kMaxLanes - 1) / kMaxLanes * kMaxLanes;
+    Batch& b = sc.batch;
+    if (b.level.size() < padded) b.resize(std::max<std::size_t>(padded, kMaxChunk + kMaxLanes));
+    for (std::size_t j = 0; j < padded; ++j) {
+      const Event& e = events[sc.work[begin + std::min(j, n - 1)].second];
+      for (int a = 0; a < 3; ++a) {
+        b.pos[a][j] = e.pos[a];
+        b.normal[a][j] = e.normal[a];
+      }
+      b.level[j] = e.kernelLevel;
+      b.hasNormal[j] = e.hasNormal ? 1 : 0;
+    }
+    ClassifyParams p = f.params[o];
+    p.classify = (needs & kNeedClassify) != 0;
+    p.gradient = (needs & kNeedGradient) != 0;
+    p.shading = p.classify && f.object(o).appearance.shading;
+    p.gradient = p.gradient || p.shading;
+    const auto& lights = f.scene->lights;
+    p.lightCount = int(lights.size());
+    for (int l = 0; l < p.lightCount; ++l) {
+      const glm::dvec3 dir = lights[l].headlight ? v : -glm::normalize(lights[l].direction);
+      const glm::dvec3 half = glm::normalize(dir + v);
+      for (int c = 0; c < 3; ++c) {
+        p.light[l][c] = float(dir[c]);
+        p.halfway[l][c] = float(half[c]);
+        p.lightColour[l][c] = lights[l].colour[c];
+      }
+    }
+    ClassifyBatch io;
+    for (int a = 0; a < 3; ++a) {
+      io.position[a] = b.pos[a].data();
+      io.normal[a] = b.normal[a].data();
+      io.gradient[a] = b.grad[a].data();
+    }
+    io.level = b.level.data();
+    io.hasNormal = b.hasNormal.data();
+    io.value = b.value.data();
+    for (int c = 0; c < 4; ++c) {
+      io.tf[c] = b.tf[c].data();
+      io.premultiplied[c] = b.pre[c].data();
+    }
+    classifyBatch(p, io, padded);
+    Results& r = sc.results;
+    for (std::size_t j = 0; j < n; ++j) {
+      const int i = sc.work[begin + j].second;
+      r.value[i] = b.value[j];
+      for (int c = 0; c < 4; ++c) {
+        r.tf[c][i] = p.classify ? b.tf[c][j] : 0.0f;
+        r.pre[c][i] = p.classify ? b.pre[c][j] : 0.0f;
+      }
+      for (int a = 0; a < 3; ++a) r.grad[a][i] = p.gradient ? b.grad[a][j] : 0.0f;
+    }
+    begin = end;
+  }
+  (void)px;
+}
+
+PixelResult renderPixel(const Frame& f, int x, int y, Scratch& sc) {
+  PixelResult none;
+  const Ray ray = f.frame.camera.ray(x, y, f.frame.width, f.frame.height);
+  RayWalker walker(f, ray);
+  if (walker.first() > walker.last()) return none;
+  Compositor comp(f, ray);
+  const CompositingMode mode = f.frame.mode;
+  double occludingUntil = -kInf;
+  if (mode == CompositingMode::Vpimc && f.maps)
+    for (int l = 1; l < int(f.levels.size()); ++l)
+      occludingUntil = std::max(occludingUntil, double(f.maps->front[l].at(x, y)));
+  int pendingCut = -1;
+  std::size_t chunk = 16;
+  Sample s;
+  long k = walker.first();
+  if (sc.results.value.size() < kMaxChunk) sc.results.resize(kMaxChunk);
+  while (k <= walker.last()) {
+    // Phase A: the next chunk of samples with their rules (nothing here depends on compositing).
+    sc.events.clear();
+    for (; k <= walker.last() && sc.events.size() < chunk; ++k) {
+      if (!walker.sample(k, s) || s.owner < 0) continue;
+      const Rule rule = sampleRule(f, x, y, s);
+      if (rule.skip) {
+        Event e;
+        e.cut = true;
+        sc.events.push_back(e);
+        pendingCut = rule.cutBy;
+        continue;
+      }
+      Event e;
+      if (pendingCut >= 0 && mode == CompositingMode::MimpConical &&
+          f.levelOf[s.owner] < pendingCut) {
+        const glm::dvec3 n = countersinkNormal(*f.scene, f.frame, *f.maps, pendingCut, x, y);
+        e.hasNormal = true;
+        for (int a = 0; a < 3; ++a) e.normal[a] = float(n[a]);
+      }
+      pendingCut = -1;
+      if (!drawn(f, s, rule.level)) continue;
+      const Sparseness& sp = f.object(s.owner).sparseness;
+      e.owner = s.owner;
+      e.level =
+          (sp.scheme == SparsenessScheme::ScreenDoor || sp.scheme == SparsenessScheme::Thinning)
+              ? 1.0
+              : rule.level;
+      e.occluding = rule.occluding && mode == CompositingMode::Vpimc;
+      e.depth = s.depth;
+      for (int a = 0; a < 3; ++a) e.pos[a] = float(s.pos[a]);
+      e.kernelLevel = sp.scheme == SparsenessScheme::Style ? 1.0f : float(e.level);
+      e.needs = needsOf(f, s.owner, e.level);
+      // Empty-space skipping: a plain-DVR sample in a macrocell where the object's transfer
+      // function is zero over the cell's value range has opacity exactly 0; it still ends the
+      // pending segment and still counts for early termination, it is only not classified.
+      if (f.skipping && e.needs && f.contributes[s.owner]) {
+        const FieldData& fd = *f.field[s.owner];
+        const std::size_t cell =
+            std::size_t(s.ijk[0] >> kMacrocellShift) +
+            std::size_t(fd.cells[0]) *
+                (std::size_t(s.ijk[1] >> kMacrocellShift) +
+                 std::size_t(fd.cells[1]) * std::size_t(s.ijk[2] >> kMacrocellShift));
+        const bool plainDvr = f.object(s.owner).appearance.style == LocalStyle::Dvr &&
+                              !(sp.scheme == SparsenessScheme::Style && e.level < 1.0);
+        if (plainDvr && !(*f.contributes[s.owner])[cell]) {
+          e.needs = 0;
+          ++comp.result.skipped;
+        }
+      }
+      sc.events.push_back(e);
+    }
+    // Phase B: classification by the SIMD kernel, per object.
+    for (std::size_t i = 0; i < sc.events.size(); ++i) {
+      if (sc.events[i].needs) continue;
+      sc.results.value[i] = 0.0f;
+      for (int c = 0; c < 4; ++c) sc.results.tf[c][i] = sc.results.pre[c][i] = 0.0f;
+      for (int a = 0; a < 3; ++a) sc.results.grad[a][i] = 0.0f;
+    }
+    runKernels(f, ray, sc, comp.result);
+    // Phase C: compositing in ray order, early termination after the sample that reaches it.
+    for (std::size_t i = 0; i < sc.events.size(); ++i) {
+      const Event& e = sc.events[i];
+      if (e.cut) {
+        comp.flush();
+        continue;
+      }
+      comp.add(e, sc.results, i);
+      if (comp.opaque() && e.depth >= occludingUntil) {
+        comp.result.terminated = true;
+        comp.flush();
+        return comp.result;
+      }
+    }
+    chunk = std::min<std::size_t>(chunk * 2, kMaxChunk);
+  }
+  comp.flush();
+  return comp.result;
+}
+
+class FastRenderer final : public Renderer {
+ public:
+  FastRenderer(std::shared_ptr<const Scene> scene, const FastOptions& options)
+      : scene_(std::move(scene)), options_(options), cache_(*scene_) {
+    validateScene(*scene_);
+    if (scene_->lights.size() > std::size_t(kMaxLights))
+      throw RenderError("the fast backend shades with at most " + std::to_string(kMaxLights) +
+                        " lights; the scene has " + std::to_string(scene_->lights.size()));
+    if (scene_->objects.size() >= kNoOwner)
+      throw RenderError("the fast backend renders at most 65534 objects");
+    // Padded float copies and macrocells of every field some object renders, every step.
+    fields_.resize(scene_->volumes.size());
+    for (const Object& obj : scene_->objects) {
+      const int v = obj.appearance.field;
+      if (v < 0 || !fields_[v].empty()) continue;
+      for (const auto& step : scene_->volumes[v].steps) fields_[v].push_back(makeFieldData(*step));
+    }
+    for (const Object& obj : scene_->objects)
+      tfs_.push_back(makeTransferData(obj.appearance.transferFunction));
+    for (const Object& obj : scene_->objects) {
+      const int p = obj.sparseness.screenDoorPeriod;
+      if (obj.sparseness.scheme == SparsenessScheme::ScreenDoor && p > 0 && !screenDoor_.count(p))
+        screenDoor_[p] = screenDoorRanks(p);
+    }
+  }
+  const char* backend() const override { return "fast"; }
+
+  RenderResult render(const FrameRequest& request) override {
+    const auto start = std::chrono::steady_clock::now();
+    const Scene& scene = *scene_;
+    Frame f;
+    f.scene = &scene;
+    f.frame = resolveFrame(scene, request);
+    f.grid = scene.grid();
+    f.worldToIndex = f.grid.worldToIndex();
+    f.skipping = options_.emptySpaceSkipping;
+    const int n = int(scene.objects.size()), w = f.frame.width, h = f.frame.height;
+    f.priority.resize(n);
+    for (int o = 0; o < n; ++o) f.priority[o] = o;
+    std::stable_sort(f.priority.begin(), f.priority.end(), [&](int a, int b) {
+      return scene.objects[a].importance > scene.objects[b].importance;
+    });
+    f.rankOf.resize(n);
+    for (int r = 0; r < n; ++r) f.rankOf[f.priority[r]] = r;
+    f.proxyMeshes.resize(n);
+    for (int o : f.priority)
+      if (const auto* proxy = std::get_if<ProxyRegion>(&scene.objects[o].region)) {
+        f.proxyMeshes[o] = proxy->mesh.transformed(proxy->transformAt(f.frame.time));
+        if (!f.proxyMeshes[o].empty()) f.proxies.push_back(o);
+      }
+    for (const Object& object : scene.objects) f.levels.push_back(object.importance);
+    std::sort(f.levels.begin(), f.levels.end());
+    f.levels.erase(std::unique(f.levels.begin(), f.levels.end()), f.levels.end());
+    for (const Object& object : scene.objects)
+      f.levelOf.push_back(
+          int(std::lower_bound(f.levels.begin(), f.levels.end(), object.importance) -
+              f.levels.begin()));
+    f.owners = &cache_.owners(f.frame.step, f.priority);
+    const glm::dmat3 g2w = glm::transpose(glm::inverse(glm::dmat3(f.grid.indexToWorld)));
+    f.field.assign(n, nullptr);
+    f.contributes.assign(n, nullptr);
+    f.thinning.assign(n, nullptr);
+    f.screenDoor.assign(n, nullptr);
+    f.params.resize(n);
+    for (int o = 0; o < n; ++o) {
+      const Object& obj = scene.objects[o];
+      ClassifyParams& p = f.params[o];
+      if (obj.appearance.field >= 0) {
+        const auto& steps = fields_[obj.appearance.field];
+        f.field[o] = &steps[steps.size() == 1 ? 0 : f.frame.step];
+        p.field = f.field[o]->view;
+        if (!obj.appearance.transferFunction.empty())
+          f.contributes[o] =
+              &cache_.contributes(o, steps.size() == 1 ? 0 : f.frame.step, *f.field[o]);
+      }
+      p.tf = tfs_[o].table;
+      for (int r = 0; r < 3; ++r)
+        for (int c = 0; c < 3; ++c) p.gradientToWorld[3 * r + c] = float(g2w[c][r]);
+      p.opacityExponent = float(f.frame.sampleDistance / f.frame.opacityUnitDistance);
+      p.opacityScheme = obj.sparseness.scheme == SparsenessScheme::Opacity;
+      p.saturation = obj.sparseness.saturation;
+      const ShadingSettings& sh = scene.render.shading;
+      p.ambient = sh.ambient;
+      p.diffuse = sh.diffuse;
+      p.specular = sh.specular;
+      p.shininess = sh.shininess;
+      if (obj.sparseness.scheme == SparsenessScheme::Thinning)
+        f.thinning[o] = &cache_.thinning(o, f.frame.step, f.priority);
+      if (obj.sparseness.scheme == SparsenessScheme::ScreenDoor)
+        f.screenDoor[o] = &screenDoor_.at(obj.sparseness.screenDoorPeriod);
+    }
+
+    RenderResult result;
+    tbb::task_arena arena(std::max(1, f.frame.threads));
+    const bool vpimc = f.frame.mode == CompositingMode::Vpimc;
+    const bool needMaps = f.frame.mode != CompositingMode::Dvr || request.auxiliaryOutputs;
+    ImportanceMaps maps;
+    double footprintMs = 0.0;
+    std::vector<PixelResult> pixels(std::size_t(w) * h);
+    arena.execute([&] {
+      if (needMaps) {
+        const auto footprintStart = std::chrono::steady_clock::now();
+        maps = computeImportanceMaps(scene, f.frame, f.levels, f.levelOf, traceFootprints(f));
+        footprintMs = msSince(footprintStart);
+        if (f.frame.mode != CompositingMode::Dvr) f.maps = &maps;
+      }
+      tbb::enumerable_thread_specific<Scratch> scratch;
+      const int tilesX = (w + kTile - 1) / kTile, tilesY = (h + kTile - 1) / kTile;
+      tbb::parallel_for(0, tilesX * tilesY, [&](int tile) {
+        Scratch& sc = scratch.local();
+        const int x0 = (tile % tilesX) * kTile, y0 = (tile / tilesX) * kTile;
+        for (int y = y0; y < std::min(h, y0 + kTile); ++y)
+          for (int x = x0; x < std::min(w, x0 + kTile); ++x)
+            pixels[std::size_t(y) * w + x] = renderPixel(f, x, y, sc);
+      });
+    });
+
+    result.image = Image(w, h);
+    Plane before(w, h), after(w, h);
+    Correction vc;
+    if (vpimc) vc = visibilityCorrection(f, maps, pixels);
+    for (int y = 0; y < h; ++y)
+      for (int x = 0; x < w; ++x) {
+        const PixelResult& p = pixels[std::size_t(y) * w + x];
+        glm::dvec4 colour = p.colour;
+        if (vpimc) {
+          const glm::dvec4 occ = correctOccluder(vc, maps, f, x, y, p.occluder);
+          before.at(x, y) = float(p.occluder.a);
+          after.at(x, y) = float(occ.a);
+          colour = occ + (1.0 - occ.a) * p.colour;
+        }
+        result.image.at(x, y) = glm::vec4(colour);
+        result.stats.samples += p.classified;
+        result.stats.samplesSkipped += p.skipped;
+        result.stats.raysTerminatedEarly += p.terminated ? 1 : 0;
+      }
+    result.stats.backend = "fast";
+    result.stats.rays = std::uint64_t(w) * h;
+    result.stats.footprintMilliseconds = footprintMs;
+    if (request.auxiliaryOutputs) result.aovs = auxiliaryOutputs(f, maps, vpimc, before, after);
+    result.stats.milliseconds = msSince(start);
+    return result;
+  }
+
+ private:
+  // Eq. 3 (docs/model.md 8.5), summed in raster order so it does not depend on scheduling.
+  struct Correction {
+    double factor = 1.0;
+  };
+  static Correction visibilityCorrection(const Frame& f, const ImportanceMaps& m,
+                                         const std::vector<PixelResult>& pixels) {
+    Correction vc;
+    if (m.topLevel <= 0) return vc;
+    const int w = f.frame.width, h = f.frame.height;
+    double alphaSum = 0.0, levelSum = 0.0;
+    long count = 0;
+    for (int y = 0; y < h; ++y)
+      for (int x = 0; x < w; ++x) {
+        if (m.levelCoverage[m.topLevel].at(x, y) == 0.0f) continue;
+        alphaSum += pixels[std::size_t(y) * w + x].occluder.a;
+        levelSum += 1.0 - focusLevel(f, m, x, y);
+        ++count;
+      }
+    if (count == 0) return vc;
+    const double averageOpacity = alphaSum / count, desiredLevel = levelSum / count;
+    if (averageOpacity > 0.0) vc.factor = desiredLevel / averageOpacity;
+    return vc;
+  }
+  static double focusLevel(const Frame& f, const ImportanceMaps& m, int x, int y) {
+    double s = 0.0;
+    for (int o = 0; o < int(f.scene->objects.size()); ++o)
+      if (f.levelOf[o] == m.topLevel) s += m.level[o].at(x, y);
+    return s;
+  }
+  static glm::dvec4 correctOccluder(const Correction& vc, const ImportanceMaps& m, const Frame& f,
+                                    int x, int y, const glm::dvec4& occ) {
+    if (occ.a <= 0.0 || m.topLevel <= 0) return occ;
+    double weight = 0.0;
+    for (int o = 0; o < int(f.scene->objects.size()); ++o)
+      if (f.levelOf[o] == m.topLevel) weight += m.smoothed[o].at(x, y);
+    if (m.levelCoverage[m.topLevel].at(x, y) != 0.0f) weight = 1.0;
+    weight = std::min(weight, 1.0);
+    const double factor = 1.0 + (vc.factor - 1.0) * weight;
+    const double alpha = std::min(1.0, occ.a * factor);
+    glm::dvec3 colour = glm::dvec3(occ) * (alpha / occ.a);
+    colour = glm::min(colour, glm::dvec3(alpha));
+    return glm::dvec4(colour, alpha);
+  }
+  static std::vector<Channel> auxiliaryOutputs(const Frame& f, const ImportanceMaps& m, bool vpimc,
+                                               const Plane& before, const Plane& after) {
+    std::vector<Channel> out;
+    auto add = [&](const std::string& name, const Plane& p) {
+      out.push_back({name, p.width, p.height, p.values});
+    };
+    for (int o = 0; o < int(f.scene->objects.size()); ++o) {
+      const std::string prefix = "footprint." + f.object(o).name + ".";
+      add(prefix + "coverage", m.footprints.coverage[o]);
+      add(prefix + "first", m.footprints.first[o]);
+      add(prefix + "last", m.footprints.last[o]);
+      add("sparseness." + f.object(o).name, m.level[o]);
+    }
+    if (m.topLevel > 0) {
+      add("countersink.depth", m.cut[m.topLevel]);
+      add("countersink.distance", m.distance[m.topLevel]);
+    }
+    if (vpimc) {
+      add("vpimc.alpha_before", before);
+      add("vpimc.alpha_after", after);
+    }
+    return out;
+  }
+
+  std::shared_ptr<const Scene> scene_;
+  FastOptions options_;
+  StepCache cache_;
+  std::vector<std::vector<FieldData>> fields_;  // per volume, per step
+  std::vector<TransferData> tfs_;               // per object
+  std::map<int, std::vector<int>> screenDoor_;  // per period
+};
+
+}  // namespace
+
+std::unique_ptr<Renderer> makeRenderer(std::shared_ptr<const Scene> scene) {
+  return makeRenderer(std::move(scene), FastOptions{});
+}
+
+std::unique_ptr<Renderer> makeRenderer(std::shared_ptr<const Scene> scene,
+                                       const FastOptions& options) {
+  if (!scene) throw RenderError("makeRenderer: no scene");
+  return std::make_unique<FastRenderer>(std::move(scene), options);
+}
+
+}  // namespace idvr::fast

@@ -1,0 +1,155 @@
+#include "scene_data.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include <tbb/parallel_for.h>
+
+#include "idvr/region_mesh.hpp"
+#include "sparseness.hpp"
+
+namespace idvr::fast {
+
+FieldData makeFieldData(const Volume& volume) {
+  FieldData f;
+  const auto& n = volume.dims();
+  const int px = n[0] + 1, py = n[1] + 1, pz = n[2] + 1;
+  f.padded.resize(std::size_t(px) * py * pz);
+  tbb::parallel_for(0, pz, [&](int k) {
+    const int sk = std::min(k, n[2] - 1);
+    for (int j = 0; j < py; ++j) {
+      const int sj = std::min(j, n[1] - 1);
+      float* row = f.padded.data() + std::size_t(px) * (j + std::size_t(py) * k);
+      for (int i = 0; i < px; ++i) row[i] = volume.value(std::min(i, n[0] - 1), sj, sk);
+    }
+  });
+  f.view.data = f.padded.data();
+  for (int a = 0; a < 3; ++a) f.view.dims[a] = n[a];
+  f.view.strideY = px;
+  f.view.strideZ = px * py;
+
+  const int cell = 1 << kMacrocellShift;
+  for (int a = 0; a < 3; ++a) f.cells[a] = (n[a] + cell - 1) / cell;
+  const std::size_t cellCount = std::size_t(f.cells[0]) * f.cells[1] * f.cells[2];
+  f.cellMin.assign(cellCount, 0.0f);
+  f.cellMax.assign(cellCount, 0.0f);
+  tbb::parallel_for(0, f.cells[2], [&](int cz) {
+    for (int cy = 0; cy < f.cells[1]; ++cy)
+      for (int cx = 0; cx < f.cells[0]; ++cx) {
+        const int c[3] = {cx, cy, cz};
+        int lo[3], hi[3];
+        for (int a = 0; a < 3; ++a) {
+          lo[a] = std::max(0, c[a] * cell - 1);
+          hi[a] = std::min(n[a] - 1, c[a] * cell + cell);
+        }
+        float mn = INFINITY, mx = -INFINITY;
+        for (int k = lo[2]; k <= hi[2]; ++k)
+          for (int j = lo[1]; j <= hi[1]; ++j)
+            for (int i = lo[0]; i <= hi[0]; ++i) {
+              const float v = volume.value(i, j, k);
+              mn = std::min(mn, v);
+              mx = std::max(mx, v);
+            }
+        const std::size_t index =
+            cx + std::size_t(f.cells[0]) * (cy + std::size_t(f.cells[1]) * cz);
+        f.cellMin[index] = mn;
+        f.cellMax[index] = mx;
+      }
+  });
+  return f;
+}
+
+TransferData makeTransferData(const TransferFunction& tf) {
+  TransferData t;
+  for (const ControlPoint& p : tf.points()) {
+    t.values.push_back(p.value);
+    for (int c = 0; c < 4; ++c) t.rgba[c].push_back(p.rgba[c]);
+  }
+  t.table.count = int(t.values.size());
+  if (t.values.size() >= 2) {
+    // Bin b covers [origin + b/scale, origin + (b+1)/scale). Its start index is the number of
+    // points at or below the lower edge of bin b - 1: a value that float rounding puts one bin
+    // too high still starts at or below its segment, and the kernel only searches upwards.
+    const int bins = 1024;
+    const double lo = t.values.front(), hi = t.values.back();
+    t.table.bins = bins;
+    t.table.binOrigin = float(lo);
+    t.table.binScale = float(bins / (hi - lo));
+    t.binStart.resize(bins);
+    for (int b = 0; b < bins; ++b) {
+      const double edge = lo + (hi - lo) * double(std::max(0, b - 1)) / bins;
+      int count = 0;
+      while (count < int(t.values.size()) && double(t.values[count]) <= edge) ++count;
+      t.binStart[b] = std::clamp(count, 1, int(t.values.size()) - 1);
+    }
+    t.table.binStart = t.binStart.data();
+  }
+  t.table.values = t.values.data();
+  for (int c = 0; c < 4; ++c) t.table.rgba[c] = t.rgba[c].data();
+  return t;
+}
+
+const std::vector<std::uint16_t>& StepCache::owners(int step, const std::vector<int>& priority) {
+  std::lock_guard lock(mutex_);
+  if (auto it = owners_.find(step); it != owners_.end()) return it->second;
+  std::vector<std::uint16_t> owner(scene_.grid().voxelCount(), kNoOwner);
+  // Lowest priority first, so higher-priority objects overwrite.
+  for (auto it = priority.rbegin(); it != priority.rend(); ++it) {
+    const Region& region = scene_.objects[*it].region;
+    if (std::holds_alternative<ProxyRegion>(region)) continue;
+    if (std::holds_alternative<RestRegion>(region)) {
+      std::fill(owner.begin(), owner.end(), std::uint16_t(*it));
+      continue;
+    }
+    const std::vector<std::uint8_t> inside = regionVoxels(scene_, region, step);
+    for (std::size_t v = 0; v < owner.size(); ++v)
+      if (inside[v]) owner[v] = std::uint16_t(*it);
+  }
+  return owners_.emplace(step, std::move(owner)).first->second;
+}
+
+const std::vector<std::uint8_t>& StepCache::contributes(int object, int step,
+                                                        const FieldData& field) {
+  std::lock_guard lock(mutex_);
+  const auto key = std::pair{object, step};
+  if (auto it = contributes_.find(key); it != contributes_.end()) return it->second;
+  const TransferFunction& tf = scene_.objects[object].appearance.transferFunction;
+  std::vector<std::uint8_t> bits(field.cellMin.size(), 0);
+  for (std::size_t c = 0; c < bits.size(); ++c) {
+    // Widened by a few float ulps: the kernel's float trilinear may round just past the corner
+    // values, and a skipped sample must be one whose opacity is exactly zero.
+    const float lo = field.cellMin[c], hi = field.cellMax[c];
+    const float margin = 4e-6f * std::max(std::fabs(lo), std::fabs(hi)) + 1e-30f;
+    bits[c] = tf.maxOpacity(lo - margin, hi + margin) > 0.0f ? 1 : 0;
+  }
+  return contributes_.emplace(key, std::move(bits)).first->second;
+}
+
+const std::vector<double>& StepCache::thinning(int object, int step,
+                                               const std::vector<int>& priority) {
+  std::lock_guard lock(mutex_);
+  const auto key = std::pair{object, step};
+  if (auto it = thinning_.find(key); it != thinning_.end()) return it->second;
+  const Object& obj = scene_.objects[object];
+  std::vector<double> ranks;
+  if (obj.appearance.field >= 0) {
+    // The voxels whose centres belong to the object under the priority rule, as the reference
+    // decides them (regionVoxels, proxies included at the step's time).
+    const std::size_t count = scene_.grid().voxelCount();
+    std::vector<std::uint8_t> owned(count, 0), claimed(count, 0);
+    for (int o : priority) {
+      const std::vector<std::uint8_t> region = regionVoxels(scene_, scene_.objects[o].region, step);
+      for (std::size_t v = 0; v < count; ++v) {
+        if (!region[v] || claimed[v]) continue;
+        claimed[v] = 1;
+        if (o == object) owned[v] = 1;
+      }
+      if (o == object) break;
+    }
+    ranks = thinningRanks(scene_.volumes[obj.appearance.field].at(step), owned,
+                          obj.sparseness.thinningSurfaceFraction);
+  }
+  return thinning_.emplace(key, std::move(ranks)).first->second;
+}
+
+}  // namespace idvr::fast

@@ -1,0 +1,58 @@
+// What the fast renderer precomputes per scene: padded float32 copies of the fields, macrocell
+// value ranges, transfer-function tables, and per time step the voxel owner volume, the
+// "may contribute" bit of every (object, macrocell) and the thinning ranks (docs/fast.md).
+#pragma once
+
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <vector>
+
+#include "idvr/scene.hpp"
+#include "kernels.hpp"
+
+namespace idvr::fast {
+
+inline constexpr int kMacrocellShift = 3;  // 8^3 voxels
+inline constexpr std::uint16_t kNoOwner = 0xffff;
+
+// A field as float32 with one replicated voxel at the high end of every axis, and the min/max of
+// every macrocell over its voxels plus one voxel on each side (a sample whose nearest voxel is in
+// the cell interpolates voxels up to one beyond it).
+struct FieldData {
+  std::vector<float> padded;
+  PaddedField view;
+  std::array<int, 3> cells{0, 0, 0};
+  std::vector<float> cellMin, cellMax;
+};
+FieldData makeFieldData(const Volume& volume);
+
+struct TransferData {
+  std::vector<float> values, rgba[4];
+  std::vector<std::int32_t> binStart;
+  TransferTable table;
+};
+TransferData makeTransferData(const TransferFunction& tf);
+
+// Lazily computed, thread-safe per-step data.
+class StepCache {
+ public:
+  explicit StepCache(const Scene& scene) : scene_(scene) {}
+  // Per voxel: the highest-priority object with a voxel-based region (labels, value ranges,
+  // rest) that contains the voxel, or kNoOwner. Proxies are decided per sample by the caller.
+  const std::vector<std::uint16_t>& owners(int step, const std::vector<int>& priority);
+  // Per macrocell: whether the object's transfer function has non-zero opacity over the range.
+  const std::vector<std::uint8_t>& contributes(int object, int step, const FieldData& field);
+  // The reference's thinning order for the object at the step (reproduced in sparseness.cpp).
+  const std::vector<double>& thinning(int object, int step, const std::vector<int>& priority);
+
+ private:
+  const Scene& scene_;
+  std::mutex mutex_;
+  std::map<int, std::vector<std::uint16_t>> owners_;
+  std::map<std::pair<int, int>, std::vector<std::uint8_t>> contributes_;
+  std::map<std::pair<int, int>, std::vector<double>> thinning_;
+};
+
+}  // namespace idvr::fast

@@ -1,0 +1,320 @@
+// The fast backend against the reference (docs/fast.md, "Tolerances"): every compositing mode,
+// sparseness scheme and local style, three cameras (orthographic, perspective, inside the
+// volume), seeded random scenes; and the fast backend's own invariants: skipping on == off and
+// 1 thread == 2 threads bit for bit, every Highway target within tolerance of the scalar one.
+#include <gtest/gtest.h>
+
+#include <hwy/targets.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <random>
+#include <sstream>
+
+#include "idvr/fast/renderer.hpp"
+#include "idvr/frame.hpp"
+#include "idvr/phantom.hpp"
+#include "idvr/reference/renderer.hpp"
+#include "idvr/scene_io.hpp"
+#include "support/scene_builder.hpp"
+#include "support/test_support.hpp"
+
+namespace idvr {
+namespace {
+
+using test::SceneBuilder;
+
+// Tolerances (docs/fast.md): the fast backend classifies in float with FMAs where the
+// reference uses double; membership and the lattice are decided identically.
+constexpr double kMaxError = 2.0 / 255.0;
+constexpr double kMaxFractionAbove = 0.001;
+constexpr double kMaxRmse = 0.5 / 255.0;
+
+enum class View { Orthographic, Perspective, Inside };
+const char* viewName(View v) {
+  return v == View::Orthographic ? "ortho" : v == View::Perspective ? "persp" : "inside";
+}
+
+void setView(Scene& scene, View view, int size) {
+  const Grid& g = scene.grid();
+  const glm::dvec3 centre = gridCentre(g);
+  const double radius = gridBoundingRadius(g);
+  Camera cam;
+  cam.up = glm::dvec3(0.0, 0.0, 1.0);
+  switch (view) {
+    case View::Orthographic:
+      cam.projection = Projection::Orthographic;
+      cam.eye = centre + glm::dvec3(-2.0 * radius, -1.1 * radius, 0.7 * radius);
+      cam.orthoHeight = 2.1 * radius;
+      break;
+    case View::Perspective:
+      cam.projection = Projection::Perspective;
+      cam.eye = centre + glm::dvec3(1.3 * radius, -2.0 * radius, 1.0 * radius);
+      cam.fovYDegrees = 35.0;
+      break;
+    case View::Inside:
+      cam.projection = Projection::Perspective;
+      cam.eye = centre + glm::dvec3(0.15 * radius, -0.55 * radius, 0.1 * radius);
+      cam.fovYDegrees = 70.0;
+      break;
+  }
+  cam.target = centre;
+  scene.camera = cam;
+  scene.render.width = size;
+  scene.render.height = size;
+}
+
+std::string describe(const ImageDifference& d) {
+  std::ostringstream s;
+  s << "max=" << d.maxAbsError * 255 << "/255 rmse=" << d.rmse * 255
+    << "/255 fractionAbove2/255=" << d.fractionAbove;
+  return s.str();
+}
+
+// Renders with both backends and checks the tolerances; leaves pictures on failure.
+void expectMatch(const std::shared_ptr<const Scene>& scene, const FrameRequest& request,
+                 const std::string& name) {
+  const RenderResult ref = reference::makeRenderer(scene)->render(request);
+  const RenderResult fast = fast::makeRenderer(scene)->render(request);
+  ASSERT_EQ(fast.stats.backend, "fast");
+  const ImageDifference d = compareImages(ref.image, fast.image, kMaxError);
+  const bool ok = d.fractionAbove <= kMaxFractionAbove && d.rmse <= kMaxRmse;
+  EXPECT_TRUE(ok) << name << ": " << describe(d);
+  if (std::getenv("IDVR_DIFF_VERBOSE")) std::printf("%s: %s\n", name.c_str(), describe(d).c_str());
+  if (!ok) writeComparisonImages(name, ref.image, fast.image);
+  // Something must be on screen, or the comparison proves nothing.
+  double alpha = 0.0;
+  for (const glm::vec4& p : ref.image.pixels()) alpha += p.a;
+  EXPECT_GT(alpha, 1.0) << name << ": the reference image is empty";
+  if (request.auxiliaryOutputs) {
+    ASSERT_EQ(ref.aovs.size(), fast.aovs.size()) << name;
+    for (std::size_t i = 0; i < ref.aovs.size(); ++i) {
+      EXPECT_EQ(ref.aovs[i].name, fast.aovs[i].name);
+      // Footprints and everything derived from them are exact (same lattice, same owners).
+      if (ref.aovs[i].name.rfind("vpimc.", 0) == 0) continue;
+      std::size_t differ = 0;
+      for (std::size_t p = 0; p < ref.aovs[i].values.size(); ++p)
+        if (ref.aovs[i].values[p] != fast.aovs[i].values[p] &&
+            !(std::isnan(ref.aovs[i].values[p]) && std::isnan(fast.aovs[i].values[p])))
+          ++differ;
+      EXPECT_EQ(differ, 0u) << name << ": channel " << ref.aovs[i].name;
+    }
+  }
+}
+
+// Nested spheres: a tumour (focus, label 3), the organ (label 2, value range on the field) and
+// the shell as the rest.
+struct Spheres {
+  SpheresPhantom phantom = makeSpheresPhantom(24);
+};
+const Spheres& spheres() {
+  static const Spheres s;
+  return s;
+}
+
+TransferFunction contextTf(float alpha) {
+  return TransferFunction({{0.0f, {0.0f, 0.0f, 0.0f, 0.0f}},
+                           {0.2f, {0.9f, 0.5f, 0.3f, 0.0f}},
+                           {0.35f, {0.9f, 0.6f, 0.4f, alpha}},
+                           {0.7f, {0.3f, 0.8f, 0.5f, alpha * 1.5f}},
+                           {1.0f, {1.0f, 1.0f, 1.0f, alpha * 0.5f}}});
+}
+
+SceneBuilder spheresBuilder() {
+  const SpheresPhantom& p = spheres().phantom;
+  SceneBuilder b;
+  const int field = b.addField("field", p.field);
+  const int labels = b.addLabels("labels", p.labels);
+  b.addLabelObject("tumour", 10.0, labels, {3}, field,
+                   test::rampTf(0.7f, 1.0f, glm::vec3(1.0f, 0.85f, 0.1f), 0.9f));
+  b.addRangeObject("organ", 4.0, field, 0.5f, 0.7f, contextTf(0.25f));
+  b.setRest(field, contextTf(0.12f));
+  b.scene().render.sampleDistance = 0.5;
+  return b;
+}
+
+TEST(FastDifferential, DvrEveryLocalStyleEveryCamera) {
+  for (LocalStyle style : {LocalStyle::Dvr, LocalStyle::Mip, LocalStyle::Xray, LocalStyle::Contour})
+    for (View view : {View::Orthographic, View::Perspective, View::Inside}) {
+      SceneBuilder b = spheresBuilder();
+      b.object(1).appearance.style = style;
+      b.object(1).appearance.contour.gradientHigh = 0.1f;
+      Scene scene = *b.build();
+      scene.objects.back().appearance.style =
+          style == LocalStyle::Dvr ? LocalStyle::Dvr : LocalStyle::Xray;
+      setView(scene, view, 48);
+      FrameRequest request;
+      request.mode = CompositingMode::Dvr;
+      request.auxiliaryOutputs = true;
+      expectMatch(std::make_shared<const Scene>(scene), request,
+                  std::string("dvr_style") + std::to_string(int(style)) + "_" + viewName(view));
+    }
+}
+
+TEST(FastDifferential, EveryModeEverySparsenessScheme) {
+  const CompositingMode modes[] = {CompositingMode::Dvr,         CompositingMode::MimpCylindrical,
+                                   CompositingMode::MimpConical, CompositingMode::AimcImage,
+                                   CompositingMode::AimcObject,  CompositingMode::Vpimc};
+  const SparsenessScheme schemes[] = {SparsenessScheme::Opacity, SparsenessScheme::ScreenDoor,
+                                      SparsenessScheme::Thinning, SparsenessScheme::Style};
+  for (CompositingMode mode : modes)
+    for (SparsenessScheme scheme : schemes)
+      for (View view : {View::Orthographic, View::Perspective}) {
+        SceneBuilder b = spheresBuilder();
+        Scene scene = *b.build();
+        for (Object& o : scene.objects) {
+          if (o.name == "tumour") continue;
+          o.sparseness.scheme = scheme;
+          o.sparseness.saturation = true;
+          o.sparseness.sparseStyle = o.isRest() ? LocalStyle::Contour : LocalStyle::Xray;
+          o.appearance.contour.gradientHigh = 0.1f;
+        }
+        scene.compositing.countersinkSlope = 0.8;
+        setView(scene, view, 48);
+        FrameRequest request;
+        request.mode = mode;
+        request.auxiliaryOutputs = true;
+        expectMatch(std::make_shared<const Scene>(scene), request,
+                    std::string(compositingModeName(mode)) + "_scheme" +
+                        std::to_string(int(scheme)) + "_" + viewName(view));
+      }
+}
+
+// Random transfer functions, importances, styles, schemes and a box proxy.
+std::shared_ptr<const Scene> randomScene(std::mt19937& rng, View view) {
+  std::uniform_real_distribution<float> u(0.0f, 1.0f);
+  auto randomTf = [&] {
+    std::vector<ControlPoint> pts;
+    const int count = 2 + int(u(rng) * 5);
+    float v = -0.1f;
+    for (int i = 0; i < count; ++i) {
+      v += 0.05f + u(rng) * 0.4f;
+      pts.push_back({v, {u(rng), u(rng), u(rng), u(rng) < 0.3f ? 0.0f : u(rng) * 0.6f}});
+    }
+    return TransferFunction(pts);
+  };
+  const SpheresPhantom& p = spheres().phantom;
+  SceneBuilder b;
+  const int field = b.addField("field", p.field);
+  const int labels = b.addLabels("labels", p.labels);
+  b.addLabelObject("tumour", 1.0 + std::floor(u(rng) * 3) * 4, labels, {3}, field, randomTf());
+  b.addRangeObject("organ", 1.0 + std::floor(u(rng) * 3) * 2, field, 0.5f, 0.7f, randomTf());
+  const glm::dvec3 c = p.centre + glm::dvec3(u(rng) * 6 - 3, u(rng) * 6 - 3, u(rng) * 6 - 3);
+  b.addProxyObject(
+      "box", 1.0 + std::floor(u(rng) * 3) * 3,
+      tessellateBox(c - glm::dvec3(3.0 + u(rng) * 3), c + glm::dvec3(2.0 + u(rng) * 3)), field,
+      randomTf());
+  b.setRest(field, randomTf());
+  Scene scene = *b.build();
+  const LocalStyle styles[] = {LocalStyle::Dvr, LocalStyle::Mip, LocalStyle::Xray,
+                               LocalStyle::Contour};
+  for (Object& o : scene.objects) {
+    o.appearance.style = u(rng) < 0.5f ? LocalStyle::Dvr : styles[int(u(rng) * 3.99f)];
+    o.appearance.shading = u(rng) < 0.7f;
+    o.appearance.contour.gradientHigh = 0.05f + u(rng) * 0.1f;
+    o.sparseness.scheme = SparsenessScheme(int(u(rng) * 3.99f));
+    o.sparseness.saturation = u(rng) < 0.5f;
+    o.sparseness.sparseStyle = styles[1 + int(u(rng) * 2.99f)];
+    o.sparseness.minimum = u(rng) < 0.3f ? 0.2f : 0.0f;
+  }
+  Light directional;
+  directional.headlight = false;
+  directional.direction = glm::dvec3(u(rng) - 0.5, u(rng) - 0.5, -1.0);
+  directional.colour = glm::vec3(0.5f);
+  if (u(rng) < 0.5f) scene.lights.push_back(directional);
+  scene.render.sampleDistance = 0.4 + u(rng) * 0.4;
+  scene.compositing.countersinkSlope = 0.5 + u(rng);
+  setView(scene, view, 40);
+  validateScene(scene);
+  return std::make_shared<const Scene>(scene);
+}
+
+TEST(FastDifferential, SeededRandomScenes) {
+  const std::uint32_t seed = testSeed();
+  std::mt19937 rng(seed);
+  const CompositingMode modes[] = {CompositingMode::Dvr,         CompositingMode::MimpCylindrical,
+                                   CompositingMode::MimpConical, CompositingMode::AimcImage,
+                                   CompositingMode::AimcObject,  CompositingMode::Vpimc};
+  for (int i = 0; i < 12; ++i) {
+    const View view = View(i % 3);
+    const auto scene = randomScene(rng, view);
+    FrameRequest request;
+    request.mode = modes[i % 6];
+    request.auxiliaryOutputs = true;
+    expectMatch(scene, request,
+                "random_seed" + std::to_string(seed) + "_" + std::to_string(i) + "_" +
+                    compositingModeName(*request.mode));
+  }
+}
+
+void expectBitwiseEqual(const Image& a, const Image& b, const std::string& what) {
+  ASSERT_EQ(a.pixels().size(), b.pixels().size());
+  std::size_t differ = 0;
+  for (std::size_t i = 0; i < a.pixels().size(); ++i)
+    if (a.pixels()[i] != b.pixels()[i]) ++differ;
+  EXPECT_EQ(differ, 0u) << what;
+}
+
+TEST(FastDifferential, SkippingAndThreadCountChangeNoPixel) {
+  const std::uint32_t seed = testSeed();
+  std::mt19937 rng(seed + 17);
+  for (int i = 0; i < 6; ++i) {
+    const auto scene = randomScene(rng, View(i % 3));
+    FrameRequest request;
+    request.mode = CompositingMode(i % 6);
+    request.threads = 1;
+    fast::FastOptions noSkip;
+    noSkip.emptySpaceSkipping = false;
+    const RenderResult skipped = fast::makeRenderer(scene)->render(request);
+    const RenderResult full = fast::makeRenderer(scene, noSkip)->render(request);
+    expectBitwiseEqual(skipped.image, full.image, "skipping on vs off, case " + std::to_string(i));
+    EXPECT_EQ(full.stats.samplesSkipped, 0u);
+    request.threads = 2;
+    const RenderResult two = fast::makeRenderer(scene)->render(request);
+    expectBitwiseEqual(skipped.image, two.image, "1 vs 2 threads, case " + std::to_string(i));
+  }
+}
+
+TEST(FastDifferential, SkippingSkipsEmptySpace) {
+  // A tiny bright tumour in empty space: most lattice points lie in macrocells where the only
+  // visible transfer function is zero.
+  SceneBuilder b = spheresBuilder();
+  Scene scene = *b.build();
+  scene.objects[1].appearance.transferFunction = test::constantTf(glm::vec3(1.0f), 0.0f);
+  scene.objects.back().appearance.transferFunction =
+      test::rampTf(0.95f, 1.0f, glm::vec3(1.0f), 0.5f);
+  setView(scene, View::Perspective, 48);
+  const auto shared = std::make_shared<const Scene>(scene);
+  const RenderResult r = fast::makeRenderer(shared)->render({});
+  EXPECT_GT(r.stats.samplesSkipped, r.stats.samples);
+  EXPECT_GT(r.stats.raysTerminatedEarly + r.stats.samples, 0u);
+  fast::FastOptions noSkip;
+  noSkip.emptySpaceSkipping = false;
+  expectBitwiseEqual(r.image, fast::makeRenderer(shared, noSkip)->render({}).image, "skip");
+}
+
+TEST(FastDifferential, EveryHighwayTargetMatchesScalar) {
+  std::mt19937 rng(testSeed() + 5);
+  const auto scene = randomScene(rng, View::Perspective);
+  FrameRequest request;
+  request.mode = CompositingMode::AimcObject;
+  hwy::SetSupportedTargetsForTest(HWY_EMU128);
+  const Image scalar = fast::makeRenderer(scene)->render(request).image;
+  int tested = 0;
+  for (std::int64_t target :
+       {std::int64_t(HWY_SSE4), std::int64_t(HWY_AVX2), std::int64_t(HWY_AVX3)}) {
+    hwy::SetSupportedTargetsForTest(0);
+    if (!(hwy::SupportedTargets() & target)) continue;
+    hwy::SetSupportedTargetsForTest(target | HWY_EMU128);
+    const Image simd = fast::makeRenderer(scene)->render(request).image;
+    const ImageDifference d = compareImages(scalar, simd, kMaxError);
+    EXPECT_LE(d.fractionAbove, kMaxFractionAbove) << hwy::TargetName(target) << " " << describe(d);
+    EXPECT_LE(d.rmse, kMaxRmse) << hwy::TargetName(target);
+    ++tested;
+  }
+  hwy::SetSupportedTargetsForTest(0);
+  EXPECT_GE(tested, 1);
+}
+
+}  // namespace
+}  // namespace idvr
