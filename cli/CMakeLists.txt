@@ -14,6 +14,7 @@ foreach(variant IN LISTS IDVR_VARIANTS)
   add_executable(${exe} ${IDVR_CLI_SOURCES})
   target_link_libraries(${exe} PRIVATE idvr::${variant} CLI11::CLI11 nlohmann_json::nlohmann_json)
   target_compile_options(${exe} PRIVATE ${IDVR_WARNINGS})
+  target_compile_definitions(${exe} PRIVATE IDVR_VERSION="${PROJECT_VERSION}")
 endforeach()
 endif()
 

@@ -1,0 +1,53 @@
+// Pieces shared by the subcommands: argument checks that run before any work, output naming,
+// and the SIGINT/SIGTERM policy (never leave a partial output behind).
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <utility>
+
+namespace idvr::cli {
+
+// Thrown between frames (or after a write finished) once SIGINT/SIGTERM arrived; main() turns it
+// into exit code 128 + signal.
+struct Interrupted {
+  int exitCode;
+};
+
+// While nothing is being written, a signal ends the process at once (there is nothing to clean
+// up: outputs are only ever created by a write). Inside a WritingSection the signal is deferred
+// until the write has renamed its file into place, so no temporary file is left behind.
+void installSignalHandlers();
+
+class WritingSection {
+ public:
+  WritingSection();
+  ~WritingSection();
+  WritingSection(const WritingSection&) = delete;
+  WritingSection& operator=(const WritingSection&) = delete;
+};
+
+// Throws Interrupted when a signal has arrived.
+void throwIfInterrupted();
+
+// InputError naming `option` unless `path` ends in .png, .exr, .tif or .tiff (any case).
+void requireImageExtension(const std::filesystem::path& path, const std::string& option);
+// InputError naming `option` unless `path` ends in .exr.
+void requireExrExtension(const std::filesystem::path& path, const std::string& option);
+// InputError naming `option` unless the folder `path` goes into exists and is writable, so that
+// a long render does not end in a failed write.
+void requireWritableFolder(const std::filesystem::path& path, const std::string& option);
+
+// InputError naming `option` unless `value` is finite.
+void requireFinite(double value, const std::string& option);
+
+// Splits "dir/brain.nii.gz" into ("dir/brain", ".nii.gz"): the compound volume extensions stay
+// whole so that derived names keep a readable extension.
+std::pair<std::string, std::string> splitExtension(const std::filesystem::path& path);
+
+// "out.png", 7 -> "out_0007.png" (the turntable and time-sequence naming).
+std::filesystem::path framePath(const std::filesystem::path& path, int frame);
+// "s.nii.gz", "labels" -> "s_labels.nii.gz".
+std::filesystem::path suffixedPath(const std::filesystem::path& path, const std::string& suffix);
+
+}  // namespace idvr::cli

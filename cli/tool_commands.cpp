@@ -1,0 +1,217 @@
+// `idvr info`, `idvr phantom`, `idvr compare`, `idvr version`.
+#include <cmath>
+#include <cstdio>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "cli_support.hpp"
+#include "commands.hpp"
+#include "idvr/error.hpp"
+#include "idvr/image.hpp"
+#include "idvr/phantom.hpp"
+#include "idvr/render.hpp"
+#include "idvr/volume_io.hpp"
+
+#ifndef IDVR_VERSION
+#error "IDVR_VERSION must be defined by the build (cli/CMakeLists.txt)"
+#endif
+
+namespace idvr::cli {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+// ---- info ----------------------------------------------------------------------------------
+
+struct InfoOptions {
+  std::string volume;
+  std::vector<int> rawDims;
+  std::string rawType;
+  std::vector<double> rawSpacing;
+  bool rawBigEndian = false;
+  std::uint64_t rawHeaderBytes = 0;
+};
+
+VoxelType parseVoxelType(const std::string& name) {
+  std::string valid;
+  for (VoxelType t : {VoxelType::UInt8, VoxelType::Int16, VoxelType::UInt16, VoxelType::Float32}) {
+    if (name == voxelTypeName(t)) return t;
+    valid += std::string(valid.empty() ? "" : ", ") + voxelTypeName(t);
+  }
+  throw InputError("", "--raw-type", "unknown voxel type '" + name + "' (valid: " + valid + ")");
+}
+
+int runInfo(const InfoOptions& o) {
+  VolumeReadOptions read;
+  const bool rawGiven = !o.rawDims.empty() || !o.rawType.empty() || !o.rawSpacing.empty() ||
+                        o.rawBigEndian || o.rawHeaderBytes > 0;
+  if (rawGiven) {
+    if (o.rawDims.empty())
+      throw InputError(o.volume, "--raw-dims", "raw layout options need --raw-dims X Y Z");
+    RawLayout raw;
+    for (int axis = 0; axis < 3; ++axis) {
+      if (o.rawDims[axis] < 1 || o.rawDims[axis] > read.maxDimension)
+        throw InputError(o.volume, "--raw-dims",
+                         "dimension " + std::to_string(o.rawDims[axis]) + " is outside 1.." +
+                             std::to_string(read.maxDimension));
+      raw.dims[axis] = o.rawDims[axis];
+    }
+    if (!o.rawType.empty()) raw.type = parseVoxelType(o.rawType);
+    if (!o.rawSpacing.empty()) {
+      for (int axis = 0; axis < 3; ++axis) {
+        requireFinite(o.rawSpacing[axis], "--raw-spacing");
+        if (!(o.rawSpacing[axis] > 0.0))
+          throw InputError(o.volume, "--raw-spacing", "spacing must be positive");
+        raw.spacing[axis] = o.rawSpacing[axis];
+      }
+    }
+    raw.bigEndian = o.rawBigEndian;
+    raw.headerBytes = o.rawHeaderBytes;
+    read.raw = raw;
+  }
+  const Volume volume = readVolume(o.volume, read);
+  std::fputs(describeVolume(o.volume, volume).c_str(), stdout);
+  return kExitOk;
+}
+
+Command makeInfo(CLI::App& parent) {
+  auto options = std::make_shared<InfoOptions>();
+  InfoOptions& o = *options;
+  CLI::App* app = parent.add_subcommand(
+      "info", "Describe a volume: format, dimensions, voxel type, spacing, range, placement");
+  app->footer(
+      "Formats: .nii, .nii.gz, .nrrd, .nhdr, .mha, .mhd, a DICOM folder, a folder of PNG/TIFF "
+      "slices or a printf pattern (slice%04d.png), and .raw with --raw-dims/--raw-type.");
+  app->add_option("volume", o.volume, "Volume file, folder or slice pattern")->required();
+  app->add_option("--raw-dims", o.rawDims, "X Y Z: dimensions of a raw file")->expected(3);
+  app->add_option("--raw-type", o.rawType,
+                  "Voxel type of a raw file: uint8, int16, uint16, float32");
+  app->add_option("--raw-spacing", o.rawSpacing, "SX SY SZ: voxel spacing of a raw file")
+      ->expected(3);
+  app->add_flag("--raw-big-endian", o.rawBigEndian, "The raw file is big-endian");
+  app->add_option("--raw-header-bytes", o.rawHeaderBytes, "Bytes to skip before the first voxel");
+  return {app, [options] { return runInfo(*options); }};
+}
+
+// ---- phantom -------------------------------------------------------------------------------
+
+struct PhantomOptions {
+  std::string kind;
+  std::string output;
+  int size = 64;
+};
+
+int runPhantom(const PhantomOptions& o) {
+  requireWritableFolder(o.output, "--output");
+  const auto volumes = makeNamedPhantom(o.kind, o.size);
+  for (const auto& [name, volume] : volumes) {
+    throwIfInterrupted();
+    const fs::path path = volumes.size() == 1 ? fs::path(o.output) : suffixedPath(o.output, name);
+    {
+      WritingSection writing;
+      writeVolume(path, volume);
+    }
+    std::printf("%s\n", path.string().c_str());
+  }
+  throwIfInterrupted();
+  return kExitOk;
+}
+
+Command makePhantom(CLI::App& parent) {
+  auto options = std::make_shared<PhantomOptions>();
+  PhantomOptions& o = *options;
+  CLI::App* app = parent.add_subcommand("phantom", "Write a procedural test volume");
+  app->footer(
+      "Kinds: spheres (field + labels), slab (field), swirl (pressure + moisture).\n"
+      "A kind with one volume is written to FILE; with several, each goes to FILE's stem + '_' + "
+      "name + extension (s.nii.gz -> s_field.nii.gz, s_labels.nii.gz). The written paths are "
+      "printed, one a line.");
+  app->add_option("kind", o.kind, "spheres, slab or swirl")->required();
+  app->add_option("-o,--output", o.output, "Output volume: .nii, .nii.gz, .nrrd, .mha, .raw, ...")
+      ->required();
+  app->add_option("--size", o.size, "Grid side N (an N^3 volume)")->capture_default_str();
+  return {app, [options] { return runPhantom(*options); }};
+}
+
+// ---- compare -------------------------------------------------------------------------------
+
+struct CompareOptions {
+  std::string a, b;
+  double threshold = 1.0 / 255.0;
+  std::string diff;
+};
+
+int runCompare(const CompareOptions& o) {
+  requireFinite(o.threshold, "--threshold");
+  if (o.threshold < 0.0) throw InputError("", "--threshold", "threshold must not be negative");
+  if (!o.diff.empty()) {
+    requireImageExtension(o.diff, "--diff");
+    requireWritableFolder(o.diff, "--diff");
+  }
+  const Image a = readImage(o.a);
+  const Image b = readImage(o.b);
+  if (a.width() != b.width() || a.height() != b.height())
+    throw InputError(o.b, "",
+                     "size " + std::to_string(b.width()) + "x" + std::to_string(b.height()) +
+                         " differs from " + o.a + " (" + std::to_string(a.width()) + "x" +
+                         std::to_string(a.height()) + ")");
+  const ImageDifference d = compareImages(a, b, o.threshold);
+  if (!o.diff.empty()) {
+    WritingSection writing;
+    writeImage(o.diff, differenceImage(a, b));
+  }
+  nlohmann::json j;
+  j["a"] = o.a;
+  j["b"] = o.b;
+  j["width"] = a.width();
+  j["height"] = a.height();
+  j["threshold"] = o.threshold;
+  j["max_abs_error"] = d.maxAbsError;
+  j["rmse"] = d.rmse;
+  // JSON has no infinity; identical images report null.
+  j["psnr"] = std::isfinite(d.psnr) ? nlohmann::json(d.psnr) : nlohmann::json(nullptr);
+  j["mean_signed_error"] = d.meanSignedError;
+  j["fraction_above"] = d.fractionAbove;
+  std::printf("%s\n", j.dump().c_str());
+  throwIfInterrupted();
+  return d.fractionAbove > 0.0 ? 1 : kExitOk;
+}
+
+Command makeCompare(CLI::App& parent) {
+  auto options = std::make_shared<CompareOptions>();
+  CompareOptions& o = *options;
+  CLI::App* app =
+      parent.add_subcommand("compare", "Compare two images and print the metrics as JSON");
+  app->footer(
+      "Exit codes: 0 when no pixel's largest channel error exceeds the threshold, 1 when some "
+      "does, 2 on bad input (unreadable file, different sizes). psnr is null for identical "
+      "images.");
+  app->add_option("a", o.a, "First image (the expected one)")->required();
+  app->add_option("b", o.b, "Second image")->required();
+  app->add_option("--threshold", o.threshold, "Per-pixel error threshold (default 1/255)");
+  app->add_option("--diff", o.diff, "Write |b - a| x 10 to this image");
+  return {app, [options] { return runCompare(*options); }};
+}
+
+// ---- version -------------------------------------------------------------------------------
+
+Command makeVersion(CLI::App& parent) {
+  CLI::App* app = parent.add_subcommand("version", "Print the version and the rendering backend");
+  return {app, [] {
+            std::printf("idvr %s (backend: %s)\n", IDVR_VERSION, backendName());
+            return kExitOk;
+          }};
+}
+
+}  // namespace
+
+Command addInfoCommand(CLI::App& parent) { return makeInfo(parent); }
+Command addPhantomCommand(CLI::App& parent) { return makePhantom(parent); }
+Command addCompareCommand(CLI::App& parent) { return makeCompare(parent); }
+Command addVersionCommand(CLI::App& parent) { return makeVersion(parent); }
+
+}  // namespace idvr::cli

@@ -1,0 +1,384 @@
+#!/usr/bin/env bash
+# End-to-end tests of the command-line programs: usage, exit codes, messages that name the file
+# and field, and that a rejected or interrupted render leaves no output (or temporary) file.
+# Usage: cli_tests.sh IDVR IDVR_REFERENCE SOURCE_DIR DATA_DIR
+# A binary that does not exist is skipped (so the script runs while only one is built).
+set -u
+
+fast_bin=${1:-}
+reference_bin=${2:-}
+source_dir=${3:-}
+data_dir=${4:-}
+
+passed=0
+failed=0
+tmp=$(mktemp -d "${TMPDIR:-/tmp}/idvr-cli-tests.XXXXXX")
+trap 'rm -rf "$tmp"' EXIT
+
+pass() { passed=$((passed + 1)); }
+fail() {
+  failed=$((failed + 1))
+  echo "FAIL: $*"
+  if [[ -s $tmp/err ]]; then sed 's/^/    stderr: /' "$tmp/err" | head -5; fi
+}
+
+# run CMD ARGS...: sets rc; stdout in $tmp/out, stderr in $tmp/err.
+run() {
+  "$@" >"$tmp/out" 2>"$tmp/err"
+  rc=$?
+}
+
+check_rc() {  # check_rc NAME EXPECTED
+  if [[ $rc -eq $2 ]]; then pass; else fail "$1: exit $rc, expected $2"; fi
+}
+
+check_file() {  # check_file NAME PATH: exists and is not empty
+  if [[ -s $2 ]]; then pass; else fail "$1: $2 missing or empty"; fi
+}
+
+check_no_file() {  # check_no_file NAME PATH
+  if [[ ! -e $2 ]]; then pass; else fail "$1: $2 exists but must not"; fi
+}
+
+# Neither the output nor a temporary file of the image writer may be left in the folder.
+check_no_temporaries() {  # check_no_temporaries NAME FOLDER
+  local left=""
+  [[ -d $2 ]] && left=$(find "$2" -maxdepth 1 -name '.*.tmp-*' | head -3)
+  if [[ -z $left ]]; then pass; else fail "$1: temporary files left: $left"; fi
+}
+
+check_err_contains() {  # check_err_contains NAME TEXT
+  if grep -qF -- "$2" "$tmp/err"; then pass; else fail "$1: stderr lacks '$2'"; fi
+}
+
+check_out_contains() {  # check_out_contains NAME TEXT
+  if grep -qF -- "$2" "$tmp/out"; then pass; else fail "$1: stdout lacks '$2'"; fi
+}
+
+# Every non-empty stdout line must be a JSON object; prints the number of objects.
+json_lines() {
+  python3 -c '
+import json, sys
+count = 0
+for line in open(sys.argv[1]):
+    if line.strip():
+        value = json.loads(line)
+        assert isinstance(value, dict), "not an object"
+        count += 1
+print(count)' "$1"
+}
+
+json_field() {  # json_field FILE LINE_INDEX KEY
+  python3 -c '
+import json, sys
+lines = [l for l in open(sys.argv[1]) if l.strip()]
+print(json.loads(lines[int(sys.argv[2])])[sys.argv[3]])' "$1" "$2" "$3"
+}
+
+# A bad invocation: exit 2, an "idvr: error:" message naming what is wrong, no output left.
+check_rejected() {  # check_rejected NAME OUTPUT_PATH TEXT_IN_MESSAGE -- CMD ARGS...
+  local name=$1 output=$2 text=$3
+  shift 4
+  run "$@"
+  check_rc "$name" 2
+  check_err_contains "$name" "idvr: error: "
+  check_err_contains "$name" "$text"
+  check_no_file "$name" "$output"
+  check_no_temporaries "$name" "$(dirname "$output")"
+}
+
+write_scene() {  # write_scene PATH [IMPORTANCE] [EXTRA_TOP_LEVEL_JSON] [FIELD_PATH]
+  local importance=${2:-10} extra=${3:-} field=${4:-s_field.nii.gz}
+  cat >"$1" <<JSON
+{
+  "version": 1,
+  "volumes": {
+    "field": {"path": "$field"},
+    "labels": {"path": "s_labels.nii.gz", "role": "labels"}
+  },
+  "objects": [
+    {
+      "name": "tumour",
+      "importance": $importance,
+      "region": {"labels": {"volume": "labels", "values": [3]}},
+      "field": "field",
+      "transfer_function": {"points": [[0, 1, 0.2, 0.1, 0.0], [1, 1, 0.3, 0.1, 0.9]]}
+    }
+  ],
+  "rest": {
+    "field": "field",
+    "importance": 1,
+    "transfer_function": {"points": [[0, 1, 1, 1, 0.0], [0.3, 0.9, 0.9, 0.8, 0.05], [1, 1, 1, 1, 0.1]]}
+  },
+  "camera": {"projection": "orthographic", "orbit": {"azimuth": 30, "elevation": 20}},
+  "render": {"width": 32, "height": 32},
+  $extra
+  "compositing": {"mode": "mimp-conical"}
+}
+JSON
+}
+
+test_binary() {  # test_binary BINARY BACKEND_NAME
+  local bin=$1 backend=$2
+  local dir=$tmp/$backend
+  mkdir -p "$dir"
+  echo "testing $bin ($backend)"
+
+  # ---- usage -------------------------------------------------------------------------------
+  run "$bin" --help
+  check_rc "--help" 0
+  check_out_contains "--help" "render"
+  for sub in render info phantom compare version; do
+    run "$bin" "$sub" --help
+    check_rc "$sub --help" 0
+    check_out_contains "$sub --help" "$sub"
+  done
+  run "$bin" render --help
+  check_out_contains "render --help names the frame pattern" "_0000"
+  run "$bin"
+  check_rc "no subcommand" 2
+  check_err_contains "no subcommand" "idvr: error: "
+  run "$bin" frobnicate
+  check_rc "unknown subcommand" 2
+  run "$bin" render "$dir/x.json" -o "$dir/x.png" --no-such-option
+  check_rc "unknown option" 2
+  check_no_file "unknown option" "$dir/x.png"
+  run "$bin" version
+  check_rc "version" 0
+  check_out_contains "version names the backend" "$backend"
+
+  # ---- phantom and info --------------------------------------------------------------------
+  run "$bin" phantom spheres -o "$dir/s.nii.gz" --size 32
+  check_rc "phantom spheres" 0
+  check_file "phantom field" "$dir/s_field.nii.gz"
+  check_file "phantom labels" "$dir/s_labels.nii.gz"
+  check_no_file "phantom writes no unsuffixed file" "$dir/s.nii.gz"
+  run "$bin" phantom slab -o "$dir/slab.nrrd" --size 16
+  check_rc "phantom slab (one volume)" 0
+  check_file "phantom slab" "$dir/slab.nrrd"
+  check_rejected "phantom unknown kind" "$dir/cube.nii.gz" "kind" -- \
+    "$bin" phantom cube -o "$dir/cube.nii.gz"
+  check_rejected "phantom size 1" "$dir/tiny_field.nii.gz" "size" -- \
+    "$bin" phantom slab -o "$dir/tiny.nii.gz" --size 1
+
+  run "$bin" info "$dir/s_field.nii.gz"
+  check_rc "info" 0
+  check_out_contains "info dims" "32 x 32 x 32"
+  check_out_contains "info type" "float32"
+  run "$bin" info "$dir/s_labels.nii.gz"
+  check_out_contains "info labels type" "uint8"
+  run "$bin" info "$dir/absent.nii.gz"
+  check_rc "info missing volume" 2
+  check_err_contains "info missing volume" "absent.nii.gz"
+  # A raw file with a stated layout: 4x3x2 uint8.
+  head -c 24 /dev/zero >"$dir/block.raw"
+  run "$bin" info "$dir/block.raw" --raw-dims 4 3 2 --raw-type uint8
+  check_rc "info raw" 0
+  check_out_contains "info raw dims" "4 x 3 x 2"
+  run "$bin" info "$dir/block.raw" --raw-dims 4 3 2 --raw-type complex
+  check_rc "info raw bad type" 2
+  check_err_contains "info raw bad type" "--raw-type"
+
+  # ---- render ------------------------------------------------------------------------------
+  write_scene "$dir/scene.json"
+  run "$bin" render "$dir/scene.json" -o "$dir/a.png" --stats
+  check_rc "render" 0
+  check_file "render png" "$dir/a.png"
+  check_no_temporaries "render" "$dir"
+  if [[ $(json_lines "$tmp/out" 2>/dev/null) == 1 ]]; then pass; else fail "render --stats: not one JSON object"; fi
+  for key in backend width height mode milliseconds footprint_milliseconds rays samples \
+    samples_skipped rays_terminated_early frame; do
+    if json_field "$tmp/out" 0 "$key" >/dev/null 2>&1; then pass; else fail "--stats lacks $key"; fi
+  done
+  [[ $(json_field "$tmp/out" 0 backend 2>/dev/null) == "$backend" ]] && pass || fail "--stats backend"
+  [[ $(json_field "$tmp/out" 0 width 2>/dev/null) == 32 ]] && pass || fail "--stats width"
+  [[ $(json_field "$tmp/out" 0 rays 2>/dev/null) == 1024 ]] && pass || fail "--stats rays != 32*32"
+  [[ $(json_field "$tmp/out" 0 mode 2>/dev/null) == mimp-conical ]] && pass || fail "--stats mode"
+
+  run "$bin" render "$dir/scene.json" -o "$dir/b.exr" --width 24 --height 16 --mode dvr --stats \
+    --aov "$dir/b_aov.exr" --threads 1
+  check_rc "render exr + aov" 0
+  check_file "render exr" "$dir/b.exr"
+  check_file "render aov" "$dir/b_aov.exr"
+  [[ $(json_field "$tmp/out" 0 height 2>/dev/null) == 16 ]] && pass || fail "--height not applied"
+  [[ $(json_field "$tmp/out" 0 mode 2>/dev/null) == dvr ]] && pass || fail "--mode not applied"
+  run "$bin" render "$dir/scene.json" -o "$dir/c.tif"
+  check_rc "render tif" 0
+  check_file "render tif" "$dir/c.tif"
+
+  # The scene's orbit is azimuth 30, elevation 20: the same angles given explicitly must give
+  # the same picture, and another azimuth a different one.
+  run "$bin" render "$dir/scene.json" -o "$dir/same.png" --azimuth 30 --elevation 20
+  check_rc "render --azimuth" 0
+  run "$bin" render "$dir/scene.json" -o "$dir/turned.png" --azimuth 120
+  check_rc "render --azimuth 120" 0
+
+  # ---- compare -----------------------------------------------------------------------------
+  run "$bin" compare "$dir/a.png" "$dir/a.png"
+  check_rc "compare identical" 0
+  if [[ $(json_lines "$tmp/out" 2>/dev/null) == 1 ]]; then pass; else fail "compare: not JSON"; fi
+  [[ $(json_field "$tmp/out" 0 max_abs_error 2>/dev/null) == 0.0 ]] && pass || fail "compare identical: max error not 0"
+  run "$bin" compare "$dir/a.png" "$dir/same.png"
+  check_rc "explicit scene orbit angles reproduce the scene camera" 0
+  run "$bin" compare "$dir/a.png" "$dir/turned.png" --diff "$dir/diff.png"
+  check_rc "compare different" 1
+  check_file "compare --diff" "$dir/diff.png"
+  run "$bin" compare "$dir/a.png" "$dir/turned.png" --threshold 1
+  check_rc "compare different within threshold 1" 0
+  run "$bin" compare "$dir/a.png" "$dir/absent.png"
+  check_rc "compare missing file" 2
+  check_err_contains "compare missing file" "absent.png"
+  run "$bin" compare "$dir/a.png" "$dir/b.exr"
+  check_rc "compare different sizes" 2
+
+  # ---- frames ------------------------------------------------------------------------------
+  run "$bin" render "$dir/scene.json" -o "$dir/turn.png" --frames 3 --stats
+  check_rc "turntable" 0
+  for i in 0000 0001 0002; do check_file "turntable frame $i" "$dir/turn_$i.png"; done
+  check_no_file "turntable frame 0003" "$dir/turn_0003.png"
+  check_no_file "turntable writes no unnumbered file" "$dir/turn.png"
+  if [[ $(json_lines "$tmp/out" 2>/dev/null) == 3 ]]; then pass; else fail "turntable --stats: not 3 objects"; fi
+  [[ $(json_field "$tmp/out" 2 frame 2>/dev/null) == 2 ]] && pass || fail "turntable frame index"
+  # Frame 0 of the turntable is the scene camera; frame 1 is 120 degrees on.
+  run "$bin" compare "$dir/a.png" "$dir/turn_0000.png"
+  check_rc "turntable frame 0 is the scene view" 0
+  run "$bin" render "$dir/scene.json" -o "$dir/turned150.png" --azimuth 150
+  run "$bin" compare "$dir/turned150.png" "$dir/turn_0001.png"
+  check_rc "turntable frame 1 is 120 degrees on" 0
+
+  # A time series of two steps; --time-range renders a time sequence with the scene camera.
+  cat >"$dir/series.json" <<JSON
+{
+  "version": 1,
+  "volumes": {
+    "field": {"paths": ["s_field.nii.gz", "slab_field.nii.gz"]},
+    "labels": {"path": "s_labels.nii.gz", "role": "labels"}
+  },
+  "times": [0, 5],
+  "objects": [{"name": "tumour", "importance": 10,
+               "region": {"labels": {"volume": "labels", "values": [3]}}, "field": "field",
+               "transfer_function": {"points": [[0, 1, 0.2, 0.1, 0.0], [1, 1, 0.3, 0.1, 0.9]]}}],
+  "rest": {"field": "field", "importance": 1,
+           "transfer_function": {"points": [[0, 1, 1, 1, 0.0], [1, 1, 1, 1, 0.2]]}},
+  "camera": {"projection": "orthographic", "orbit": {"azimuth": 30, "elevation": 20}},
+  "render": {"width": 32, "height": 32}
+}
+JSON
+  run "$bin" phantom slab -o "$dir/slab_field.nii.gz" --size 32
+  run "$bin" render "$dir/series.json" -o "$dir/seq.png" --time-range 0 5 --frames 3 --stats
+  check_rc "time sequence" 0
+  for i in 0000 0001 0002; do check_file "time sequence frame $i" "$dir/seq_$i.png"; done
+  [[ $(json_field "$tmp/out" 1 time 2>/dev/null) == 2.5 ]] && pass || fail "time sequence: frame 1 not at t=2.5"
+  run "$bin" render "$dir/series.json" -o "$dir/t0.png" --time 0
+  run "$bin" render "$dir/series.json" -o "$dir/t5.png" --time 5
+  run "$bin" compare "$dir/t0.png" "$dir/seq_0000.png"
+  check_rc "time sequence starts at T0" 0
+  run "$bin" compare "$dir/t5.png" "$dir/seq_0002.png"
+  check_rc "time sequence ends at T1" 0
+  run "$bin" compare "$dir/t0.png" "$dir/t5.png"
+  check_rc "--time picks the step" 1
+  check_rejected "--time-range without --frames" "$dir/seq2.png" "--time-range" -- \
+    "$bin" render "$dir/series.json" -o "$dir/seq2.png" --time-range 0 5
+  run "$bin" render "$dir/series.json" -o "$dir/seq3.png" --time-range 0 --frames 2
+  check_rc "--time-range with one value" 2
+  check_no_file "--time-range with one value" "$dir/seq3_0000.png"
+
+  # ---- bad input: exit 2, the file/field named, no output ----------------------------------
+  local out=$dir/bad.png
+  check_rejected "missing scene file" "$out" "no-such-scene.json" -- \
+    "$bin" render "$dir/no-such-scene.json" -o "$out"
+  printf '{"version": 1, "volumes": {' >"$dir/malformed.json"
+  check_rejected "malformed JSON" "$out" "malformed.json" -- \
+    "$bin" render "$dir/malformed.json" -o "$out"
+  sed 's/"compositing"/"compositng"/' "$dir/scene.json" >"$dir/unknown-key.json"
+  check_rejected "unknown key" "$out" "compositng" -- "$bin" render "$dir/unknown-key.json" -o "$out"
+  check_err_contains "unknown key names the file" "unknown-key.json"
+  write_scene "$dir/importance0.json" 0
+  check_rejected "importance 0" "$out" "importance" -- "$bin" render "$dir/importance0.json" -o "$out"
+  check_err_contains "importance 0 names the path" "/objects/0/importance"
+  check_err_contains "importance 0 names the file" "importance0.json"
+  write_scene "$dir/missing-volume.json" 10 "" "absent_field.nii.gz"
+  check_rejected "missing volume file" "$out" "absent_field.nii.gz" -- \
+    "$bin" render "$dir/missing-volume.json" -o "$out"
+  check_rejected "width 0" "$out" "--width" -- "$bin" render "$dir/scene.json" -o "$out" --width 0
+  check_rejected "width 20000" "$out" "--width" -- \
+    "$bin" render "$dir/scene.json" -o "$out" --width 20000
+  check_rejected "height -3" "$out" "--height" -- \
+    "$bin" render "$dir/scene.json" -o "$out" --height -3
+  check_rejected "unknown mode" "$out" "--mode" -- \
+    "$bin" render "$dir/scene.json" -o "$out" --mode fancy
+  check_err_contains "unknown mode lists the valid modes" "mimp-conical"
+  check_rejected "unsupported extension" "$dir/bad.bmp" ".bmp" -- \
+    "$bin" render "$dir/scene.json" -o "$dir/bad.bmp"
+  check_err_contains "unsupported extension names the option" "--output"
+  check_rejected "aov not exr" "$out" "--aov" -- \
+    "$bin" render "$dir/scene.json" -o "$out" --aov "$dir/bad_aov.png"
+  check_rejected "output folder missing" "$dir/nowhere/x.png" "nowhere" -- \
+    "$bin" render "$dir/scene.json" -o "$dir/nowhere/x.png"
+  check_rejected "frames 0" "$dir/bad_0000.png" "--frames" -- \
+    "$bin" render "$dir/scene.json" -o "$out" --frames 0
+  check_rejected "frames 100001" "$dir/bad_0000.png" "--frames" -- \
+    "$bin" render "$dir/scene.json" -o "$out" --frames 100001
+  check_rejected "threads -1" "$out" "--threads" -- \
+    "$bin" render "$dir/scene.json" -o "$out" --threads -1
+  check_rejected "azimuth nan" "$out" "--azimuth" -- \
+    "$bin" render "$dir/scene.json" -o "$out" --azimuth nan
+  check_rejected "elevation inf" "$out" "--elevation" -- \
+    "$bin" render "$dir/scene.json" -o "$out" --elevation inf
+  check_rejected "distance 0" "$out" "--distance" -- \
+    "$bin" render "$dir/scene.json" -o "$out" --distance 0
+  check_rejected "time nan" "$out" "--time" -- \
+    "$bin" render "$dir/scene.json" -o "$out" --time nan
+  check_rejected "width not a number" "$out" "--width" -- \
+    "$bin" render "$dir/scene.json" -o "$out" --width many
+
+  # ---- interruption: exit 143, no partial or temporary file --------------------------------
+  mkdir -p "$dir/interrupt"
+  "$bin" render "$dir/scene.json" -o "$dir/interrupt/f.png" --frames 100000 --width 64 \
+    --height 64 >/dev/null 2>"$tmp/err" &
+  local pid=$!
+  sleep 1.5
+  kill -TERM "$pid"
+  wait "$pid"
+  rc=$?
+  check_rc "SIGTERM during a turntable" 143
+  check_no_temporaries "SIGTERM" "$dir/interrupt"
+  local written
+  written=$(find "$dir/interrupt" -name 'f_*.png' | wc -l)
+  if [[ $written -lt 100000 ]]; then pass; else fail "SIGTERM did not stop the turntable"; fi
+  # Every frame that was written is complete: each one decodes.
+  local bad=0 frame
+  for frame in "$dir"/interrupt/f_*.png; do
+    [[ -e $frame ]] || continue
+    "$bin" compare "$frame" "$frame" >/dev/null 2>&1 || bad=$((bad + 1))
+  done
+  if [[ $bad -eq 0 ]]; then pass; else fail "SIGTERM: $bad written frames do not decode"; fi
+}
+
+# The scenes in examples/ against the real data, small, with the reference backend.
+test_examples() {  # test_examples BINARY
+  local bin=$1 scene
+  [[ -d $data_dir && -d $source_dir/examples ]] || { echo "skipping examples: no data"; return; }
+  for scene in "$source_dir"/examples/*.json; do
+    [[ -e $scene ]] || continue
+    run "$bin" render "$scene" -o "$tmp/example.png" --width 64 --height 64 --data "$data_dir"
+    check_rc "example $(basename "$scene")" 0
+    check_file "example $(basename "$scene")" "$tmp/example.png"
+    rm -f "$tmp/example.png"
+  done
+}
+
+tested=0
+if [[ -n $reference_bin && -x $reference_bin ]]; then
+  test_binary "$reference_bin" reference
+  test_examples "$reference_bin"
+  tested=$((tested + 1))
+fi
+if [[ -n $fast_bin && -x $fast_bin ]]; then
+  test_binary "$fast_bin" fast
+  tested=$((tested + 1))
+fi
+if [[ $tested -eq 0 ]]; then fail "neither '$fast_bin' nor '$reference_bin' is an executable"; fi
+
+echo "$passed passed, $failed failed"
+[[ $failed -eq 0 ]]
