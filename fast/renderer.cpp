@@ -264,7 +264,7 @@ class Compositor {
     const bool blended = obj.sparseness.scheme == SparsenessScheme::Style && e.level < 1.0;
     if (obj.appearance.style == LocalStyle::Dvr && !blended) {
       flush();
-      ++result.classified;
+      if (e.needs) ++result.classified;  // skipped and invisible samples are not classified
       over(target(e.occluding), glm::dvec4(r.pre[0][i], r.pre[1][i], r.pre[2][i], r.pre[3][i]));
       return;
     }

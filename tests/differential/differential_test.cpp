@@ -276,21 +276,28 @@ TEST(FastDifferential, SkippingAndThreadCountChangeNoPixel) {
 }
 
 TEST(FastDifferential, SkippingSkipsEmptySpace) {
-  // A tiny bright tumour in empty space: most lattice points lie in macrocells where the only
-  // visible transfer function is zero.
-  SceneBuilder b = spheresBuilder();
+  // A small tumour in an invisible volume: most lattice points lie in macrocells where no
+  // transfer function has opacity, and skipping them must change no pixel.
+  const SpheresPhantom p = makeSpheresPhantom(48);
+  SceneBuilder b;
+  const int field = b.addField("field", p.field);
+  const int labels = b.addLabels("labels", p.labels);
+  b.addLabelObject("tumour", 10.0, labels, {3}, field,
+                   test::rampTf(0.7f, 1.0f, glm::vec3(1.0f, 0.85f, 0.1f), 0.9f));
+  b.setRest(field, test::constantTf(glm::vec3(1.0f), 0.0f));
   Scene scene = *b.build();
-  scene.objects[1].appearance.transferFunction = test::constantTf(glm::vec3(1.0f), 0.0f);
-  scene.objects.back().appearance.transferFunction =
-      test::rampTf(0.95f, 1.0f, glm::vec3(1.0f), 0.5f);
-  setView(scene, View::Perspective, 48);
+  setView(scene, View::Perspective, 32);
   const auto shared = std::make_shared<const Scene>(scene);
   const RenderResult r = fast::makeRenderer(shared)->render({});
-  EXPECT_GT(r.stats.samplesSkipped, r.stats.samples);
-  EXPECT_GT(r.stats.raysTerminatedEarly + r.stats.samples, 0u);
+  EXPECT_GT(r.stats.samplesSkipped, 3 * r.stats.samples);
+  EXPECT_GT(r.stats.samples, 0u);
   fast::FastOptions noSkip;
   noSkip.emptySpaceSkipping = false;
-  expectBitwiseEqual(r.image, fast::makeRenderer(shared, noSkip)->render({}).image, "skip");
+  const RenderResult full = fast::makeRenderer(shared, noSkip)->render({});
+  EXPECT_EQ(full.stats.samplesSkipped, 0u);
+  expectBitwiseEqual(r.image, full.image, "skip");
+  FrameRequest request;
+  expectMatch(shared, request, "skipping_tumour_only");
 }
 
 TEST(FastDifferential, EveryHighwayTargetMatchesScalar) {
