@@ -20,23 +20,28 @@ class TrackingSax {
  public:
   explicit TrackingSax(Json& result) : dom_(result, false) {}
 
-  bool null() { return value() && dom_.null(); }
-  bool boolean(bool v) { return value() && dom_.boolean(v); }
-  bool number_integer(Json::number_integer_t v) { return value() && dom_.number_integer(v); }
-  bool number_unsigned(Json::number_unsigned_t v) { return value() && dom_.number_unsigned(v); }
-  bool number_float(Json::number_float_t v, const Json::string_t& s) {
-    return value() && dom_.number_float(v, s);
+  bool null() { return begin() && dom_.null() && done(); }
+  bool boolean(bool v) { return begin() && dom_.boolean(v) && done(); }
+  bool number_integer(Json::number_integer_t v) {
+    return begin() && dom_.number_integer(v) && done();
   }
-  bool string(Json::string_t& v) { return value() && dom_.string(v); }
-  bool binary(Json::binary_t& v) { return value() && dom_.binary(v); }
+  bool number_unsigned(Json::number_unsigned_t v) {
+    return begin() && dom_.number_unsigned(v) && done();
+  }
+  bool number_float(Json::number_float_t v, const Json::string_t& s) {
+    return begin() && dom_.number_float(v, s) && done();
+  }
+  bool string(Json::string_t& v) { return begin() && dom_.string(v) && done(); }
+  bool binary(Json::binary_t& v) { return begin() && dom_.binary(v) && done(); }
   bool start_object(std::size_t n) {
-    if (!value()) return false;
-    frames_.push_back({true, "", 0, {}});
+    begin();
+    frames_.push_back({true, "", 0, true, {}});
     return dom_.start_object(n);
   }
   bool key(Json::string_t& k) {
     Frame& frame = frames_.back();
     frame.key = k;
+    frame.done = false;
     if (!frame.keys.insert(k).second) {
       duplicateKey_ = true;
       return false;
@@ -45,16 +50,16 @@ class TrackingSax {
   }
   bool end_object() {
     frames_.pop_back();
-    return dom_.end_object();
+    return dom_.end_object() && done();
   }
   bool start_array(std::size_t n) {
-    if (!value()) return false;
-    frames_.push_back({false, "", 0, {}});
+    begin();
+    frames_.push_back({false, "", 0, true, {}});
     return dom_.start_array(n);
   }
   bool end_array() {
     frames_.pop_back();
-    return dom_.end_array();
+    return dom_.end_array() && done();
   }
   template <typename Exception>
   bool parse_error(std::size_t position, const std::string& token, const Exception& error) {
@@ -62,22 +67,20 @@ class TrackingSax {
     errorToken_ = token;
     errorId_ = error.id;
     errorText_ = error.what();
-    // The value that failed has not been counted yet; name it.
-    if (!frames_.empty() && !frames_.back().object) pendingIndex_ = true;
     return false;
   }
 
-  // The JSON pointer of the value being parsed when parsing stopped.
+  // The JSON pointer of the value being parsed when parsing stopped: the member or element in
+  // progress, or, between members, the next element of an array or the object itself.
   std::string currentPath() const {
     std::string path;
-    for (std::size_t i = 0; i < frames_.size(); ++i) {
-      const Frame& f = frames_[i];
+    for (const Frame& f : frames_) {
       if (f.object) {
-        if (!f.key.empty() || !f.keys.empty()) path += "/" + pointerSegment(f.key);
-      } else {
-        const bool innermost = i + 1 == frames_.size();
-        const std::size_t index = innermost && pendingIndex_ ? f.count : f.count - 1;
-        if (f.count > 0 || (innermost && pendingIndex_)) path += "/" + std::to_string(index);
+        if (!f.done) path += "/" + pointerSegment(f.key);
+      } else if (!f.done) {
+        path += "/" + std::to_string(f.count - 1);
+      } else if (&f == &frames_.back()) {
+        path += "/" + std::to_string(f.count);
       }
     }
     return path;
@@ -93,19 +96,26 @@ class TrackingSax {
  private:
   struct Frame {
     bool object;
-    std::string key;    // objects: the key of the current member
+    std::string key;    // objects: the key of the latest member
     std::size_t count;  // arrays: elements started so far
+    bool done;          // the latest member or element is complete
     std::set<std::string> keys;
   };
-  bool value() {
-    if (!frames_.empty() && !frames_.back().object) ++frames_.back().count;
+  bool begin() {
+    if (!frames_.empty() && !frames_.back().object) {
+      ++frames_.back().count;
+      frames_.back().done = false;
+    }
+    return true;
+  }
+  bool done() {
+    if (!frames_.empty()) frames_.back().done = true;
     return true;
   }
 
   nlohmann::detail::json_sax_dom_parser<Json> dom_;
   std::vector<Frame> frames_;
   bool duplicateKey_ = false;
-  bool pendingIndex_ = false;
   std::size_t errorPosition_ = 0;
   std::string errorToken_;
   int errorId_ = 0;
@@ -152,7 +162,8 @@ Json parseText(const std::string& text, const std::string& file) {
     message += "number " + sax.errorToken() + " is out of range (not a finite number)";
   else
     message += bareParseMessage(sax.errorText());
-  throw InputError(file, sax.currentPath(), message);
+  const std::string path = sax.currentPath();
+  throw InputError(file, path.empty() ? "/" : path, message);
 }
 
 std::string readTextFile(const std::filesystem::path& path) {
@@ -225,6 +236,15 @@ std::string formatNumber(double value) {
   return buffer;
 }
 
+std::string bareMessage(const InputError& error) {
+  std::string prefix;
+  if (!error.file().empty()) prefix += error.file();
+  if (!error.field().empty()) prefix += (prefix.empty() ? "" : ": ") + error.field();
+  if (!prefix.empty()) prefix += ": ";
+  const std::string what = error.what();
+  return what.rfind(prefix, 0) == 0 ? what.substr(prefix.size()) : what;
+}
+
 std::string pointerSegment(const std::string& key) {
   std::string out;
   for (char c : key) {
@@ -257,9 +277,7 @@ void Node::expectObject(std::initializer_list<std::string_view> allowed) const {
   }
 }
 
-bool Node::has(std::string_view key) const {
-  return value_->is_object() && value_->contains(key);
-}
+bool Node::has(std::string_view key) const { return value_->is_object() && value_->contains(key); }
 
 Node Node::operator[](std::string_view key) const {
   if (!value_->is_object()) failType("an object");
@@ -279,7 +297,8 @@ std::vector<std::pair<std::string, Node>> Node::members() const {
   if (!value_->is_object()) failType("an object");
   std::vector<std::pair<std::string, Node>> out;
   for (const auto& item : value_->items())
-    out.emplace_back(item.key(), Node(item.value(), *file_, path_ + "/" + pointerSegment(item.key())));
+    out.emplace_back(item.key(),
+                     Node(item.value(), *file_, path_ + "/" + pointerSegment(item.key())));
   return out;
 }
 
@@ -331,7 +350,8 @@ std::int64_t Node::integer(std::int64_t lo, std::int64_t hi) const {
   } else if (value_->is_number_integer()) {
     v = value_->get<std::int64_t>();
   } else {
-    if (asDouble != std::floor(asDouble)) fail("expected an integer, got " + formatNumber(asDouble));
+    if (asDouble != std::floor(asDouble))
+      fail("expected an integer, got " + formatNumber(asDouble));
     if (!(std::abs(asDouble) < 9.0e18))
       fail("integer " + formatNumber(asDouble) + " is out of range [" + std::to_string(lo) + ", " +
            std::to_string(hi) + "]");
@@ -365,7 +385,8 @@ glm::vec3 Node::colour() const {
   glm::vec3 c;
   for (int i = 0; i < 3; ++i) {
     const double v = e[i].number();
-    if (v < 0.0 || v > 1.0) e[i].fail("colour components must be in [0, 1], got " + formatNumber(v));
+    if (v < 0.0 || v > 1.0)
+      e[i].fail("colour components must be in [0, 1], got " + formatNumber(v));
     c[i] = float(v);
   }
   return c;

@@ -15,6 +15,10 @@
 #include <glm/glm.hpp>
 #include <nlohmann/json.hpp>
 
+namespace idvr {
+class InputError;
+}
+
 namespace idvr::json_input {
 
 // Ordered, so that volumes and presets keep file order.
@@ -38,6 +42,8 @@ std::string nearestHint(const std::string& word, const std::vector<std::string>&
 std::string describeType(const Json& value);
 // Shortest round-trip-ish text of a number for messages ("0", "1.5", "1e+20").
 std::string formatNumber(double value);
+// An InputError's message without its "file: field: " prefix, to re-anchor it elsewhere.
+std::string bareMessage(const InputError& error);
 // A JSON-pointer segment for an object key (escapes '~' and '/').
 std::string pointerSegment(const std::string& key);
 
@@ -49,7 +55,7 @@ class Node {
 
   const Json& json() const { return *value_; }
   const std::string& file() const { return *file_; }
-  const std::string& path() const { return path_; }   // "" at the root
+  const std::string& path() const { return path_; }  // "" at the root
   std::string displayPath() const { return path_.empty() ? "/" : path_; }
 
   [[noreturn]] void fail(const std::string& message) const;

@@ -47,9 +47,9 @@ glm::dmat4 ProxyRegion::transformAt(double time) const {
   if (time >= keyframes.back().time) {
     key = keyframes.back();
   } else if (time > keyframes.front().time) {
-    const auto upper = std::upper_bound(
-        keyframes.begin(), keyframes.end(), time,
-        [](double t, const ProxyKeyframe& k) { return t < k.time; });
+    const auto upper =
+        std::upper_bound(keyframes.begin(), keyframes.end(), time,
+                         [](double t, const ProxyKeyframe& k) { return t < k.time; });
     const ProxyKeyframe& a = *(upper - 1);
     const ProxyKeyframe& b = *upper;
     const double t = (time - a.time) / (b.time - a.time);

@@ -12,9 +12,9 @@
 namespace idvr::scene_detail {
 
 struct SceneParseContext {
-  std::string file;                // the scene file, for messages
-  std::filesystem::path folder;    // relative paths in the scene are relative to it
-  std::filesystem::path dataDir;   // what "${data}" at the start of a path stands for
+  std::string file;                      // the scene file, for messages
+  std::filesystem::path folder;          // relative paths in the scene are relative to it
+  std::filesystem::path dataDir;         // what "${data}" at the start of a path stands for
   std::vector<std::string> volumeNames;  // in file order, as Scene::volumes
   std::vector<VolumeRole> volumeRoles;
 

@@ -49,7 +49,8 @@ std::string formatStepPattern(const Node& node, const std::string& pattern, int 
     const bool zeroPad = j < pattern.size() && pattern[j] == '0';
     if (zeroPad) ++j;
     int width = 0;
-    while (j < pattern.size() && std::isdigit(static_cast<unsigned char>(pattern[j])) && width < 100)
+    while (j < pattern.size() && std::isdigit(static_cast<unsigned char>(pattern[j])) &&
+           width < 100)
       width = width * 10 + (pattern[j++] - '0');
     if (j >= pattern.size() || (pattern[j] != 'd' && pattern[j] != 'i') || width >= 100)
       node.fail("a time-series pattern takes one %d conversion (like %02d), got '" + pattern + "'");
@@ -71,10 +72,10 @@ RawLayout parseRawLayout(const Node& node) {
   const std::vector<Node> dims = node["dims"].elementsExactly(3);
   for (int i = 0; i < 3; ++i) raw.dims[i] = int(dims[i].integer(1, 16384));
   raw.type = node["type"].choice<VoxelType>({{"uint8", VoxelType::UInt8},
-                                              {"int16", VoxelType::Int16},
-                                              {"uint16", VoxelType::UInt16},
-                                              {"float32", VoxelType::Float32}},
-                                             "voxel type");
+                                             {"int16", VoxelType::Int16},
+                                             {"uint16", VoxelType::UInt16},
+                                             {"float32", VoxelType::Float32}},
+                                            "voxel type");
   if (const auto spacing = node.find("spacing")) {
     raw.spacing = spacing->vec3();
     if (!(raw.spacing.x > 0 && raw.spacing.y > 0 && raw.spacing.z > 0))
@@ -95,9 +96,8 @@ VolumeSpec parseVolume(const std::string& name, const Node& node,
   spec.name = name;
   spec.jsonPath = node.path();
   if (const auto role = node.find("role"))
-    spec.role = role->choice<VolumeRole>({{"field", VolumeRole::Field},
-                                          {"labels", VolumeRole::Labels}},
-                                         "volume role");
+    spec.role = role->choice<VolumeRole>(
+        {{"field", VolumeRole::Field}, {"labels", VolumeRole::Labels}}, "volume role");
   const bool hasPath = node.has("path"), hasPaths = node.has("paths");
   if (hasPath == hasPaths) node.fail("needs exactly one of 'path' and 'paths'");
   if (hasPaths) {
@@ -195,8 +195,7 @@ CameraSpec parseCamera(const Node& root) {
   CameraSpec spec;
   const auto node = root.find("camera");
   if (!node) return spec;
-  node->expectObject(
-      {"projection", "eye", "target", "up", "fov", "height", "orbit", "orbit_axes"});
+  node->expectObject({"projection", "eye", "target", "up", "fov", "height", "orbit", "orbit_axes"});
   if (const auto p = node->find("projection"))
     spec.projection = p->choice<Projection>(
         {{"perspective", Projection::Perspective}, {"orthographic", Projection::Orthographic}},
@@ -262,8 +261,8 @@ std::vector<Light> parseLights(const Node& root) {
   for (const Node& l : node->elements()) {
     if (!l.isObject()) l.expectObject({});
     Light light;
-    light.headlight = l["type"].choice<bool>({{"headlight", true}, {"directional", false}},
-                                             "light type");
+    light.headlight =
+        l["type"].choice<bool>({{"headlight", true}, {"directional", false}}, "light type");
     if (light.headlight) {
       l.expectObject({"type", "colour"});
     } else {

@@ -15,15 +15,13 @@ namespace {
 using json_input::formatNumber;
 using json_input::Node;
 
-// Tessellation cost grows with radius / tolerance; beyond this the mesh would be needlessly huge.
-constexpr double kMaxRadiusOverTolerance = 1e6;
-
 // Rethrows an error from a file the scene refers to (a preset, a mesh) at the scene's key.
 template <typename Read>
 auto readReferenced(const Node& where, Read&& read) {
   try {
     return read();
   } catch (const InputError& e) {
+    if (e.file() == where.file()) throw;  // already about the scene itself
     where.fail(e.what());
   } catch (const std::invalid_argument& e) {
     where.fail(e.what());
@@ -32,7 +30,8 @@ auto readReferenced(const Node& where, Read&& read) {
 
 float unitInterval(const Node& node, const char* what) {
   const double v = node.number();
-  if (v < 0.0 || v > 1.0) node.fail(std::string(what) + " must be in [0, 1], got " + formatNumber(v));
+  if (v < 0.0 || v > 1.0)
+    node.fail(std::string(what) + " must be in [0, 1], got " + formatNumber(v));
   return float(v);
 }
 
@@ -43,8 +42,8 @@ std::vector<std::pair<float, float>> readOpacityPoints(const Node& node) {
     const std::vector<Node> e = p.elementsExactly(2);
     const float x = e[0].numberAsFloat();
     if (!out.empty() && !(x > out.back().first))
-      e[0].fail("opacity point values must be strictly increasing (" + formatNumber(x) +
-                " after " + formatNumber(out.back().first) + ")");
+      e[0].fail("opacity point values must be strictly increasing (" + formatNumber(x) + " after " +
+                formatNumber(out.back().first) + ")");
     out.emplace_back(x, unitInterval(e[1], "opacity"));
   }
   return out;
@@ -108,8 +107,9 @@ TransferFunction parsePreset(const Node& node, const SceneParseContext& context)
     std::sort(xs.begin(), xs.end());
     xs.erase(std::unique(xs.begin(), xs.end()), xs.end());
     points.clear();
-    for (float x : xs) points.push_back({x, glm::vec4(glm::vec3(colours.evaluate(x)),
-                                                      interpolateOpacity(opacity, x))});
+    for (float x : xs)
+      points.push_back(
+          {x, glm::vec4(glm::vec3(colours.evaluate(x)), interpolateOpacity(opacity, x))});
   }
   return readReferenced(node, [&] { return TransferFunction(std::move(points)); });
 }
@@ -189,13 +189,18 @@ double positive(const Node& node, const char* what) {
 
 double proxyTolerance(const Node& proxy, double radius) {
   if (!proxy.has("tolerance")) return radius / 1000.0;
-  const Node node = proxy["tolerance"];
-  const double tolerance = positive(node, "tolerance");
-  if (radius / tolerance > kMaxRadiusOverTolerance)
-    node.fail("tolerance " + formatNumber(tolerance) + " is too fine for radius " +
-              formatNumber(radius) + " (at most radius / " + formatNumber(kMaxRadiusOverTolerance) +
-              ")");
-  return tolerance;
+  return positive(proxy["tolerance"], "tolerance");
+}
+
+// Tessellation limits (a tolerance too fine for the radius) are reported at the scene's key.
+template <typename Tessellate>
+TriangleMesh tessellate(const Node& proxy, const Node& shape, Tessellate&& run) {
+  try {
+    return run();
+  } catch (const InputError& e) {
+    const bool atTolerance = e.field() == "tolerance" && proxy.has("tolerance");
+    (atTolerance ? proxy["tolerance"] : shape).fail(json_input::bareMessage(e));
+  }
 }
 
 std::vector<ProxyKeyframe> parseKeyframes(const Node& node) {
@@ -233,13 +238,16 @@ ProxyRegion parseProxy(const Node& node, const SceneParseContext& context) {
     const double radius = positive((*c)["radius"], "radius");
     if (!(glm::length(top - base) > 1e-9 * std::max(1.0, radius)))
       c->fail("degenerate cylinder: base and top coincide, so the axis has no direction");
-    proxy.mesh = tessellateCylinder(base, top, radius, proxyTolerance(node, radius));
+    const double tolerance = proxyTolerance(node, radius);
+    proxy.mesh =
+        tessellate(node, *c, [&] { return tessellateCylinder(base, top, radius, tolerance); });
     proxy.description = "cylinder r=" + formatNumber(radius);
   } else if (const auto s = node.find("sphere")) {
     s->expectObject({"centre", "radius"});
     const glm::dvec3 centre = (*s)["centre"].vec3();
     const double radius = positive((*s)["radius"], "radius");
-    proxy.mesh = tessellateSphere(centre, radius, proxyTolerance(node, radius));
+    const double tolerance = proxyTolerance(node, radius);
+    proxy.mesh = tessellate(node, *s, [&] { return tessellateSphere(centre, radius, tolerance); });
     proxy.description = "sphere r=" + formatNumber(radius);
   } else if (const auto b = node.find("box")) {
     b->expectObject({"min", "max"});
@@ -247,7 +255,7 @@ ProxyRegion parseProxy(const Node& node, const SceneParseContext& context) {
     if (!(lo.x < hi.x && lo.y < hi.y && lo.z < hi.z))
       b->fail("degenerate box: min must be below max on every axis");
     if (node.has("tolerance")) positive(node["tolerance"], "tolerance");
-    proxy.mesh = tessellateBox(lo, hi);
+    proxy.mesh = tessellate(node, *b, [&] { return tessellateBox(lo, hi); });
     proxy.description = "box";
   } else {
     const Node meshNode = node["mesh"];
@@ -272,8 +280,8 @@ Region parseRegion(const Node& node, const SceneParseContext& context) {
     LabelRegion region;
     region.volume = context.volumeReference((*l)["volume"], VolumeRole::Labels, "a label region");
     for (const Node& v : (*l)["values"].elements(1))
-      region.labels.push_back(int(v.integer(std::numeric_limits<int>::min(),
-                                             std::numeric_limits<int>::max())));
+      region.labels.push_back(
+          int(v.integer(std::numeric_limits<int>::min(), std::numeric_limits<int>::max())));
     return region;
   }
   if (const auto v = node.find("value_range")) {

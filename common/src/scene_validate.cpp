@@ -47,9 +47,10 @@ std::string gridDifference(const Grid& a, const Grid& b) {
          vecText(glm::dvec3(b.indexToWorld[3])) + ", or direction) differs";
 }
 
-std::string describeVolume(const VolumeSeries& series, std::size_t step) {
+std::string describeVolume(const VolumeSeries& series, std::size_t step, bool withRole) {
   std::string text = series.steps.size() > 1 ? "step " + std::to_string(step) + " of " : "";
-  text += series.role == VolumeRole::Labels ? "label volume '" : "field volume '";
+  if (withRole) text += series.role == VolumeRole::Labels ? "label volume " : "field volume ";
+  text += "'";
   return text + series.name + "' (" + series.steps[step]->sourcePath + ")";
 }
 
@@ -103,23 +104,24 @@ class Checker {
       for (std::size_t s = 0; s < series.steps.size(); ++s) {
         const Grid& grid = series.steps[s]->grid();
         if (grid.sameAs(reference)) continue;
-        fail(volumePath(v), describeVolume(series, s) + " is on a different grid from " +
-                                describeVolume(first, 0) + ": " + gridDifference(grid, reference));
+        fail(volumePath(v), describeVolume(series, s, true) + " is on a different grid from " +
+                                describeVolume(first, 0, false) + ": " +
+                                gridDifference(grid, reference));
       }
     }
   }
 
   void volumeRole(int index, VolumeRole role, const std::string& path,
                   const std::string& purpose) const {
-    require(index >= 0 && index < int(scene_.volumes.size()), path,
-            purpose + " refers to volume index " + std::to_string(index) + ", which does not exist");
+    require(
+        index >= 0 && index < int(scene_.volumes.size()), path,
+        purpose + " refers to volume index " + std::to_string(index) + ", which does not exist");
     const VolumeSeries& series = scene_.volumes[std::size_t(index)];
     if (series.role == role) return;
-    fail(path, role == VolumeRole::Labels
-                   ? "'" + series.name + "' is a field volume; " + purpose +
-                         " needs a label volume (\"role\": \"labels\")"
-                   : "'" + series.name + "' is a label volume; " + purpose +
-                         " needs a field volume");
+    fail(path, role == VolumeRole::Labels ? "'" + series.name + "' is a field volume; " + purpose +
+                                                " needs a label volume (\"role\": \"labels\")"
+                                          : "'" + series.name + "' is a label volume; " + purpose +
+                                                " needs a field volume");
   }
 
   void region(const Region& region, const std::string& path) const {
@@ -133,8 +135,8 @@ class Checker {
         const std::string at = path + "/value_range/" + std::to_string(r);
         volumeRole(range.volume, VolumeRole::Field, at + "/volume", "a value range");
         require(std::isfinite(range.lo) && std::isfinite(range.hi), at, "bounds must be finite");
-        require(range.lo <= range.hi, at, "min " + formatNumber(range.lo) + " is above max " +
-                                              formatNumber(range.hi));
+        require(range.lo <= range.hi, at,
+                "min " + formatNumber(range.lo) + " is above max " + formatNumber(range.hi));
       }
     } else if (const auto* proxy = std::get_if<ProxyRegion>(&region)) {
       require(!proxy->mesh.empty(), path + "/proxy", "the proxy mesh has no triangles");
@@ -194,8 +196,7 @@ class Checker {
       require(!object.name.empty(), path + "/name", "object name is empty");
       require(names.insert(object.name).second, path + "/name",
               "duplicate object name '" + object.name + "'" +
-                  (object.isRest() || object.name != "rest" ? ""
-                                                             : " (the rest object is named 'rest')"));
+                  (object.name == "rest" ? " (the rest object is named 'rest')" : ""));
       require(std::isfinite(object.importance) && object.importance > 0.0, path + "/importance",
               "importance must be positive and finite, got " + formatNumber(object.importance));
       region(object.region, path + "/region");
@@ -207,9 +208,8 @@ class Checker {
     const OrbitSettings& orbit = scene_.orbit;
     require(finite(orbit.up) && glm::length(orbit.up) > 0.0, "/camera/orbit_axes/up",
             "orbit up axis must be finite and non-zero");
-    require(finite(orbit.front) &&
-                glm::length(glm::cross(glm::normalize(orbit.up), orbit.front)) >
-                    1e-6 * glm::length(orbit.front),
+    require(finite(orbit.front) && glm::length(glm::cross(glm::normalize(orbit.up), orbit.front)) >
+                                       1e-6 * glm::length(orbit.front),
             "/camera/orbit_axes/front", "orbit front axis must be non-zero and not parallel to up");
     require(std::isfinite(orbit.distance) && orbit.distance >= 0.0, "/camera/orbit/distance",
             "orbit distance must be positive");
@@ -217,9 +217,7 @@ class Checker {
       scene_.camera.validate();
     } catch (const InputError& e) {
       // Camera::validate names fields like "camera/up"; re-anchor them at the scene's JSON path.
-      const std::string what = e.what();
-      const std::string prefix = e.field() + ": ";
-      fail("/" + e.field(), what.rfind(prefix, 0) == 0 ? what.substr(prefix.size()) : what);
+      fail("/" + e.field(), json_input::bareMessage(e));
     }
     for (std::size_t i = 0; i < scene_.lights.size(); ++i) {
       const Light& light = scene_.lights[i];

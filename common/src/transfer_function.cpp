@@ -141,8 +141,9 @@ TransferFunction readParaViewPreset(const std::filesystem::path& path, const std
     if (!chosen && (name.empty() || presetName == name)) chosen = preset;
   }
   if (!chosen)
-    throw InputError(file, "/", "no preset named '" + name + "'" +
-                                    json_input::nearestHint(name, names, "preset names"));
+    throw InputError(
+        file, "/",
+        "no preset named '" + name + "'" + json_input::nearestHint(name, names, "preset names"));
 
   const std::vector<Knot> colours = readTuples((*chosen)["RGBPoints"], 4, 3);
   std::vector<Knot> opacities;

@@ -1,0 +1,348 @@
+// One test per class of scene error: each checks the InputError names the scene file and the
+// JSON path, and says what is wrong.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+
+#include "idvr/scene_io.hpp"
+#include "scene_test_helpers.hpp"
+
+namespace idvr::scenetest {
+namespace {
+
+using SceneErrors = SceneFileTest;
+
+TEST_F(SceneErrors, BaseSceneIsValid) {
+  const Scene s = parse(baseScene());
+  EXPECT_EQ(s.objects.size(), 3u);
+}
+
+TEST_F(SceneErrors, MalformedJsonGivesLineAndColumn) {
+  const std::string text = "{\n  \"version\": 1,\n  \"volumes\" {}\n}";
+  expectErrorText(text, "/volumes", {"line 3, column 13", "expected ':'"});
+  // End of input is reported just past the last character.
+  expectErrorText("{\"version\": 1,", "/", {"line 1, column 15", "unexpected end of input"});
+}
+
+TEST_F(SceneErrors, OverflowingNumberIsRejectedWhereItIs) {
+  Json scene = baseScene();
+  scene["objects"][1]["importance"] = 12345;
+  std::string text = scene.dump(2);
+  text.replace(text.find("12345"), 5, "1e999");
+  expectErrorText(text, "/objects/1/importance", {"1e999", "out of range", "line "});
+  // In arrays the element index names the value.
+  Json json = baseScene();
+  json["objects"][0]["transfer_function"]["points"][1][0] = 77777;
+  text = json.dump();
+  text.replace(text.find("77777"), 5, "1e400");
+  expectErrorText(text, "/objects/0/transfer_function/points/1/0", {"out of range"});
+}
+
+TEST_F(SceneErrors, DuplicateKeyIsRejected) {
+  std::string text = baseScene().dump(2);
+  text.replace(text.find("\"importance\": 10"), 16, "\"importance\": 10, \"importance\": 3");
+  expectErrorText(text, "/objects/0/importance", {"duplicate key 'importance'"});
+}
+
+TEST_F(SceneErrors, UnknownKeySuggestsTheNearest) {
+  Json scene = baseScene();
+  scene["objects"][1]["importanse"] = scene["objects"][1]["importance"];
+  scene["objects"][1].erase("importance");
+  expectError(scene, "/objects/1/importanse",
+              {"unknown key 'importanse'", "did you mean 'importance'?"});
+
+  scene = baseScene();
+  scene["render"] = Json{{"widht", 10}};
+  expectError(scene, "/render/widht", {"did you mean 'width'?"});
+
+  scene = baseScene();
+  scene["volumes"]["t1"]["raw"]["spacnig"] = {1, 1, 1};
+  expectError(scene, "/volumes/t1/raw/spacnig", {"did you mean 'spacing'?"});
+
+  scene = baseScene();
+  scene["frobnicate"] = true;
+  expectError(scene, "/frobnicate", {"unknown key 'frobnicate'", "valid keys are:", "objects"});
+}
+
+TEST_F(SceneErrors, WrongTypeSaysWhatWasExpected) {
+  Json scene = baseScene();
+  scene["objects"][0]["importance"] = "high";
+  expectError(scene, "/objects/0/importance", {"expected a number, got a string"});
+  scene = baseScene();
+  scene["objects"] = Json::object();
+  expectError(scene, "/objects", {"expected an array, got an object"});
+  scene = baseScene();
+  scene["render"] = Json{{"width", 10.5}};
+  expectError(scene, "/render/width", {"expected an integer"});
+  scene = baseScene();
+  scene["objects"][0]["shading"] = 1;
+  expectError(scene, "/objects/0/shading", {"expected a boolean, got a number"});
+}
+
+TEST_F(SceneErrors, MissingRequiredKey) {
+  Json scene = baseScene();
+  scene["objects"][0].erase("region");
+  expectError(scene, "/objects/0", {"missing required key 'region'"});
+  scene = baseScene();
+  scene.erase("version");
+  expectError(scene, "/", {"missing required key 'version'"});
+  scene = baseScene();
+  scene["volumes"]["t1"].erase("path");
+  expectError(scene, "/volumes/t1", {"'path'"});
+}
+
+TEST_F(SceneErrors, EnumValueSuggestsTheNearest) {
+  Json scene = baseScene();
+  scene["objects"][0]["style"] = "dvrr";
+  expectError(scene, "/objects/0/style", {"unknown style 'dvrr'", "did you mean 'dvr'?"});
+  scene = baseScene();
+  scene["compositing"] = Json{{"mode", "mimp-conic"}};
+  expectError(scene, "/compositing/mode", {"did you mean 'mimp-conical'?"});
+  scene = baseScene();
+  scene["compositing"] = Json{{"mode", "something-else-entirely"}};
+  expectError(scene, "/compositing/mode", {"valid values are:", "aimc-object"});
+}
+
+TEST_F(SceneErrors, ImportanceMustBePositiveAndFinite) {
+  for (double bad : {0.0, -2.0}) {
+    Json scene = baseScene();
+    scene["objects"][1]["importance"] = bad;
+    expectError(scene, "/objects/1/importance", {"importance must be positive"});
+  }
+  Json scene = baseScene();
+  scene["rest"]["importance"] = 0;
+  expectError(scene, "/rest/importance", {"importance must be positive"});
+}
+
+TEST_F(SceneErrors, UnknownVolumeNameSuggestsTheNearest) {
+  Json scene = baseScene();
+  scene["objects"][0]["field"] = "tl";
+  expectError(scene, "/objects/0/field", {"unknown volume 'tl'", "did you mean 't1'?"});
+  scene = baseScene();
+  scene["objects"][0]["region"]["labels"]["volume"] = "segmentation";
+  expectError(scene, "/objects/0/region/labels/volume",
+              {"unknown volume 'segmentation'", "volumes are: t1, seg"});
+}
+
+TEST_F(SceneErrors, VolumeRolesMustMatchTheirUse) {
+  Json scene = baseScene();
+  scene["objects"][0]["region"]["labels"]["volume"] = "t1";
+  expectError(scene, "/objects/0/region/labels/volume",
+              {"'t1' is a field volume", "label region needs a label volume"});
+  scene = baseScene();
+  scene["objects"][0]["region"] =
+      Json::parse(R"({"value_range": [{"volume": "seg", "min": 0, "max": 1}]})");
+  expectError(scene, "/objects/0/region/value_range/0/volume",
+              {"'seg' is a label volume", "value range needs a field volume"});
+  scene = baseScene();
+  scene["objects"][0]["field"] = "seg";
+  expectError(scene, "/objects/0/field", {"'seg' is a label volume", "'field' needs a field"});
+}
+
+TEST_F(SceneErrors, VolumesOnDifferentGrids) {
+  writeBytes(folder_ / "seg9.raw", halfLabels(8, 8, 9));
+  Json scene = baseScene();
+  scene["volumes"]["seg"]["path"] = "seg9.raw";
+  scene["volumes"]["seg"]["raw"]["dims"] = {8, 8, 9};
+  const std::string seg = (folder_ / "seg9.raw").string(), t1 = (folder_ / "t1.raw").string();
+  expectError(scene, "/volumes/seg",
+              {"label volume 'seg' (" + seg + ") is on a different grid from 't1' (" + t1 +
+               "): dims 8x8x9 vs 8x8x8"},
+              true);
+
+  scene = baseScene();
+  scene["volumes"]["seg"]["raw"]["spacing"] = {1, 1, 2};
+  expectError(scene, "/volumes/seg", {"different grid", "spacing (1, 1, 2) vs (1, 1, 1)"}, true);
+}
+
+TEST_F(SceneErrors, VolumeFileProblemsNameTheVolumeFile) {
+  Json scene = baseScene();
+  scene["volumes"]["t1"]["path"] = "missing.raw";
+  const InputError e = expectError(scene, "/volumes/t1/path", {}, true);
+  EXPECT_NE(std::string(e.what()).find((folder_ / "missing.raw").string()), std::string::npos)
+      << e.what();
+}
+
+TEST_F(SceneErrors, TransferFunctionPoints) {
+  Json scene = baseScene();
+  scene["objects"][0]["transfer_function"]["points"] =
+      Json::parse("[[5, 0, 0, 0, 0], [5, 1, 1, 1, 1]]");
+  expectError(scene, "/objects/0/transfer_function/points/1/0", {"strictly increasing"});
+  scene["objects"][0]["transfer_function"]["points"] = Json::parse("[[0, 0, 1.2, 0, 0]]");
+  expectError(scene, "/objects/0/transfer_function/points/0/2", {"colour must be in [0, 1]"});
+  scene["objects"][0]["transfer_function"]["points"] = Json::parse("[[0, 0, 0, 0, -0.5]]");
+  expectError(scene, "/objects/0/transfer_function/points/0/4", {"opacity must be in [0, 1]"});
+  scene["objects"][0]["transfer_function"]["points"] = Json::array();
+  expectError(scene, "/objects/0/transfer_function/points", {"at least 1 element"});
+  scene["objects"][0]["transfer_function"]["points"] = Json::parse("[[0, 0, 0, 0]]");
+  expectError(scene, "/objects/0/transfer_function/points/0", {"array of 5 elements"});
+  scene = baseScene();
+  scene["objects"][0]["transfer_function"] = Json::parse(R"({"preset": "nowhere.json"})");
+  expectError(scene, "/objects/0/transfer_function/preset", {"nowhere.json"});
+}
+
+TEST_F(SceneErrors, DegenerateCamera) {
+  Json scene = baseScene();
+  scene["camera"] = Json::parse(R"({"eye": [1, 2, 3], "target": [1, 2, 3]})");
+  expectError(scene, "/camera", {"eye and target coincide"});
+  scene["camera"] = Json::parse(R"({"eye": [0, 0, 10], "target": [0, 0, 0], "up": [0, 0, 1]})");
+  expectError(scene, "/camera/up", {"parallel"});
+  scene["camera"] = Json::parse(R"({"orbit": {"azimuth": 10}, "fov": 180})");
+  expectError(scene, "/camera/fov", {"field of view"});
+  scene["camera"] = Json::parse(R"({"orbit": {"azimuth": 10}, "eye": [0, 0, 1]})");
+  expectError(scene, "/camera/eye", {"cannot be combined with 'orbit'"});
+  scene["camera"] = Json::parse(R"({"orbit_axes": {"up": [0, 0, 1], "front": [0, 0, 2]}})");
+  expectError(scene, "/camera/orbit_axes/front", {"not parallel to up"});
+}
+
+TEST_F(SceneErrors, ImageSizeOutOfRange) {
+  for (int bad : {0, -4, 16385}) {
+    Json scene = baseScene();
+    scene["render"] = Json{{"width", 64}, {"height", bad}};
+    expectError(scene, "/render/height", {"height must be in [1, 16384]", std::to_string(bad)});
+  }
+}
+
+TEST_F(SceneErrors, SampleDistanceAndEarlyTermination) {
+  Json scene = baseScene();
+  scene["render"] = Json{{"sample_distance", -0.1}};
+  expectError(scene, "/render/sample_distance", {"not negative"});
+  for (double bad : {0.0, 1.5}) {
+    scene["render"] = Json{{"early_termination", bad}};
+    expectError(scene, "/render/early_termination", {"(0, 1]"});
+  }
+  scene["render"] = Json{{"early_termination", 1.0}};
+  EXPECT_EQ(parse(scene).render.earlyTermination, 1.0);
+}
+
+TEST_F(SceneErrors, TimeSeriesStepCounts) {
+  Json scene = baseScene();
+  scene["volumes"]["t1"] = Json::parse(R"({"paths": ["a.raw", "b.raw", "c.raw"]})");
+  scene["volumes"]["seg"] = Json::parse(R"({"paths": ["a.raw", "b.raw"], "role": "labels"})");
+  expectError(scene, "/volumes/seg", {"has 2 steps but 't1' has 3"});
+  scene["volumes"]["seg"] = Json::parse(R"({"path": "seg.raw", "role": "labels"})");
+  scene["times"] = {0, 1};
+  expectError(scene, "/times", {"2 times for 3 steps"});
+  scene["times"] = {0, 2, 1};
+  expectError(scene, "/times/2", {"strictly increasing"});
+  scene["times"] = {0, 1, 2};
+  scene["volumes"]["t1"] = Json::parse(R"({"path": "t%d_%d.raw", "steps": 3})");
+  expectError(scene, "/volumes/t1/path", {"one %d conversion"});
+}
+
+TEST_F(SceneErrors, MemoryBudget) {
+  SceneLoadOptions options;
+  options.memoryBudgetBytes = 700;  // t1 (512 bytes) fits, seg (another 512) does not
+  const InputError e = expectErrorText(baseScene().dump(), "/volumes/seg/path", {}, options);
+  EXPECT_NE(std::string(e.what()).find((folder_ / "seg.raw").string()), std::string::npos)
+      << e.what();
+  options.memoryBudgetBytes = 1024;
+  EXPECT_EQ(parseScene(baseScene().dump(), scenePath_, options).volumes.size(), 2u);
+}
+
+TEST_F(SceneErrors, ProxyGeometry) {
+  Json scene = baseScene();
+  auto& proxy = scene["objects"][1]["region"]["proxy"];
+  proxy = Json::parse(R"({"sphere": {"centre": [0, 0, 0], "radius": 0}})");
+  expectError(scene, "/objects/1/region/proxy/sphere/radius", {"radius must be positive"});
+  proxy = Json::parse(R"({"sphere": {"centre": [0, 0, 0], "radius": 1}, "tolerance": -1})");
+  expectError(scene, "/objects/1/region/proxy/tolerance", {"tolerance must be positive"});
+  proxy = Json::parse(R"({"sphere": {"centre": [0, 0, 0], "radius": 1000}, "tolerance": 1e-9})");
+  expectError(scene, "/objects/1/region/proxy/tolerance", {"too small"});
+  proxy = Json::parse(R"({"box": {"min": [0, 0, 0], "max": [1, 1, 1]}, "tolerance": 0})");
+  expectError(scene, "/objects/1/region/proxy/tolerance", {"tolerance must be positive"});
+  proxy = Json::parse(R"({"cylinder": {"base": [1, 1, 1], "top": [1, 1, 1], "radius": 1}})");
+  expectError(scene, "/objects/1/region/proxy/cylinder", {"degenerate cylinder"});
+  proxy = Json::parse(R"({"box": {"min": [0, 0, 0], "max": [1, 0, 1]}})");
+  expectError(scene, "/objects/1/region/proxy/box", {"degenerate box"});
+  proxy = Json::parse(R"({"box": {"min": [0, 0, 0], "max": [1, 1, 1]},
+                          "sphere": {"centre": [0, 0, 0], "radius": 1}})");
+  expectError(scene, "/objects/1/region/proxy", {"exactly one of"});
+  proxy = Json::parse(R"({"mesh": "no-such-mesh.obj"})");
+  expectError(scene, "/objects/1/region/proxy/mesh", {"no-such-mesh.obj"});
+}
+
+TEST_F(SceneErrors, KeyframeTimesMustIncrease) {
+  Json scene = baseScene();
+  scene["objects"][1]["region"]["proxy"]["keyframes"] =
+      Json::parse(R"([{"time": 0}, {"time": 2}, {"time": 2, "translate": [1, 0, 0]}])");
+  expectError(scene, "/objects/1/region/proxy/keyframes/2/time", {"strictly increasing"});
+  scene["objects"][1]["region"]["proxy"]["keyframes"] =
+      Json::parse(R"([{"time": 0, "scale": [1, 0, 1]}])");
+  expectError(scene, "/objects/1/region/proxy/keyframes/0/scale", {"positive"});
+}
+
+TEST_F(SceneErrors, DuplicateObjectNames) {
+  Json scene = baseScene();
+  scene["objects"][1]["name"] = "left";
+  expectError(scene, "/objects/1/name", {"duplicate object name 'left'"});
+  scene["objects"][1]["name"] = "rest";
+  expectError(scene, "/rest/name", {"duplicate object name 'rest'"});
+}
+
+TEST_F(SceneErrors, NoObjectsAndNoRest) {
+  Json scene = baseScene();
+  scene["objects"] = Json::array();
+  scene.erase("rest");
+  expectError(scene, "/objects", {"no objects and no rest"});
+  scene = baseScene();
+  scene["objects"] = Json::array();
+  EXPECT_EQ(parse(scene).objects.size(), 1u);  // the rest alone is a valid scene
+}
+
+// Scenes built in code get the same cross-field checks as scene files.
+TEST_F(SceneErrors, ValidateSceneChecksAssembledScenes) {
+  const Scene good = parse(baseScene());
+  EXPECT_NO_THROW(validateScene(good));
+
+  auto expectInvalid = [&](Scene scene, const std::string& path, const std::string& piece) {
+    try {
+      validateScene(scene);
+      ADD_FAILURE() << "no error for " << path;
+    } catch (const InputError& e) {
+      EXPECT_EQ(e.file(), scenePath_.string());
+      EXPECT_EQ(e.field(), path) << e.what();
+      EXPECT_NE(std::string(e.what()).find(piece), std::string::npos) << e.what();
+    }
+  };
+  Scene s = good;
+  s.objects[0].importance = std::numeric_limits<double>::quiet_NaN();
+  expectInvalid(s, "/objects/0/importance", "positive and finite");
+  s = good;
+  s.objects[1].importance = std::numeric_limits<double>::infinity();
+  expectInvalid(s, "/objects/1/importance", "positive and finite");
+  s = good;
+  s.render.sampleDistance = std::nan("");
+  expectInvalid(s, "/render/sample_distance", "sample distance");
+  s = good;
+  s.objects[0].appearance.field = 1;
+  expectInvalid(s, "/objects/0/field", "'seg' is a label volume");
+  s = good;
+  std::get<LabelRegion>(s.objects[0].region).volume = 0;
+  expectInvalid(s, "/objects/0/region/labels/volume", "'t1' is a field volume");
+  s = good;
+  Grid other = s.volumes[1].steps[0]->grid();
+  other.dims[2] = 5;
+  auto moved = std::make_shared<Volume>(other, VoxelType::UInt8);
+  moved->sourcePath = "in-memory";
+  s.volumes[1].steps[0] = moved;
+  expectInvalid(s, "/volumes/seg", "dims 8x8x5 vs 8x8x8");
+  s = good;
+  s.camera.target = s.camera.eye;
+  expectInvalid(s, "/camera", "coincide");
+  s = good;
+  s.render.width = 20000;
+  expectInvalid(s, "/render/width", "16384");
+  s = good;
+  std::swap(s.objects[0], s.objects.back());
+  expectInvalid(s, "/objects", "rest object");
+  s = good;
+  s.times = {0.0, 1.0};
+  s.volumes[0].steps.push_back(s.volumes[0].steps[0]);
+  s.volumes[0].steps.push_back(s.volumes[0].steps[0]);
+  expectInvalid(s, "/volumes/t1", "3 steps but the scene has 2");
+}
+
+}  // namespace
+}  // namespace idvr::scenetest
