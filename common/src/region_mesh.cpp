@@ -104,14 +104,8 @@ TriangleMesh regionBoundaryMesh(const Grid& grid, const std::vector<std::uint8_t
   for (int a = 0; a < 3; ++a)
     if (dims[a] < 0 || 2 * std::int64_t(dims[a]) >= (std::int64_t(1) << kKeyBits))
       throw InputError("", "grid", "grid dimensions out of range for a region mesh");
-  auto isInside = [&](std::array<int, 3> voxel) {
-    for (int a = 0; a < 3; ++a)
-      if (voxel[a] < 0 || voxel[a] >= dims[a]) return false;
-    return inside[std::size_t(voxel[0]) +
-                  std::size_t(dims[0]) *
-                      (std::size_t(voxel[1]) + std::size_t(dims[1]) * std::size_t(voxel[2]))] != 0;
-  };
-
+  const std::array<std::size_t, 3> stride = {1, std::size_t(dims[0]),
+                                             std::size_t(dims[0]) * std::size_t(dims[1])};
   std::vector<Rectangle> rectangles;
   for (int axis = 0; axis < 3; ++axis) {
     const int ua = (axis + 1) % 3, va = (axis + 2) % 3;
@@ -119,15 +113,14 @@ TriangleMesh regionBoundaryMesh(const Grid& grid, const std::vector<std::uint8_t
     std::vector<std::uint8_t> plus(std::size_t(nu) * nv), minus(std::size_t(nu) * nv);
     for (int plane = 0; plane <= dims[axis]; ++plane) {
       bool anyFace = false;
+      const bool haveBelow = plane > 0, haveAbove = plane < dims[axis];
+      const std::size_t belowBase = haveBelow ? std::size_t(plane - 1) * stride[axis] : 0;
+      const std::size_t aboveBase = haveAbove ? std::size_t(plane) * stride[axis] : 0;
       for (int v = 0; v < nv; ++v)
         for (int u = 0; u < nu; ++u) {
-          std::array<int, 3> below{};
-          below[axis] = plane - 1;
-          below[ua] = u;
-          below[va] = v;
-          std::array<int, 3> above = below;
-          above[axis] = plane;
-          const bool in0 = isInside(below), in1 = isInside(above);
+          const std::size_t offset = std::size_t(u) * stride[ua] + std::size_t(v) * stride[va];
+          const bool in0 = haveBelow && inside[belowBase + offset] != 0;
+          const bool in1 = haveAbove && inside[aboveBase + offset] != 0;
           const std::size_t cell = std::size_t(u) + std::size_t(nu) * v;
           plus[cell] = in0 && !in1;
           minus[cell] = in1 && !in0;

@@ -4,6 +4,7 @@
 // fast backend can trace footprints with Embree and the reference by brute force and agree.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <functional>
 #include <vector>
@@ -14,11 +15,17 @@
 
 namespace idvr {
 
-// inside[v] for every voxel (linear index as Volume::index). Adjacent coplanar faces are merged
-// into rectangles where they share a row, to keep the mesh small.
+// inside[v] for every voxel (linear index as Volume::index). Coplanar faces of one orientation
+// are merged into rectangles (greedy, per plane) to keep the mesh small; rectangle edges are
+// split at the corners of neighbouring rectangles, so every edge is shared and the mesh stays
+// watertight for RayTriangleTest. Vertices are exactly the lattice corners mapped by
+// grid.indexToWorld (plus one centre per split rectangle); outward, counter-clockwise.
 TriangleMesh regionBoundaryMesh(const Grid& grid, const std::vector<std::uint8_t>& inside);
 
-// The voxel membership of a label or value-range region at a time step (1 inside, 0 outside).
+// The voxel membership of a region at a time step (1 inside, 0 outside): labels by the rounded
+// label value, value ranges by the stored values, proxies by the voxel centre inside the mesh
+// moved by transformAt(scene.times[step]), the rest region everywhere. InputError for a volume
+// index or step out of range.
 std::vector<std::uint8_t> regionVoxels(const Scene& scene, const Region& region, int step);
 
 // Nearest voxel of a continuous index-space position, or false when outside the grid
