@@ -20,6 +20,7 @@
 #include "idvr/scene_io.hpp"
 #include "importance.hpp"
 #include "kernels.hpp"
+#include "proxy_tracer.hpp"
 #include "scene_data.hpp"
 #include "sparseness.hpp"
 
@@ -52,6 +53,7 @@ struct Frame {
   std::vector<const std::vector<int>*> screenDoor;            // per object, screen-door only
   std::vector<ClassifyParams> params;                         // per object, lights filled per ray
   const ImportanceMaps* maps = nullptr;
+  const ProxyTracer* tracer = nullptr;  // null: brute-force crossings (common/mesh.hpp)
   bool skipping = true;
 
   const Object& object(int o) const { return scene->objects[o]; }
@@ -76,10 +78,15 @@ class RayWalker {
     depthPerT_ = glm::dot(ray.direction, f.frame.camera.forward());
     clip();
     if (first_ > last_) return;
-    crossings_.resize(f.proxies.size());
     cursor_.assign(f.proxies.size(), 0);
-    for (std::size_t p = 0; p < f.proxies.size(); ++p)
-      crossings_[p] = intersectAll(f.proxyMeshes[f.proxies[p]], ray);
+    if (f.proxies.empty()) return;
+    if (f.tracer) {
+      f.tracer->crossings(ray, crossings_);
+    } else {
+      crossings_.resize(f.proxies.size());
+      for (std::size_t p = 0; p < f.proxies.size(); ++p)
+        crossings_[p] = intersectAll(f.proxyMeshes[f.proxies[p]], ray);
+    }
   }
   long first() const { return first_; }
   long last() const { return last_; }
@@ -663,6 +670,19 @@ class FastRenderer final : public Renderer {
           int(std::lower_bound(f.levels.begin(), f.levels.end(), object.importance) -
               f.levels.begin()));
     f.owners = &cache_.owners(f.frame.step, f.priority);
+    if (options_.embreeProxies && !f.proxies.empty()) {
+      std::vector<const TriangleMesh*> meshes;
+      std::vector<double> key;
+      for (int o : f.proxies) {
+        meshes.push_back(&f.proxyMeshes[o]);
+        const glm::dmat4 m =
+            std::get<ProxyRegion>(scene.objects[o].region).transformAt(f.frame.time);
+        for (int c = 0; c < 4; ++c)
+          for (int r = 0; r < 4; ++r) key.push_back(m[c][r]);
+      }
+      tracer_.prepare(meshes, key);
+      f.tracer = &tracer_;
+    }
     const glm::dmat3 g2w = glm::transpose(glm::inverse(glm::dmat3(f.grid.indexToWorld)));
     f.field.assign(n, nullptr);
     f.contributes.assign(n, nullptr);
@@ -823,6 +843,7 @@ class FastRenderer final : public Renderer {
   std::vector<std::vector<FieldData>> fields_;  // per volume, per step
   std::vector<TransferData> tfs_;               // per object
   std::map<int, std::vector<int>> screenDoor_;  // per period
+  ProxyTracer tracer_;
 };
 
 }  // namespace

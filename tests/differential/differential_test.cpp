@@ -87,18 +87,31 @@ void expectMatch(const std::shared_ptr<const Scene>& scene, const FrameRequest& 
   for (const glm::vec4& p : ref.image.pixels()) alpha += p.a;
   EXPECT_GT(alpha, 1.0) << name << ": the reference image is empty";
   if (request.auxiliaryOutputs) {
-    ASSERT_EQ(ref.aovs.size(), fast.aovs.size()) << name;
-    for (std::size_t i = 0; i < ref.aovs.size(); ++i) {
-      EXPECT_EQ(ref.aovs[i].name, fast.aovs[i].name);
-      // Footprints and everything derived from them are exact (same lattice, same owners).
-      if (ref.aovs[i].name.rfind("vpimc.", 0) == 0) continue;
-      std::size_t differ = 0;
-      for (std::size_t p = 0; p < ref.aovs[i].values.size(); ++p)
-        if (ref.aovs[i].values[p] != fast.aovs[i].values[p] &&
-            !(std::isnan(ref.aovs[i].values[p]) && std::isnan(fast.aovs[i].values[p])))
-          ++differ;
-      EXPECT_EQ(differ, 0u) << name << ": channel " << ref.aovs[i].name;
+    // Footprints and everything derived from them are exact with brute-force proxy crossings
+    // (same lattice, same owners). Embree's float crossings may move a lattice point that lies
+    // within rounding of a proxy surface to the other side (docs/fast.md): a few pixels at most.
+    fast::FastOptions bruteForce;
+    bruteForce.embreeProxies = false;
+    const RenderResult exact = fast::makeRenderer(scene, bruteForce)->render(request);
+    const std::size_t pixels = ref.image.pixels().size();
+    for (const auto& [result, allowed] :
+         {std::pair{&exact, std::size_t(0)}, std::pair{&fast, pixels / 1000}}) {
+      ASSERT_EQ(ref.aovs.size(), result->aovs.size()) << name;
+      for (std::size_t i = 0; i < ref.aovs.size(); ++i) {
+        EXPECT_EQ(ref.aovs[i].name, result->aovs[i].name);
+        if (ref.aovs[i].name.rfind("vpimc.", 0) == 0) continue;  // rendered opacities: tolerance
+        std::size_t differ = 0;
+        for (std::size_t p = 0; p < ref.aovs[i].values.size(); ++p)
+          if (ref.aovs[i].values[p] != result->aovs[i].values[p] &&
+              !(std::isnan(ref.aovs[i].values[p]) && std::isnan(result->aovs[i].values[p])))
+            ++differ;
+        EXPECT_LE(differ, allowed) << name << ": channel " << ref.aovs[i].name
+                                   << (allowed ? " (Embree)" : " (brute force)");
+      }
     }
+    const ImageDifference d2 = compareImages(ref.image, exact.image, kMaxError);
+    EXPECT_TRUE(d2.fractionAbove <= kMaxFractionAbove && d2.rmse <= kMaxRmse)
+        << name << " (brute-force proxies): " << describe(d2);
   }
 }
 

@@ -9,9 +9,12 @@
 namespace idvr::fast {
 
 // Switches for tests and benchmarks. Turning skipping off renders the same image bit for bit:
-// it only decides which samples are classified, never where samples are.
+// it only decides which samples are classified, never where samples are. The proxy tracer
+// decides membership; Embree's float crossings agree with the brute-force double ones except for
+// lattice points within rounding of a proxy surface (docs/fast.md).
 struct FastOptions {
   bool emptySpaceSkipping = true;  // macrocell test before classifying a sample
+  bool embreeProxies = true;       // proxy crossings by Embree (false: brute force, as reference)
 };
 
 std::unique_ptr<Renderer> makeRenderer(std::shared_ptr<const Scene> scene);

@@ -1,0 +1,149 @@
+#include "proxy_tracer.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include <pmmintrin.h>
+#include <xmmintrin.h>
+
+#include "idvr/error.hpp"
+
+namespace idvr::fast {
+
+namespace {
+
+struct Hit {
+  unsigned geometry;
+  unsigned primitive;
+  float t;
+  bool entering;  // the triangle faces the ray (outward normals: the ray enters there)
+};
+
+// The context Embree hands to the filter: the standard one first, then where hits go.
+struct CollectContext {
+  RTCIntersectContext context;
+  std::vector<Hit>* hits;
+  float direction[3];
+};
+
+void collectHit(const RTCFilterFunctionNArguments* args) {
+  auto* collect = reinterpret_cast<CollectContext*>(args->context);
+  for (unsigned i = 0; i < args->N; ++i) {
+    if (args->valid[i] == 0) continue;
+    const float facing = RTCHitN_Ng_x(args->hit, args->N, i) * collect->direction[0] +
+                         RTCHitN_Ng_y(args->hit, args->N, i) * collect->direction[1] +
+                         RTCHitN_Ng_z(args->hit, args->N, i) * collect->direction[2];
+    collect->hits->push_back({RTCHitN_geomID(args->hit, args->N, i),
+                              RTCHitN_primID(args->hit, args->N, i),
+                              RTCRayN_tfar(args->ray, args->N, i), facing < 0.0f});
+    args->valid[i] = 0;  // reject: traversal goes on and reports every crossing
+  }
+}
+
+// Sets flush-to-zero and denormals-are-zero for Embree (its recommendation) and restores the
+// caller's mode, so the renderer's own arithmetic is unaffected.
+class EmbreeFloatMode {
+ public:
+  EmbreeFloatMode() : saved_(_mm_getcsr()) {
+    _MM_SET_FLUSH_ZERO_MODE(_MM_FLUSH_ZERO_ON);
+    _MM_SET_DENORMALS_ZERO_MODE(_MM_DENORMALS_ZERO_ON);
+  }
+  ~EmbreeFloatMode() { _mm_setcsr(saved_); }
+
+ private:
+  unsigned saved_;
+};
+
+}  // namespace
+
+ProxyTracer::ProxyTracer() {
+  device_ = rtcNewDevice("threads=1");
+  if (!device_) throw RenderError("Embree: could not create a device");
+}
+
+ProxyTracer::~ProxyTracer() {
+  if (scene_) rtcReleaseScene(scene_);
+  if (device_) rtcReleaseDevice(device_);
+}
+
+void ProxyTracer::prepare(const std::vector<const TriangleMesh*>& meshes,
+                          const std::vector<double>& key) {
+  std::lock_guard lock(mutex_);
+  if (built_ && key == key_ && meshes.size() == proxyCount_) return;
+  EmbreeFloatMode mode;
+  if (scene_) rtcReleaseScene(scene_);
+  scene_ = rtcNewScene(device_);
+  // Robust traversal: rays through edges and vertices are not lost between triangles.
+  rtcSetSceneFlags(scene_, RTC_SCENE_FLAG_ROBUST);
+  for (std::size_t p = 0; p < meshes.size(); ++p) {
+    const TriangleMesh& mesh = *meshes[p];
+    RTCGeometry geometry = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_TRIANGLE);
+    auto* vertices = static_cast<float*>(
+        rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
+                                3 * sizeof(float), mesh.vertices.size()));
+    auto* indices = static_cast<unsigned*>(
+        rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
+                                3 * sizeof(unsigned), mesh.triangles.size()));
+    for (std::size_t v = 0; v < mesh.vertices.size(); ++v)
+      for (int a = 0; a < 3; ++a) vertices[3 * v + a] = float(mesh.vertices[v][a]);
+    for (std::size_t t = 0; t < mesh.triangles.size(); ++t)
+      for (int a = 0; a < 3; ++a) indices[3 * t + a] = mesh.triangles[t][a];
+    rtcSetGeometryIntersectFilterFunction(geometry, collectHit);
+    rtcCommitGeometry(geometry);
+    rtcAttachGeometryByID(scene_, geometry, unsigned(p));
+    rtcReleaseGeometry(geometry);
+  }
+  rtcCommitScene(scene_);
+  if (rtcGetDeviceError(device_) != RTC_ERROR_NONE)
+    throw RenderError("Embree: building the proxy scene failed");
+  key_ = key;
+  proxyCount_ = meshes.size();
+  built_ = true;
+}
+
+void ProxyTracer::crossings(const Ray& ray, std::vector<std::vector<double>>& out) const {
+  out.assign(proxyCount_, {});
+  if (proxyCount_ == 0) return;
+  std::vector<Hit> hits;
+  {
+    EmbreeFloatMode mode;
+    CollectContext collect;
+    rtcInitIntersectContext(&collect.context);
+    collect.hits = &hits;
+    for (int a = 0; a < 3; ++a) collect.direction[a] = float(ray.direction[a]);
+    RTCRayHit rh{};
+    rh.ray.org_x = float(ray.origin.x);
+    rh.ray.org_y = float(ray.origin.y);
+    rh.ray.org_z = float(ray.origin.z);
+    rh.ray.dir_x = float(ray.direction.x);
+    rh.ray.dir_y = float(ray.direction.y);
+    rh.ray.dir_z = float(ray.direction.z);
+    rh.ray.tnear = 0.0f;
+    rh.ray.tfar = std::numeric_limits<float>::infinity();
+    rh.ray.mask = 0xffffffffu;
+    rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+    rtcIntersect1(scene_, &collect.context, &rh);
+  }
+  // One crossing per triangle (a primitive may be tested from more than one BVH leaf).
+  std::sort(hits.begin(), hits.end(), [](const Hit& a, const Hit& b) {
+    return a.geometry != b.geometry ? a.geometry < b.geometry
+           : a.t != b.t             ? a.t < b.t
+                                    : a.primitive < b.primitive;
+  });
+  for (std::size_t i = 0; i < hits.size(); ++i) {
+    const Hit& h = hits[i];
+    // A ray through a shared edge or vertex is reported by every triangle there, at the same t
+    // up to rounding. Hits there in the same direction are one crossing (as the reference's
+    // watertight test counts it); an entering and a leaving hit (a graze) stay two.
+    bool duplicate = false;
+    for (std::size_t j = i; j-- > 0;) {
+      const Hit& g = hits[j];
+      if (g.geometry != h.geometry || h.t - g.t > 1e-5f * std::max(1.0f, std::fabs(h.t))) break;
+      if (g.entering == h.entering) duplicate = true;
+    }
+    if (!duplicate) out[h.geometry].push_back(double(h.t));
+  }
+}
+
+}  // namespace idvr::fast

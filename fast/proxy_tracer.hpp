@@ -1,0 +1,39 @@
+// Proxy crossings with Embree 3: every proxy mesh of a frame (transformed to the frame's time)
+// in one Embree scene; a ray collects all its crossings in one traversal through an intersect
+// filter that records each hit and rejects it. Rebuilt only when a proxy's transform changes.
+#pragma once
+
+#include <mutex>
+#include <vector>
+
+#include <embree3/rtcore.h>
+
+#include "idvr/camera.hpp"
+#include "idvr/mesh.hpp"
+
+namespace idvr::fast {
+
+class ProxyTracer {
+ public:
+  ProxyTracer();
+  ~ProxyTracer();
+  ProxyTracer(const ProxyTracer&) = delete;
+  ProxyTracer& operator=(const ProxyTracer&) = delete;
+
+  // The meshes, one per proxy (in the caller's proxy order), already at the frame's time.
+  // Keeps the built scene when `key` (the proxies' transforms) equals the last one.
+  void prepare(const std::vector<const TriangleMesh*>& meshes, const std::vector<double>& key);
+
+  // crossings[p]: the ray's crossings with proxy p, t >= 0, sorted. Thread-safe after prepare.
+  void crossings(const Ray& ray, std::vector<std::vector<double>>& crossings) const;
+
+ private:
+  RTCDevice device_ = nullptr;
+  RTCScene scene_ = nullptr;
+  std::vector<double> key_;
+  bool built_ = false;
+  std::size_t proxyCount_ = 0;
+  std::mutex mutex_;
+};
+
+}  // namespace idvr::fast
