@@ -16,7 +16,9 @@ struct SceneLoadOptions {
   // current directory, overridden by the IDVR_DATA environment variable, then by this.
   std::filesystem::path dataDir;
   std::uint64_t memoryBudgetBytes = std::uint64_t(8) << 30;  // all volumes together
-  bool readVolumes = true;  // false: parse and validate the JSON only (for fuzzing)
+  // false: parse and validate the JSON only (for fuzzing); the volumes keep no steps and the
+  // camera defaults are computed for a unit placeholder grid.
+  bool readVolumes = true;
 };
 
 Scene loadScene(const std::filesystem::path& path, const SceneLoadOptions& options = {});

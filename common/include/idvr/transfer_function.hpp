@@ -28,7 +28,7 @@ class TransferFunction {
   // Smallest value at which the opacity is non-zero, and the largest (empty range: lo > hi).
   // Empty-space skipping classifies macrocells with these.
   std::pair<float, float> visibleRange() const;
-  // Largest opacity over [lo, hi] (exact for piecewise-linear functions).
+  // Largest opacity over [lo, hi] (exact for piecewise-linear functions; lo > hi is swapped).
   float maxOpacity(float lo, float hi) const;
 
  private:
