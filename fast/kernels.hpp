@@ -11,7 +11,7 @@ namespace idvr::fast {
 
 // Batches are padded to a multiple of this many lanes (the widest target, AVX-512 floats).
 inline constexpr int kMaxLanes = 16;
-inline constexpr int kMaxLights = 8;
+inline constexpr int kMaxLights = 16;
 
 // A field padded by one replicated voxel at the high end of each axis, so that the trilinear
 // corner i0 + 1 never needs a bounds test (coordinates are clamped to [0, n-1] first).
