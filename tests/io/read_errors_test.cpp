@@ -60,7 +60,8 @@ TEST_F(ReadErrors, UnknownFormatListsTheSupportedOnes) {
 
 TEST_F(ReadErrors, CorruptNiftiIsAnInputError) {
   writeBytes(folder_ / "broken.nii", 400, 'x');
-  errorOf(folder_ / "broken.nii");
+  const std::string message = errorOf(folder_ / "broken.nii");
+  EXPECT_TRUE(contains(message, "not a valid .nii file")) << message;
 }
 
 TEST_F(ReadErrors, FolderWithoutSlicesOrDicom) {
@@ -153,13 +154,15 @@ TEST_F(ReadErrors, MaxDimensionIsTheCallers) {
 
 TEST_F(ReadErrors, DetachedHeaderWithMissingDataFile) {
   const auto path = nhdr("v.nhdr", "uchar", "4 4 4", 3, "gone.raw");
-  errorOf(path);
+  const std::string message = errorOf(path);
+  EXPECT_TRUE(contains(message, "couldn't open") && contains(message, "gone.raw")) << message;
 }
 
 TEST_F(ReadErrors, DetachedHeaderWithShortDataFile) {
   writeBytes(folder_ / "short.raw", 10);
   const auto path = nhdr("v.nhdr", "uchar", "4 4 4", 3, "short.raw");
-  errorOf(path);
+  const std::string message = errorOf(path);
+  EXPECT_TRUE(contains(message, "fread got only 10")) << message;
 }
 
 TEST_F(ReadErrors, Int32AndMultiComponentAreRejectedByName) {

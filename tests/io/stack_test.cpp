@@ -31,6 +31,7 @@ void writeSlice(const fs::path& path, int width, int height, int channels,
 // Slice with every pixel `fill`, except pixel (column 3, row 0) = 200 and (column 0, row 2) = 100,
 // which pin down which image row is y = 0.
 void writeMarkedSlice(const fs::path& path, std::uint8_t fill, int width = 5, int height = 4) {
+  ASSERT_TRUE(width >= 4 && height >= 3) << "too small for the marks";
   std::vector<std::uint8_t> pixels(std::size_t(width) * height, fill);
   pixels[3] = 200;
   pixels[2 * width + 0] = 100;
@@ -116,8 +117,8 @@ TEST_F(Stack, ColourSlicesAreRejected) {
 }
 
 TEST_F(Stack, ColourSliceAfterGreyOnesIsRejected) {
-  writeMarkedSlice(folder_ / "s1.png", 1, 2, 2);
-  writeSlice(folder_ / "s2.png", 2, 2, 3, std::vector<std::uint8_t>(12, 9));
+  writeMarkedSlice(folder_ / "s1.png", 1);
+  writeSlice(folder_ / "s2.png", 5, 4, 3, std::vector<std::uint8_t>(60, 9));
   const std::string message = errorOf(folder_);
   EXPECT_NE(message.find("slice 2 has 3 channels"), std::string::npos) << message;
 }
@@ -137,7 +138,7 @@ TEST_F(Stack, CorruptSliceIsAnInputError) {
 }
 
 TEST_F(Stack, BudgetCoversTheWholeStack) {
-  for (int z = 0; z < 4; ++z) writeMarkedSlice(folder_ / ("s" + std::to_string(z) + ".png"), 1);
+  for (char name[] = "s0.png"; name[1] < '4'; ++name[1]) writeMarkedSlice(folder_ / name, 1);
   VolumeReadOptions options;
   options.memoryBudgetBytes = 5 * 4 * 4 - 1;
   EXPECT_NE(errorOf(folder_, options).find("memory budget"), std::string::npos);
