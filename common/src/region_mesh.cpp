@@ -17,22 +17,21 @@ namespace idvr {
 
 namespace {
 
-// Mesh vertices live on the lattice of voxel corners (index i - 0.5 .. dims - 0.5) and, for the
-// fan centres of rectangles, its half-steps; both are named by doubled integer coordinates
-// h = 2 * (index + 0.5). Every vertex position is computed from its name by this one function,
-// so a corner shared by several faces has bitwise one position, which the watertight ray test
+// Mesh vertices are voxel corners: corner c on an axis is index position c - 0.5, c in
+// [0, dims]. Every vertex position is computed from its integer corner by this one function, so
+// a corner shared by several faces has bitwise one position, which the watertight ray test
 // needs to see shared edges as shared.
-glm::dvec3 latticeToWorld(const glm::dmat4& indexToWorld, const std::array<int, 3>& doubled) {
-  const glm::dvec4 index(double(doubled[0]) * 0.5 - 0.5, double(doubled[1]) * 0.5 - 0.5,
-                         double(doubled[2]) * 0.5 - 0.5, 1.0);
+glm::dvec3 cornerToWorld(const glm::dmat4& indexToWorld, const std::array<int, 3>& corner) {
+  const glm::dvec4 index(double(corner[0]) - 0.5, double(corner[1]) - 0.5, double(corner[2]) - 0.5,
+                         1.0);
   return glm::dvec3(indexToWorld * index);
 }
 
 constexpr int kKeyBits = 21;
 
-std::uint64_t latticeKey(const std::array<int, 3>& doubled) {
-  return std::uint64_t(doubled[0]) | (std::uint64_t(doubled[1]) << kKeyBits) |
-         (std::uint64_t(doubled[2]) << (2 * kKeyBits));
+std::uint64_t cornerKey(const std::array<int, 3>& corner) {
+  return std::uint64_t(corner[0]) | (std::uint64_t(corner[1]) << kKeyBits) |
+         (std::uint64_t(corner[2]) << (2 * kKeyBits));
 }
 
 // A maximal rectangle of coplanar boundary faces: the plane is corner index `plane` on `axis`,
@@ -46,9 +45,9 @@ struct Rectangle {
 
   std::array<int, 3> corner(int u, int v) const {
     std::array<int, 3> c{};
-    c[axis] = 2 * plane;
-    c[(axis + 1) % 3] = 2 * u;
-    c[(axis + 2) % 3] = 2 * v;
+    c[axis] = plane;
+    c[(axis + 1) % 3] = u;
+    c[(axis + 2) % 3] = v;
     return c;
   }
 };
@@ -83,12 +82,50 @@ Overloaded(Ts...) -> Overloaded<Ts...>;
 
 }  // namespace
 
+namespace {
+
+// Triangulates a rectangle given counter-clockwise as corners c0..c3 (at cornerAt) with extra
+// vertices on its sides, into n - 2 triangles none of which has zero area: a zigzag between the
+// chain A = c3, left side, c0, bottom side, c1 and the chain B = c3, top side, c2, right side, c1
+// (both from c3 to c1). A triangle of two A vertices and one B vertex (or the reverse) is
+// degenerate only if all three lie on one side of the rectangle, which can only happen with the
+// shared ends c3 and c1; so the first triangle takes c3 with a step on both chains, the last one
+// c1 with both, and the steps between never use c3 or c1. Since n <= 2 (w + h) for a w x h
+// rectangle, n - 2 <= 2 w h: never more triangles than the unmerged faces would have.
+template <class Emit>
+void triangulateRectangle(const std::vector<unsigned>& polygon,
+                          const std::array<std::size_t, 4>& cornerAt, Emit&& emit) {
+  const std::size_t n = polygon.size();
+  std::vector<unsigned> a, b;
+  for (std::size_t i = cornerAt[3]; i < n; ++i) a.push_back(polygon[i]);
+  for (std::size_t i = 0; i <= cornerAt[1]; ++i) a.push_back(polygon[i]);
+  for (std::size_t i = cornerAt[3] + 1; i-- > cornerAt[1];) b.push_back(polygon[i]);
+  // a and b both run from c3 to c1; the fronts stop one short of c1.
+  const std::size_t aLast = a.size() - 2, bLast = b.size() - 2;
+  emit(a[0], a[1], b[1]);
+  std::size_t i = 1, j = 1;
+  while (i < aLast || j < bLast) {
+    // Advance the chain that is behind in proportion, for evenly shaped triangles.
+    const bool advanceA = j >= bLast || (i < aLast && i * bLast <= j * aLast);
+    if (advanceA) {
+      emit(a[i], a[i + 1], b[j]);
+      ++i;
+    } else {
+      emit(a[i], b[j + 1], b[j]);
+      ++j;
+    }
+  }
+  emit(a[aLast], a[aLast + 1], b[bLast]);
+}
+
+}  // namespace
+
 // Why the merged mesh still classifies every ray correctly: greedy rectangles meet neighbours of
 // other sizes in T-junctions, where one rectangle's edge passes through another's corner. Such
 // a mesh is not watertight for the ray test: the long edge and the two short ones are different
 // segments once rounded, and a ray through the junction can slip between them or hit both. So
 // every rectangle edge is split at every rectangle corner lying on it, and rectangles with
-// split points are triangulated as a fan around their centre (no zero-area triangles). Then
+// split points are triangulated without zero-area triangles (triangulateRectangle). Then
 // every edge is shared: on an axis line, all rectangle edges end at rectangle corners and are
 // cut at all corners in between, so they consist of the same elementary segments; a unit edge
 // inside a rectangle has no other face at it (its four voxels split two and two across that
@@ -102,7 +139,7 @@ TriangleMesh regionBoundaryMesh(const Grid& grid, const std::vector<std::uint8_t
                          std::to_string(grid.voxelCount()) + " voxels");
   const std::array<int, 3> dims = grid.dims;
   for (int a = 0; a < 3; ++a)
-    if (dims[a] < 0 || 2 * std::int64_t(dims[a]) >= (std::int64_t(1) << kKeyBits))
+    if (dims[a] < 0 || std::int64_t(dims[a]) >= (std::int64_t(1) << kKeyBits))
       throw InputError("", "grid", "grid dimensions out of range for a region mesh");
   const std::array<std::size_t, 3> stride = {1, std::size_t(dims[0]),
                                              std::size_t(dims[0]) * std::size_t(dims[1])};
@@ -137,15 +174,14 @@ TriangleMesh regionBoundaryMesh(const Grid& grid, const std::vector<std::uint8_t
   for (const Rectangle& r : rectangles)
     for (const auto& c :
          {r.corner(r.u0, r.v0), r.corner(r.u1, r.v0), r.corner(r.u1, r.v1), r.corner(r.u0, r.v1)})
-      corners.insert(latticeKey(c));
+      corners.insert(cornerKey(c));
 
   TriangleMesh mesh;
   std::unordered_map<std::uint64_t, unsigned> vertexOf;
   vertexOf.reserve(corners.size());
-  auto vertex = [&](const std::array<int, 3>& doubled) {
-    const auto [it, inserted] =
-        vertexOf.emplace(latticeKey(doubled), unsigned(mesh.vertices.size()));
-    if (inserted) mesh.vertices.push_back(latticeToWorld(grid.indexToWorld, doubled));
+  auto vertex = [&](const std::array<int, 3>& corner) {
+    const auto [it, inserted] = vertexOf.emplace(cornerKey(corner), unsigned(mesh.vertices.size()));
+    if (inserted) mesh.vertices.push_back(cornerToWorld(grid.indexToWorld, corner));
     return it->second;
   };
   // A mirroring placement (negative determinant, common for LPS images) turns index-space
@@ -155,11 +191,14 @@ TriangleMesh regionBoundaryMesh(const Grid& grid, const std::vector<std::uint8_t
   for (const Rectangle& r : rectangles) {
     // Counter-clockwise in (u, v), which faces +axis since (u, v, axis) is right-handed.
     polygon.clear();
+    std::array<std::size_t, 4> cornerAt{};
+    int side = 0;
     auto walk = [&](int uFrom, int vFrom, int du, int dv, int steps) {
+      cornerAt[side++] = polygon.size();
       polygon.push_back(vertex(r.corner(uFrom, vFrom)));
       for (int s = 1; s < steps; ++s) {
         const auto c = r.corner(uFrom + s * du, vFrom + s * dv);
-        if (corners.count(latticeKey(c))) polygon.push_back(vertex(c));
+        if (corners.count(cornerKey(c))) polygon.push_back(vertex(c));
       }
     };
     walk(r.u0, r.v0, 1, 0, r.u1 - r.u0);
@@ -170,18 +209,7 @@ TriangleMesh regionBoundaryMesh(const Grid& grid, const std::vector<std::uint8_t
     auto emit = [&](unsigned a, unsigned b, unsigned c) {
       mesh.triangles.push_back(reverse ? glm::uvec3(a, c, b) : glm::uvec3(a, b, c));
     };
-    if (polygon.size() == 4) {
-      emit(polygon[0], polygon[1], polygon[2]);
-      emit(polygon[0], polygon[2], polygon[3]);
-      continue;
-    }
-    std::array<int, 3> centre{};
-    centre[r.axis] = 2 * r.plane;
-    centre[(r.axis + 1) % 3] = r.u0 + r.u1;
-    centre[(r.axis + 2) % 3] = r.v0 + r.v1;
-    const unsigned middle = vertex(centre);
-    for (std::size_t i = 0; i < polygon.size(); ++i)
-      emit(middle, polygon[i], polygon[(i + 1) % polygon.size()]);
+    triangulateRectangle(polygon, cornerAt, emit);
   }
   return mesh;
 }

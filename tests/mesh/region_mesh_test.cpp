@@ -198,6 +198,14 @@ TEST(RegionBoundaryMesh, RandomBlobsClosedWithTheVoxelVolume) {
                 1e-9 * double(count) * voxelVolume + 1e-9)
         << "trial " << trial;
     EXPECT_LE(mesh.triangles.size(), 2 * unitFaceCount(grid, inside)) << "trial " << trial;
+    // No zero-area triangles: the smallest possible one is half a voxel face.
+    const double halfFace =
+        0.5 * std::min({grid.spacing.x * grid.spacing.y, grid.spacing.y * grid.spacing.z,
+                        grid.spacing.x * grid.spacing.z});
+    for (const glm::uvec3& t : mesh.triangles) {
+      const glm::dvec3 a = mesh.vertices[t.x], b = mesh.vertices[t.y], c = mesh.vertices[t.z];
+      ASSERT_GT(0.5 * glm::length(glm::cross(b - a, c - a)), 0.999 * halfFace) << "trial " << trial;
+    }
   }
 }
 

@@ -19,7 +19,7 @@ namespace idvr {
 // are merged into rectangles (greedy, per plane) to keep the mesh small; rectangle edges are
 // split at the corners of neighbouring rectangles, so every edge is shared and the mesh stays
 // watertight for RayTriangleTest. Vertices are exactly the lattice corners mapped by
-// grid.indexToWorld (plus one centre per split rectangle); outward, counter-clockwise.
+// grid.indexToWorld; triangles are outward, counter-clockwise.
 TriangleMesh regionBoundaryMesh(const Grid& grid, const std::vector<std::uint8_t>& inside);
 
 // The voxel membership of a region at a time step (1 inside, 0 outside): labels by the rounded
