@@ -193,6 +193,7 @@ struct Event {
   bool hasNormal = false;
   float normal[3] = {0, 0, 0};
   std::uint8_t needs = 0;  // 0: contributes nothing (invisible, or skipped)
+  bool plain = false;      // composited alone as DVR (not part of a segment)
   float kernelLevel = 1.0f;
 };
 
@@ -271,7 +272,8 @@ class Compositor {
     const bool blended = obj.sparseness.scheme == SparsenessScheme::Style && e.level < 1.0;
     if (obj.appearance.style == LocalStyle::Dvr && !blended) {
       flush();
-      if (e.needs) ++result.classified;  // skipped and invisible samples are not classified
+      if (!e.needs) return;  // skipped or invisible: adds exactly zero, is not classified
+      ++result.classified;
       over(target(e.occluding), glm::dvec4(r.pre[0][i], r.pre[1][i], r.pre[2][i], r.pre[3][i]));
       return;
     }
@@ -565,6 +567,8 @@ PixelResult renderPixel(const Frame& f, int x, int y, Scratch& sc) {
       for (int a = 0; a < 3; ++a) e.pos[a] = float(s.pos[a]);
       e.kernelLevel = sp.scheme == SparsenessScheme::Style ? 1.0f : float(e.level);
       e.needs = needsOf(f, s.owner, e.level);
+      e.plain = f.object(s.owner).appearance.style == LocalStyle::Dvr &&
+                !(sp.scheme == SparsenessScheme::Style && e.level < 1.0);
       // Empty-space skipping: a plain-DVR sample in a macrocell where the object's transfer
       // function is zero over the cell's value range has opacity exactly 0; it still ends the
       // pending segment and still counts for early termination, it is only not classified.
@@ -575,22 +579,24 @@ PixelResult renderPixel(const Frame& f, int x, int y, Scratch& sc) {
             std::size_t(fd.cells[0]) *
                 (std::size_t(s.ijk[1] >> kMacrocellShift) +
                  std::size_t(fd.cells[1]) * std::size_t(s.ijk[2] >> kMacrocellShift));
-        const bool plainDvr = f.object(s.owner).appearance.style == LocalStyle::Dvr &&
-                              !(sp.scheme == SparsenessScheme::Style && e.level < 1.0);
-        if (plainDvr && !(*f.contributes[s.owner])[cell]) {
+        if (e.plain && !(*f.contributes[s.owner])[cell]) {
           e.needs = 0;
           ++comp.result.skipped;
+        }
+      }
+      // A run of plain-DVR samples that add nothing needs one event: each only ends the pending
+      // segment (a no-op after the first) and is tested for termination, which the run's last
+      // depth decides identically (nothing is added in between, depth grows along the ray).
+      if (!e.needs && e.plain && !sc.events.empty()) {
+        Event& previous = sc.events.back();
+        if (!previous.cut && !previous.needs && previous.plain) {
+          previous.depth = e.depth;
+          continue;
         }
       }
       sc.events.push_back(e);
     }
     // Phase B: classification by the SIMD kernel, per object.
-    for (std::size_t i = 0; i < sc.events.size(); ++i) {
-      if (sc.events[i].needs) continue;
-      sc.results.value[i] = 0.0f;
-      for (int c = 0; c < 4; ++c) sc.results.tf[c][i] = sc.results.pre[c][i] = 0.0f;
-      for (int a = 0; a < 3; ++a) sc.results.grad[a][i] = 0.0f;
-    }
     runKernels(f, ray, sc, comp.result);
     // Phase C: compositing in ray order, early termination after the sample that reaches it.
     for (std::size_t i = 0; i < sc.events.size(); ++i) {
