@@ -29,6 +29,13 @@ if(IDVR_TSAN)
   add_link_options(-fsanitize=thread)
 endif()
 
+# GCC 12.2 at -O2 deletes double(float(x)) round trips in SLP-vectorised loops (seen here: a
+# loop of a[i].x = double(float(a[i].x)) compiles to a bare ret), which would break rounding
+# that the backends rely on. Debian 12's compiler is GCC 12, so the pass is off for everything.
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+  add_compile_options(-fno-tree-slp-vectorize)
+endif()
+
 # Warnings for our code only; no -ffast-math anywhere: both backends must round alike.
 set(IDVR_WARNINGS -Wall -Wextra -Wno-unused-parameter)
 
