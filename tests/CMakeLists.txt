@@ -46,3 +46,7 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/cli/cli_tests.sh AND TARGET idvr AND TARGE
            $<TARGET_FILE:idvr> $<TARGET_FILE:idvr-reference> ${PROJECT_SOURCE_DIR} ${IDVR_DATA_DIR})
   set_tests_properties(cli PROPERTIES LABELS cli)
 endif()
+
+if(IDVR_FUZZ)
+  add_subdirectory(fuzz)
+endif()
