@@ -97,10 +97,12 @@ class RayWalker {
     s.t = double(k) * dt_;
     s.pos = origin_ + s.t * direction_;
     const auto& dims = f_.grid.dims;
+    // floor(u + ½) in [0, n) exactly when u + ½ is in [0, n) (n is an integer); there the
+    // truncation is the floor. NaN fails the test, as in the reference.
     for (int a = 0; a < 3; ++a) {
-      const double cell = std::floor(s.pos[a] + 0.5);
-      if (!(cell >= 0.0 && cell < double(dims[a]))) return false;
-      s.ijk[a] = int(cell);
+      const double shifted = s.pos[a] + 0.5;
+      if (!(shifted >= 0.0 && shifted < double(dims[a]))) return false;
+      s.ijk[a] = int(shifted);
     }
     s.voxel = std::size_t(s.ijk[0]) +
               std::size_t(dims[0]) * (std::size_t(s.ijk[1]) + std::size_t(dims[1]) * s.ijk[2]);
@@ -225,7 +227,8 @@ struct Scratch {
   std::vector<Event> events;
   Results results;
   Batch batch;
-  std::vector<std::pair<int, int>> work;  // (object, event)
+  std::vector<std::pair<int, int>> work;  // (object, event), grouped by object
+  std::vector<int> objects;               // the objects of the chunk, in first-seen order
 };
 
 struct PixelResult {
@@ -448,11 +451,15 @@ std::uint8_t needsOf(const Frame& f, int o, double level) {
 void runKernels(const Frame& f, const Ray& ray, Scratch& sc, PixelResult& px) {
   std::vector<Event>& events = sc.events;
   sc.work.clear();
-  for (int i = 0; i < int(events.size()); ++i)
-    if (!events[i].cut && events[i].needs) sc.work.push_back({events[i].owner, i});
-  if (sc.work.empty()) return;
-  std::stable_sort(sc.work.begin(), sc.work.end(),
-                   [](const auto& a, const auto& b) { return a.first < b.first; });
+  sc.objects.clear();
+  for (const Event& e : events)
+    if (!e.cut && e.needs && std::find(sc.objects.begin(), sc.objects.end(), e.owner) == sc.objects.end())
+      sc.objects.push_back(e.owner);
+  if (sc.objects.empty()) return;
+  // Grouped by object without sorting (a chunk holds few objects); ray order within a group.
+  for (int o : sc.objects)
+    for (int i = 0; i < int(events.size()); ++i)
+      if (!events[i].cut && events[i].needs && events[i].owner == o) sc.work.push_back({o, i});
   const glm::dvec3 v = -ray.direction;
   for (std::size_t begin = 0; begin < sc.work.size();) {
     const int o = sc.work[begin].first;
