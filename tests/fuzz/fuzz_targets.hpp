@@ -22,11 +22,11 @@
 
 #include "idvr/error.hpp"
 #include "idvr/mesh.hpp"
+#include "idvr/reference/renderer.hpp"
 #include "idvr/render.hpp"
 #include "idvr/scene_io.hpp"
 #include "idvr/transfer_function.hpp"
 #include "idvr/volume_io.hpp"
-#include "idvr/reference/renderer.hpp"
 // The fast backend's include folder is visible exactly when the fast library is linked.
 #if __has_include("idvr/fast/renderer.hpp")
 #include "idvr/fast/renderer.hpp"
@@ -267,11 +267,10 @@ inline int fuzzRender(const std::uint8_t* data, std::size_t size) {
     // Keep every input cheap: a sample distance far below the grid's size would make a single
     // 8x8 frame take seconds without exercising anything new.
     const Grid& grid = scene->grid();
-    const double extent =
-        glm::length(glm::dvec3(grid.indexToWorld * glm::dvec4(grid.dims[0], grid.dims[1],
-                                                             grid.dims[2], 0.0)));
-    const double step = std::min(scene->effectiveSampleDistance(),
-                                 scene->effectiveOpacityUnitDistance());
+    const double extent = glm::length(
+        glm::dvec3(grid.indexToWorld * glm::dvec4(grid.dims[0], grid.dims[1], grid.dims[2], 0.0)));
+    const double step =
+        std::min(scene->effectiveSampleDistance(), scene->effectiveOpacityUnitDistance());
     if (!(step > 0.0) || extent / step > 2000.0) return;
     FrameRequest request;
     request.width = 8;
