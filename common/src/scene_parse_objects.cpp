@@ -146,7 +146,8 @@ ContourSettings parseContour(const Node& node) {
 }
 
 Sparseness parseSparseness(const Node& node) {
-  node.expectObject({"scheme", "saturation", "style", "period", "minimum"});
+  node.expectObject(
+      {"scheme", "saturation", "style", "period", "minimum", "thinning_surface_fraction"});
   Sparseness s;
   if (const auto scheme = node.find("scheme"))
     s.scheme = scheme->choice<SparsenessScheme>({{"opacity", SparsenessScheme::Opacity},
@@ -156,8 +157,10 @@ Sparseness parseSparseness(const Node& node) {
                                                 "sparseness scheme");
   s.saturation = node.boolean("saturation", s.saturation);
   if (const auto style = node.find("style")) s.sparseStyle = parseStyle(*style);
-  if (const auto period = node.find("period")) s.screenDoorPeriod = int(period->integer(1, 1024));
+  // The screen-door order is a table of period^3 ranks: 32 keeps it at 32768 entries.
+  if (const auto period = node.find("period")) s.screenDoorPeriod = int(period->integer(1, 32));
   s.minimum = float(node.number("minimum", s.minimum));
+  s.thinningSurfaceFraction = node.number("thinning_surface_fraction", s.thinningSurfaceFraction);
   return s;
 }
 

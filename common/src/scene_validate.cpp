@@ -175,8 +175,12 @@ class Checker {
       require(c.colour[i] >= 0.0f && c.colour[i] <= 1.0f, path + "/contour/colour",
               "colour components must be in [0, 1]");
     const Sparseness& s = object.sparseness;
-    require(s.screenDoorPeriod >= 1, path + "/sparseness/period",
-            "period must be at least 1, got " + std::to_string(s.screenDoorPeriod));
+    require(s.screenDoorPeriod >= 1 && s.screenDoorPeriod <= 32, path + "/sparseness/period",
+            "period must be in 1..32, got " + std::to_string(s.screenDoorPeriod));
+    require(s.thinningSurfaceFraction >= 0.0 && s.thinningSurfaceFraction <= 1.0,
+            path + "/sparseness/thinning_surface_fraction",
+            "thinning_surface_fraction must be in [0, 1], got " +
+                formatNumber(s.thinningSurfaceFraction));
     require(s.minimum >= 0.0f && s.minimum <= 1.0f, path + "/sparseness/minimum",
             "minimum must be in [0, 1], got " + formatNumber(s.minimum));
   }

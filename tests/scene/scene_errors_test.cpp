@@ -346,3 +346,25 @@ TEST_F(SceneErrors, ValidateSceneChecksAssembledScenes) {
 
 }  // namespace
 }  // namespace idvr::scenetest
+
+namespace idvr::scenetest {
+namespace {
+
+TEST_F(SceneErrors, SparsenessParametersOutOfRange) {
+  Json scene = baseScene();
+  scene["objects"][0]["sparseness"] = {{"scheme", "thinning"}, {"thinning_surface_fraction", 1.5}};
+  expectError(scene, "/objects/0/sparseness/thinning_surface_fraction", {"in [0, 1]", "1.5"});
+  scene["objects"][0]["sparseness"] = {{"scheme", "screen-door"}, {"period", 33}};
+  expectError(scene, "/objects/0/sparseness/period", {"33"});
+}
+
+TEST_F(SceneErrors, ThinningSurfaceFractionIsRead) {
+  Json scene = baseScene();
+  scene["objects"][0]["sparseness"] = {{"scheme", "thinning"}, {"thinning_surface_fraction", 0.4}};
+  const Scene parsed = parse(scene);
+  EXPECT_DOUBLE_EQ(parsed.objects[0].sparseness.thinningSurfaceFraction, 0.4);
+  EXPECT_EQ(parsed.objects[0].sparseness.scheme, SparsenessScheme::Thinning);
+}
+
+}  // namespace
+}  // namespace idvr::scenetest
