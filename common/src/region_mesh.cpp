@@ -249,7 +249,8 @@ std::vector<std::uint8_t> voxelsInsideMesh(const Grid& grid, const TriangleMesh&
                       std::min({a.z, b.z, c.z}), std::max({a.z, b.z, c.z})});
   }
   const double originX = std::floor(xMin) - 1.0;
-  const auto [nx, ny, nz] = grid.dims;
+  // Plain names, not a structured binding: clang 14 (the fuzz build) cannot capture bindings.
+  const int nx = grid.dims[0], ny = grid.dims[1], nz = grid.dims[2];
   tbb::parallel_for(tbb::blocked_range<int>(0, nz), [&](const tbb::blocked_range<int>& slabs) {
     std::vector<std::vector<unsigned>> rows(ny);
     std::vector<double> hits;
