@@ -453,7 +453,8 @@ void runKernels(const Frame& f, const Ray& ray, Scratch& sc, PixelResult& px) {
   sc.work.clear();
   sc.objects.clear();
   for (const Event& e : events)
-    if (!e.cut && e.needs && std::find(sc.objects.begin(), sc.objects.end(), e.owner) == sc.objects.end())
+    if (!e.cut && e.needs &&
+        std::find(sc.objects.begin(), sc.objects.end(), e.owner) == sc.objects.end())
       sc.objects.push_back(e.owner);
   if (sc.objects.empty()) return;
   // Grouped by object without sorting (a chunk holds few objects); ray order within a group.

@@ -54,7 +54,7 @@ void setView(Scene& scene, View view, int size) {
       break;
     case View::Inside:
       cam.projection = Projection::Perspective;
-      cam.eye = centre + glm::dvec3(0.15 * radius, -0.55 * radius, 0.1 * radius);
+      cam.eye = centre + glm::dvec3(0.15 * radius, -0.4 * radius, 0.1 * radius);
       cam.fovYDegrees = 70.0;
       break;
   }
@@ -330,6 +330,8 @@ TEST(FastDifferential, EveryHighwayTargetMatchesScalar) {
     hwy::SetSupportedTargetsForTest(target | HWY_EMU128);
     const Image simd = fast::makeRenderer(scene)->render(request).image;
     const ImageDifference d = compareImages(scalar, simd, kMaxError);
+    if (std::getenv("IDVR_DIFF_VERBOSE"))
+      std::printf("%s vs EMU128: %s\n", hwy::TargetName(target), describe(d).c_str());
     EXPECT_LE(d.fractionAbove, kMaxFractionAbove) << hwy::TargetName(target) << " " << describe(d);
     EXPECT_LE(d.rmse, kMaxRmse) << hwy::TargetName(target);
     ++tested;
