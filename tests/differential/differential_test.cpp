@@ -342,3 +342,60 @@ TEST(FastDifferential, EveryHighwayTargetMatchesScalar) {
 
 }  // namespace
 }  // namespace idvr
+
+namespace idvr {
+namespace {
+
+// Time series and a keyframed proxy: the step and the proxy's transform follow the frame's time,
+// and the fast renderer's per-step caches and Embree scene must follow them too (one renderer
+// renders every time, in an order that returns to an earlier time).
+TEST(FastDifferential, TimeStepsAndMovingProxy) {
+  const SwirlPhantom swirl = makeSwirlPhantom(24, 3);
+  SceneBuilder b;
+  const int pressure = b.addField("pressure", swirl.pressure[0]);
+  const int moisture = b.addField("moisture", swirl.moisture[0]);
+  const glm::dvec3 c(11.5);
+  b.addProxyObject("probe", 8.0, tessellateBox(c - glm::dvec3(3.0), c + glm::dvec3(3.0)), moisture,
+                   test::rampTf(0.3f, 0.9f, glm::vec3(0.2f, 0.5f, 1.0f), 0.6f));
+  b.addRangeObject("core", 4.0, moisture, 0.6f, 1.0f, contextTf(0.3f));
+  b.setRest(pressure, test::rampTf(0.2f, 0.8f, glm::vec3(0.9f, 0.7f, 0.5f), 0.08f));
+  Scene scene = *b.build();
+  for (int s = 1; s < 3; ++s) {
+    scene.volumes[pressure].steps.push_back(std::make_shared<const Volume>(swirl.pressure[s]));
+    scene.volumes[moisture].steps.push_back(std::make_shared<const Volume>(swirl.moisture[s]));
+  }
+  scene.times = {0.0, 1.0, 2.0};
+  auto& proxy = std::get<ProxyRegion>(scene.objects[0].region);
+  proxy.keyframes = {{0.0, glm::dvec3(-5.0, 0.0, 0.0), glm::dvec3(0.0), glm::dvec3(1.0)},
+                     {2.0, glm::dvec3(5.0, 2.0, 0.0), glm::dvec3(0.0, 0.0, 40.0), glm::dvec3(1.2)}};
+  scene.objects[0].sparseness.scheme = SparsenessScheme::Opacity;
+  scene.objects[2].sparseness.scheme = SparsenessScheme::Thinning;
+  setView(scene, View::Perspective, 40);
+  validateScene(scene);
+  const auto shared = std::make_shared<const Scene>(scene);
+  const auto fastRenderer = fast::makeRenderer(shared);
+  const auto referenceRenderer = reference::makeRenderer(shared);
+  for (double time : {0.0, 1.5, 2.0, 0.5}) {
+    for (CompositingMode mode : {CompositingMode::Dvr, CompositingMode::AimcObject}) {
+      FrameRequest request;
+      request.time = time;
+      request.mode = mode;
+      const Image ref = referenceRenderer->render(request).image;
+      const Image fast = fastRenderer->render(request).image;
+      const ImageDifference d = compareImages(ref, fast, kMaxError);
+      const std::string name = "time_" + std::to_string(time) + "_" + compositingModeName(mode);
+      const bool ok = d.fractionAbove <= kMaxFractionAbove && d.rmse <= kMaxRmse;
+      EXPECT_TRUE(ok) << name << ": " << describe(d);
+      if (!ok) writeComparisonImages(name, ref, fast);
+    }
+  }
+  // The frames differ over time (the proxy moved, the step changed), or the test shows nothing.
+  FrameRequest early, late;
+  late.time = 2.0;
+  const ImageDifference change =
+      compareImages(fastRenderer->render(early).image, fastRenderer->render(late).image);
+  EXPECT_GT(change.maxAbsError, 0.05);
+}
+
+}  // namespace
+}  // namespace idvr
