@@ -10,6 +10,7 @@
 #include <cmath>
 #include <limits>
 #include <map>
+#include <mutex>
 
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
@@ -654,6 +655,8 @@ class FastRenderer final : public Renderer {
   const char* backend() const override { return "fast"; }
 
   RenderResult render(const FrameRequest& request) override {
+    // One frame at a time: the proxy tracer's scene belongs to the frame being rendered.
+    std::lock_guard frameLock(frameMutex_);
     const auto start = std::chrono::steady_clock::now();
     const Scene& scene = *scene_;
     Frame f;
@@ -858,6 +861,7 @@ class FastRenderer final : public Renderer {
   std::vector<TransferData> tfs_;               // per object
   std::map<int, std::vector<int>> screenDoor_;  // per period
   ProxyTracer tracer_;
+  std::mutex frameMutex_;
 };
 
 }  // namespace
