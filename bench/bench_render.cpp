@@ -1,0 +1,216 @@
+// Frame benchmarks of both backends. Every run is named by key:value parts so that
+// scripts/bench-report.sh can select and tabulate them:
+//   render/scene:<s>/backend:<b>/mode:<m>/scheme:<x>/size:<px>/view:<az|scene>/threads:<t>/opt:<o>
+// scheme "scene" keeps each object's own sparseness; otherwise every object gets that scheme.
+// opt "dense": fast backend without empty-space skipping and with early termination at 1.
+#include <sys/resource.h>
+
+#include <benchmark/benchmark.h>
+
+#include <cstdio>
+#include <map>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "bench_scenes.hpp"
+#include "idvr/error.hpp"
+#include "idvr/fast/renderer.hpp"
+#include "idvr/frame.hpp"
+#include "idvr/reference/renderer.hpp"
+
+namespace idvr::bench {
+namespace {
+
+struct RunSpec {
+  std::string scene;
+  std::string backend;  // fast | reference
+  CompositingMode mode = CompositingMode::Dvr;
+  std::string scheme = "scene";
+  int size = 512;
+  int azimuth = -1;  // -1: the scene's camera
+  int threads = 2;
+  bool dense = false;
+
+  std::string name() const {
+    return "render/scene:" + scene + "/backend:" + backend + "/mode:" + compositingModeName(mode) +
+           "/scheme:" + scheme + "/size:" + std::to_string(size) +
+           "/view:" + (azimuth < 0 ? std::string("scene") : std::to_string(azimuth)) +
+           "/threads:" + std::to_string(threads) + "/opt:" + (dense ? "dense" : "default");
+  }
+};
+
+double peakRssMiB() {
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  return double(usage.ru_maxrss) / 1024.0;  // Linux reports KiB
+}
+
+std::shared_ptr<const Scene> variantScene(const RunSpec& spec) {
+  std::shared_ptr<const Scene> base = benchScene(spec.scene);
+  if (spec.scheme == "scene" && !spec.dense) return base;
+  Scene scene = *base;
+  if (spec.dense) scene.render.earlyTermination = 1.0;
+  if (spec.scheme != "scene") {
+    static const std::map<std::string, SparsenessScheme> schemes = {
+        {"opacity", SparsenessScheme::Opacity},
+        {"screen-door", SparsenessScheme::ScreenDoor},
+        {"thinning", SparsenessScheme::Thinning},
+        {"style", SparsenessScheme::Style}};
+    for (Object& object : scene.objects) object.sparseness.scheme = schemes.at(spec.scheme);
+  }
+  return std::make_shared<const Scene>(std::move(scene));
+}
+
+void runFrames(benchmark::State& state, const RunSpec& spec) {
+  std::shared_ptr<const Scene> scene;
+  std::unique_ptr<Renderer> renderer;
+  try {
+    scene = variantScene(spec);
+    if (spec.backend == "reference") {
+      renderer = reference::makeRenderer(scene);
+    } else {
+      fast::FastOptions options;
+      options.emptySpaceSkipping = !spec.dense;
+      renderer = fast::makeRenderer(scene, options);
+    }
+  } catch (const std::exception& e) {
+    state.SkipWithError((std::string("scene unavailable: ") + e.what()).c_str());
+    return;
+  }
+  FrameRequest request;
+  request.mode = spec.mode;
+  request.width = request.height = spec.size;
+  request.threads = spec.threads;
+  if (spec.azimuth >= 0) request.camera = cameraAtAzimuth(*scene, spec.azimuth);
+
+  RenderStats total;
+  std::int64_t frames = 0;
+  for (auto _ : state) {
+    RenderResult result;
+    try {
+      result = renderer->render(request);
+    } catch (const std::exception& e) {
+      state.SkipWithError((std::string("render failed: ") + e.what()).c_str());
+      return;
+    }
+    total.milliseconds += result.stats.milliseconds;
+    total.footprintMilliseconds += result.stats.footprintMilliseconds;
+    total.rays += result.stats.rays;
+    total.samples += result.stats.samples;
+    total.samplesSkipped += result.stats.samplesSkipped;
+    total.raysTerminatedEarly += result.stats.raysTerminatedEarly;
+    benchmark::DoNotOptimize(result.image);
+    ++frames;
+  }
+  if (frames == 0) return;
+  const double n = double(frames);
+  const double seconds = total.milliseconds / 1000.0;
+  using benchmark::Counter;
+  state.counters["ms_per_frame"] = total.milliseconds / n;
+  state.counters["footprint_ms"] = total.footprintMilliseconds / n;
+  state.counters["rays_per_s"] = seconds > 0 ? double(total.rays) / seconds : 0.0;
+  state.counters["samples_per_s"] = seconds > 0 ? double(total.samples) / seconds : 0.0;
+  state.counters["samples"] = double(total.samples) / n;
+  state.counters["samples_skipped"] = double(total.samplesSkipped) / n;
+  state.counters["rays_terminated_early"] = double(total.raysTerminatedEarly) / n;
+  state.counters["peak_rss_MiB"] = peakRssMiB();
+  state.counters["raw_volume_MiB"] = double(rawVolumeBytes(*scene)) / (1024.0 * 1024.0);
+}
+
+constexpr CompositingMode kModes[] = {
+    CompositingMode::Dvr,       CompositingMode::MimpCylindrical, CompositingMode::MimpConical,
+    CompositingMode::AimcImage, CompositingMode::AimcObject,      CompositingMode::Vpimc};
+constexpr int kAzimuths[] = {0, 72, 144, 216, 288};
+
+void registerAll() {
+  std::vector<RunSpec> specs;
+  auto add = [&](RunSpec s) { specs.push_back(std::move(s)); };
+  const char* realScenes[] = {"engine", "ct-head"};
+  const std::map<std::string, CompositingMode> sceneMode = {{"engine", CompositingMode::AimcImage},
+                                                            {"ct-head", CompositingMode::Vpimc}};
+
+  for (const char* scene : realScenes) {
+    for (CompositingMode mode : kModes) {
+      // Backends against each other at 512², the scene's view (the reference: one frame).
+      add({scene, "fast", mode, "scene", 512, -1, 2});
+      add({scene, "reference", mode, "scene", 512, -1, 2});
+      add({scene, "reference", mode, "scene", 256, -1, 2});
+      // Thread scaling.
+      add({scene, "fast", mode, "scene", 512, -1, 1});
+      // Five fixed viewpoints.
+      for (int az : kAzimuths) add({scene, "fast", mode, "scene", 512, az, 2});
+    }
+    // Image sizes, for DVR and the scene's own mode, one and two threads.
+    for (CompositingMode mode : {CompositingMode::Dvr, sceneMode.at(scene)})
+      for (int size : {256, 512, 1024})
+        for (int threads : {1, 2}) add({scene, "fast", mode, "scene", size, -1, threads});
+    // Sparseness schemes under the scene's mode.
+    for (const char* scheme : {"opacity", "screen-door", "thinning", "style"})
+      add({scene, "fast", sceneMode.at(scene), scheme, 512, -1, 2});
+    // The dense case: every lattice point classified, no ray stops early.
+    for (int threads : {1, 2})
+      add({scene, "fast", CompositingMode::Dvr, "scene", 512, -1, threads, true});
+  }
+  for (int n : {64, 128, 256, 512}) {
+    const std::string scene = "spheres-" + std::to_string(n);
+    for (CompositingMode mode : kModes) add({scene, "fast", mode, "scene", 512, -1, 2});
+    add({scene, "fast", CompositingMode::Dvr, "scene", 512, -1, 1});
+    add({scene, "fast", CompositingMode::Dvr, "scene", 512, -1, 2, true});
+    if (n <= 128) add({scene, "reference", CompositingMode::Dvr, "scene", 256, -1, 2});
+  }
+
+  std::set<std::string> seen;
+  for (const RunSpec& spec : specs) {
+    if (!seen.insert(spec.name()).second) continue;
+    auto* b = benchmark::RegisterBenchmark(
+        spec.name().c_str(), [spec](benchmark::State& state) { runFrames(state, spec); });
+    b->Unit(benchmark::kMillisecond)->UseRealTime();
+    // The reference takes seconds per frame: one frame per repetition.
+    if (spec.backend == "reference") b->Iterations(1);
+  }
+}
+
+}  // namespace
+}  // namespace idvr::bench
+
+// `idvr_bench --print-peer-setup=<scene>`: the scene's camera and sampling in the coordinates of
+// VTK's readers (index times spacing, origin 0), as JSON, for bench/peers/vtk_peer.py.
+static int printPeerSetup(const std::string& sceneName) {
+  using namespace idvr;
+  std::shared_ptr<const Scene> scene;
+  try {
+    scene = bench::benchScene(sceneName);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "%s\n", e.what());
+    return 2;
+  }
+  const Grid& g = scene->grid();
+  const glm::dmat4 toIndex = g.worldToIndex();
+  auto point = [&](glm::dvec3 p) { return glm::dvec3(toIndex * glm::dvec4(p, 1.0)) * g.spacing; };
+  auto vector = [&](glm::dvec3 v) { return glm::dvec3(toIndex * glm::dvec4(v, 0.0)) * g.spacing; };
+  const Camera& c = scene->camera;
+  const glm::dvec3 eye = point(c.eye), target = point(c.target), up = vector(c.trueUp());
+  std::printf(
+      "{\"eye\": [%.9g, %.9g, %.9g], \"target\": [%.9g, %.9g, %.9g], \"up\": [%.9g, %.9g, %.9g],\n"
+      " \"fov\": %.9g, \"width\": %d, \"height\": %d, \"sample_distance\": %.9g,\n"
+      " \"opacity_unit_distance\": %.9g, \"dims\": [%d, %d, %d], \"spacing\": [%.9g, %.9g, "
+      "%.9g]}\n",
+      eye.x, eye.y, eye.z, target.x, target.y, target.z, up.x, up.y, up.z, c.fovYDegrees,
+      scene->render.width, scene->render.height, scene->effectiveSampleDistance(),
+      scene->effectiveOpacityUnitDistance(), g.dims[0], g.dims[1], g.dims[2], g.spacing.x,
+      g.spacing.y, g.spacing.z);
+  return 0;
+}
+
+int main(int argc, char** argv) {
+  const std::string peerFlag = "--print-peer-setup=";
+  if (argc == 2 && std::string(argv[1]).rfind(peerFlag, 0) == 0)
+    return printPeerSetup(std::string(argv[1]).substr(peerFlag.size()));
+  idvr::bench::registerAll();
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}

@@ -1,0 +1,487 @@
+#!/usr/bin/env python3
+"""Writes docs/performance.md and docs/images/perf-*.png from the JSON files that
+scripts/bench-report.sh leaves in <build>/bench-results. Standard library only; plots by gnuplot."""
+import argparse
+import datetime
+import glob
+import json
+import os
+import re
+import shutil
+import statistics
+import subprocess
+import tempfile
+
+MODES = ["dvr", "mimp-cylindrical", "mimp-conical", "aimc-image", "aimc-object", "vpimc"]
+SCENE_MODE = {"engine": "aimc-image", "ct-head": "vpimc"}
+REAL = ["engine", "ct-head"]
+MIB = 1024.0 * 1024.0
+
+
+def parse_name(run_name):
+    parts = run_name.split("/")
+    keys = {"family": parts[0]}
+    for part in parts[1:]:
+        if ":" in part:
+            k, v = part.split(":", 1)
+            if k in ("iterations", "repeats", "min_time"):
+                continue
+            keys[k] = v
+    return keys
+
+
+def load_runs(results):
+    """{run_name: {"time_ms": median, "counters": {...}, "reps": n, "error": str|None}}."""
+    runs = {}
+    iterations = {}
+    for path in sorted(glob.glob(os.path.join(results, "*.json"))):
+        try:
+            doc = json.load(open(path))
+        except (json.JSONDecodeError, OSError):
+            continue
+        if "benchmarks" not in doc:
+            continue
+        for b in doc["benchmarks"]:
+            name = b.get("run_name", b["name"])
+            name = re.sub(r"/(iterations:\d+|real_time|manual_time)", "", name)
+            file_key = os.path.basename(path)[:-5]
+            key = (file_key, name)
+            if b.get("error_occurred"):
+                runs[key] = {"error": b.get("error_message", "error")}
+                continue
+            unit = {"ns": 1e-6, "us": 1e-3, "ms": 1.0, "s": 1e3}[b.get("time_unit", "ns")]
+            if b.get("run_type") == "aggregate":
+                if b.get("aggregate_name") == "median":
+                    runs[key] = {"time_ms": b["real_time"] * unit, "counters": b, "reps": None,
+                                 "error": None}
+            else:
+                iterations.setdefault(key, []).append((b["real_time"] * unit, b))
+    for key, items in iterations.items():
+        if key in runs:
+            continue
+        times = sorted(t for t, _ in items)
+        median = statistics.median(times)
+        closest = min(items, key=lambda item: abs(item[0] - median))[1]
+        runs[key] = {"time_ms": median, "counters": closest, "reps": len(items), "error": None}
+    return runs
+
+
+class Results:
+    def __init__(self, results):
+        self.dir = results
+        self.runs = load_runs(results)
+
+    def find(self, files=None, **want):
+        want = {k: str(v) for k, v in want.items()}
+        for (file_key, name), run in self.runs.items():
+            if files and file_key not in files:
+                continue
+            keys = parse_name(name)
+            if all(keys.get(k) == v for k, v in want.items()):
+                return run
+        return None
+
+    def ms(self, files=None, **want):
+        run = self.find(files, **want)
+        if not run or run.get("error"):
+            return None
+        return run["time_ms"]
+
+
+def fast(r, scene, mode, size=512, threads=2, view="scene", scheme="scene", opt="default"):
+    return r.ms(["fast"], scene=scene, backend="fast", mode=mode, scheme=scheme, size=size,
+                view=view, threads=threads, opt=opt)
+
+
+def fmt(x, digits=1):
+    if x is None:
+        return "n/a"
+    if abs(x) >= 100:
+        return f"{x:.0f}"
+    return f"{x:.{digits}f}"
+
+
+def verdict(ok):
+    return "n/a" if ok is None else ("met" if ok else "**missed**")
+
+
+def gnuplot(script, data_files, out_png):
+    if not shutil.which("gnuplot"):
+        return False
+    with tempfile.TemporaryDirectory() as tmp:
+        for name, text in data_files.items():
+            open(os.path.join(tmp, name), "w").write(text)
+        tmp_png = out_png + ".part"
+        full = (f"set terminal pngcairo size 800,500 noenhanced\nset output '{tmp_png}'\n"
+                "set grid\nset key top left\n" + script)
+        proc = subprocess.run(["gnuplot"], input=full, text=True, cwd=tmp,
+                              capture_output=True)
+        if proc.returncode != 0 or not os.path.exists(tmp_png):
+            print(proc.stderr)
+            return False
+        os.replace(tmp_png, out_png)
+    return True
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--results", required=True)
+    ap.add_argument("--docs", required=True)
+    args = ap.parse_args()
+    r = Results(args.results)
+    images = os.path.join(args.docs, "images")
+    os.makedirs(images, exist_ok=True)
+
+    def read(name, default=""):
+        p = os.path.join(args.results, name)
+        return open(p).read() if os.path.exists(p) else default
+
+    lscpu = read("lscpu.txt")
+    model = re.search(r"Model name:\s*(.+)", lscpu)
+    cpus = re.search(r"^CPU\(s\):\s*(\d+)", lscpu, re.M)
+    flags = re.search(r"Flags:\s*(.+)", lscpu)
+    simd = [f for f in ("sse4_2", "avx2", "avx512f", "fma") if flags and f in flags.group(1).split()]
+    load_start = read("loadavg-start").split()
+    load_end = read("loadavg-end").split()
+    loaded = os.environ.get("BENCH_LOADED")
+    if loaded is None:
+        loaded = "1" if load_start and float(load_start[0]) > 1.5 else "0"
+    stamp = datetime.datetime.fromtimestamp(
+        os.path.getmtime(os.path.join(args.results, "lscpu.txt")), datetime.timezone.utc)
+
+    vtk = {}
+    for scene in REAL:
+        text = read(f"vtk-{scene}.json").strip()
+        if text:
+            try:
+                vtk[scene] = json.loads(text.splitlines()[-1])
+            except json.JSONDecodeError:
+                pass
+
+    # ---- figures ------------------------------------------------------------------------
+    ref_ratio = {}
+    for scene in REAL:
+        for mode in MODES:
+            ref = r.ms(["reference"], scene=scene, backend="reference", mode=mode, size=512,
+                       view="scene", threads=2)
+            f = fast(r, scene, mode)
+            ref_ratio[(scene, mode)] = (ref, f, ref / f if ref and f else None)
+    mode_ratio = {}
+    for scene in REAL + ["spheres-256"]:
+        dvr = fast(r, scene, "dvr")
+        for mode in MODES:
+            f = fast(r, scene, mode)
+            mode_ratio[(scene, mode)] = (f, f / dvr if f and dvr else None)
+    view_ratio = {}
+    for scene in REAL:
+        for mode in MODES:
+            per_view = [fast(r, scene, mode, view=az) for az in (0, 72, 144, 216, 288)]
+            per_dvr = [fast(r, scene, "dvr", view=az) for az in (0, 72, 144, 216, 288)]
+            ratios = [a / b for a, b in zip(per_view, per_dvr) if a and b]
+            view_ratio[(scene, mode)] = (per_view, max(ratios) if ratios else None)
+    thread_ratio = {}
+    for scene in REAL:
+        for mode in MODES:
+            t1, t2 = fast(r, scene, mode, threads=1), fast(r, scene, mode, threads=2)
+            thread_ratio[(scene, mode)] = (t1, t2, t1 / t2 if t1 and t2 else None)
+    vtk_ratio = {}
+    for scene in REAL:
+        f = fast(r, scene, "dvr")
+        v = vtk.get(scene, {}).get("median_ms")
+        vtk_ratio[scene] = (v, f, v / f if v and f else None)
+
+    roof = {}
+    for side in (64, 256):
+        run = r.find(["roofline"], family="roofline", volume=side)
+        if run and not run.get("error"):
+            roof[side] = (run["counters"].get("samples_per_s"), run["counters"].get("label", ""))
+    roof_best = max((v[0] for v in roof.values() if v[0]), default=None)
+    dense = {}
+    for scene in REAL:
+        run = r.find(["fast"], scene=scene, backend="fast", mode="dvr", scheme="scene", size=512,
+                     view="scene", threads=1, opt="dense")
+        if run and not run.get("error"):
+            c = run["counters"]
+            dense[scene] = (c.get("samples_per_s"), c.get("samples"), run["time_ms"])
+    memory = {}
+    for scene in ["engine", "ct-head", "spheres-256"]:
+        peak, raw = None, None
+        for (file_key, name), run in r.runs.items():
+            if file_key == f"memory-{scene}" and not run.get("error"):
+                c = run["counters"]
+                peak = max(peak or 0.0, c.get("peak_rss_MiB", 0.0))
+                raw = c.get("raw_volume_MiB")
+        if peak is not None:
+            memory[scene] = (peak, raw, 1.5 * raw + 64.0)
+
+    # ---- targets --------------------------------------------------------------------------
+    def all_ok(values, test):
+        vals = [v for v in values if v is not None]
+        if not vals:
+            return None, None
+        return all(test(v) for v in vals), vals
+
+    ok_ref, ref_vals = all_ok([v[2] for v in ref_ratio.values()], lambda x: x >= 50)
+    ok_mode, mode_vals = all_ok([v[1] for (s, m), v in mode_ratio.items() if s in REAL and m != "dvr"],
+                                lambda x: x <= 1.25)
+    ok_vtk, vtk_vals = all_ok([v[2] for v in vtk_ratio.values()], lambda x: x >= 4)
+    dense_fracs = [d[0] / roof_best for d in dense.values() if d[0] and roof_best]
+    ok_dense, _ = all_ok(dense_fracs, lambda x: x >= 0.5)
+    ok_mem, _ = all_ok([m[0] <= m[2] for m in memory.values()], lambda x: x)
+    ok_thr, thr_vals = all_ok([v[2] for v in thread_ratio.values()], lambda x: x >= 1.8)
+
+    def span(vals, digits=1):
+        return f"{fmt(min(vals), digits)}–{fmt(max(vals), digits)}" if vals else "n/a"
+
+    L = []
+    w = L.append
+    w("# Performance")
+    w("")
+    w("Measured by `scripts/bench-report.sh` (Google Benchmark suite in `bench/`, VTK peer in "
+      "`bench/peers/`); this page is written by `bench/report.py` from one run. Times are "
+      "wall-clock medians over repetitions (`--benchmark_repetitions`, median aggregate); the "
+      "reference backend renders one frame per repetition.")
+    w("")
+    if loaded == "1":
+        w(f"> **Measured on a loaded machine.** Other jobs (compilers, test suites) shared the two "
+          f"cores during this run: load average {' '.join(load_start[:3]) or 'n/a'} at the start, "
+          f"{' '.join(load_end[:3]) or 'n/a'} at the end. Absolute times are pessimistic and "
+          f"noisy; ratios of runs taken close together are more trustworthy than absolute "
+          f"figures, and thread scaling is understated. Re-run `scripts/bench-report.sh` on a "
+          f"quiet machine for clean numbers.")
+        w("")
+    w("## Headline")
+    w("")
+    w(f"* Fast vs reference at 512², per mode, engine and ct-head: **{span(ref_vals, 0)}×** "
+      f"(target ≥ 50×: {verdict(ok_ref)}).")
+    w(f"* Importance modes vs fast DVR (512², scene view): **{span(mode_vals, 2)}×** DVR's time "
+      f"(target ≤ 1.25×: {verdict(ok_mode)}).")
+    if vtk_vals:
+        w(f"* Fast DVR vs VTK {vtk.get('engine', vtk.get('ct-head', {})).get('vtk', '9')} "
+          f"vtkFixedPointVolumeRayCastMapper (512², 2 threads): **{span(vtk_vals, 1)}×** faster "
+          f"(target ≥ 4×: {verdict(ok_vtk)}).")
+    else:
+        w("* Fast DVR vs VTK: not measured (python3-vtk9 or xvfb missing).")
+    w(f"* Dense case vs Highway roofline: **{span([100 * f for f in dense_fracs], 0)}%** "
+      f"(target ≥ 50%: {verdict(ok_dense)}).")
+    if memory:
+        w("* Peak memory vs 1.5 × raw volume + 64 MiB: " + ", ".join(
+            f"{s} {fmt(m[0], 0)} MiB of {fmt(m[2], 0)} allowed" for s, m in memory.items())
+          + f" ({verdict(ok_mem)}).")
+    w(f"* 1 → 2 threads: **{span(thr_vals, 2)}×** (target ≥ 1.8×: {verdict(ok_thr)}).")
+    w("")
+
+    w("## Machine")
+    w("")
+    w(f"* CPU: {model.group(1).strip() if model else 'unknown'}; {cpus.group(1) if cpus else '?'} "
+      f"logical CPUs; SIMD flags: {', '.join(simd) or 'none found'}.")
+    if roof:
+        w(f"* Highway target chosen at run time: {next(iter(roof.values()))[1] or 'n/a'}.")
+    w(f"* Run finished {stamp:%Y-%m-%d %H:%M} UTC; load average at start "
+      f"{' '.join(load_start[:3]) or 'n/a'}, at end {' '.join(load_end[:3]) or 'n/a'}.")
+    w("")
+
+    w("## Fast vs reference, per mode (512², scene view, 2 threads)")
+    w("")
+    w("Ratio = median reference ms / median fast ms. Target: ≥ 50× for every mode on both scenes.")
+    w("")
+    w("| scene | mode | reference ms | fast ms | ratio | target |")
+    w("|---|---|---:|---:|---:|---|")
+    for (scene, mode), (ref, f, ratio) in ref_ratio.items():
+        w(f"| {scene} | {mode} | {fmt(ref, 0)} | {fmt(f)} | {fmt(ratio)}× | "
+          f"{verdict(None if ratio is None else ratio >= 50)} |")
+    w("")
+
+    w("## Importance modes vs DVR (fast backend, 512², 2 threads)")
+    w("")
+    w("Time of each mode over fast DVR's time on the same scene and view. Target: ≤ 1.25×. The "
+      "last column is the worst ratio over the five fixed azimuths (0, 72, 144, 216, 288°).")
+    w("")
+    w("| scene | mode | fast ms | / DVR (scene view) | worst / DVR over 5 views |")
+    w("|---|---|---:|---:|---:|")
+    for (scene, mode), (f, ratio) in mode_ratio.items():
+        worst = view_ratio.get((scene, mode), (None, None))[1]
+        w(f"| {scene} | {mode} | {fmt(f)} | {fmt(ratio, 2)}× | {fmt(worst, 2)}"
+          f"{'×' if worst else ''} |")
+    w("")
+
+    w("## Viewpoints (fast, 512², 2 threads, ms)")
+    w("")
+    w("| scene | mode | az 0 | az 72 | az 144 | az 216 | az 288 |")
+    w("|---|---|---:|---:|---:|---:|---:|")
+    for (scene, mode), (per_view, _) in view_ratio.items():
+        w(f"| {scene} | {mode} | " + " | ".join(fmt(x) for x in per_view) + " |")
+    w("")
+
+    w("## Sparseness schemes (fast, scene's mode, 512², 2 threads)")
+    w("")
+    w("Every object given the scheme (\"scene\" = the example's own settings).")
+    w("")
+    w("| scene | mode | scene | opacity | screen-door | thinning | style |")
+    w("|---|---|---:|---:|---:|---:|---:|")
+    for scene in REAL:
+        mode = SCENE_MODE[scene]
+        cells = [fmt(fast(r, scene, mode, scheme=s))
+                 for s in ("scene", "opacity", "screen-door", "thinning", "style")]
+        w(f"| {scene} | {mode} | " + " | ".join(cells) + " |")
+    w("")
+
+    w("## Fast DVR vs VTK fixed-point ray casting (512², 2 threads)")
+    w("")
+    w("The peer (`bench/peers/vtk_peer.py`) renders the same volume with the union of the "
+      "scene's transfer-function points (VTK has no per-object regions), the same camera, "
+      "sample distance, opacity unit distance and Phong coefficients, through "
+      "vtkFixedPointVolumeRayCastMapper with 2 threads under Xvfb. Target: fast ≥ 4× faster.")
+    w("")
+    w("| scene | VTK median ms | fast DVR ms | VTK / fast | target |")
+    w("|---|---:|---:|---:|---|")
+    for scene, (v, f, ratio) in vtk_ratio.items():
+        w(f"| {scene} | {fmt(v)} | {fmt(f)} | {fmt(ratio)}× | "
+          f"{verdict(None if ratio is None else ratio >= 4)} |")
+    w("")
+    w("The peer's last frame is kept as `<build>/bench-results/vtk-<scene>.png` for a visual "
+      "check against `idvr render --mode dvr`. Caveat: VTK's fixed-point mapper works in 15-bit "
+      "fixed point with quantised (encoded) gradient directions and shading tables, so it does "
+      "less arithmetic per sample than idvr's float pipeline with central-difference "
+      "gradients; the comparison is of like images, not identical algorithms.")
+    w("")
+
+    w("## Roofline and the dense case")
+    w("")
+    w("`bench/bench_roofline.cpp`: Highway (`foreach_target`, `HWY_DYNAMIC_DISPATCH`), per lane a "
+      "trilinear sample (eight 32-bit gathers from a padded float volume) and an RGBA "
+      "transfer-function lookup (four gathers from 256-entry tables), no branches, over 2²⁰ "
+      "random-but-fixed positions, one thread. The dense case is the fast backend's DVR with "
+      "`FastOptions::emptySpaceSkipping = false` and early termination at opacity 1 (render "
+      "setting `earlyTermination = 1.0`; a ray whose opacity rounds to exactly 1 still stops), "
+      "one thread, 512². The renderer also computes gradients (six more samples for central "
+      "differences), shading, compositing and object membership per sample, so 100% is out of "
+      "reach by construction; the target is 50%.")
+    w("")
+    w("| kernel | samples/s |")
+    w("|---|---:|")
+    for side, (rate, label) in roof.items():
+        w(f"| roofline, {side}³ volume ({label}) | {fmt(rate / 1e6 if rate else None)} M |")
+    for scene, (rate, samples, ms) in dense.items():
+        frac = rate / roof_best if rate and roof_best else None
+        w(f"| fast dense DVR, {scene} ({fmt(samples / 1e6 if samples else None)} M samples, "
+          f"{fmt(ms)} ms) | {fmt(rate / 1e6 if rate else None)} M = "
+          f"{fmt(100 * frac if frac else None, 0)}% of the best roofline |")
+    w("")
+
+    w("## Peak memory")
+    w("")
+    w("One process per scene renders all six modes at 512² (2 threads); peak = `ru_maxrss` of "
+      "that process (it includes the executable, ITK/OIIO/Embree/TBB libraries and the volume "
+      "as read). Target: ≤ 1.5 × raw volume bytes + 64 MiB.")
+    w("")
+    w("| scene | raw volumes MiB | peak RSS MiB | allowed MiB | target |")
+    w("|---|---:|---:|---:|---|")
+    for scene, (peak, raw, allowed) in memory.items():
+        w(f"| {scene} | {fmt(raw)} | {fmt(peak)} | {fmt(allowed)} | {verdict(peak <= allowed)} |")
+    w("")
+
+    w("## Threads (fast, 512², scene view)")
+    w("")
+    w("Speed-up = 1-thread ms / 2-thread ms. Target: ≥ 1.8×.")
+    w("")
+    w("| scene | mode | 1 thread ms | 2 threads ms | speed-up | target |")
+    w("|---|---|---:|---:|---:|---|")
+    for (scene, mode), (t1, t2, ratio) in thread_ratio.items():
+        w(f"| {scene} | {mode} | {fmt(t1)} | {fmt(t2)} | {fmt(ratio, 2)}× | "
+          f"{verdict(None if ratio is None else ratio >= 1.8)} |")
+    w("")
+
+    # ---- counters of the main runs ----------------------------------------------------------
+    w("## Counters (fast, 512², scene view, 2 threads)")
+    w("")
+    w("Per frame, from `RenderStats`.")
+    w("")
+    w("| scene | mode | ms | footprint ms | rays/s | samples/s | samples | skipped | terminated early |")
+    w("|---|---|---:|---:|---:|---:|---:|---:|---:|")
+    for scene in REAL + ["spheres-256"]:
+        for mode in MODES:
+            run = r.find(["fast"], scene=scene, backend="fast", mode=mode, scheme="scene",
+                         size=512, view="scene", threads=2, opt="default")
+            if not run or run.get("error"):
+                continue
+            c = run["counters"]
+            w(f"| {scene} | {mode} | {fmt(run['time_ms'])} | {fmt(c.get('footprint_ms'), 2)} | "
+              f"{fmt(c.get('rays_per_s', 0) / 1e6)} M | {fmt(c.get('samples_per_s', 0) / 1e6)} M | "
+              f"{fmt(c.get('samples', 0) / 1e6, 2)} M | {fmt(c.get('samples_skipped', 0) / 1e6, 2)} M | "
+              f"{fmt(c.get('rays_terminated_early', 0) / 1e3)} k |")
+    w("")
+
+    # ---- plots --------------------------------------------------------------------------------
+    plots = []
+    sizes = [64, 128, 256, 512]
+    rows = []
+    for n in sizes:
+        vals = [fast(r, f"spheres-{n}", m) for m in ("dvr", "aimc-object", "vpimc")]
+        if any(v is not None for v in vals):
+            rows.append(f"{n} " + " ".join("NaN" if v is None else f"{v:.3f}" for v in vals))
+    if rows and gnuplot(
+            "set title 'Fast backend: time vs volume size (spheres phantom, 512^2, 2 threads)'\n"
+            "set xlabel 'volume side n (n^3 voxels)'\nset ylabel 'ms per frame'\n"
+            "set logscale x 2\nset logscale y\n"
+            "plot 'd' u 1:2 w lp t 'dvr', '' u 1:3 w lp t 'aimc-object', '' u 1:4 w lp t 'vpimc'\n",
+            {"d": "\n".join(rows) + "\n"}, os.path.join(images, "perf-volume-size.png")):
+        plots.append(("perf-volume-size.png", "Time vs volume size"))
+    rows = []
+    for size in (256, 512, 1024):
+        vals = []
+        for scene in REAL:
+            for mode in ("dvr", SCENE_MODE[scene]):
+                for t in (1, 2):
+                    vals.append(fast(r, scene, mode, size=size, threads=t))
+        rows.append(f"{size} " + " ".join("NaN" if v is None else f"{v:.3f}" for v in vals))
+    cols = []
+    i = 2
+    for scene in REAL:
+        for mode in ("dvr", SCENE_MODE[scene]):
+            for t in (1, 2):
+                cols.append(f"'d' u 1:{i} w lp t '{scene} {mode} {t}t'")
+                i += 1
+    if gnuplot("set title 'Fast backend: time vs image size'\nset xlabel 'image side (pixels)'\n"
+               "set ylabel 'ms per frame'\nset logscale x 2\nset logscale y\nset key outside\n"
+               "plot " + ", ".join(cols) + "\n",
+               {"d": "\n".join(rows) + "\n"}, os.path.join(images, "perf-image-size.png")):
+        plots.append(("perf-image-size.png", "Time vs image size"))
+    rows = []
+    for k, (scene, mode) in enumerate((s, m) for s in REAL for m in MODES):
+        t1, t2, _ = thread_ratio[(scene, mode)]
+        rows.append(f"{k} \"{scene}\\n{mode}\" {t1 if t1 else 'NaN'} {t2 if t2 else 'NaN'}")
+    if gnuplot("set title 'Fast backend: 1 vs 2 threads (512^2)'\nset ylabel 'ms per frame'\n"
+               "set style data histograms\nset style histogram clustered gap 1\n"
+               "set style fill solid 0.8\nset xtics rotate by -45 font ',8'\nset key top right\n"
+               "plot 'd' u 3:xtic(2) t '1 thread', '' u 4 t '2 threads'\n",
+               {"d": "\n".join(rows) + "\n"}, os.path.join(images, "perf-threads.png")):
+        plots.append(("perf-threads.png", "Time vs thread count"))
+    if plots:
+        w("## Plots")
+        w("")
+        for png, title in plots:
+            w(f"![{title}](images/{png})")
+            w("")
+
+    w("## Re-running")
+    w("")
+    w("```sh\nsudo apt-get install -y python3-vtk9 xvfb gnuplot-nox   # peer and plots\n"
+      "scripts/bench-report.sh                  # build, run everything, rewrite this page\n"
+      "BENCH_REPS=5 BENCH_LARGE=0 scripts/bench-report.sh   # more repetitions, no 512^3 phantom\n"
+      "build-bench/bench/idvr_bench --benchmark_filter='scene:engine/backend:fast/mode:dvr/' "
+      "--benchmark_repetitions=5 --benchmark_report_aggregates_only=true\n```")
+    w("")
+    w("Benchmark names are `render/scene:S/backend:B/mode:M/scheme:X/size:PX/view:AZ/threads:T/"
+      "opt:O` and `roofline/volume:N`, so any subset can be selected by regular expression. "
+      "Scenes `engine` and `ct-head` need the data folder (`IDVR_DATA`, default "
+      "`../shared/data`); without it those runs report an error and the rest still run.")
+    w("")
+    out = os.path.join(args.docs, "performance.md")
+    open(out + ".part", "w").write("\n".join(L))
+    os.replace(out + ".part", out)
+    print(f"wrote {out}")
+
+
+if __name__ == "__main__":
+    main()
