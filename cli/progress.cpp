@@ -42,8 +42,8 @@ void Progress::finish() {
   if (frames_ == 0)
     std::fprintf(stderr, " done in %.1f s\n", seconds);
   else
-    std::fprintf(stderr, "\rrendered %d frames of %dx%d in %.1f s\n", frames_, width_, height_,
-                 seconds);
+    std::fprintf(stderr, "\rrendered %d frames of %dx%d in %.1f s\033[K\n", frames_, width_,
+                 height_, seconds);
   shown_ = false;
 }
 
