@@ -175,8 +175,15 @@ void writeAtomically(const fs::path& target,
   if (!fs::is_directory(folder, ec)) {
     throw InputError(target.string(), "", "output folder " + folder.string() + " does not exist");
   }
-  const fs::path staging = folder / ("." + target.filename().string() + ".tmp-" +
-                                     std::to_string(::getpid()) + "-" + std::to_string(counter++));
+  // Hidden and unique per process and call, so concurrent writers never share a folder. (Built
+  // by appending: GCC 12 warns falsely (-Wrestrict) about the chained operator+ form.)
+  std::string stagingName = ".";
+  stagingName += target.filename().string();
+  stagingName += ".tmp-";
+  stagingName += std::to_string(::getpid());
+  stagingName += "-";
+  stagingName += std::to_string(counter++);
+  const fs::path staging = folder / stagingName;
   if (!fs::create_directory(staging, ec)) {
     throw InputError(target.string(), "",
                      "cannot create a temporary folder next to it: " + ec.message());

@@ -6,6 +6,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <glm/glm.hpp>
@@ -36,7 +37,8 @@ struct Grid {
 class Volume {
  public:
   Volume() = default;
-  Volume(Grid grid, VoxelType type);  // zero-filled
+  // Zero-filled. InputError (field "dimensions") if an axis is below 1 or the size overflows.
+  Volume(Grid grid, VoxelType type);
 
   const Grid& grid() const { return grid_; }
   Grid& grid() { return grid_; }
@@ -58,13 +60,15 @@ class Volume {
     }
     return 0.0f;
   }
-  void setValueAt(std::size_t linear, float v);  // converts (rounds and saturates) to the type
+  // Converts to the type: integers round half away from zero and saturate (NaN stores 0).
+  void setValueAt(std::size_t linear, float v);
 
   template <typename T> T* data() { return reinterpret_cast<T*>(bytes_.data()); }
   template <typename T> const T* data() const { return reinterpret_cast<const T*>(bytes_.data()); }
   std::size_t byteCount() const { return bytes_.size(); }
 
-  // Smallest and largest value over all voxels (finite values only for float volumes).
+  // Smallest and largest value over all voxels (finite values only for float volumes); (0, 0)
+  // when there is none.
   std::pair<float, float> valueRange() const;
 
   // Where it came from, for messages ("../shared/data/brats/t1c.nii.gz").

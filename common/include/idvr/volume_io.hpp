@@ -26,6 +26,7 @@ struct RawLayout {
 enum class NonFinitePolicy : std::uint8_t {
   Reject,   // InputError naming the file, the count and the first such voxel (the default)
   Replace,  // NaN -> replaceWith, +Inf -> largest finite value, -Inf -> smallest finite value
+            // (of the volume's own finite values; replaceWith if it has none)
 };
 
 struct VolumeReadOptions {
@@ -41,6 +42,14 @@ struct VolumeReadOptions {
 // (whichever its files are), a pattern with '%' is an image stack, .raw (or options.raw set) is
 // raw, anything else goes to ITK. float64 data is read as float32; other voxel types
 // (int32, RGB, ...) are an InputError.
+// - A folder holding any .png/.tif/.tiff file is a stack of those (natural name order: s2 < s10),
+//   otherwise it must hold exactly one DICOM series. A pattern ("slice%04d.png", one %d) starts
+//   at the lowest number whose file exists and runs to the first gap.
+// - Stack slices are single-channel 8-bit (uint8), 16-bit (uint16, int16) or float images, all of
+//   one size and format. Slice n is z = n; pixel row 0 (the top row) is y = 0, column 0 is x = 0.
+//   Spacing is 1 and the origin 0.
+// - A raw file must be exactly headerBytes + voxels * voxelSize bytes long.
+// - 2-D images become one slice (z = 1); 4-D images are accepted only with one time point.
 Volume readVolume(const std::filesystem::path& path, const VolumeReadOptions& options = {});
 
 // Writes through ITK by extension (.nii, .nii.gz, .nrrd, .nhdr, .mha, .mhd) or as headerless
