@@ -165,7 +165,9 @@ void registerAll() {
     if (!seen.insert(spec.name()).second) continue;
     auto* b = benchmark::RegisterBenchmark(
         spec.name().c_str(), [spec](benchmark::State& state) { runFrames(state, spec); });
-    b->Unit(benchmark::kMillisecond)->UseRealTime();
+    // Process CPU time besides wall time: on a shared machine wall time includes waiting for a core,
+    // CPU time (all threads) does not.
+    b->Unit(benchmark::kMillisecond)->UseRealTime()->MeasureProcessCPUTime();
     // The reference takes seconds per frame: one frame per repetition.
     if (spec.backend == "reference") b->Iterations(1);
   }

@@ -15,6 +15,7 @@ import tempfile
 MODES = ["dvr", "mimp-cylindrical", "mimp-conical", "aimc-image", "aimc-object", "vpimc"]
 SCENE_MODE = {"engine": "aimc-image", "ct-head": "vpimc"}
 REAL = ["engine", "ct-head"]
+FAST = ["fast", "fast-core", "fast-dense", "fast-views", "fast-sizes", "fast-schemes", "fast-phantoms"]
 MIB = 1024.0 * 1024.0
 
 
@@ -43,7 +44,7 @@ def load_runs(results):
             continue
         for b in doc["benchmarks"]:
             name = b.get("run_name", b["name"])
-            name = re.sub(r"/(iterations:\d+|real_time|manual_time)", "", name)
+            name = re.sub(r"/(iterations:\d+|real_time|manual_time|process_time)", "", name)
             file_key = os.path.basename(path)[:-5]
             key = (file_key, name)
             if b.get("error_occurred"):
@@ -52,17 +53,19 @@ def load_runs(results):
             unit = {"ns": 1e-6, "us": 1e-3, "ms": 1.0, "s": 1e3}[b.get("time_unit", "ns")]
             if b.get("run_type") == "aggregate":
                 if b.get("aggregate_name") == "median":
-                    runs[key] = {"time_ms": b["real_time"] * unit, "counters": b, "reps": None,
+                    runs[key] = {"time_ms": b["real_time"] * unit,
+                                 "cpu_ms": b["cpu_time"] * unit, "counters": b, "reps": None,
                                  "error": None}
             else:
-                iterations.setdefault(key, []).append((b["real_time"] * unit, b))
+                iterations.setdefault(key, []).append((b["real_time"] * unit, b, unit))
     for key, items in iterations.items():
         if key in runs:
             continue
-        times = sorted(t for t, _ in items)
-        median = statistics.median(times)
+        median = statistics.median(t for t, _, _ in items)
+        cpu = statistics.median(b["cpu_time"] * u for _, b, u in items)
         closest = min(items, key=lambda item: abs(item[0] - median))[1]
-        runs[key] = {"time_ms": median, "counters": closest, "reps": len(items), "error": None}
+        runs[key] = {"time_ms": median, "cpu_ms": cpu, "counters": closest, "reps": len(items),
+                     "error": None}
     return runs
 
 
@@ -81,15 +84,16 @@ class Results:
                 return run
         return None
 
-    def ms(self, files=None, **want):
+    def ms(self, files=None, cpu=False, **want):
         run = self.find(files, **want)
         if not run or run.get("error"):
             return None
-        return run["time_ms"]
+        return run["cpu_ms" if cpu else "time_ms"]
 
 
-def fast(r, scene, mode, size=512, threads=2, view="scene", scheme="scene", opt="default"):
-    return r.ms(["fast"], scene=scene, backend="fast", mode=mode, scheme=scheme, size=size,
+def fast(r, scene, mode, size=512, threads=2, view="scene", scheme="scene", opt="default",
+         cpu=False):
+    return r.ms(FAST, cpu, scene=scene, backend="fast", mode=mode, scheme=scheme, size=size,
                 view=view, threads=threads, opt=opt)
 
 
@@ -159,19 +163,25 @@ def main():
                 pass
 
     # ---- figures ------------------------------------------------------------------------
-    ref_ratio = {}
+    ref_ratio, ref_cpu, mode_cpu, vtk_cpu = {}, {}, {}, {}
     for scene in REAL:
         for mode in MODES:
             ref = r.ms(["reference"], scene=scene, backend="reference", mode=mode, size=512,
                        view="scene", threads=2)
             f = fast(r, scene, mode)
             ref_ratio[(scene, mode)] = (ref, f, ref / f if ref and f else None)
+            ref_c = r.ms(["reference"], True, scene=scene, backend="reference", mode=mode,
+                         size=512, view="scene", threads=2)
+            f_c = fast(r, scene, mode, cpu=True)
+            ref_cpu[(scene, mode)] = ref_c / f_c if ref_c and f_c else None
     mode_ratio = {}
     for scene in REAL + ["spheres-256"]:
         dvr = fast(r, scene, "dvr")
         for mode in MODES:
             f = fast(r, scene, mode)
             mode_ratio[(scene, mode)] = (f, f / dvr if f and dvr else None)
+            f_c, dvr_c = fast(r, scene, mode, cpu=True), fast(r, scene, "dvr", cpu=True)
+            mode_cpu[(scene, mode)] = f_c / dvr_c if f_c and dvr_c else None
     view_ratio = {}
     for scene in REAL:
         for mode in MODES:
@@ -189,6 +199,9 @@ def main():
         f = fast(r, scene, "dvr")
         v = vtk.get(scene, {}).get("median_ms")
         vtk_ratio[scene] = (v, f, v / f if v and f else None)
+        v_c = vtk.get(scene, {}).get("median_cpu_ms")
+        f_c = fast(r, scene, "dvr", cpu=True)
+        vtk_cpu[scene] = (v_c, f_c, v_c / f_c if v_c and f_c else None)
 
     roof = {}
     for side in (64, 256):
@@ -198,7 +211,7 @@ def main():
     roof_best = max((v[0] for v in roof.values() if v[0]), default=None)
     dense = {}
     for scene in REAL:
-        run = r.find(["fast"], scene=scene, backend="fast", mode="dvr", scheme="scene", size=512,
+        run = r.find(FAST, scene=scene, backend="fast", mode="dvr", scheme="scene", size=512,
                      view="scene", threads=1, opt="dense")
         if run and not run.get("error"):
             c = run["counters"]
@@ -230,6 +243,10 @@ def main():
     ok_mem, _ = all_ok([m[0] <= m[2] for m in memory.values()], lambda x: x)
     ok_thr, thr_vals = all_ok([v[2] for v in thread_ratio.values()], lambda x: x >= 1.8)
 
+    ref_cpu_vals = [v for v in ref_cpu.values() if v]
+    mode_cpu_vals = [v for (sc, m), v in mode_cpu.items() if v and sc in REAL and m != "dvr"]
+    vtk_cpu_vals = [v[2] for v in vtk_cpu.values() if v[2]]
+
     def span(vals, digits=1):
         return f"{fmt(min(vals), digits)}–{fmt(max(vals), digits)}" if vals else "n/a"
 
@@ -247,19 +264,21 @@ def main():
           f"cores during this run: load average {' '.join(load_start[:3]) or 'n/a'} at the start, "
           f"{' '.join(load_end[:3]) or 'n/a'} at the end. Absolute times are pessimistic and "
           f"noisy; ratios of runs taken close together are more trustworthy than absolute "
-          f"figures, and thread scaling is understated. Re-run `scripts/bench-report.sh` on a "
+          f"figures, and thread scaling is understated. CPU-time columns (all threads of the "
+          f"process) are given beside wall-time ratios because they do not count waiting for a "
+          f"core. Re-run `scripts/bench-report.sh` on a "
           f"quiet machine for clean numbers.")
         w("")
     w("## Headline")
     w("")
     w(f"* Fast vs reference at 512², per mode, engine and ct-head: **{span(ref_vals, 0)}×** "
-      f"(target ≥ 50×: {verdict(ok_ref)}).")
+      f"(target ≥ 50×: {verdict(ok_ref)}); by CPU time {span(ref_cpu_vals, 0)}×.")
     w(f"* Importance modes vs fast DVR (512², scene view): **{span(mode_vals, 2)}×** DVR's time "
-      f"(target ≤ 1.25×: {verdict(ok_mode)}).")
+      f"(target ≤ 1.25×: {verdict(ok_mode)}); by CPU time {span(mode_cpu_vals, 2)}×.")
     if vtk_vals:
         w(f"* Fast DVR vs VTK {vtk.get('engine', vtk.get('ct-head', {})).get('vtk', '9')} "
           f"vtkFixedPointVolumeRayCastMapper (512², 2 threads): **{span(vtk_vals, 1)}×** faster "
-          f"(target ≥ 4×: {verdict(ok_vtk)}).")
+          f"(target ≥ 4×: {verdict(ok_vtk)}); by CPU time {span(vtk_cpu_vals, 1)}×.")
     else:
         w("* Fast DVR vs VTK: not measured (python3-vtk9 or xvfb missing).")
     w(f"* Dense case vs Highway roofline: **{span([100 * f for f in dense_fracs], 0)}%** "
@@ -285,11 +304,11 @@ def main():
     w("")
     w("Ratio = median reference ms / median fast ms. Target: ≥ 50× for every mode on both scenes.")
     w("")
-    w("| scene | mode | reference ms | fast ms | ratio | target |")
-    w("|---|---|---:|---:|---:|---|")
+    w("| scene | mode | reference ms | fast ms | ratio | target | ratio of CPU time |")
+    w("|---|---|---:|---:|---:|---|---:|")
     for (scene, mode), (ref, f, ratio) in ref_ratio.items():
         w(f"| {scene} | {mode} | {fmt(ref, 0)} | {fmt(f)} | {fmt(ratio)}× | "
-          f"{verdict(None if ratio is None else ratio >= 50)} |")
+          f"{verdict(None if ratio is None else ratio >= 50)} | {fmt(ref_cpu[(scene, mode)])}× |")
     w("")
 
     w("## Importance modes vs DVR (fast backend, 512², 2 threads)")
@@ -297,12 +316,12 @@ def main():
     w("Time of each mode over fast DVR's time on the same scene and view. Target: ≤ 1.25×. The "
       "last column is the worst ratio over the five fixed azimuths (0, 72, 144, 216, 288°).")
     w("")
-    w("| scene | mode | fast ms | / DVR (scene view) | worst / DVR over 5 views |")
-    w("|---|---|---:|---:|---:|")
+    w("| scene | mode | fast ms | / DVR (scene view) | CPU time / DVR's | worst / DVR over 5 views |")
+    w("|---|---|---:|---:|---:|---:|")
     for (scene, mode), (f, ratio) in mode_ratio.items():
         worst = view_ratio.get((scene, mode), (None, None))[1]
-        w(f"| {scene} | {mode} | {fmt(f)} | {fmt(ratio, 2)}× | {fmt(worst, 2)}"
-          f"{'×' if worst else ''} |")
+        w(f"| {scene} | {mode} | {fmt(f)} | {fmt(ratio, 2)}× | {fmt(mode_cpu[(scene, mode)], 2)}× | "
+          f"{fmt(worst, 2)}{'×' if worst else ''} |")
     w("")
 
     w("## Viewpoints (fast, 512², 2 threads, ms)")
@@ -333,11 +352,12 @@ def main():
       "sample distance, opacity unit distance and Phong coefficients, through "
       "vtkFixedPointVolumeRayCastMapper with 2 threads under Xvfb. Target: fast ≥ 4× faster.")
     w("")
-    w("| scene | VTK median ms | fast DVR ms | VTK / fast | target |")
-    w("|---|---:|---:|---:|---|")
+    w("| scene | VTK median ms | fast DVR ms | VTK / fast | target | VTK CPU ms | fast CPU ms | CPU ratio |")
+    w("|---|---:|---:|---:|---|---:|---:|---:|")
     for scene, (v, f, ratio) in vtk_ratio.items():
+        vc, fc, rc = vtk_cpu[scene]
         w(f"| {scene} | {fmt(v)} | {fmt(f)} | {fmt(ratio)}× | "
-          f"{verdict(None if ratio is None else ratio >= 4)} |")
+          f"{verdict(None if ratio is None else ratio >= 4)} | {fmt(vc)} | {fmt(fc)} | {fmt(rc)}× |")
     w("")
     w("The peer's last frame is kept as `<build>/bench-results/vtk-<scene>.png` for a visual "
       "check against `idvr render --mode dvr`. Caveat: VTK's fixed-point mapper works in 15-bit "
@@ -401,7 +421,7 @@ def main():
     w("|---|---|---:|---:|---:|---:|---:|---:|---:|")
     for scene in REAL + ["spheres-256"]:
         for mode in MODES:
-            run = r.find(["fast"], scene=scene, backend="fast", mode=mode, scheme="scene",
+            run = r.find(FAST, scene=scene, backend="fast", mode=mode, scheme="scene",
                          size=512, view="scene", threads=2, opt="default")
             if not run or run.get("error"):
                 continue

@@ -6,8 +6,10 @@
 #   BENCH_REPS=5 scripts/bench-report.sh
 #   BENCH_SKIP_RUN=1 scripts/bench-report.sh   # rewrite the report from the last results
 #
-# Environment: BUILD (build folder, default build-bench), BENCH_REPS (repetitions, default 3),
-# BENCH_MIN_TIME (seconds per repetition of a fast run, default 0.3), BENCH_LARGE=0 (skip the
+# Environment: BUILD (build folder, default build-bench), BENCH_REPS (repetitions of the core
+# runs, default 3), BENCH_SWEEP_REPS (of the sweeps, default 1), BENCH_REF256=1 (also the
+# reference at 256^2),
+# BENCH_MIN_TIME (seconds per repetition of a core run, default 0.01: one frame), BENCH_LARGE=0 (skip the
 # 512^3 phantom), VTK_FRAMES (default 10), IDVR_DATA (data folder, default ../shared/data),
 # BENCH_LOADED=1 (label the report as measured on a loaded machine; default: decided from the
 # load average at the start). Needs: cmake, ninja, python3; for the peer python3-vtk9 and
@@ -18,7 +20,8 @@ set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 BUILD="${BUILD:-$ROOT/build-bench}"
 REPS="${BENCH_REPS:-3}"
-MIN_TIME="${BENCH_MIN_TIME:-0.3}"
+SWEEP_REPS="${BENCH_SWEEP_REPS:-1}"
+MIN_TIME="${BENCH_MIN_TIME:-0.01}"
 LARGE="${BENCH_LARGE:-1}"
 VTK_FRAMES="${VTK_FRAMES:-10}"
 export IDVR_DATA="${IDVR_DATA:-$ROOT/../shared/data}"
@@ -39,18 +42,23 @@ if [[ "${BENCH_SKIP_RUN:-0}" != 1 ]]; then
     "$BENCH" --benchmark_filter="$filter" --benchmark_repetitions="$reps" \
       --benchmark_out="$OUT.part/$name.json" --benchmark_out_format=json "$@" >&2
   }
-  fast_filter="backend:fast"
-  [[ "$LARGE" == 1 ]] || fast_filter="scene:(engine|ct-head|spheres-64|spheres-128|spheres-256)/backend:fast"
+  # Core runs (backends, modes, threads, the dense case) get BENCH_REPS repetitions; the sweeps
+  # (views, image sizes, schemes, phantom sizes) get BENCH_SWEEP_REPS, 1 by default, because a
+  # fast frame takes seconds on a loaded machine. BENCH_SWEEP_MODES picks the modes of the view
+  # sweep (all six: "[^/]*").
+  real="scene:(engine|ct-head)/backend:fast"
   run roofline '^roofline' "$REPS" --benchmark_min_time=0.5
-  run fast "$fast_filter" "$REPS" --benchmark_min_time="$MIN_TIME" \
-    --benchmark_report_aggregates_only=true
-  run reference 'backend:reference/.*/size:512/' 1
-  run reference-256 'backend:reference/.*/size:256/' 1
+  run fast-core "$real/mode:[^/]*/scheme:scene/size:512/view:scene/threads:[12]/opt:default/" "$REPS" \
+    --benchmark_min_time="$MIN_TIME" --benchmark_report_aggregates_only=true
+  # The dense case classifies every lattice point (tens of millions per frame): one thread, as
+  # the roofline kernel, and one repetition.
+  run fast-dense "$real/mode:dvr/scheme:scene/size:512/view:scene/threads:1/opt:dense/" 1 \
+    --benchmark_min_time=0.01
   # Peak memory: one process per scene, so that no other scene's volume is in the high-water
   # mark (ru_maxrss covers the whole process).
-  for scene in engine ct-head spheres-256; do
-    run "memory-$scene" "scene:$scene/backend:fast/mode:[^/]*/scheme:scene/size:512/view:scene/threads:2/opt:default\$" 1 \
-      --benchmark_min_time=0.05
+  for scene in engine ct-head; do
+    run "memory-$scene" "scene:$scene/backend:fast/mode:(dvr|aimc-image|vpimc)/scheme:scene/size:512/view:scene/threads:2/opt:default/" 1 \
+      --benchmark_min_time=0.01
   done
   for scene in engine ct-head; do
     "$BENCH" --print-peer-setup="$scene" >"$OUT.part/peer-setup-$scene.json"
@@ -64,8 +72,22 @@ if [[ "${BENCH_SKIP_RUN:-0}" != 1 ]]; then
       echo "python3-vtk9 or xvfb missing: no peer figures" >&2
     fi
   done
+  run reference 'backend:reference/.*/size:512/' 1
+  if [[ "${BENCH_REF256:-0}" == 1 ]]; then run reference-256 'backend:reference/.*/size:256/' 1; fi
+  # Sweeps last: a run cut short still has the figures the targets need.
+  run fast-views "$real/mode:${BENCH_SWEEP_MODES:-(dvr|aimc-image|vpimc)}/scheme:scene/size:512/view:[0-9]+/threads:2/" \
+    "$SWEEP_REPS" --benchmark_min_time=0.01
+  run fast-sizes "$real/mode:[^/]*/scheme:scene/size:(256|1024)/view:scene/threads:2/" \
+    "$SWEEP_REPS" --benchmark_min_time=0.01
+  run fast-schemes "$real/mode:[^/]*/scheme:(opacity|screen-door|thinning|style)/" \
+    "$SWEEP_REPS" --benchmark_min_time=0.01
+  phantoms="spheres-(64|128|256|512)"
+  [[ "$LARGE" == 1 ]] || phantoms="spheres-(64|128|256)"
+  run fast-phantoms "scene:$phantoms/backend:fast/" "$SWEEP_REPS" --benchmark_min_time=0.01
   cat /proc/loadavg >"$OUT.part/loadavg-end"
   rm -rf "$OUT" && mv "$OUT.part" "$OUT"
 fi
 
+# A run stopped part-way leaves its figures in $OUT.part; report from those if that is all.
+[[ -d "$OUT" ]] || OUT="$OUT.part"
 python3 "$ROOT/bench/report.py" --results "$OUT" --docs "$ROOT/docs"

@@ -8,7 +8,7 @@ The setup JSON comes from `idvr_bench --print-peer-setup=<scene>` (camera in VTK
 coordinates). VTK has no per-object regions, so the peer renders one transfer function: the
 union of the scene's transfer-function points (its objects are value ranges of one field, so
 this is the scene's DVR appearance up to nearest-voxel membership at range edges).
-Prints one JSON line: {"peer": "vtk", "median_ms": ..., "frames": [...]}.
+Prints one JSON line: {"peer": "vtk", "median_ms": ..., "median_cpu_ms": ..., "frames": [...]}.
 """
 import argparse
 import json
@@ -127,13 +127,15 @@ def main():
     window.AddRenderer(renderer)
 
     window.Render()  # first frame builds the mapper's tables; not timed
-    frames = []
+    frames, cpu_frames = [], []
     for _ in range(args.frames):
         # Nudge the camera by nothing but a modified time so every frame is recast.
         camera.Modified()
-        start = time.perf_counter()
+        start, start_cpu = time.perf_counter(), time.process_time()
         window.Render()
         frames.append((time.perf_counter() - start) * 1000.0)
+        # All threads of this process: on a shared machine wall time includes waiting for a core.
+        cpu_frames.append((time.process_time() - start_cpu) * 1000.0)
     if args.out:
         grab = vtk.vtkWindowToImageFilter()
         grab.SetInput(window)
@@ -147,6 +149,7 @@ def main():
         os.replace(tmp, args.out)  # never leave a half-written image behind
     print(json.dumps({"peer": "vtk", "scene": args.scene, "threads": args.threads,
                       "size": args.size, "median_ms": statistics.median(frames),
+                      "median_cpu_ms": statistics.median(cpu_frames),
                       "frames": [round(f, 3) for f in frames],
                       "vtk": vtk.vtkVersion.GetVTKVersion()}))
 
