@@ -169,12 +169,13 @@ TEST(Limits, MemoryBudgetIsCheckedAcrossTheScenesVolumes) {
                 "b": {"path": "a.raw", "raw": {"dims": [16, 16, 16], "type": "uint8"}}},
     "rest": {"field": "a", "transfer_function": {"points": [[0, 1, 1, 1, 0.1]]}}})";
   SceneLoadOptions options;
-  options.memoryBudgetBytes = 6000;  // one volume fits, two do not
+  options.memoryBudgetBytes = 6000;  // one volume fits, two do not: the second is named,
+  // with what is left of the budget after the first (6000 - 4096)
   expectFastInputError([&] { (void)parseScene(text, dir / "scene.json", options); },
-                       {"a.raw", "6000"});
+                       {"/volumes/b/path", "a.raw", "4096", "1904"});
   options.memoryBudgetBytes = 1000;  // not even the first
   expectFastInputError([&] { (void)parseScene(text, dir / "scene.json", options); },
-                       {"a.raw", "1000"});
+                       {"/volumes/a/path", "a.raw", "1000"});
   options.memoryBudgetBytes = 8192;
   EXPECT_EQ(parseScene(text, dir / "scene.json", options).volumes.size(), 2u);
 }

@@ -58,8 +58,8 @@ TEST(NonFiniteVoxels, RejectNamesTheFileAndTheFirstVoxel) {
     const std::string what = e.what();
     EXPECT_NE(what.find(file.string()), std::string::npos) << what;
     EXPECT_NE(what.find("3 non-finite"), std::string::npos) << what;
-    // Voxel (1,2,3) has the lowest linear index of the three.
-    EXPECT_NE(what.find("(1, 2, 3)"), std::string::npos) << what;
+    // The first in storage order (x fastest): (5,1,0) has linear index 13, before (1,2,3).
+    EXPECT_NE(what.find("(5, 1, 0)"), std::string::npos) << what;
   }
 }
 
@@ -236,7 +236,7 @@ TEST(FlatGrids, SingleVoxelVolumeShowsOneSpot) {
   SceneBuilder b;
   const int f = b.addField("voxel", std::move(v));
   b.setRest(f, rampTf(100.0f, 200.0f, glm::vec3(1.0f, 0.5f, 0.0f), 0.9f));
-  b.orbit(20.0, 30.0, 3.0);
+  b.orbit(20.0, 30.0, 5.0);
   b.scene().render.width = b.scene().render.height = 15;
   const auto images = renderWithEveryBackend(b.build());
   for (const auto& im : images) {
@@ -286,7 +286,9 @@ TEST(Placement, ObliqueIndexToWorldRendersTheSameObject) {
   m = m * shear * glm::scale(glm::dmat4(1.0), glm::dvec3(1.0, 1.2, 0.8));
   for (Volume* v : {&p.field, &p.labels}) {
     v->grid().indexToWorld = m;
-    v->grid().spacing = glm::dvec3(1.0, 1.2, 0.8);
+    // Spacing is the length of each index axis in world, as ITK would report it.
+    v->grid().spacing = glm::dvec3(glm::length(glm::dvec3(m[0])), glm::length(glm::dvec3(m[1])),
+                                   glm::length(glm::dvec3(m[2])));
   }
   for (CompositingMode mode :
        {CompositingMode::Dvr, CompositingMode::MimpCylindrical, CompositingMode::AimcObject}) {
