@@ -40,6 +40,10 @@ struct RunSpec {
   }
 };
 
+// The high-water mark before any scene is loaded: the executable and its libraries (ITK, OIIO,
+// Embree, TBB), which the peak-memory target's 64 MiB allowance is meant to cover.
+double gBaselineRssMiB = 0.0;
+
 double peakRssMiB() {
   rusage usage{};
   getrusage(RUSAGE_SELF, &usage);
@@ -115,6 +119,7 @@ void runFrames(benchmark::State& state, const RunSpec& spec) {
   state.counters["samples_skipped"] = double(total.samplesSkipped) / n;
   state.counters["rays_terminated_early"] = double(total.raysTerminatedEarly) / n;
   state.counters["peak_rss_MiB"] = peakRssMiB();
+  state.counters["baseline_rss_MiB"] = gBaselineRssMiB;
   state.counters["raw_volume_MiB"] = double(rawVolumeBytes(*scene)) / (1024.0 * 1024.0);
 }
 
@@ -124,6 +129,7 @@ constexpr CompositingMode kModes[] = {
 constexpr int kAzimuths[] = {0, 72, 144, 216, 288};
 
 void registerAll() {
+  gBaselineRssMiB = peakRssMiB();
   std::vector<RunSpec> specs;
   auto add = [&](RunSpec s) { specs.push_back(std::move(s)); };
   const char* realScenes[] = {"engine", "ct-head"};
@@ -165,8 +171,8 @@ void registerAll() {
     if (!seen.insert(spec.name()).second) continue;
     auto* b = benchmark::RegisterBenchmark(
         spec.name().c_str(), [spec](benchmark::State& state) { runFrames(state, spec); });
-    // Process CPU time besides wall time: on a shared machine wall time includes waiting for a core,
-    // CPU time (all threads) does not.
+    // Process CPU time besides wall time: on a shared machine wall time includes waiting for a
+    // core, CPU time (all threads) does not.
     b->Unit(benchmark::kMillisecond)->UseRealTime()->MeasureProcessCPUTime();
     // The reference takes seconds per frame: one frame per repetition.
     if (spec.backend == "reference") b->Iterations(1);

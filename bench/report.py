@@ -218,14 +218,15 @@ def main():
             dense[scene] = (c.get("samples_per_s"), c.get("samples"), run["time_ms"])
     memory = {}
     for scene in ["engine", "ct-head", "spheres-256"]:
-        peak, raw = None, None
+        peak, raw, base = None, None, None
         for (file_key, name), run in r.runs.items():
             if file_key == f"memory-{scene}" and not run.get("error"):
                 c = run["counters"]
                 peak = max(peak or 0.0, c.get("peak_rss_MiB", 0.0))
                 raw = c.get("raw_volume_MiB")
+                base = c.get("baseline_rss_MiB", base)
         if peak is not None:
-            memory[scene] = (peak, raw, 1.5 * raw + 64.0)
+            memory[scene] = (peak, raw, 1.5 * raw + 64.0, base)
 
     # ---- targets --------------------------------------------------------------------------
     def all_ok(values, test):
@@ -285,7 +286,9 @@ def main():
       f"(target ≥ 50%: {verdict(ok_dense)}).")
     if memory:
         w("* Peak memory vs 1.5 × raw volume + 64 MiB: " + ", ".join(
-            f"{s} {fmt(m[0], 0)} MiB of {fmt(m[2], 0)} allowed" for s, m in memory.items())
+            f"{s} {fmt(m[0], 0)} MiB of {fmt(m[2], 0)} allowed"
+            + (f" ({fmt(m[0] - m[3], 0)} MiB above the {fmt(m[3], 0)} MiB process baseline)"
+               if m[3] is not None else "") for s, m in memory.items())
           + f" ({verdict(ok_mem)}).")
     w(f"* 1 → 2 threads: **{span(thr_vals, 2)}×** (target ≥ 1.8×: {verdict(ok_thr)}).")
     w("")
@@ -395,10 +398,15 @@ def main():
       "that process (it includes the executable, ITK/OIIO/Embree/TBB libraries and the volume "
       "as read). Target: ≤ 1.5 × raw volume bytes + 64 MiB.")
     w("")
-    w("| scene | raw volumes MiB | peak RSS MiB | allowed MiB | target |")
-    w("|---|---:|---:|---:|---|")
-    for scene, (peak, raw, allowed) in memory.items():
-        w(f"| {scene} | {fmt(raw)} | {fmt(peak)} | {fmt(allowed)} | {verdict(peak <= allowed)} |")
+    w("The baseline is the process's high-water mark before any scene is loaded (executable and "
+      "shared libraries); \"above baseline\" is what loading the scene and rendering added.")
+    w("")
+    w("| scene | raw volumes MiB | baseline MiB | peak RSS MiB | above baseline | allowed MiB | target | above baseline ≤ 1.5 × raw + 64? |")
+    w("|---|---:|---:|---:|---:|---:|---|---|")
+    for scene, (peak, raw, allowed, base) in memory.items():
+        extra = peak - base if base is not None else None
+        w(f"| {scene} | {fmt(raw)} | {fmt(base)} | {fmt(peak)} | {fmt(extra)} | {fmt(allowed)} | "
+          f"{verdict(peak <= allowed)} | {verdict(None if extra is None else extra <= allowed)} |")
     w("")
 
     w("## Threads (fast, 512², scene view)")
@@ -431,6 +439,25 @@ def main():
               f"{fmt(c.get('samples', 0) / 1e6, 2)} M | {fmt(c.get('samples_skipped', 0) / 1e6, 2)} M | "
               f"{fmt(c.get('rays_terminated_early', 0) / 1e3)} k |")
     w("")
+
+    profile = read("profile-engine-aimc-image.txt").rstrip()
+    if profile:
+        w("## Where the fast backend's time goes")
+        w("")
+        w("`perf record` flat profile (self time, top symbols) of one engine frame, aimc-image, "
+          "512², one thread, set-up and volume loading included:")
+        w("")
+        w("```")
+        w(profile)
+        w("```")
+        w("")
+        w("Reading: the scalar per-lattice-point walk in `renderPixel` (ownership, rules and the "
+          "macrocell test for every lattice point, skipped or not) and the footprint pass "
+          "dominate; the SIMD classification kernel (`ClassifyBatchImpl`) is a few percent. "
+          "Empty-space skipping saves the classification of a skipped sample but not the visit: "
+          "the counters above show tens of millions of skipped lattice points per frame against "
+          "a few million classified ones.")
+        w("")
 
     # ---- plots --------------------------------------------------------------------------------
     plots = []
