@@ -151,9 +151,13 @@ TEST(ReferenceModes, AverageImportanceLevelsFollowEquationTwo) {
     for (std::size_t o = 0; o < smoothed.size(); ++o) {
       const double level = channel(r, "sparseness." + s.scene->objects[o].name).values[i];
       sum += level;
-      if (weights > 0.0) ASSERT_NEAR(level, importance[o] * smoothed[o].values[i] / weights, 1e-6);
+      if (weights > 0.0) {
+        ASSERT_NEAR(level, importance[o] * smoothed[o].values[i] / weights, 1e-6);
+      }
     }
-    if (weights > 0.0) ASSERT_NEAR(sum, 1.0, 1e-5) << "pixel " << i;
+    if (weights > 0.0) {
+      ASSERT_NEAR(sum, 1.0, 1e-5) << "pixel " << i;
+    }
     overlapping += smoothed[0].values[i] > 0.0f && smoothed[1].values[i] > 0.0f;
   }
   EXPECT_GT(overlapping, 20);
