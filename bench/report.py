@@ -115,15 +115,14 @@ def gnuplot(script, data_files, out_png):
     with tempfile.TemporaryDirectory() as tmp:
         for name, text in data_files.items():
             open(os.path.join(tmp, name), "w").write(text)
-        tmp_png = out_png + ".part"
+        tmp_png = os.path.abspath(out_png) + ".part"
         full = (f"set terminal pngcairo size 800,500 noenhanced\nset output '{tmp_png}'\n"
                 "set grid\nset key top left\n" + script)
-        proc = subprocess.run(["gnuplot"], input=full, text=True, cwd=tmp,
-                              capture_output=True)
+        proc = subprocess.run(["gnuplot"], input=full.encode(), cwd=tmp, capture_output=True)
         if proc.returncode != 0 or not os.path.exists(tmp_png):
-            print(proc.stderr)
+            print(proc.stderr.decode(errors="replace"))
             return False
-        os.replace(tmp_png, out_png)
+        os.replace(tmp_png, os.path.abspath(out_png))
     return True
 
 
@@ -215,7 +214,11 @@ def main():
                      view="scene", threads=1, opt="dense")
         if run and not run.get("error"):
             c = run["counters"]
-            dense[scene] = (c.get("samples_per_s"), c.get("samples"), run["time_ms"])
+            # Per CPU second, as the roofline's rate (Google Benchmark's kIsRate divides by CPU
+            # time): on a loaded machine wall time would count waiting for a core.
+            cpu_s = run["cpu_ms"] / 1000.0
+            rate = c.get("samples", 0.0) / cpu_s if cpu_s > 0 else None
+            dense[scene] = (rate, c.get("samples"), run["time_ms"])
     memory = {}
     for scene in ["engine", "ct-head", "spheres-256"]:
         peak, raw, base = None, None, None
@@ -249,7 +252,10 @@ def main():
     vtk_cpu_vals = [v[2] for v in vtk_cpu.values() if v[2]]
 
     def span(vals, digits=1):
-        return f"{fmt(min(vals), digits)}–{fmt(max(vals), digits)}" if vals else "n/a"
+        if not vals:
+            return "n/a"
+        lo, hi = fmt(min(vals), digits), fmt(max(vals), digits)
+        return lo if lo == hi else f"{lo}–{hi}"
 
     L = []
     w = L.append
@@ -272,8 +278,8 @@ def main():
         w("")
     w("## Headline")
     w("")
-    w(f"* Fast vs reference at 512², per mode, engine and ct-head: **{span(ref_vals, 0)}×** "
-      f"(target ≥ 50×: {verdict(ok_ref)}); by CPU time {span(ref_cpu_vals, 0)}×.")
+    w(f"* Fast vs reference at 512², per mode, engine and ct-head: **{span(ref_vals, 1)}×** "
+      f"(target ≥ 50×: {verdict(ok_ref)}); by CPU time {span(ref_cpu_vals, 1)}×.")
     w(f"* Importance modes vs fast DVR (512², scene view): **{span(mode_vals, 2)}×** DVR's time "
       f"(target ≤ 1.25×: {verdict(ok_mode)}); by CPU time {span(mode_cpu_vals, 2)}×.")
     if vtk_vals:
@@ -379,7 +385,11 @@ def main():
       "setting `earlyTermination = 1.0`; a ray whose opacity rounds to exactly 1 still stops), "
       "one thread, 512². The renderer also computes gradients (six more samples for central "
       "differences), shading, compositing and object membership per sample, so 100% is out of "
-      "reach by construction; the target is 50%.")
+      "reach by construction; the target is 50%. The target is judged against the best "
+      "(cache-resident, 64³) roofline: the 256³ kernel's random positions miss the caches, "
+      "while the renderer's rays walk coherently through the volume.")
+    w("")
+    w("Both rates are per CPU second of one thread.")
     w("")
     w("| kernel | samples/s |")
     w("|---|---:|")
@@ -387,14 +397,17 @@ def main():
         w(f"| roofline, {side}³ volume ({label}) | {fmt(rate / 1e6 if rate else None)} M |")
     for scene, (rate, samples, ms) in dense.items():
         frac = rate / roof_best if rate and roof_best else None
+        big = roof.get(256, (None, ""))[0]
+        frac_big = rate / big if rate and big else None
         w(f"| fast dense DVR, {scene} ({fmt(samples / 1e6 if samples else None)} M samples, "
-          f"{fmt(ms)} ms) | {fmt(rate / 1e6 if rate else None)} M = "
-          f"{fmt(100 * frac if frac else None, 0)}% of the best roofline |")
+          f"{fmt(ms)} ms wall) | {fmt(rate / 1e6 if rate else None)} M = "
+          f"{fmt(100 * frac if frac else None, 0)}% of the best roofline "
+          f"({fmt(100 * frac_big if frac_big else None, 0)}% of the 256³ one) |")
     w("")
 
     w("## Peak memory")
     w("")
-    w("One process per scene renders all six modes at 512² (2 threads); peak = `ru_maxrss` of "
+    w("One process per scene renders DVR, aimc-image and vpimc at 512² (2 threads); peak = `ru_maxrss` of "
       "that process (it includes the executable, ITK/OIIO/Embree/TBB libraries and the volume "
       "as read). Target: ≤ 1.5 × raw volume bytes + 64 MiB.")
     w("")
@@ -440,17 +453,24 @@ def main():
               f"{fmt(c.get('rays_terminated_early', 0) / 1e3)} k |")
     w("")
 
-    profile = read("profile-engine-aimc-image.txt").rstrip()
-    if profile:
+    profiles = sorted(glob.glob(os.path.join(args.results, "profile-*.txt")))
+    if profiles:
         w("## Where the fast backend's time goes")
         w("")
-        w("`perf record` flat profile (self time, top symbols) of one engine frame, aimc-image, "
-          "512², one thread, set-up and volume loading included:")
+        w("`perf record` flat profiles (self time, top symbols; no frame pointers, so callers of "
+          "library functions such as `memset` are not attributed) of one engine frame, 512², one "
+          "thread, renderer set-up and volume loading included (`do_lookup_x`, `inflate` and "
+          "`_dl_*` are start-up; `pvm_irq_enable` is the hypervisor's share):")
+        w("")
+    for path in profiles:
+        mode = os.path.basename(path)[len("profile-engine-"):-4]
+        w(f"{mode}:")
         w("")
         w("```")
-        w(profile)
+        w(open(path).read().rstrip())
         w("```")
         w("")
+    if profiles:
         w("Reading: the scalar per-lattice-point walk in `renderPixel` (ownership, rules and the "
           "macrocell test for every lattice point, skipped or not) and the footprint pass "
           "dominate; the SIMD classification kernel (`ClassifyBatchImpl`) is a few percent. "

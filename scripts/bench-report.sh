@@ -84,21 +84,23 @@ if [[ "${BENCH_SKIP_RUN:-0}" != 1 ]]; then
   phantoms="spheres-(64|128|256|512)"
   [[ "$LARGE" == 1 ]] || phantoms="spheres-(64|128|256)"
   run fast-phantoms "scene:$phantoms/backend:fast/" "$SWEEP_REPS" --benchmark_min_time=0.01
-  # Where the fast backend's time goes: perf's flat profile of one 1-thread aimc-image frame of
-  # the engine (renderer set-up and data loading included), when perf is usable.
+  # Where the fast backend's time goes: perf's flat profile of one 1-thread frame of the engine
+  # per mode below (renderer set-up and data loading included), when perf is usable.
   if [[ "${BENCH_PROFILE:-1}" == 1 ]] && command -v perf >/dev/null; then
-    echo "== perf profile" >&2
-    if perf record -F 499 -g -o "$OUT.part/perf.data" -- "$BENCH" \
-      --benchmark_filter='scene:engine/backend:fast/mode:aimc-image/scheme:scene/size:512/view:scene/threads:1/opt:default/' \
-      --benchmark_min_time=0.01 >/dev/null 2>&1; then
-      perf report -i "$OUT.part/perf.data" --no-children --stdio --sort symbol -g none 2>/dev/null |
-        grep -E '^ +[0-9]' | sed -E 's/ +- +- +$//' |
-        sed -E 's/tbb::detail::d1::dynamic_grainsize_mode.*traceFootprints.*/TBB body of traceFootprints (footprint rays, inlined)/' |
-        sed -E 's/tbb::detail::d1::start_for.*makeFieldData.*/TBB body of fast::makeFieldData (renderer set-up)/' |
-        sed -E 's/tbb::detail::d1::start_for.*FastRenderer::render.*/TBB body of FastRenderer::render/' |
-        cut -c1-140 | head -15 >"$OUT.part/profile-engine-aimc-image.txt" || true
+    for mode in dvr aimc-image; do
+      echo "== perf profile $mode" >&2
+      if perf record -F 499 -g -o "$OUT.part/perf.data" -- "$BENCH" \
+        --benchmark_filter="scene:engine/backend:fast/mode:$mode/scheme:scene/size:512/view:scene/threads:1/opt:default/" \
+        --benchmark_min_time=0.01 >/dev/null 2>&1; then
+        perf report -i "$OUT.part/perf.data" --no-children --stdio --sort symbol -g none 2>/dev/null |
+          grep -E '^ +[0-9]' | sed -E 's/ +- +- +$//' |
+          sed -E 's/tbb::detail::d1::dynamic_grainsize_mode.*traceFootprints.*/TBB body of traceFootprints (footprint rays, inlined)/' |
+          sed -E 's/tbb::detail::d1::start_for.*makeFieldData.*/TBB body of fast::makeFieldData (renderer set-up)/' |
+          sed -E 's/tbb::detail::d1::start_for.*FastRenderer::render.*/TBB body of FastRenderer::render/' |
+          cut -c1-140 | head -15 >"$OUT.part/profile-engine-$mode.txt" || true
+      fi
       rm -f "$OUT.part/perf.data"
-    fi
+    done
   fi
   cat /proc/loadavg >"$OUT.part/loadavg-end"
   rm -rf "$OUT" && mv "$OUT.part" "$OUT"
