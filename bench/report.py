@@ -284,8 +284,9 @@ def main():
       f"(target ≤ 1.25×: {verdict(ok_mode)}); by CPU time {span(mode_cpu_vals, 2)}×.")
     if vtk_vals:
         w(f"* Fast DVR vs VTK {vtk.get('engine', vtk.get('ct-head', {})).get('vtk', '9')} "
-          f"vtkFixedPointVolumeRayCastMapper (512², 2 threads): **{span(vtk_vals, 1)}×** faster "
-          f"(target ≥ 4×: {verdict(ok_vtk)}); by CPU time {span(vtk_cpu_vals, 1)}×.")
+          f"vtkFixedPointVolumeRayCastMapper (512², 2 threads): VTK time / fast time = "
+          f"**{span(vtk_vals, 2)}×** (above 1: fast is faster; target ≥ 4×: {verdict(ok_vtk)}); "
+          f"by CPU time {span(vtk_cpu_vals, 2)}×.")
     else:
         w("* Fast DVR vs VTK: not measured (python3-vtk9 or xvfb missing).")
     w(f"* Dense case vs Highway roofline: **{span([100 * f for f in dense_fracs], 0)}%** "
@@ -305,7 +306,7 @@ def main():
       f"logical CPUs; SIMD flags: {', '.join(simd) or 'none found'}.")
     if roof:
         w(f"* Highway target chosen at run time: {next(iter(roof.values()))[1] or 'n/a'}.")
-    w(f"* Run finished {stamp:%Y-%m-%d %H:%M} UTC; load average at start "
+    w(f"* Run started {stamp:%Y-%m-%d %H:%M} UTC; load average at start "
       f"{' '.join(load_start[:3]) or 'n/a'}, at end {' '.join(load_end[:3]) or 'n/a'}.")
     w("")
 
@@ -334,6 +335,11 @@ def main():
     w("")
 
     w("## Viewpoints (fast, 512², 2 threads, ms)")
+    w("")
+    w("Sweeps (views, schemes, image and volume sizes) ran with one repetition after the core "
+      "runs, at a different machine load: compare them within a table, not with the core "
+      "tables. Modes without figures were not in the sweep (`BENCH_SWEEP_MODES='[^/]*'` runs "
+      "all six).")
     w("")
     w("| scene | mode | az 0 | az 72 | az 144 | az 216 | az 288 |")
     w("|---|---|---:|---:|---:|---:|---:|")
@@ -424,7 +430,9 @@ def main():
 
     w("## Threads (fast, 512², scene view)")
     w("")
-    w("Speed-up = 1-thread ms / 2-thread ms. Target: ≥ 1.8×.")
+    w("Speed-up = 1-thread ms / 2-thread ms. Target: ≥ 1.8×. With other jobs on both cores a "
+      "second thread mostly waits for a core, so on this run these figures say little about "
+      "the backend's scaling; re-measure on a quiet machine.")
     w("")
     w("| scene | mode | 1 thread ms | 2 threads ms | speed-up | target |")
     w("|---|---|---:|---:|---:|---|")
