@@ -135,7 +135,10 @@ class ReferenceRenderer final : public Renderer {
     const int w = c.frame.width, h = c.frame.height;
 
     const auto footprintStart = std::chrono::steady_clock::now();
-    ImportanceMaps maps = computeImportanceMaps(c, traceFootprints(c));
+    // Plain DVR needs no importance maps unless the footprints are asked for.
+    ImportanceMaps maps;
+    if (c.frame.mode != CompositingMode::Dvr || request.auxiliaryOutputs)
+      maps = computeImportanceMaps(c, traceFootprints(c));
     const double footprintMs = msSince(footprintStart);
 
     // VPImC needs the occluding part's average accumulated opacity before the final pass.
