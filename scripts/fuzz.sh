@@ -41,6 +41,11 @@ cmake -S "$here" -B "$build_dir" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
 cmake --build "$build_dir" -j 2 --target $(for t in $targets; do printf 'idvr_fuzz_%s ' "$t"; done)
 
 export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:allocator_may_return_null=1}
+# OpenImageIO 2.4 leaks the error text of an ImageInput that fails to open (allocated in
+# ImageInput::geterror inside libOpenImageIO, never freed); not ours, so suppressed by name.
+lsan_supp="$build_dir/lsan.supp"
+printf 'leak:OpenImageIO_v2_4::ImageInput::geterror\n' >"$lsan_supp"
+export LSAN_OPTIONS=${LSAN_OPTIONS:-suppressions=$lsan_supp}
 export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
 failed=()
 for t in $targets; do

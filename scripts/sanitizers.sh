@@ -34,6 +34,10 @@ for stage in $stages; do
       cmake --build "$asan_dir" -j "$jobs"
       echo "sanitizers: asan build $(elapsed "$start")"
       # Leaks are errors too; UBSan stops at the first report (-fno-sanitize-recover).
+      # OpenImageIO 2.4 leaks the error text of an ImageInput that fails to open (inside
+      # libOpenImageIO's ImageInput::geterror); suppressed by name, nothing of ours is.
+      printf 'leak:OpenImageIO_v2_4::ImageInput::geterror\n' >"$asan_dir/lsan.supp"
+      LSAN_OPTIONS=suppressions="$asan_dir/lsan.supp" \
       ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:strict_string_checks=1 \
       UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
         ctest --test-dir "$asan_dir" --output-on-failure -j "$jobs" --timeout 900 \
