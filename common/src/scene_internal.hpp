@@ -39,7 +39,5 @@ void validateSceneRules(const Scene& scene, bool volumesRead);
 
 // The world-space centre of a grid's voxels and the radius of the sphere around it that holds
 // the whole grid (index box [-0.5, dims - 0.5]).
-glm::dvec3 gridCentre(const Grid& grid);
-double gridBoundingRadius(const Grid& grid);
 
 }  // namespace idvr::scene_detail

@@ -8,6 +8,7 @@
 #include <limits>
 
 #include "idvr/error.hpp"
+#include "idvr/frame.hpp"
 #include "idvr/scene_io.hpp"
 #include "scene_internal.hpp"
 
@@ -364,24 +365,6 @@ void readVolumes(Scene& scene, const std::vector<VolumeSpec>& specs,
 }
 
 }  // namespace
-
-glm::dvec3 gridCentre(const Grid& grid) {
-  const glm::dvec3 middle = (glm::dvec3(grid.dims[0], grid.dims[1], grid.dims[2]) - 1.0) * 0.5;
-  return glm::dvec3(grid.indexToWorld * glm::dvec4(middle, 1.0));
-}
-
-double gridBoundingRadius(const Grid& grid) {
-  const glm::dvec3 centre = gridCentre(grid);
-  double radius = 0.0;
-  for (int corner = 0; corner < 8; ++corner) {
-    glm::dvec3 index;
-    for (int axis = 0; axis < 3; ++axis)
-      index[axis] = (corner >> axis) & 1 ? grid.dims[axis] - 0.5 : -0.5;
-    const glm::dvec3 world(grid.indexToWorld * glm::dvec4(index, 1.0));
-    radius = std::max(radius, glm::length(world - centre));
-  }
-  return radius;
-}
 
 std::filesystem::path SceneParseContext::resolvePath(const Node& node) const {
   const std::string text = node.string();
