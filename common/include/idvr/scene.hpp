@@ -82,18 +82,18 @@ enum class LocalStyle : std::uint8_t { Dvr, Mip, Xray, Contour };
 enum class SparsenessScheme : std::uint8_t { Opacity, ScreenDoor, Thinning, Style };
 
 struct ContourSettings {
-  float sharpness = 8.0f;       // exponent k in (1 - |n.v|)^k
-  float gradientLow = 0.0f;     // g(|grad|): 0 below low, 1 above high, linear between
-  float gradientHigh = 1.0f;    // (world units of field value per world unit of length)
+  float sharpness = 8.0f;     // exponent k in (1 - |n.v|)^k
+  float gradientLow = 0.0f;   // g(|grad|): 0 below low, 1 above high, linear between
+  float gradientHigh = 1.0f;  // (world units of field value per world unit of length)
   glm::vec3 colour{1.0f};
 };
 
 struct Sparseness {
   SparsenessScheme scheme = SparsenessScheme::Opacity;
-  bool saturation = false;           // opacity scheme: also scale colour saturation by S
+  bool saturation = false;  // opacity scheme: also scale colour saturation by S
   LocalStyle sparseStyle = LocalStyle::Contour;  // style scheme: how the sparse part renders
-  int screenDoorPeriod = 4;          // screen-door: lattice period in voxels
-  float minimum = 0.0f;              // S never goes below this (a floor for context)
+  int screenDoorPeriod = 4;                      // screen-door: lattice period in voxels
+  float minimum = 0.0f;                          // S never goes below this (a floor for context)
   // thinning: the fraction of the object's voxels, by gradient magnitude, that count as strong
   // iso-surfaces and are thinned by curvature last (docs/model.md, volume thinning)
   double thinningSurfaceFraction = 0.25;
@@ -119,7 +119,12 @@ struct Object {
 // ---- compositing ---------------------------------------------------------------------------
 
 enum class CompositingMode : std::uint8_t {
-  Dvr, MimpCylindrical, MimpConical, AimcImage, AimcObject, Vpimc
+  Dvr,
+  MimpCylindrical,
+  MimpConical,
+  AimcImage,
+  AimcObject,
+  Vpimc
 };
 const char* compositingModeName(CompositingMode mode);
 std::optional<CompositingMode> parseCompositingMode(const std::string& name);
@@ -140,7 +145,7 @@ struct CompositingSettings {
 // ---- lights and render settings -------------------------------------------------------------
 
 struct Light {
-  bool headlight = true;            // direction follows the camera
+  bool headlight = true;                 // direction follows the camera
   glm::dvec3 direction{0.0, 0.0, -1.0};  // world direction the light travels (if not headlight)
   glm::vec3 colour{1.0f};
 };
@@ -155,9 +160,9 @@ struct ShadingSettings {
 struct RenderSettings {
   int width = 512;
   int height = 512;
-  double sampleDistance = 0.0;        // world units; 0: half the smallest voxel spacing
-  double opacityUnitDistance = 0.0;   // world units; 0: the smallest voxel spacing
-  double earlyTermination = 0.99;     // stop a ray once accumulated opacity reaches this
+  double sampleDistance = 0.0;       // world units; 0: half the smallest voxel spacing
+  double opacityUnitDistance = 0.0;  // world units; 0: the smallest voxel spacing
+  double earlyTermination = 0.99;    // stop a ray once accumulated opacity reaches this
   glm::vec3 background{0.0f};
   ShadingSettings shading;
 };

@@ -54,8 +54,10 @@ class Volume {
   float valueAt(std::size_t linear) const {
     switch (type_) {
       case VoxelType::UInt8: return float(bytes_[linear]);
-      case VoxelType::Int16: return float(reinterpret_cast<const std::int16_t*>(bytes_.data())[linear]);
-      case VoxelType::UInt16: return float(reinterpret_cast<const std::uint16_t*>(bytes_.data())[linear]);
+      case VoxelType::Int16:
+        return float(reinterpret_cast<const std::int16_t*>(bytes_.data())[linear]);
+      case VoxelType::UInt16:
+        return float(reinterpret_cast<const std::uint16_t*>(bytes_.data())[linear]);
       case VoxelType::Float32: return reinterpret_cast<const float*>(bytes_.data())[linear];
     }
     return 0.0f;
@@ -63,8 +65,14 @@ class Volume {
   // Converts to the type: integers round half away from zero and saturate (NaN stores 0).
   void setValueAt(std::size_t linear, float v);
 
-  template <typename T> T* data() { return reinterpret_cast<T*>(bytes_.data()); }
-  template <typename T> const T* data() const { return reinterpret_cast<const T*>(bytes_.data()); }
+  template <typename T>
+  T* data() {
+    return reinterpret_cast<T*>(bytes_.data());
+  }
+  template <typename T>
+  const T* data() const {
+    return reinterpret_cast<const T*>(bytes_.data());
+  }
   std::size_t byteCount() const { return bytes_.size(); }
 
   // Smallest and largest value over all voxels (finite values only for float volumes); (0, 0)
