@@ -21,6 +21,7 @@
 #include "idvr/scene_io.hpp"
 #include "importance.hpp"
 #include "kernels.hpp"
+#include "lattice_walk.hpp"
 #include "proxy_tracer.hpp"
 #include "scene_data.hpp"
 #include "sparseness.hpp"
@@ -47,7 +48,8 @@ struct Frame {
   std::vector<double> levels;
   std::vector<TriangleMesh> proxyMeshes;
   std::vector<int> proxies;  // proxy objects in priority order
-  const std::vector<std::uint16_t>* owners = nullptr;
+  WalkContext walk;
+  CellPyramid pyramid;
   std::vector<const FieldData*> field;                        // per object, null without a field
   std::vector<const std::vector<std::uint8_t>*> contributes;  // per object, null: never skipped
   std::vector<const std::vector<double>*> thinning;           // per object, thinning scheme only
@@ -58,101 +60,6 @@ struct Frame {
   bool skipping = true;
 
   const Object& object(int o) const { return scene->objects[o]; }
-};
-
-// One lattice sample inside the grid.
-struct Sample {
-  double t = 0.0, depth = 0.0;
-  glm::dvec3 pos{0.0};
-  std::size_t voxel = 0;
-  std::array<int, 3> ijk{};
-  int owner = -1;
-};
-
-// The lattice of one ray and its membership, exactly as reference/frame_context.cpp decides it.
-class RayWalker {
- public:
-  RayWalker(const Frame& f, const Ray& ray) : f_(f), ray_(ray) {
-    origin_ = glm::dvec3(f.worldToIndex * glm::dvec4(ray.origin, 1.0));
-    direction_ = glm::dvec3(f.worldToIndex * glm::dvec4(ray.direction, 0.0));
-    dt_ = f.frame.sampleDistance;
-    depthPerT_ = glm::dot(ray.direction, f.frame.camera.forward());
-    clip();
-    if (first_ > last_) return;
-    cursor_.assign(f.proxies.size(), 0);
-    if (f.proxies.empty()) return;
-    if (f.tracer) {
-      f.tracer->crossings(ray, crossings_);
-    } else {
-      crossings_.resize(f.proxies.size());
-      for (std::size_t p = 0; p < f.proxies.size(); ++p)
-        crossings_[p] = intersectAll(f.proxyMeshes[f.proxies[p]], ray);
-    }
-  }
-  long first() const { return first_; }
-  long last() const { return last_; }
-  const glm::dvec3& indexDirection() const { return direction_; }
-
-  // False when lattice point k's nearest voxel is outside the grid.
-  bool sample(long k, Sample& s) {
-    s.t = double(k) * dt_;
-    s.pos = origin_ + s.t * direction_;
-    const auto& dims = f_.grid.dims;
-    // floor(u + ½) in [0, n) exactly when u + ½ is in [0, n) (n is an integer); there the
-    // truncation is the floor. NaN fails the test, as in the reference.
-    for (int a = 0; a < 3; ++a) {
-      const double shifted = s.pos[a] + 0.5;
-      if (!(shifted >= 0.0 && shifted < double(dims[a]))) return false;
-      s.ijk[a] = int(shifted);
-    }
-    s.voxel = std::size_t(s.ijk[0]) +
-              std::size_t(dims[0]) * (std::size_t(s.ijk[1]) + std::size_t(dims[1]) * s.ijk[2]);
-    s.depth = s.t * depthPerT_;
-    const std::uint16_t voxelOwner = (*f_.owners)[s.voxel];
-    s.owner = voxelOwner == kNoOwner ? -1 : int(voxelOwner);
-    const int ownerRank = s.owner < 0 ? int(f_.priority.size()) : f_.rankOf[s.owner];
-    for (std::size_t p = 0; p < f_.proxies.size(); ++p) {
-      const int proxy = f_.proxies[p];
-      if (f_.rankOf[proxy] >= ownerRank) break;
-      // Crossings strictly before t, as lower_bound in the reference; t only grows.
-      const auto& cross = crossings_[p];
-      std::size_t& c = cursor_[p];
-      while (c < cross.size() && cross[c] < s.t) ++c;
-      if (c % 2 == 1) {
-        s.owner = proxy;
-        break;
-      }
-    }
-    return true;
-  }
-
- private:
-  void clip() {
-    double tNear = 0.0, tFar = kInf;
-    for (int axis = 0; axis < 3; ++axis) {
-      const double lo = -0.5, hi = f_.grid.dims[axis] - 0.5;
-      const double o = origin_[axis], d = direction_[axis];
-      if (d == 0.0) {
-        if (o < lo || o >= hi) return;
-        continue;
-      }
-      double t0 = (lo - o) / d, t1 = (hi - o) / d;
-      if (t0 > t1) std::swap(t0, t1);
-      tNear = std::max(tNear, t0);
-      tFar = std::min(tFar, t1);
-    }
-    if (!(tNear <= tFar)) return;
-    first_ = long(std::ceil(tNear / dt_));
-    last_ = long(std::floor(tFar / dt_));
-  }
-
-  const Frame& f_;
-  const Ray& ray_;
-  glm::dvec3 origin_{0.0}, direction_{0.0};
-  double dt_ = 1.0, depthPerT_ = 1.0;
-  long first_ = 0, last_ = -1;
-  std::vector<std::vector<double>> crossings_;
-  std::vector<std::size_t> cursor_;
 };
 
 Footprints traceFootprints(const Frame& f) {
@@ -166,17 +73,17 @@ Footprints traceFootprints(const Frame& f) {
     const int x0 = (tile % tilesX) * kTile, y0 = (tile / tilesX) * kTile;
     for (int y = y0; y < std::min(h, y0 + kTile); ++y)
       for (int x = x0; x < std::min(w, x0 + kTile); ++x) {
-        const Ray ray = f.frame.camera.ray(x, y, w, h);
-        RayWalker walker(f, ray);
-        Sample s;
-        for (long k = walker.first(); k <= walker.last(); ++k) {
-          if (!walker.sample(k, s) || s.owner < 0) continue;
-          const int o = s.owner;
+        LatticeWalker walker(f.walk, f.frame.camera.ray(x, y, w, h));
+        Piece piece;
+        // Pieces come in ray order: an object's first sample opens its first piece, its last
+        // sample closes its last one.
+        while (walker.next(piece)) {
+          const int o = piece.owner;
           if (fp.coverage[o].at(x, y) == 0.0f) {
             fp.coverage[o].at(x, y) = 1.0f;
-            fp.first[o].at(x, y) = float(s.depth);
+            fp.first[o].at(x, y) = float(walker.ray().depth(piece.k0));
           }
-          fp.last[o].at(x, y) = float(s.depth);
+          fp.last[o].at(x, y) = float(walker.ray().depth(piece.k1));
         }
       }
   });
@@ -379,18 +286,19 @@ struct Rule {
   int cutBy = -1;
 };
 
-Rule sampleRule(const Frame& f, int x, int y, const Sample& s) {
+// The rule of a sample of object o at `depth` on pixel (x, y) (docs/model.md 8).
+Rule sampleRule(const Frame& f, int x, int y, int o, double depth) {
   Rule rule;
   if (!f.maps) return rule;
   const ImportanceMaps& m = *f.maps;
-  const int o = s.owner, own = f.levelOf[o];
+  const int own = f.levelOf[o];
   const double floor = f.object(o).sparseness.minimum;
   switch (f.frame.mode) {
     case CompositingMode::Dvr: break;
     case CompositingMode::MimpCylindrical:
     case CompositingMode::MimpConical:
       for (int l = int(f.levels.size()) - 1; l > own; --l)
-        if (s.depth < m.cut[l].at(x, y)) {
+        if (depth < m.cut[l].at(x, y)) {
           rule.skip = true;
           rule.cutBy = l;
           break;
@@ -402,7 +310,7 @@ Rule sampleRule(const Frame& f, int x, int y, const Sample& s) {
     case CompositingMode::AimcObject:
     case CompositingMode::Vpimc:
       for (int l = int(f.levels.size()) - 1; l > own; --l)
-        if (s.depth < m.front[l].at(x, y)) {
+        if (depth < m.front[l].at(x, y)) {
           rule.occluding = true;
           break;
         }
@@ -413,19 +321,35 @@ Rule sampleRule(const Frame& f, int x, int y, const Sample& s) {
   return rule;
 }
 
-bool drawn(const Frame& f, const Sample& s, double level) {
+// sampleRule changes along a ray only where the depth passes this value (the deepest cut or
+// front depth of a level above the object's): before it the sample is cut or occluding.
+double ruleThreshold(const Frame& f, int x, int y, int o) {
+  double threshold = -kInf;
+  if (!f.maps) return threshold;
+  const ImportanceMaps& m = *f.maps;
+  const bool mimp = f.frame.mode == CompositingMode::MimpCylindrical ||
+                    f.frame.mode == CompositingMode::MimpConical;
+  const bool front =
+      f.frame.mode == CompositingMode::AimcObject || f.frame.mode == CompositingMode::Vpimc;
+  if (!mimp && !front) return threshold;
+  for (int l = int(f.levels.size()) - 1; l > f.levelOf[o]; --l)
+    threshold = std::max(threshold, double((mimp ? m.cut : m.front)[l].at(x, y)));
+  return threshold;
+}
+
+bool drawn(const Frame& f, int o, const std::array<int, 3>& ijk, std::size_t voxel,
+           double level) {
   if (level >= 1.0) return true;
-  const Sparseness& sp = f.object(s.owner).sparseness;
+  const Sparseness& sp = f.object(o).sparseness;
   if (sp.scheme == SparsenessScheme::ScreenDoor) {
     const int p = sp.screenDoorPeriod;
     auto mod = [p](int v) { return ((v % p) + p) % p; };
-    const int rank =
-        (*f.screenDoor[s.owner])[mod(s.ijk[0]) + p * (mod(s.ijk[1]) + p * mod(s.ijk[2]))];
+    const int rank = (*f.screenDoor[o])[mod(ijk[0]) + p * (mod(ijk[1]) + p * mod(ijk[2]))];
     return (rank + 0.5) / (double(p) * p * p) < level;
   }
   if (sp.scheme == SparsenessScheme::Thinning) {
-    const std::vector<double>& ranks = *f.thinning[s.owner];
-    return !ranks.empty() && ranks[s.voxel] < level;
+    const std::vector<double>& ranks = *f.thinning[o];
+    return !ranks.empty() && ranks[voxel] < level;
   }
   return true;
 }
@@ -527,84 +451,148 @@ void runKernels(const Frame& f, const Ray& ray, Scratch& sc, PixelResult& px) {
   (void)px;
 }
 
-PixelResult renderPixel(const Frame& f, int x, int y, Scratch& sc) {
-  PixelResult none;
-  const Ray ray = f.frame.camera.ray(x, y, f.frame.width, f.frame.height);
-  RayWalker walker(f, ray);
-  if (walker.first() > walker.last()) return none;
-  Compositor comp(f, ray);
+// Phase A for one piece from lattice index k: the events of the longest stretch with one rule,
+// stopping early once `budget` events that need the kernel are queued. Returns the next k.
+long emitEvents(const Frame& f, int x, int y, const LatticeWalker& walker, const Piece& piece,
+                long k, std::size_t budget, int& pendingCut, Scratch& sc, PixelResult& px,
+                std::size_t& work) {
+  const LatticeRay& r = walker.ray();
+  const int o = piece.owner;
   const CompositingMode mode = f.frame.mode;
-  double occludingUntil = -kInf;
-  if (mode == CompositingMode::Vpimc && f.maps)
-    for (int l = 1; l < int(f.levels.size()); ++l)
-      occludingUntil = std::max(occludingUntil, double(f.maps->front[l].at(x, y)));
-  int pendingCut = -1;
-  std::size_t chunk = 16;
-  Sample s;
-  long k = walker.first();
-  if (sc.results.value.size() < kMaxChunk) sc.results.resize(kMaxChunk);
-  while (k <= walker.last()) {
-    // Phase A: the next chunk of samples with their rules (nothing here depends on compositing).
-    sc.events.clear();
-    for (; k <= walker.last() && sc.events.size() < chunk; ++k) {
-      if (!walker.sample(k, s) || s.owner < 0) continue;
-      const Rule rule = sampleRule(f, x, y, s);
-      if (rule.skip) {
-        Event e;
-        e.cut = true;
-        sc.events.push_back(e);
-        pendingCut = rule.cutBy;
-        continue;
+  // Depth is monotone along the ray, so "before the threshold" holds on a prefix or a suffix of
+  // the piece: binary search finds where it flips.
+  long end = piece.k1;
+  const double threshold = ruleThreshold(f, x, y, o);
+  if (threshold > -kInf) {
+    auto before = [&](long j) { return r.depth(j) < threshold; };
+    const bool atStart = before(k);
+    if (before(end) != atStart) {
+      long lo = k, hi = end;
+      while (hi - lo > 1) {
+        const long mid = lo + (hi - lo) / 2;
+        (before(mid) == atStart ? lo : hi) = mid;
       }
-      Event e;
-      if (pendingCut >= 0 && mode == CompositingMode::MimpConical &&
-          f.levelOf[s.owner] < pendingCut) {
+      end = lo;
+    }
+  }
+  const Rule rule = sampleRule(f, x, y, o, r.depth(k));
+  if (rule.skip) {
+    // Consecutive cut samples only end the pending segment; the last one's level is the cut
+    // that the next sample's countersink normal refers to.
+    Event e;
+    e.cut = true;
+    sc.events.push_back(e);
+    pendingCut = sampleRule(f, x, y, o, r.depth(end)).cutBy;
+    return end + 1;
+  }
+  const Object& obj = f.object(o);
+  const Sparseness& sp = obj.sparseness;
+  Event proto;
+  proto.owner = o;
+  proto.level =
+      (sp.scheme == SparsenessScheme::ScreenDoor || sp.scheme == SparsenessScheme::Thinning)
+          ? 1.0
+          : rule.level;
+  proto.occluding = rule.occluding && mode == CompositingMode::Vpimc;
+  proto.kernelLevel = sp.scheme == SparsenessScheme::Style ? 1.0f : float(proto.level);
+  proto.needs = needsOf(f, o, proto.level);
+  proto.plain =
+      obj.appearance.style == LocalStyle::Dvr && !(sp.scheme == SparsenessScheme::Style &&
+                                                   proto.level < 1.0);
+  const bool perSampleDrawn =
+      rule.level < 1.0 &&
+      (sp.scheme == SparsenessScheme::ScreenDoor || sp.scheme == SparsenessScheme::Thinning);
+  // Empty-space skipping: a plain-DVR sample in a macrocell where the object's transfer function
+  // is zero over the cell's value range has opacity exactly 0; it still ends the pending segment
+  // and still counts for early termination, it is only not classified.
+  const bool skipped = f.skipping && proto.needs && f.contributes[o] && proto.plain &&
+                       !(*f.contributes[o])[piece.cell];
+  auto mergeable = [&] {
+    if (sc.events.empty()) return false;
+    const Event& previous = sc.events.back();
+    return !previous.cut && !previous.needs && previous.plain;
+  };
+  long j = k;
+  if (proto.plain && (skipped || !proto.needs) && !perSampleDrawn) {
+    // The leap: a run of plain-DVR samples that add nothing is one event. Each would only end the
+    // pending segment (a no-op after the first) and be tested for termination, which the run's
+    // last depth decides identically (nothing is added in between, depth grows along the ray).
+    if (skipped) px.skipped += std::uint64_t(end - j + 1);
+    pendingCut = -1;  // the first of them consumes it; they need no countersink normal
+    if (mergeable()) {
+      sc.events.back().depth = r.depth(end);
+    } else {
+      Event e = proto;
+      e.needs = 0;
+      e.depth = r.depth(end);
+      sc.events.push_back(e);
+    }
+    return end + 1;
+  }
+  std::array<int, 3> ijk{};
+  for (; j <= end && work < budget; ++j) {
+    Event e = proto;
+    if (pendingCut >= 0) {
+      if (mode == CompositingMode::MimpConical && f.levelOf[o] < pendingCut) {
         const glm::dvec3 n = countersinkNormal(*f.scene, f.frame, *f.maps, pendingCut, x, y);
         e.hasNormal = true;
         for (int a = 0; a < 3; ++a) e.normal[a] = float(n[a]);
       }
       pendingCut = -1;
-      if (!drawn(f, s, rule.level)) continue;
-      const Sparseness& sp = f.object(s.owner).sparseness;
-      e.owner = s.owner;
-      e.level =
-          (sp.scheme == SparsenessScheme::ScreenDoor || sp.scheme == SparsenessScheme::Thinning)
-              ? 1.0
-              : rule.level;
-      e.occluding = rule.occluding && mode == CompositingMode::Vpimc;
-      e.depth = s.depth;
-      for (int a = 0; a < 3; ++a) e.pos[a] = float(s.pos[a]);
-      e.kernelLevel = sp.scheme == SparsenessScheme::Style ? 1.0f : float(e.level);
-      e.needs = needsOf(f, s.owner, e.level);
-      e.plain = f.object(s.owner).appearance.style == LocalStyle::Dvr &&
-                !(sp.scheme == SparsenessScheme::Style && e.level < 1.0);
-      // Empty-space skipping: a plain-DVR sample in a macrocell where the object's transfer
-      // function is zero over the cell's value range has opacity exactly 0; it still ends the
-      // pending segment and still counts for early termination, it is only not classified.
-      if (f.skipping && e.needs && f.contributes[s.owner]) {
-        const FieldData& fd = *f.field[s.owner];
-        const std::size_t cell =
-            std::size_t(s.ijk[0] >> kMacrocellShift) +
-            std::size_t(fd.cells[0]) *
-                (std::size_t(s.ijk[1] >> kMacrocellShift) +
-                 std::size_t(fd.cells[1]) * std::size_t(s.ijk[2] >> kMacrocellShift));
-        if (e.plain && !(*f.contributes[s.owner])[cell]) {
-          e.needs = 0;
-          ++comp.result.skipped;
-        }
-      }
-      // A run of plain-DVR samples that add nothing needs one event: each only ends the pending
-      // segment (a no-op after the first) and is tested for termination, which the run's last
-      // depth decides identically (nothing is added in between, depth grows along the ray).
-      if (!e.needs && e.plain && !sc.events.empty()) {
-        Event& previous = sc.events.back();
-        if (!previous.cut && !previous.needs && previous.plain) {
-          previous.depth = e.depth;
-          continue;
-        }
-      }
-      sc.events.push_back(e);
     }
+    if (perSampleDrawn) {
+      walker.voxelOf(j, ijk);
+      if (!drawn(f, o, ijk, walker.voxelIndex(ijk), rule.level)) continue;
+    }
+    e.depth = r.depth(j);
+    if (skipped) {
+      e.needs = 0;
+      ++px.skipped;
+    }
+    if (!e.needs && e.plain && mergeable()) {
+      sc.events.back().depth = e.depth;
+      continue;
+    }
+    const glm::dvec3 pos = r.position(j);
+    for (int a = 0; a < 3; ++a) e.pos[a] = float(pos[a]);
+    sc.events.push_back(e);
+    if (e.needs) ++work;
+  }
+  return j;
+}
+
+PixelResult renderPixel(const Frame& f, int x, int y, Scratch& sc) {
+  PixelResult none;
+  const Ray ray = f.frame.camera.ray(x, y, f.frame.width, f.frame.height);
+  LatticeWalker walker(f.walk, ray);
+  if (walker.empty()) return none;
+  Compositor comp(f, ray);
+  double occludingUntil = -kInf;
+  if (f.frame.mode == CompositingMode::Vpimc && f.maps)
+    for (int l = 1; l < int(f.levels.size()); ++l)
+      occludingUntil = std::max(occludingUntil, double(f.maps->front[l].at(x, y)));
+  int pendingCut = -1;
+  std::size_t chunk = 16;
+  if (sc.results.value.size() < kMaxChunk) sc.results.resize(kMaxChunk);
+  Piece piece;
+  long k = 0;
+  bool havePiece = false, ended = false;
+  while (!ended) {
+    // Phase A: events up to a chunk of kernel work (nothing here depends on compositing).
+    sc.events.clear();
+    std::size_t work = 0;
+    while (work < chunk) {
+      if (!havePiece || k > piece.k1) {
+        if (!walker.next(piece)) {
+          ended = true;
+          break;
+        }
+        havePiece = true;
+        k = piece.k0;
+      }
+      k = emitEvents(f, x, y, walker, piece, k, chunk, pendingCut, sc, comp.result, work);
+    }
+    if (sc.results.value.size() < sc.events.size()) sc.results.resize(sc.events.size());
     // Phase B: classification by the SIMD kernel, per object.
     runKernels(f, ray, sc, comp.result);
     // Phase C: compositing in ray order, early termination after the sample that reaches it.
@@ -635,8 +623,8 @@ class FastRenderer final : public Renderer {
     if (scene_->lights.size() > std::size_t(kMaxLights))
       throw RenderError("the fast backend shades with at most " + std::to_string(kMaxLights) +
                         " lights; the scene has " + std::to_string(scene_->lights.size()));
-    if (scene_->objects.size() >= kNoOwner)
-      throw RenderError("the fast backend renders at most 65534 objects");
+    if (scene_->objects.size() >= kMixedCell)
+      throw RenderError("the fast backend renders at most 65533 objects");
     // Padded float copies and macrocells of every field some object renders, every step.
     fields_.resize(scene_->volumes.size());
     for (const Object& obj : scene_->objects) {
@@ -686,7 +674,17 @@ class FastRenderer final : public Renderer {
       f.levelOf.push_back(
           int(std::lower_bound(f.levels.begin(), f.levels.end(), object.importance) -
               f.levels.begin()));
-    f.owners = &cache_.owners(f.frame.step, f.priority);
+    f.walk.dims = f.grid.dims;
+    f.walk.cells = macrocellCounts(f.grid.dims);
+    f.walk.worldToIndex = f.worldToIndex;
+    f.walk.dt = f.frame.sampleDistance;
+    f.walk.forward = f.frame.camera.forward();
+    f.walk.owners = cache_.owners(f.frame.step, f.priority).data();
+    f.walk.cellOwners = cache_.cellOwners(f.frame.step, f.priority).data();
+    f.walk.rankOf = f.rankOf;
+    f.walk.objectCount = n;
+    f.walk.proxies = f.proxies;
+    f.walk.proxyMeshes = &f.proxyMeshes;
     if (options_.embreeProxies && !f.proxies.empty()) {
       std::vector<const TriangleMesh*> meshes;
       std::vector<double> key;
@@ -699,6 +697,7 @@ class FastRenderer final : public Renderer {
       }
       tracer_.prepare(meshes, key);
       f.tracer = &tracer_;
+      f.walk.tracer = &tracer_;
     }
     const glm::dmat3 g2w = glm::transpose(glm::inverse(glm::dmat3(f.grid.indexToWorld)));
     f.field.assign(n, nullptr);
@@ -733,6 +732,14 @@ class FastRenderer final : public Renderer {
       if (obj.sparseness.scheme == SparsenessScheme::ScreenDoor)
         f.screenDoor[o] = &screenDoor_.at(obj.sparseness.screenDoorPeriod);
     }
+
+    // Blocks of agreeing macrocells are crossed in one step. A proxy can own part of a block of
+    // one voxel owner, so with proxies the walk goes cell by cell.
+    f.pyramid = buildCellPyramid(
+        f.walk.cells, f.walk.cellOwners,
+        f.skipping ? f.contributes : std::vector<const std::vector<std::uint8_t>*>(n, nullptr),
+        f.proxies.empty());
+    f.walk.pyramid = &f.pyramid;
 
     RenderResult result;
     tbb::task_arena arena(std::max(1, f.frame.threads));

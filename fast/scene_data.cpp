@@ -6,9 +6,15 @@
 #include <tbb/parallel_for.h>
 
 #include "idvr/region_mesh.hpp"
+#include "lattice_walk.hpp"
 #include "sparseness.hpp"
 
 namespace idvr::fast {
+
+std::array<int, 3> macrocellCounts(const std::array<int, 3>& dims) {
+  const int cell = 1 << kMacrocellShift;
+  return {(dims[0] + cell - 1) / cell, (dims[1] + cell - 1) / cell, (dims[2] + cell - 1) / cell};
+}
 
 FieldData makeFieldData(const Volume& volume) {
   FieldData f;
@@ -29,7 +35,7 @@ FieldData makeFieldData(const Volume& volume) {
   f.view.strideZ = px * py;
 
   const int cell = 1 << kMacrocellShift;
-  for (int a = 0; a < 3; ++a) f.cells[a] = (n[a] + cell - 1) / cell;
+  f.cells = macrocellCounts(n);
   const std::size_t cellCount = std::size_t(f.cells[0]) * f.cells[1] * f.cells[2];
   f.cellMin.assign(cellCount, 0.0f);
   f.cellMax.assign(cellCount, 0.0f);
@@ -106,6 +112,40 @@ const std::vector<std::uint16_t>& StepCache::owners(int step, const std::vector<
       if (inside[v]) owner[v] = std::uint16_t(*it);
   }
   return owners_.emplace(step, std::move(owner)).first->second;
+}
+
+const std::vector<std::uint16_t>& StepCache::cellOwners(int step,
+                                                        const std::vector<int>& priority) {
+  const std::vector<std::uint16_t>& owner = owners(step, priority);
+  std::lock_guard lock(mutex_);
+  if (auto it = cellOwners_.find(step); it != cellOwners_.end()) return it->second;
+  const auto n = scene_.grid().dims;
+  const auto cells = macrocellCounts(n);
+  const int side = 1 << kMacrocellShift;
+  std::vector<std::uint16_t> result(std::size_t(cells[0]) * cells[1] * cells[2]);
+  tbb::parallel_for(0, cells[2], [&](int cz) {
+    for (int cy = 0; cy < cells[1]; ++cy)
+      for (int cx = 0; cx < cells[0]; ++cx) {
+        const std::uint16_t firstOwner =
+            owner[std::size_t(cx * side) +
+                  std::size_t(n[0]) * (std::size_t(cy * side) + std::size_t(n[1]) * cz * side)];
+        std::uint16_t verdict = firstOwner;
+        for (int k = cz * side; k < std::min(n[2], (cz + 1) * side) && verdict != kMixedCell; ++k)
+          for (int j = cy * side; j < std::min(n[1], (cy + 1) * side) && verdict != kMixedCell;
+               ++j) {
+            const std::uint16_t* row =
+                owner.data() + std::size_t(n[0]) * (std::size_t(j) + std::size_t(n[1]) * k);
+            for (int i = cx * side; i < std::min(n[0], (cx + 1) * side); ++i)
+              if (row[i] != firstOwner) {
+                verdict = kMixedCell;
+                break;
+              }
+          }
+        result[std::size_t(cx) + std::size_t(cells[0]) * (cy + std::size_t(cells[1]) * cz)] =
+            verdict;
+      }
+  });
+  return cellOwners_.emplace(step, std::move(result)).first->second;
 }
 
 const std::vector<std::uint8_t>& StepCache::contributes(int object, int step,

@@ -3,6 +3,7 @@
 // "may contribute" bit of every (object, macrocell) and the thinning ranks (docs/fast.md).
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <map>
 #include <memory>
@@ -20,6 +21,9 @@ inline constexpr std::uint16_t kNoOwner = 0xffff;
 // A field as float32 with one replicated voxel at the high end of every axis, and the min/max of
 // every macrocell over its voxels plus one voxel on each side (a sample whose nearest voxel is in
 // the cell interpolates voxels up to one beyond it).
+// Macrocells per axis of a grid (the last one may be partial).
+std::array<int, 3> macrocellCounts(const std::array<int, 3>& dims);
+
 struct FieldData {
   std::vector<float> padded;
   PaddedField view;
@@ -42,6 +46,9 @@ class StepCache {
   // Per voxel: the highest-priority object with a voxel-based region (labels, value ranges,
   // rest) that contains the voxel, or kNoOwner. Proxies are decided per sample by the caller.
   const std::vector<std::uint16_t>& owners(int step, const std::vector<int>& priority);
+  // Per macrocell (8^3 voxels, the grid's cells): the owner of all its voxels, kNoOwner when no
+  // voxel has one, kMixedCell (lattice_walk.hpp) when they differ.
+  const std::vector<std::uint16_t>& cellOwners(int step, const std::vector<int>& priority);
   // Per macrocell: whether the object's transfer function has non-zero opacity over the range.
   const std::vector<std::uint8_t>& contributes(int object, int step, const FieldData& field);
   // The reference's thinning order for the object at the step (reproduced in sparseness.cpp).
@@ -50,7 +57,7 @@ class StepCache {
  private:
   const Scene& scene_;
   std::mutex mutex_;
-  std::map<int, std::vector<std::uint16_t>> owners_;
+  std::map<int, std::vector<std::uint16_t>> owners_, cellOwners_;
   std::map<std::pair<int, int>, std::vector<std::uint8_t>> contributes_;
   std::map<std::pair<int, int>, std::vector<double>> thinning_;
 };

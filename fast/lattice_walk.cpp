@@ -1,0 +1,245 @@
+#include "lattice_walk.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "proxy_tracer.hpp"
+#include "scene_data.hpp"
+
+namespace idvr::fast {
+
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr long kNever = std::numeric_limits<long>::max();
+constexpr int kCell = 1 << kMacrocellShift;
+
+}  // namespace
+
+CellPyramid buildCellPyramid(const std::array<int, 3>& cells, const std::uint16_t* cellOwners,
+                             const std::vector<const std::vector<std::uint8_t>*>& contributes,
+                             bool coarseLevels) {
+  CellPyramid p;
+  std::vector<std::uint32_t> base(std::size_t(cells[0]) * cells[1] * cells[2]);
+  for (std::size_t c = 0; c < base.size(); ++c) {
+    const std::uint16_t owner = cellOwners[c];
+    if (owner == kMixedCell)
+      base[c] = CellPyramid::kMixed;
+    else if (owner == kNoOwner)
+      base[c] = CellPyramid::kNone;
+    else
+      base[c] = std::uint32_t(owner) << 1 |
+                std::uint32_t(!contributes[owner] || (*contributes[owner])[c] ? 1 : 0);
+  }
+  p.codes.push_back(std::move(base));
+  p.dims.push_back(cells);
+  while (coarseLevels && std::max({p.dims.back()[0], p.dims.back()[1], p.dims.back()[2]}) > 1) {
+    const auto fine = p.dims.back();
+    const std::array<int, 3> coarse{(fine[0] + 1) / 2, (fine[1] + 1) / 2, (fine[2] + 1) / 2};
+    const std::vector<std::uint32_t>& below = p.codes.back();
+    std::vector<std::uint32_t> level(std::size_t(coarse[0]) * coarse[1] * coarse[2]);
+    for (int z = 0; z < coarse[2]; ++z)
+      for (int y = 0; y < coarse[1]; ++y)
+        for (int x = 0; x < coarse[0]; ++x) {
+          std::uint32_t code = below[std::size_t(2 * x) +
+                                     std::size_t(fine[0]) * (2 * y + std::size_t(fine[1]) * 2 * z)];
+          for (int dz = 0; dz < 2; ++dz)
+            for (int dy = 0; dy < 2; ++dy)
+              for (int dx = 0; dx < 2; ++dx) {
+                const int fx = 2 * x + dx, fy = 2 * y + dy, fz = 2 * z + dz;
+                if (fx >= fine[0] || fy >= fine[1] || fz >= fine[2]) continue;
+                if (below[std::size_t(fx) + std::size_t(fine[0]) * (fy + std::size_t(fine[1]) * fz)] !=
+                    code)
+                  code = CellPyramid::kMixed;
+              }
+          level[std::size_t(x) + std::size_t(coarse[0]) * (y + std::size_t(coarse[1]) * z)] = code;
+        }
+    p.codes.push_back(std::move(level));
+    p.dims.push_back(coarse);
+  }
+  return p;
+}
+
+LatticeWalker::LatticeWalker(const WalkContext& context, const Ray& worldRay) : context_(context) {
+  ray_.origin = glm::dvec3(context.worldToIndex * glm::dvec4(worldRay.origin, 1.0));
+  ray_.direction = glm::dvec3(context.worldToIndex * glm::dvec4(worldRay.direction, 0.0));
+  ray_.dt = context.dt;
+  ray_.depthPerT = glm::dot(worldRay.direction, context.forward);
+  // The slab clip of reference/frame_context.cpp.
+  double tNear = 0.0, tFar = kInf;
+  for (int axis = 0; axis < 3; ++axis) {
+    const double lo = -0.5, hi = context.dims[axis] - 0.5;
+    const double o = ray_.origin[axis], d = ray_.direction[axis];
+    if (d == 0.0) {
+      if (o < lo || o >= hi) return;
+      continue;
+    }
+    double t0 = (lo - o) / d, t1 = (hi - o) / d;
+    if (t0 > t1) std::swap(t0, t1);
+    tNear = std::max(tNear, t0);
+    tFar = std::min(tFar, t1);
+  }
+  if (!(tNear <= tFar)) return;
+  ray_.first = long(std::ceil(tNear / ray_.dt));
+  ray_.last = long(std::floor(tFar / ray_.dt));
+  k_ = ray_.first;
+  for (int a = 0; a < 3; ++a) kPerIndex_[a] = 1.0 / (ray_.direction[a] * ray_.dt);
+  if (empty() || context.proxies.empty()) {
+    nextFlip_ = kNever;
+    return;
+  }
+  std::vector<std::vector<double>> crossings;
+  if (context.tracer) {
+    context.tracer->crossings(worldRay, crossings);
+  } else {
+    crossings.resize(context.proxies.size());
+    for (std::size_t p = 0; p < context.proxies.size(); ++p)
+      crossings[p] = intersectAll((*context.proxyMeshes)[context.proxies[p]], worldRay);
+  }
+  // Crossing c is behind lattice point k when crossing < t_k (the reference's lower_bound), so
+  // the state flips at the first k with t_k > crossing.
+  flips_.resize(crossings.size());
+  for (std::size_t p = 0; p < crossings.size(); ++p)
+    for (const double c : crossings[p]) {
+      long k;
+      if (!(c < ray_.t(ray_.last))) {
+        k = kNever;  // after the ray's last sample (or NaN)
+      } else if (c < ray_.t(ray_.first)) {
+        k = ray_.first;
+      } else {
+        k = std::clamp(long(std::floor(c / ray_.dt)) + 1, ray_.first + 1, ray_.last);
+        while (k > ray_.first + 1 && ray_.t(k - 1) > c) --k;
+        while (ray_.t(k) <= c) ++k;
+      }
+      flips_[p].push_back(k);
+    }
+  flipCursor_.assign(flips_.size(), 0);
+  inside_.assign(flips_.size(), 0);
+  advanceProxies();
+}
+
+bool LatticeWalker::voxelOf(long k, std::array<int, 3>& ijk) const {
+  const glm::dvec3 pos = ray_.position(k);
+  for (int a = 0; a < 3; ++a) {
+    // floor(u + ½) in [0, n) exactly when u + ½ is in [0, n); there truncation is the floor.
+    // NaN fails the test, as in the reference.
+    const double shifted = pos[a] + 0.5;
+    if (!(shifted >= 0.0 && shifted < double(context_.dims[a]))) return false;
+    ijk[a] = int(shifted);
+  }
+  return true;
+}
+
+void LatticeWalker::advanceProxies() {
+  nextFlip_ = kNever;
+  for (std::size_t p = 0; p < flips_.size(); ++p) {
+    std::size_t& c = flipCursor_[p];
+    while (c < flips_[p].size() && flips_[p][c] <= k_) ++c;
+    inside_[p] = std::uint8_t(c % 2);
+    if (c < flips_[p].size()) nextFlip_ = std::min(nextFlip_, flips_[p][c]);
+  }
+}
+
+int LatticeWalker::resolve(std::uint16_t voxelOwner) const {
+  const int owner = voxelOwner == kNoOwner ? -1 : int(voxelOwner);
+  const int ownerRank = owner < 0 ? context_.objectCount : context_.rankOf[owner];
+  for (std::size_t p = 0; p < context_.proxies.size(); ++p) {
+    const int proxy = context_.proxies[p];
+    if (context_.rankOf[proxy] >= ownerRank) break;
+    if (inside_[p]) return proxy;
+  }
+  return owner;
+}
+
+// The first k > k_ whose nearest voxel along `axis` is outside block coordinate
+// `blockCoordinate` of blocks `blockSide` voxels wide (or outside the grid), or last + 1. The
+// estimate from the plane's t is corrected by the exact per-sample test, which is monotone in k
+// (each rounding step of t_k and u_k is monotone).
+long LatticeWalker::nextCellChange(int axis, int blockCoordinate, int blockSide) const {
+  const double d = ray_.direction[axis];
+  const long end = ray_.last + 1;
+  if (d == 0.0) return end;
+  const bool up = d > 0.0;
+  const double bound = up ? double(std::min((blockCoordinate + 1) * blockSide, context_.dims[axis]))
+                          : double(blockCoordinate * blockSide);
+  auto outside = [&](long k) {
+    const double s = ray_.shifted(k, axis);
+    return up ? !(s < bound) : s < bound;
+  };
+  const double estimate = std::ceil(((bound - 0.5) - ray_.origin[axis]) * kPerIndex_[axis]);
+  long k;
+  if (!(estimate > double(k_)))
+    k = k_ + 1;
+  else if (!(estimate < double(end)))
+    k = end;
+  else
+    k = long(estimate);
+  while (k > k_ + 1 && outside(k - 1)) --k;
+  while (k < end && !outside(k)) ++k;
+  return k;
+}
+
+bool LatticeWalker::enterCell() {
+  std::array<int, 3> ijk{};
+  // Only the slab clip's rounding margin lies outside the grid, at either end of the ray.
+  while (k_ <= ray_.last && !voxelOf(k_, ijk)) ++k_;
+  if (k_ > ray_.last) return false;
+  const int c[3] = {ijk[0] >> kMacrocellShift, ijk[1] >> kMacrocellShift,
+                    ijk[2] >> kMacrocellShift};
+  cell_ = std::size_t(c[0]) +
+          std::size_t(context_.cells[0]) *
+              (std::size_t(c[1]) + std::size_t(context_.cells[1]) * std::size_t(c[2]));
+  cellOwner_ = context_.cellOwners[cell_];
+  // The coarsest block around the cell whose cells all agree (one owner, one "may contribute").
+  int level = 0;
+  if (cellOwner_ != kMixedCell && context_.pyramid) {
+    const CellPyramid& p = *context_.pyramid;
+    for (int l = int(p.codes.size()) - 1; l > 0; --l) {
+      const auto& d = p.dims[l];
+      const std::size_t b = std::size_t(c[0] >> l) +
+                            std::size_t(d[0]) * (std::size_t(c[1] >> l) +
+                                                 std::size_t(d[1]) * std::size_t(c[2] >> l));
+      if (p.codes[l][b] != CellPyramid::kMixed) {
+        level = l;
+        break;
+      }
+    }
+  }
+  long end = ray_.last + 1;
+  const int side = (1 << kMacrocellShift) << level;
+  for (int a = 0; a < 3; ++a) end = std::min(end, nextCellChange(a, c[a] >> level, side));
+  cellEnd_ = end - 1;
+  return true;
+}
+
+bool LatticeWalker::next(Piece& piece) {
+  while (k_ <= ray_.last) {
+    if (k_ > cellEnd_ && !enterCell()) return false;
+    if (k_ >= nextFlip_) advanceProxies();
+    const long end = std::min(cellEnd_, nextFlip_ == kNever ? cellEnd_ : nextFlip_ - 1);
+    piece.cell = cell_;
+    piece.k0 = k_;
+    if (cellOwner_ != kMixedCell) {
+      piece.owner = resolve(cellOwner_);
+      piece.k1 = end;
+      k_ = end + 1;
+    } else {
+      // Sample by sample: the run of one owner from k_.
+      std::array<int, 3> ijk{};
+      auto ownerAt = [&](long k) {
+        voxelOf(k, ijk);  // inside the grid: the cell run ends where the grid does
+        return resolve(context_.owners[voxelIndex(ijk)]);
+      };
+      piece.owner = ownerAt(k_);
+      long k = k_ + 1;
+      while (k <= end && ownerAt(k) == piece.owner) ++k;
+      piece.k1 = k - 1;
+      k_ = k;
+    }
+    if (piece.owner >= 0) return true;
+  }
+  return false;
+}
+
+}  // namespace idvr::fast

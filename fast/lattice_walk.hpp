@@ -1,0 +1,114 @@
+// The exact lattice walk of one ray, in pieces. A piece is a run of consecutive lattice indices k
+// (t_k = k·Δt, docs/model.md) whose samples have one owner and whose nearest voxels lie in one
+// macrocell. Cells whose voxels all have one owner are crossed in O(1) (a 3D DDA over macrocells
+// whose cell boundaries are found in k, not in t), mixed cells sample by sample; cells with no
+// owner are leapt over. Every piece is what the reference decides sample by sample: positions,
+// nearest voxels and the priority rule are the same double-precision arithmetic (docs/fast.md,
+// "The lattice walk").
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <vector>
+
+#include <glm/glm.hpp>
+
+#include "idvr/camera.hpp"
+#include "idvr/mesh.hpp"
+#include "idvr/volume.hpp"
+
+namespace idvr::fast {
+
+class ProxyTracer;
+
+inline constexpr std::uint16_t kMixedCell = 0xfffe;  // cell owner: voxels of several owners
+
+// A min-free octree over the macrocells: level 0 codes each cell by its owner and whether that
+// owner's transfer function may contribute there (one code for "no owner", one for "mixed");
+// level L+1 holds a code where its 2x2x2 children of level L agree, else "mixed". The walk
+// crosses a block of agreeing cells in one step.
+struct CellPyramid {
+  static constexpr std::uint32_t kMixed = 0xffffffffu, kNone = 0xfffffffeu;
+  std::vector<std::vector<std::uint32_t>> codes;  // per level
+  std::vector<std::array<int, 3>> dims;           // per level, in blocks
+};
+// contributes[o]: per macrocell, null when object o is never skipped (then coded "may").
+CellPyramid buildCellPyramid(const std::array<int, 3>& cells, const std::uint16_t* cellOwners,
+                             const std::vector<const std::vector<std::uint8_t>*>& contributes,
+                             bool coarseLevels);
+
+// What the walk needs from the frame.
+struct WalkContext {
+  std::array<int, 3> dims{0, 0, 0};   // grid voxels
+  std::array<int, 3> cells{0, 0, 0};  // macrocells (8^3 voxels)
+  glm::dmat4 worldToIndex{1.0};
+  double dt = 1.0;
+  glm::dvec3 forward{0.0, 0.0, -1.0};
+  const std::uint16_t* owners = nullptr;      // per voxel (kNoOwner: none)
+  const std::uint16_t* cellOwners = nullptr;  // per macrocell: the one owner, kNoOwner, kMixedCell
+  const CellPyramid* pyramid = nullptr;
+  std::vector<int> rankOf;                    // per object: position in the priority order
+  int objectCount = 0;
+  std::vector<int> proxies;  // proxy objects in priority order
+  const std::vector<TriangleMesh>* proxyMeshes = nullptr;  // per object
+  const ProxyTracer* tracer = nullptr;  // null: brute-force crossings (common/mesh.hpp)
+};
+
+// The reference's lattice arithmetic for one ray in index space.
+struct LatticeRay {
+  glm::dvec3 origin{0.0}, direction{0.0};
+  double dt = 1.0, depthPerT = 1.0;
+  long first = 0, last = -1;  // the lattice indices inside the grid's slab, clipped
+
+  double t(long k) const { return double(k) * dt; }
+  double depth(long k) const { return t(k) * depthPerT; }
+  glm::dvec3 position(long k) const { return origin + t(k) * direction; }
+  // The position plus one half along axis a: its floor is the nearest voxel index.
+  double shifted(long k, int a) const { return position(k)[a] + 0.5; }
+};
+
+struct Piece {
+  long k0 = 0, k1 = -1;  // inclusive
+  int owner = -1;
+  std::size_t cell = 0;  // macrocell index of every sample of the piece
+};
+
+class LatticeWalker {
+ public:
+  LatticeWalker(const WalkContext& context, const Ray& worldRay);
+
+  const LatticeRay& ray() const { return ray_; }
+  bool empty() const { return ray_.first > ray_.last; }
+
+  // The next piece with an owner, in ray order; false at the end of the ray.
+  bool next(Piece& piece);
+
+  // Nearest voxel of lattice point k; false when it is outside the grid.
+  bool voxelOf(long k, std::array<int, 3>& ijk) const;
+  std::size_t voxelIndex(const std::array<int, 3>& ijk) const {
+    return std::size_t(ijk[0]) +
+           std::size_t(context_.dims[0]) *
+               (std::size_t(ijk[1]) + std::size_t(context_.dims[1]) * std::size_t(ijk[2]));
+  }
+
+ private:
+  bool enterCell();
+  long nextCellChange(int axis, int blockCoordinate, int blockSide) const;
+  void advanceProxies();
+  int resolve(std::uint16_t voxelOwner) const;
+
+  const WalkContext& context_;
+  LatticeRay ray_;
+  long k_ = 0;
+  long cellEnd_ = -1;  // last k of the current cell
+  std::size_t cell_ = 0;  // the level-0 macrocell where the current block was entered
+  std::uint16_t cellOwner_ = 0;
+  glm::dvec3 kPerIndex_{0.0};  // 1 / (direction · Δt): the cell-boundary estimates
+  // Proxies: lattice indices where a proxy's inside/outside state flips, per proxy, ascending.
+  std::vector<std::vector<long>> flips_;
+  std::vector<std::size_t> flipCursor_;
+  std::vector<std::uint8_t> inside_;
+  long nextFlip_ = 0;
+};
+
+}  // namespace idvr::fast
