@@ -107,7 +107,8 @@ void ClassifyBatchImpl(const ClassifyParams& P, const ClassifyBatch& B, std::siz
     const VF value = Trilinear(d, P.field, x, y, z);
     hn::StoreU(value, d, B.value + i);
     VF g[3] = {zero, zero, zero};
-    if (P.gradient) {
+    // World gradient by central differences of the trilinear field, or the override normal.
+    auto gradient = [&] {
       const VF gi[3] = {
           half * (Trilinear(d, P.field, x + one, y, z) - Trilinear(d, P.field, x - one, y, z)),
           half * (Trilinear(d, P.field, x, y + one, z) - Trilinear(d, P.field, x, y - one, z)),
@@ -118,8 +119,11 @@ void ClassifyBatchImpl(const ClassifyParams& P, const ClassifyBatch& B, std::siz
         w = hn::MulAdd(gi[1], hn::Set(d, P.gradientToWorld[3 * r + 1]), w);
         w = hn::MulAdd(gi[2], hn::Set(d, P.gradientToWorld[3 * r + 2]), w);
         g[r] = hn::IfThenElse(override, hn::LoadU(d, B.normal[r] + i), w);
-        hn::StoreU(g[r], d, B.gradient[r] + i);
       }
+    };
+    if (P.gradient) {
+      gradient();
+      for (int r = 0; r < 3; ++r) hn::StoreU(g[r], d, B.gradient[r] + i);
     }
     if (!P.classify) continue;
     VF rgba[4];
@@ -144,23 +148,27 @@ void ClassifyBatchImpl(const ClassifyParams& P, const ClassifyBatch& B, std::siz
     alpha = hn::IfThenElse(a0 >= one, one, alpha);
     alpha = hn::IfThenElseZero(a0 > zero, alpha);
     VF colour[3] = {rgba[0], rgba[1], rgba[2]};
-    if (P.shading) {
+    // Shading only changes lanes that have opacity: colour · 0 is 0 either way.
+    const bool shade = P.shading && !hn::AllFalse(d, alpha > zero);
+    if (shade && !P.gradient) gradient();
+    if (shade) {
+      const RayLights& L = *P.lights;
       const VF len2 = hn::MulAdd(g[2], g[2], hn::MulAdd(g[1], g[1], g[0] * g[0]));
       const auto lit = len2 > zero;
       const VF inv = one / hn::Sqrt(hn::IfThenElse(lit, len2, one));
       const VF n[3] = {g[0] * inv, g[1] * inv, g[2] * inv};
       VF diffuse[3] = {zero, zero, zero}, specular[3] = {zero, zero, zero};
-      for (int l = 0; l < P.lightCount; ++l) {
+      for (int l = 0; l < L.count; ++l) {
         const VF nl = hn::Abs(hn::MulAdd(
-            n[2], hn::Set(d, P.light[l][2]),
-            hn::MulAdd(n[1], hn::Set(d, P.light[l][1]), n[0] * hn::Set(d, P.light[l][0]))));
+            n[2], hn::Set(d, L.direction[l][2]),
+            hn::MulAdd(n[1], hn::Set(d, L.direction[l][1]), n[0] * hn::Set(d, L.direction[l][0]))));
         const VF nh = hn::Abs(hn::MulAdd(
-            n[2], hn::Set(d, P.halfway[l][2]),
-            hn::MulAdd(n[1], hn::Set(d, P.halfway[l][1]), n[0] * hn::Set(d, P.halfway[l][0]))));
+            n[2], hn::Set(d, L.halfway[l][2]),
+            hn::MulAdd(n[1], hn::Set(d, L.halfway[l][1]), n[0] * hn::Set(d, L.halfway[l][0]))));
         const VF spec = PowUnit(d, hn::Min(nh, one), P.shininess);
         for (int c = 0; c < 3; ++c) {
-          diffuse[c] = hn::MulAdd(nl, hn::Set(d, P.lightColour[l][c]), diffuse[c]);
-          specular[c] = hn::MulAdd(spec, hn::Set(d, P.lightColour[l][c]), specular[c]);
+          diffuse[c] = hn::MulAdd(nl, hn::Set(d, L.colour[l][c]), diffuse[c]);
+          specular[c] = hn::MulAdd(spec, hn::Set(d, L.colour[l][c]), specular[c]);
         }
       }
       for (int c = 0; c < 3; ++c) {

@@ -32,6 +32,14 @@ struct TransferTable {
   float binOrigin = 0.0f, binScale = 0.0f;
 };
 
+// The lights as one ray sees them (halfway vectors depend on the view direction).
+struct RayLights {
+  int count = 0;
+  float direction[kMaxLights][3];  // unit vector towards the light
+  float halfway[kMaxLights][3];    // normalise(light + view)
+  float colour[kMaxLights][3];
+};
+
 struct ClassifyParams {
   PaddedField field;
   TransferTable tf;
@@ -43,10 +51,7 @@ struct ClassifyParams {
   bool gradient = false;  // world gradient (or the given normal) into the outputs
   bool shading = false;   // Blinn–Phong with the gradient (classify must be on)
   float ambient = 0, diffuse = 0, specular = 0, shininess = 0;
-  int lightCount = 0;
-  float light[kMaxLights][3];    // unit vector towards the light
-  float halfway[kMaxLights][3];  // normalise(light + view)
-  float lightColour[kMaxLights][3];
+  const RayLights* lights = nullptr;  // with shading
 };
 
 // Structure-of-arrays batch; every array holds `count` rounded up to kMaxLanes entries.

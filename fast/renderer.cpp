@@ -48,8 +48,8 @@ struct Frame {
   std::vector<double> levels;
   std::vector<TriangleMesh> proxyMeshes;
   std::vector<int> proxies;  // proxy objects in priority order
-  WalkContext walk;
-  CellPyramid pyramid;
+  WalkContext walk, footprintWalk;  // the latter's blocks agree in owner only
+  CellPyramid pyramid, ownerPyramid;
   std::vector<const FieldData*> field;                        // per object, null without a field
   std::vector<const std::vector<std::uint8_t>*> contributes;  // per object, null: never skipped
   std::vector<const std::vector<double>*> thinning;           // per object, thinning scheme only
@@ -73,7 +73,7 @@ Footprints traceFootprints(const Frame& f) {
     const int x0 = (tile % tilesX) * kTile, y0 = (tile / tilesX) * kTile;
     for (int y = y0; y < std::min(h, y0 + kTile); ++y)
       for (int x = x0; x < std::min(w, x0 + kTile); ++x) {
-        LatticeWalker walker(f.walk, f.frame.camera.ray(x, y, w, h));
+        LatticeWalker walker(f.footprintWalk, f.frame.camera.ray(x, y, w, h));
         Piece piece;
         // Pieces come in ray order: an object's first sample opens its first piece, its last
         // sample closes its last one.
@@ -90,53 +90,54 @@ Footprints traceFootprints(const Frame& f) {
   return fp;
 }
 
-// What one drawn sample needs from the kernel.
+// What the samples of an event need from the kernel.
 enum Need : std::uint8_t { kNeedValue = 1, kNeedClassify = 2, kNeedGradient = 4 };
 
-struct Event {
-  bool cut = false;  // cut away by MImP: ends the pending segment
-  int owner = -1;
-  double level = 1.0;
-  bool occluding = false;
-  double depth = 0.0;
-  float pos[3] = {0, 0, 0};
-  bool hasNormal = false;
-  float normal[3] = {0, 0, 0};
-  std::uint8_t needs = 0;  // 0: contributes nothing (invisible, or skipped)
-  bool plain = false;      // composited alone as DVR (not part of a segment)
-  float kernelLevel = 1.0f;
-};
-
-// Per-event kernel results.
-struct Results {
-  std::vector<float> value, tf[4], pre[4], grad[3];
-  void resize(std::size_t n) {
-    value.assign(n, 0.0f);
-    for (auto& v : tf) v.assign(n, 0.0f);
-    for (auto& v : pre) v.assign(n, 0.0f);
-    for (auto& v : grad) v.assign(n, 0.0f);
-  }
-};
-
-struct Batch {
+// The samples of one object in a chunk, structure-of-arrays, classified in one kernel call.
+struct Slot {
+  int object = -1;
+  std::uint8_t needs = 0;
+  std::size_t count = 0;
   std::vector<float> pos[3], level, normal[3], value, tf[4], pre[4], grad[3];
   std::vector<std::int32_t> hasNormal;
-  std::vector<int> eventIndex;
-  void resize(std::size_t n) {
-    for (auto* v :
-         {&pos[0], &pos[1], &pos[2], &level, &normal[0], &normal[1], &normal[2], &value, &tf[0],
-          &tf[1], &tf[2], &tf[3], &pre[0], &pre[1], &pre[2], &pre[3], &grad[0], &grad[1], &grad[2]})
-      v->assign(n, 0.0f);
-    hasNormal.assign(n, 0);
+
+  void allocate(std::size_t lanes) {
+    for (auto* v : {&pos[0], &pos[1], &pos[2], &level, &normal[0], &normal[1], &normal[2], &value,
+                    &tf[0], &tf[1], &tf[2], &tf[3], &pre[0], &pre[1], &pre[2], &pre[3], &grad[0],
+                    &grad[1], &grad[2]})
+      v->assign(lanes, 0.0f);
+    hasNormal.assign(lanes, 0);
   }
+  int push(const glm::dvec3& p, float lvl) {
+    const std::size_t lane = count++;
+    for (int a = 0; a < 3; ++a) pos[a][lane] = float(p[a]);
+    level[lane] = lvl;
+    hasNormal[lane] = 0;
+    return int(lane);
+  }
+};
+constexpr int kSlots = 4;
+
+struct Event {
+  enum Kind : std::uint8_t { kCut, kEmpty, kSamples };
+  Kind kind = kSamples;
+  bool plain = false;      // composited alone as DVR (not part of a segment)
+  bool occluding = false;  // VPImC: into the occluder accumulator
+  std::uint8_t needs = 0;  // 0: contributes nothing (invisible, or skipped)
+  int owner = -1;
+  double level = 1.0;
+  // kSamples: samples k, k+1, ..., k+count-1, in lanes lane.. of slot (slot < 0: none needed).
+  // kEmpty: k is the last of a run of samples that add nothing (its depth decides termination).
+  long k = 0;
+  int count = 1, lane = 0, slot = -1;
 };
 
 struct Scratch {
   std::vector<Event> events;
-  Results results;
-  Batch batch;
-  std::vector<std::pair<int, int>> work;  // (object, event), grouped by object
-  std::vector<int> objects;               // the objects of the chunk, in first-seen order
+  Slot slots[kSlots];
+  int slotCount = 0;
+  RayLights lights;
+  bool allocated = false;
 };
 
 struct PixelResult {
@@ -178,14 +179,15 @@ class Compositor {
  public:
   Compositor(const Frame& f, const Ray& ray) : f_(f), ray_(ray) {}
 
-  void add(const Event& e, const Results& r, std::size_t i) {
+  // One sample of event e; its kernel results are lane i of slot r (null when e.needs is 0).
+  void add(const Event& e, const Slot* r, int i) {
     const Object& obj = f_.object(e.owner);
     const bool blended = obj.sparseness.scheme == SparsenessScheme::Style && e.level < 1.0;
     if (obj.appearance.style == LocalStyle::Dvr && !blended) {
       flush();
       if (!e.needs) return;  // skipped or invisible: adds exactly zero, is not classified
       ++result.classified;
-      over(target(e.occluding), glm::dvec4(r.pre[0][i], r.pre[1][i], r.pre[2][i], r.pre[3][i]));
+      over(target(e.occluding), glm::dvec4(r->pre[0][i], r->pre[1][i], r->pre[2][i], r->pre[3][i]));
       return;
     }
     if (count_ > 0 && (e.owner != object_ || e.level != level_ || e.occluding != occluding_))
@@ -198,16 +200,17 @@ class Compositor {
     }
     ++count_;
     if (!(e.needs & kNeedValue)) return;  // no field: every style gives zero
-    over(seg_.dvr, glm::dvec4(r.pre[0][i], r.pre[1][i], r.pre[2][i], r.pre[3][i]));
-    seg_.maxValue = std::max(seg_.maxValue, r.value[i]);
-    const double a = r.tf[3][i];
-    seg_.weighted += glm::dvec3(r.tf[0][i], r.tf[1][i], r.tf[2][i]) * a;
+    over(seg_.dvr, glm::dvec4(r->pre[0][i], r->pre[1][i], r->pre[2][i], r->pre[3][i]));
+    seg_.maxValue = std::max(seg_.maxValue, r->value[i]);
+    const double a = r->tf[3][i];
+    seg_.weighted += glm::dvec3(r->tf[0][i], r->tf[1][i], r->tf[2][i]) * a;
     seg_.alphaSum += a;
     if (e.needs & kNeedGradient)
       seg_.contour = std::max(
           seg_.contour,
           contourIntensity(obj.appearance.contour,
-                           glm::dvec3(r.grad[0][i], r.grad[1][i], r.grad[2][i]), ray_.direction));
+                           glm::dvec3(r->grad[0][i], r->grad[1][i], r->grad[2][i]),
+                           ray_.direction));
   }
 
   void flush() {
@@ -363,8 +366,7 @@ std::uint8_t needsOf(const Frame& f, int o, double level) {
   const bool blended = obj.sparseness.scheme == SparsenessScheme::Style && level < 1.0;
   std::uint8_t needs = kNeedValue;
   auto addStyle = [&](LocalStyle s) {
-    if (s == LocalStyle::Dvr && visible)
-      needs |= kNeedClassify | (look.shading ? kNeedGradient : 0);
+    if (s == LocalStyle::Dvr && visible) needs |= kNeedClassify;  // shading: the kernel's own
     if (s == LocalStyle::Xray && visible) needs |= kNeedClassify;
     if (s == LocalStyle::Contour) needs |= kNeedGradient;
   };
@@ -373,89 +375,62 @@ std::uint8_t needsOf(const Frame& f, int o, double level) {
   return needs;
 }
 
-void runKernels(const Frame& f, const Ray& ray, Scratch& sc, PixelResult& px) {
-  std::vector<Event>& events = sc.events;
-  sc.work.clear();
-  sc.objects.clear();
-  for (const Event& e : events)
-    if (!e.cut && e.needs &&
-        std::find(sc.objects.begin(), sc.objects.end(), e.owner) == sc.objects.end())
-      sc.objects.push_back(e.owner);
-  if (sc.objects.empty()) return;
-  // Grouped by object without sorting (a chunk holds few objects); ray order within a group.
-  for (int o : sc.objects)
-    for (int i = 0; i < int(events.size()); ++i)
-      if (!events[i].cut && events[i].needs && events[i].owner == o) sc.work.push_back({o, i});
-  const glm::dvec3 v = -ray.direction;
-  for (std::size_t begin = 0; begin < sc.work.size();) {
-    const int o = sc.work[begin].first;
-    std::size_t end = begin;
-    std::uint8_t needs = 0;
-    while (end < sc.work.size() && sc.work[end].first == o)
-      needs |= events[sc.work[end++].second].needs;
-    const std::size_t n = end - begin;
+// Phase B: each slot's samples through the SIMD kernel.
+void runKernels(const Frame& f, Scratch& sc) {
+  for (int si = 0; si < sc.slotCount; ++si) {
+    Slot& slot = sc.slots[si];
+    const std::size_t n = slot.count;
+    if (n == 0) continue;
     const std::size_t padded = (n + kMaxLanes - 1) / kMaxLanes * kMaxLanes;
-    Batch& b = sc.batch;
-    if (b.level.size() < padded) b.resize(std::max<std::size_t>(padded, kMaxChunk + kMaxLanes));
-    for (std::size_t j = 0; j < padded; ++j) {
-      const Event& e = events[sc.work[begin + std::min(j, n - 1)].second];
+    for (std::size_t j = n; j < padded; ++j) {  // repeat the last sample: valid input, ignored
       for (int a = 0; a < 3; ++a) {
-        b.pos[a][j] = e.pos[a];
-        b.normal[a][j] = e.normal[a];
+        slot.pos[a][j] = slot.pos[a][n - 1];
+        slot.normal[a][j] = slot.normal[a][n - 1];
       }
-      b.level[j] = e.kernelLevel;
-      b.hasNormal[j] = e.hasNormal ? 1 : 0;
+      slot.level[j] = slot.level[n - 1];
+      slot.hasNormal[j] = slot.hasNormal[n - 1];
     }
-    ClassifyParams p = f.params[o];
-    p.classify = (needs & kNeedClassify) != 0;
-    p.gradient = (needs & kNeedGradient) != 0;
-    p.shading = p.classify && f.object(o).appearance.shading;
-    p.gradient = p.gradient || p.shading;
-    const auto& lights = f.scene->lights;
-    p.lightCount = int(lights.size());
-    for (int l = 0; l < p.lightCount; ++l) {
-      const glm::dvec3 dir = lights[l].headlight ? v : -glm::normalize(lights[l].direction);
-      const glm::dvec3 half = glm::normalize(dir + v);
-      for (int c = 0; c < 3; ++c) {
-        p.light[l][c] = float(dir[c]);
-        p.halfway[l][c] = float(half[c]);
-        p.lightColour[l][c] = lights[l].colour[c];
-      }
-    }
+    ClassifyParams p = f.params[slot.object];
+    p.classify = (slot.needs & kNeedClassify) != 0;
+    p.gradient = (slot.needs & kNeedGradient) != 0;
+    p.shading = p.classify && f.object(slot.object).appearance.shading;
+    p.lights = &sc.lights;
     ClassifyBatch io;
     for (int a = 0; a < 3; ++a) {
-      io.position[a] = b.pos[a].data();
-      io.normal[a] = b.normal[a].data();
-      io.gradient[a] = b.grad[a].data();
+      io.position[a] = slot.pos[a].data();
+      io.normal[a] = slot.normal[a].data();
+      io.gradient[a] = slot.grad[a].data();
     }
-    io.level = b.level.data();
-    io.hasNormal = b.hasNormal.data();
-    io.value = b.value.data();
+    io.level = slot.level.data();
+    io.hasNormal = slot.hasNormal.data();
+    io.value = slot.value.data();
     for (int c = 0; c < 4; ++c) {
-      io.tf[c] = b.tf[c].data();
-      io.premultiplied[c] = b.pre[c].data();
+      io.tf[c] = slot.tf[c].data();
+      io.premultiplied[c] = slot.pre[c].data();
     }
     classifyBatch(p, io, padded);
-    Results& r = sc.results;
-    for (std::size_t j = 0; j < n; ++j) {
-      const int i = sc.work[begin + j].second;
-      r.value[i] = b.value[j];
+    // Outputs the kernel did not write are zero, as the styles expect.
+    if (!p.classify)
       for (int c = 0; c < 4; ++c) {
-        r.tf[c][i] = p.classify ? b.tf[c][j] : 0.0f;
-        r.pre[c][i] = p.classify ? b.pre[c][j] : 0.0f;
+        std::fill_n(slot.tf[c].begin(), n, 0.0f);
+        std::fill_n(slot.pre[c].begin(), n, 0.0f);
       }
-      for (int a = 0; a < 3; ++a) r.grad[a][i] = p.gradient ? b.grad[a][j] : 0.0f;
-    }
-    begin = end;
+    if (!p.gradient)
+      for (int a = 0; a < 3; ++a) std::fill_n(slot.grad[a].begin(), n, 0.0f);
   }
-  (void)px;
 }
 
-// Phase A for one piece from lattice index k: the events of the longest stretch with one rule,
-// stopping early once `budget` events that need the kernel are queued. Returns the next k.
+// Phase A's state that outlives a chunk.
+struct WalkState {
+  int pendingCut = -1;       // the cut level whose countersink normal the next sample takes
+  bool segmentOpen = false;  // the last event was part of a non-DVR segment (not yet flushed)
+  double occludingUntil = -kInf;
+};
+
 long emitEvents(const Frame& f, int x, int y, const LatticeWalker& walker, const Piece& piece,
-                long k, std::size_t budget, int& pendingCut, Scratch& sc, PixelResult& px,
+                long k, std::size_t budget, WalkState& state, Scratch& sc, PixelResult& px,
                 std::size_t& work) {
+  int& pendingCut = state.pendingCut;
   const LatticeRay& r = walker.ray();
   const int o = piece.owner;
   const CompositingMode mode = f.frame.mode;
@@ -480,8 +455,9 @@ long emitEvents(const Frame& f, int x, int y, const LatticeWalker& walker, const
     // Consecutive cut samples only end the pending segment; the last one's level is the cut
     // that the next sample's countersink normal refers to.
     Event e;
-    e.cut = true;
+    e.kind = Event::kCut;
     sc.events.push_back(e);
+    state.segmentOpen = false;
     pendingCut = sampleRule(f, x, y, o, r.depth(end)).cutBy;
     return end + 1;
   }
@@ -494,11 +470,11 @@ long emitEvents(const Frame& f, int x, int y, const LatticeWalker& walker, const
           ? 1.0
           : rule.level;
   proto.occluding = rule.occluding && mode == CompositingMode::Vpimc;
-  proto.kernelLevel = sp.scheme == SparsenessScheme::Style ? 1.0f : float(proto.level);
   proto.needs = needsOf(f, o, proto.level);
   proto.plain =
       obj.appearance.style == LocalStyle::Dvr && !(sp.scheme == SparsenessScheme::Style &&
                                                    proto.level < 1.0);
+  const float kernelLevel = sp.scheme == SparsenessScheme::Style ? 1.0f : float(proto.level);
   const bool perSampleDrawn =
       rule.level < 1.0 &&
       (sp.scheme == SparsenessScheme::ScreenDoor || sp.scheme == SparsenessScheme::Thinning);
@@ -507,36 +483,67 @@ long emitEvents(const Frame& f, int x, int y, const LatticeWalker& walker, const
   // and still counts for early termination, it is only not classified.
   const bool skipped = f.skipping && proto.needs && f.contributes[o] && proto.plain &&
                        !(*f.contributes[o])[piece.cell];
-  auto mergeable = [&] {
-    if (sc.events.empty()) return false;
-    const Event& previous = sc.events.back();
-    return !previous.cut && !previous.needs && previous.plain;
-  };
-  long j = k;
-  if (proto.plain && (skipped || !proto.needs) && !perSampleDrawn) {
-    // The leap: a run of plain-DVR samples that add nothing is one event. Each would only end the
-    // pending segment (a no-op after the first) and be tested for termination, which the run's
-    // last depth decides identically (nothing is added in between, depth grows along the ray).
-    if (skipped) px.skipped += std::uint64_t(end - j + 1);
-    pendingCut = -1;  // the first of them consumes it; they need no countersink normal
-    if (mergeable()) {
-      sc.events.back().depth = r.depth(end);
-    } else {
-      Event e = proto;
-      e.needs = 0;
-      e.depth = r.depth(end);
-      sc.events.push_back(e);
+  // A plain sample that adds nothing extends the previous such run: each would only end the
+  // pending segment (a no-op after the first) and be tested for termination, which the run's
+  // last depth decides identically (nothing is added in between, depth grows along the ray).
+  auto addNothing = [&](long last) {
+    state.segmentOpen = false;
+    if (!sc.events.empty() && sc.events.back().kind == Event::kEmpty) {
+      sc.events.back().k = last;
+      return;
     }
+    Event e = proto;
+    e.kind = Event::kEmpty;
+    e.needs = 0;
+    e.k = last;
+    sc.events.push_back(e);
+  };
+  if (proto.plain && (skipped || !proto.needs)) {
+    if (skipped) px.skipped += std::uint64_t(end - k + 1);
+    pendingCut = -1;  // consumed by the first sample, drawn or not; none needs the normal
+    if (!perSampleDrawn) {
+      addNothing(end);
+      return end + 1;
+    }
+    // Some of them are drawn (screen door, thinning). If no segment is open and the run ends
+    // before VPImC's front depth, whichever are drawn can neither end a segment nor newly stop
+    // the ray (opacity does not change within the run), so they need no event at all.
+    if (!state.segmentOpen &&
+        (state.occludingUntil == -kInf || r.depth(end) < state.occludingUntil))
+      return end + 1;
+    std::array<int, 3> ijk{};
+    long lastDrawn = -1;
+    for (long j = k; j <= end; ++j) {
+      walker.voxelOf(j, ijk);
+      if (drawn(f, o, ijk, walker.voxelIndex(ijk), rule.level)) lastDrawn = j;
+    }
+    if (lastDrawn >= 0) addNothing(lastDrawn);
     return end + 1;
   }
+  int slotIndex = -1;
+  if (proto.needs) {
+    for (int si = 0; si < sc.slotCount; ++si)
+      if (sc.slots[si].object == o) slotIndex = si;
+    if (slotIndex < 0) {
+      if (sc.slotCount == kSlots) return k;  // the chunk is full of objects: classify it first
+      slotIndex = sc.slotCount++;
+      Slot& fresh = sc.slots[slotIndex];
+      fresh.object = o;
+      fresh.needs = 0;
+      fresh.count = 0;
+    }
+    sc.slots[slotIndex].needs |= proto.needs;
+  }
+  Slot* slot = slotIndex >= 0 ? &sc.slots[slotIndex] : nullptr;
   std::array<int, 3> ijk{};
+  long j = k;
   for (; j <= end && work < budget; ++j) {
-    Event e = proto;
+    glm::vec3 normal(0.0f);
+    bool hasNormal = false;
     if (pendingCut >= 0) {
       if (mode == CompositingMode::MimpConical && f.levelOf[o] < pendingCut) {
-        const glm::dvec3 n = countersinkNormal(*f.scene, f.frame, *f.maps, pendingCut, x, y);
-        e.hasNormal = true;
-        for (int a = 0; a < 3; ++a) e.normal[a] = float(n[a]);
+        normal = glm::vec3(countersinkNormal(*f.scene, f.frame, *f.maps, pendingCut, x, y));
+        hasNormal = true;
       }
       pendingCut = -1;
     }
@@ -544,21 +551,49 @@ long emitEvents(const Frame& f, int x, int y, const LatticeWalker& walker, const
       walker.voxelOf(j, ijk);
       if (!drawn(f, o, ijk, walker.voxelIndex(ijk), rule.level)) continue;
     }
-    e.depth = r.depth(j);
-    if (skipped) {
-      e.needs = 0;
-      ++px.skipped;
-    }
-    if (!e.needs && e.plain && mergeable()) {
-      sc.events.back().depth = e.depth;
+    state.segmentOpen = !proto.plain;
+    Event* previous = sc.events.empty() ? nullptr : &sc.events.back();
+    if (!slot) {
+      Event e = proto;
+      e.k = j;
+      sc.events.push_back(e);
       continue;
     }
-    const glm::dvec3 pos = r.position(j);
-    for (int a = 0; a < 3; ++a) e.pos[a] = float(pos[a]);
+    const int lane = slot->push(r.position(j), kernelLevel);
+    if (hasNormal) {
+      for (int a = 0; a < 3; ++a) slot->normal[a][lane] = normal[a];
+      slot->hasNormal[lane] = 1;
+    }
+    ++work;
+    if (previous && previous->kind == Event::kSamples && previous->slot == slotIndex &&
+        previous->k + previous->count == j && previous->lane + previous->count == lane &&
+        previous->owner == o && previous->level == proto.level &&
+        previous->occluding == proto.occluding) {
+      ++previous->count;
+      continue;
+    }
+    Event e = proto;
+    e.k = j;
+    e.slot = slotIndex;
+    e.lane = lane;
     sc.events.push_back(e);
-    if (e.needs) ++work;
   }
   return j;
+}
+
+void setRayLights(const Frame& f, const Ray& ray, RayLights& out) {
+  const glm::dvec3 v = -ray.direction;
+  const auto& lights = f.scene->lights;
+  out.count = int(lights.size());
+  for (int l = 0; l < out.count; ++l) {
+    const glm::dvec3 dir = lights[l].headlight ? v : -glm::normalize(lights[l].direction);
+    const glm::dvec3 half = glm::normalize(dir + v);
+    for (int c = 0; c < 3; ++c) {
+      out.direction[l][c] = float(dir[c]);
+      out.halfway[l][c] = float(half[c]);
+      out.colour[l][c] = lights[l].colour[c];
+    }
+  }
 }
 
 PixelResult renderPixel(const Frame& f, int x, int y, Scratch& sc) {
@@ -566,20 +601,26 @@ PixelResult renderPixel(const Frame& f, int x, int y, Scratch& sc) {
   const Ray ray = f.frame.camera.ray(x, y, f.frame.width, f.frame.height);
   LatticeWalker walker(f.walk, ray);
   if (walker.empty()) return none;
+  if (!sc.allocated) {
+    for (Slot& slot : sc.slots) slot.allocate(kMaxChunk + kMaxLanes);
+    sc.allocated = true;
+  }
+  setRayLights(f, ray, sc.lights);
+  const LatticeRay& lr = walker.ray();
   Compositor comp(f, ray);
-  double occludingUntil = -kInf;
+  WalkState state;
+  double& occludingUntil = state.occludingUntil;
   if (f.frame.mode == CompositingMode::Vpimc && f.maps)
     for (int l = 1; l < int(f.levels.size()); ++l)
       occludingUntil = std::max(occludingUntil, double(f.maps->front[l].at(x, y)));
-  int pendingCut = -1;
   std::size_t chunk = 16;
-  if (sc.results.value.size() < kMaxChunk) sc.results.resize(kMaxChunk);
   Piece piece;
   long k = 0;
   bool havePiece = false, ended = false;
   while (!ended) {
     // Phase A: events up to a chunk of kernel work (nothing here depends on compositing).
     sc.events.clear();
+    sc.slotCount = 0;
     std::size_t work = 0;
     while (work < chunk) {
       if (!havePiece || k > piece.k1) {
@@ -590,23 +631,27 @@ PixelResult renderPixel(const Frame& f, int x, int y, Scratch& sc) {
         havePiece = true;
         k = piece.k0;
       }
-      k = emitEvents(f, x, y, walker, piece, k, chunk, pendingCut, sc, comp.result, work);
+      const long from = k;
+      k = emitEvents(f, x, y, walker, piece, k, chunk, state, sc, comp.result, work);
+      if (k == from) break;  // every slot taken: classify this chunk, then go on from k
     }
-    if (sc.results.value.size() < sc.events.size()) sc.results.resize(sc.events.size());
     // Phase B: classification by the SIMD kernel, per object.
-    runKernels(f, ray, sc, comp.result);
+    runKernels(f, sc);
     // Phase C: compositing in ray order, early termination after the sample that reaches it.
-    for (std::size_t i = 0; i < sc.events.size(); ++i) {
-      const Event& e = sc.events[i];
-      if (e.cut) {
+    for (const Event& e : sc.events) {
+      if (e.kind == Event::kCut) {
         comp.flush();
         continue;
       }
-      comp.add(e, sc.results, i);
-      if (comp.opaque() && e.depth >= occludingUntil) {
-        comp.result.terminated = true;
-        comp.flush();
-        return comp.result;
+      const Slot* slot = e.slot >= 0 ? &sc.slots[e.slot] : nullptr;
+      const int count = e.kind == Event::kSamples ? e.count : 1;
+      for (int i = 0; i < count; ++i) {
+        comp.add(e, slot, e.lane + i);
+        if (comp.opaque() && lr.depth(e.k + i) >= occludingUntil) {
+          comp.result.terminated = true;
+          comp.flush();
+          return comp.result;
+        }
       }
     }
     chunk = std::min<std::size_t>(chunk * 2, kMaxChunk);
@@ -740,6 +785,11 @@ class FastRenderer final : public Renderer {
         f.skipping ? f.contributes : std::vector<const std::vector<std::uint8_t>*>(n, nullptr),
         f.proxies.empty());
     f.walk.pyramid = &f.pyramid;
+    f.footprintWalk = f.walk;
+    f.ownerPyramid = buildCellPyramid(f.walk.cells, f.walk.cellOwners,
+                                      std::vector<const std::vector<std::uint8_t>*>(n, nullptr),
+                                      f.proxies.empty());
+    f.footprintWalk.pyramid = &f.ownerPyramid;
 
     RenderResult result;
     tbb::task_arena arena(std::max(1, f.frame.threads));
@@ -747,7 +797,9 @@ class FastRenderer final : public Renderer {
     const bool needMaps = f.frame.mode != CompositingMode::Dvr || request.auxiliaryOutputs;
     ImportanceMaps maps;
     double footprintMs = 0.0;
-    std::vector<PixelResult> pixels(std::size_t(w) * h);
+    // Kept across frames (render() holds frameMutex_): a fresh buffer per frame costs page faults.
+    std::vector<PixelResult>& pixels = pixels_;
+    pixels.resize(std::size_t(w) * h);  // every element is assigned below
     arena.execute([&] {
       if (needMaps) {
         const auto footprintStart = std::chrono::steady_clock::now();
@@ -869,6 +921,7 @@ class FastRenderer final : public Renderer {
   std::map<int, std::vector<int>> screenDoor_;  // per period
   ProxyTracer tracer_;
   std::mutex frameMutex_;
+  std::vector<PixelResult> pixels_;
 };
 
 }  // namespace
