@@ -49,8 +49,8 @@ CellPyramid buildCellPyramid(const std::array<int, 3>& cells, const std::uint16_
               for (int dx = 0; dx < 2; ++dx) {
                 const int fx = 2 * x + dx, fy = 2 * y + dy, fz = 2 * z + dz;
                 if (fx >= fine[0] || fy >= fine[1] || fz >= fine[2]) continue;
-                if (below[std::size_t(fx) + std::size_t(fine[0]) * (fy + std::size_t(fine[1]) * fz)] !=
-                    code)
+                if (below[std::size_t(fx) +
+                          std::size_t(fine[0]) * (fy + std::size_t(fine[1]) * fz)] != code)
                   code = CellPyramid::kMixed;
               }
           level[std::size_t(x) + std::size_t(coarse[0]) * (y + std::size_t(coarse[1]) * z)] = code;
@@ -61,7 +61,8 @@ CellPyramid buildCellPyramid(const std::array<int, 3>& cells, const std::uint16_
   return p;
 }
 
-LatticeWalker::LatticeWalker(const WalkContext& context, const Ray& worldRay) : context_(context) {
+LatticeWalker::LatticeWalker(const WalkContext& context, const Ray& worldRay)
+    : contextPtr_(&context) {
   ray_.origin = glm::dvec3(context.worldToIndex * glm::dvec4(worldRay.origin, 1.0));
   ray_.direction = glm::dvec3(context.worldToIndex * glm::dvec4(worldRay.direction, 0.0));
   ray_.dt = context.dt;
@@ -125,7 +126,7 @@ bool LatticeWalker::voxelOf(long k, std::array<int, 3>& ijk) const {
     // floor(u + ½) in [0, n) exactly when u + ½ is in [0, n); there truncation is the floor.
     // NaN fails the test, as in the reference.
     const double shifted = pos[a] + 0.5;
-    if (!(shifted >= 0.0 && shifted < double(context_.dims[a]))) return false;
+    if (!(shifted >= 0.0 && shifted < double(ctx().dims[a]))) return false;
     ijk[a] = int(shifted);
   }
   return true;
@@ -143,10 +144,10 @@ void LatticeWalker::advanceProxies() {
 
 int LatticeWalker::resolve(std::uint16_t voxelOwner) const {
   const int owner = voxelOwner == kNoOwner ? -1 : int(voxelOwner);
-  const int ownerRank = owner < 0 ? context_.objectCount : context_.rankOf[owner];
-  for (std::size_t p = 0; p < context_.proxies.size(); ++p) {
-    const int proxy = context_.proxies[p];
-    if (context_.rankOf[proxy] >= ownerRank) break;
+  const int ownerRank = owner < 0 ? ctx().objectCount : ctx().rankOf[owner];
+  for (std::size_t p = 0; p < ctx().proxies.size(); ++p) {
+    const int proxy = ctx().proxies[p];
+    if (ctx().rankOf[proxy] >= ownerRank) break;
     if (inside_[p]) return proxy;
   }
   return owner;
@@ -161,7 +162,7 @@ long LatticeWalker::nextCellChange(int axis, int blockCoordinate, int blockSide)
   const long end = ray_.last + 1;
   if (d == 0.0) return end;
   const bool up = d > 0.0;
-  const double bound = up ? double(std::min((blockCoordinate + 1) * blockSide, context_.dims[axis]))
+  const double bound = up ? double(std::min((blockCoordinate + 1) * blockSide, ctx().dims[axis]))
                           : double(blockCoordinate * blockSide);
   auto outside = [&](long k) {
     const double s = ray_.shifted(k, axis);
@@ -187,19 +188,19 @@ bool LatticeWalker::enterCell() {
   if (k_ > ray_.last) return false;
   const int c[3] = {ijk[0] >> kMacrocellShift, ijk[1] >> kMacrocellShift,
                     ijk[2] >> kMacrocellShift};
-  cell_ = std::size_t(c[0]) +
-          std::size_t(context_.cells[0]) *
-              (std::size_t(c[1]) + std::size_t(context_.cells[1]) * std::size_t(c[2]));
-  cellOwner_ = context_.cellOwners[cell_];
+  cell_ =
+      std::size_t(c[0]) + std::size_t(ctx().cells[0]) *
+                              (std::size_t(c[1]) + std::size_t(ctx().cells[1]) * std::size_t(c[2]));
+  cellOwner_ = ctx().cellOwners[cell_];
   // The coarsest block around the cell whose cells all agree (one owner, one "may contribute").
   int level = 0;
-  if (cellOwner_ != kMixedCell && context_.pyramid) {
-    const CellPyramid& p = *context_.pyramid;
+  if (cellOwner_ != kMixedCell && ctx().pyramid) {
+    const CellPyramid& p = *ctx().pyramid;
     for (int l = int(p.codes.size()) - 1; l > 0; --l) {
       const auto& d = p.dims[l];
-      const std::size_t b = std::size_t(c[0] >> l) +
-                            std::size_t(d[0]) * (std::size_t(c[1] >> l) +
-                                                 std::size_t(d[1]) * std::size_t(c[2] >> l));
+      const std::size_t b =
+          std::size_t(c[0] >> l) +
+          std::size_t(d[0]) * (std::size_t(c[1] >> l) + std::size_t(d[1]) * std::size_t(c[2] >> l));
       if (p.codes[l][b] != CellPyramid::kMixed) {
         level = l;
         break;
@@ -208,7 +209,15 @@ bool LatticeWalker::enterCell() {
   }
   long end = ray_.last + 1;
   const int side = (1 << kMacrocellShift) << level;
-  for (int a = 0; a < 3; ++a) end = std::min(end, nextCellChange(a, c[a] >> level, side));
+  for (int a = 0; a < 3; ++a) {
+    const int coordinate = c[a] >> level;
+    if (exitSide_[a] != side || exitCoordinate_[a] != coordinate || exitK_[a] <= k_) {
+      exitK_[a] = nextCellChange(a, coordinate, side);
+      exitSide_[a] = side;
+      exitCoordinate_[a] = coordinate;
+    }
+    end = std::min(end, exitK_[a]);
+  }
   cellEnd_ = end - 1;
   return true;
 }
@@ -229,7 +238,7 @@ bool LatticeWalker::next(Piece& piece) {
       std::array<int, 3> ijk{};
       auto ownerAt = [&](long k) {
         voxelOf(k, ijk);  // inside the grid: the cell run ends where the grid does
-        return resolve(context_.owners[voxelIndex(ijk)]);
+        return resolve(ctx().owners[voxelIndex(ijk)]);
       };
       piece.owner = ownerAt(k_);
       long k = k_ + 1;

@@ -47,9 +47,9 @@ struct WalkContext {
   const std::uint16_t* owners = nullptr;      // per voxel (kNoOwner: none)
   const std::uint16_t* cellOwners = nullptr;  // per macrocell: the one owner, kNoOwner, kMixedCell
   const CellPyramid* pyramid = nullptr;
-  std::vector<int> rankOf;                    // per object: position in the priority order
+  std::vector<int> rankOf;  // per object: position in the priority order
   int objectCount = 0;
-  std::vector<int> proxies;  // proxy objects in priority order
+  std::vector<int> proxies;                                // proxy objects in priority order
   const std::vector<TriangleMesh>* proxyMeshes = nullptr;  // per object
   const ProxyTracer* tracer = nullptr;  // null: brute-force crossings (common/mesh.hpp)
 };
@@ -83,12 +83,19 @@ class LatticeWalker {
   // The next piece with an owner, in ray order; false at the end of the ray.
   bool next(Piece& piece);
 
+  // Goes on with another context of the same frame and ray (other cell owners and pyramid, the
+  // same grid, lattice and proxies), from the next lattice index.
+  void switchContext(const WalkContext& context) {
+    contextPtr_ = &context;
+    cellEnd_ = k_ - 1;
+  }
+
   // Nearest voxel of lattice point k; false when it is outside the grid.
   bool voxelOf(long k, std::array<int, 3>& ijk) const;
   std::size_t voxelIndex(const std::array<int, 3>& ijk) const {
     return std::size_t(ijk[0]) +
-           std::size_t(context_.dims[0]) *
-               (std::size_t(ijk[1]) + std::size_t(context_.dims[1]) * std::size_t(ijk[2]));
+           std::size_t(ctx().dims[0]) *
+               (std::size_t(ijk[1]) + std::size_t(ctx().dims[1]) * std::size_t(ijk[2]));
   }
 
  private:
@@ -97,13 +104,18 @@ class LatticeWalker {
   void advanceProxies();
   int resolve(std::uint16_t voxelOwner) const;
 
-  const WalkContext& context_;
+  const WalkContext* contextPtr_;
+  const WalkContext& ctx() const { return *contextPtr_; }
   LatticeRay ray_;
   long k_ = 0;
-  long cellEnd_ = -1;  // last k of the current cell
+  long cellEnd_ = -1;     // last k of the current cell
   std::size_t cell_ = 0;  // the level-0 macrocell where the current block was entered
   std::uint16_t cellOwner_ = 0;
   glm::dvec3 kPerIndex_{0.0};  // 1 / (direction · Δt): the cell-boundary estimates
+  // Per axis, the last block boundary found: the first k outside block `coordinate` of `side`
+  // voxels. Still right while the walk stays in that block along the axis.
+  std::array<long, 3> exitK_{-1, -1, -1};
+  std::array<int, 3> exitCoordinate_{-1, -1, -1}, exitSide_{0, 0, 0};
   // Proxies: lattice indices where a proxy's inside/outside state flips, per proxy, ascending.
   std::vector<std::vector<long>> flips_;
   std::vector<std::size_t> flipCursor_;

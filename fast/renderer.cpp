@@ -47,9 +47,15 @@ struct Frame {
   std::vector<int> priority, rankOf, levelOf;
   std::vector<double> levels;
   std::vector<TriangleMesh> proxyMeshes;
-  std::vector<int> proxies;  // proxy objects in priority order
+  std::vector<int> proxies;         // proxy objects in priority order
   WalkContext walk, footprintWalk;  // the latter's blocks agree in owner only
   CellPyramid pyramid, ownerPyramid;
+  // Footprints without AOVs: objects of the lowest importance level only need their coverage
+  // (Eq. 2); once a ray has met all of them it walks a grid where they own nothing.
+  bool upperWalkUsable = false;
+  std::vector<int> bottomObjects;
+  WalkContext upperWalk;
+  CellPyramid upperPyramid;
   std::vector<const FieldData*> field;                        // per object, null without a field
   std::vector<const std::vector<std::uint8_t>*> contributes;  // per object, null: never skipped
   std::vector<const std::vector<double>*> thinning;           // per object, thinning scheme only
@@ -75,6 +81,8 @@ Footprints traceFootprints(const Frame& f) {
       for (int x = x0; x < std::min(w, x0 + kTile); ++x) {
         LatticeWalker walker(f.footprintWalk, f.frame.camera.ray(x, y, w, h));
         Piece piece;
+        std::size_t bottomSeen = 0;
+        bool upper = false;
         // Pieces come in ray order: an object's first sample opens its first piece, its last
         // sample closes its last one.
         while (walker.next(piece)) {
@@ -82,8 +90,13 @@ Footprints traceFootprints(const Frame& f) {
           if (fp.coverage[o].at(x, y) == 0.0f) {
             fp.coverage[o].at(x, y) = 1.0f;
             fp.first[o].at(x, y) = float(walker.ray().depth(piece.k0));
+            if (f.levelOf[o] == 0) ++bottomSeen;
           }
           fp.last[o].at(x, y) = float(walker.ray().depth(piece.k1));
+          if (f.upperWalkUsable && !upper && bottomSeen == f.bottomObjects.size()) {
+            walker.switchContext(f.upperWalk);
+            upper = true;
+          }
         }
       }
   });
@@ -102,9 +115,9 @@ struct Slot {
   std::vector<std::int32_t> hasNormal;
 
   void allocate(std::size_t lanes) {
-    for (auto* v : {&pos[0], &pos[1], &pos[2], &level, &normal[0], &normal[1], &normal[2], &value,
-                    &tf[0], &tf[1], &tf[2], &tf[3], &pre[0], &pre[1], &pre[2], &pre[3], &grad[0],
-                    &grad[1], &grad[2]})
+    for (auto* v :
+         {&pos[0], &pos[1], &pos[2], &level, &normal[0], &normal[1], &normal[2], &value, &tf[0],
+          &tf[1], &tf[2], &tf[3], &pre[0], &pre[1], &pre[2], &pre[3], &grad[0], &grad[1], &grad[2]})
       v->assign(lanes, 0.0f);
     hasNormal.assign(lanes, 0);
   }
@@ -207,10 +220,9 @@ class Compositor {
     seg_.alphaSum += a;
     if (e.needs & kNeedGradient)
       seg_.contour = std::max(
-          seg_.contour,
-          contourIntensity(obj.appearance.contour,
-                           glm::dvec3(r->grad[0][i], r->grad[1][i], r->grad[2][i]),
-                           ray_.direction));
+          seg_.contour, contourIntensity(obj.appearance.contour,
+                                         glm::dvec3(r->grad[0][i], r->grad[1][i], r->grad[2][i]),
+                                         ray_.direction));
   }
 
   void flush() {
@@ -340,8 +352,7 @@ double ruleThreshold(const Frame& f, int x, int y, int o) {
   return threshold;
 }
 
-bool drawn(const Frame& f, int o, const std::array<int, 3>& ijk, std::size_t voxel,
-           double level) {
+bool drawn(const Frame& f, int o, const std::array<int, 3>& ijk, std::size_t voxel, double level) {
   if (level >= 1.0) return true;
   const Sparseness& sp = f.object(o).sparseness;
   if (sp.scheme == SparsenessScheme::ScreenDoor) {
@@ -471,13 +482,11 @@ long emitEvents(const Frame& f, int x, int y, const LatticeWalker& walker, const
           : rule.level;
   proto.occluding = rule.occluding && mode == CompositingMode::Vpimc;
   proto.needs = needsOf(f, o, proto.level);
-  proto.plain =
-      obj.appearance.style == LocalStyle::Dvr && !(sp.scheme == SparsenessScheme::Style &&
-                                                   proto.level < 1.0);
+  proto.plain = obj.appearance.style == LocalStyle::Dvr &&
+                !(sp.scheme == SparsenessScheme::Style && proto.level < 1.0);
   const float kernelLevel = sp.scheme == SparsenessScheme::Style ? 1.0f : float(proto.level);
-  const bool perSampleDrawn =
-      rule.level < 1.0 &&
-      (sp.scheme == SparsenessScheme::ScreenDoor || sp.scheme == SparsenessScheme::Thinning);
+  const bool perSampleDrawn = rule.level < 1.0 && (sp.scheme == SparsenessScheme::ScreenDoor ||
+                                                   sp.scheme == SparsenessScheme::Thinning);
   // Empty-space skipping: a plain-DVR sample in a macrocell where the object's transfer function
   // is zero over the cell's value range has opacity exactly 0; it still ends the pending segment
   // and still counts for early termination, it is only not classified.
@@ -790,6 +799,23 @@ class FastRenderer final : public Renderer {
                                       std::vector<const std::vector<std::uint8_t>*>(n, nullptr),
                                       f.proxies.empty());
     f.footprintWalk.pyramid = &f.ownerPyramid;
+    // Only first and last depths of the lowest level's objects are unused (AOVs aside), and
+    // proxies could own samples of "no owner" cells, which the kept-owner grid cannot say.
+    f.upperWalkUsable =
+        !request.auxiliaryOutputs && f.proxies.empty() && f.frame.mode != CompositingMode::Dvr;
+    if (f.upperWalkUsable) {
+      std::vector<std::uint8_t> keep(n, 0);
+      for (int o = 0; o < n; ++o) {
+        keep[o] = f.levelOf[o] > 0 ? 1 : 0;
+        if (!keep[o]) f.bottomObjects.push_back(o);
+      }
+      f.upperWalk = f.walk;
+      f.upperWalk.cellOwners = cache_.keptCellOwners(f.frame.step, f.priority, keep).data();
+      f.upperPyramid =
+          buildCellPyramid(f.walk.cells, f.upperWalk.cellOwners,
+                           std::vector<const std::vector<std::uint8_t>*>(n, nullptr), true);
+      f.upperWalk.pyramid = &f.upperPyramid;
+    }
 
     RenderResult result;
     tbb::task_arena arena(std::max(1, f.frame.threads));

@@ -148,6 +148,50 @@ const std::vector<std::uint16_t>& StepCache::cellOwners(int step,
   return cellOwners_.emplace(step, std::move(result)).first->second;
 }
 
+const std::vector<std::uint16_t>& StepCache::keptCellOwners(int step,
+                                                            const std::vector<int>& priority,
+                                                            const std::vector<std::uint8_t>& keep) {
+  const std::vector<std::uint16_t>& owner = owners(step, priority);
+  const std::vector<std::uint16_t>& cells = cellOwners(step, priority);
+  std::lock_guard lock(mutex_);
+  const auto key = std::pair{step, keep};
+  if (auto it = keptCellOwners_.find(key); it != keptCellOwners_.end()) return it->second;
+  auto kept = [&](std::uint16_t o) { return o == kNoOwner || keep[o] ? o : kNoOwner; };
+  const auto n = scene_.grid().dims;
+  const auto count = macrocellCounts(n);
+  const int side = 1 << kMacrocellShift;
+  std::vector<std::uint16_t> result(cells.size());
+  tbb::parallel_for(0, count[2], [&](int cz) {
+    for (int cy = 0; cy < count[1]; ++cy)
+      for (int cx = 0; cx < count[0]; ++cx) {
+        const std::size_t c =
+            std::size_t(cx) + std::size_t(count[0]) * (cy + std::size_t(count[1]) * cz);
+        if (cells[c] != kMixedCell) {
+          result[c] = kept(cells[c]);
+          continue;
+        }
+        // A mixed cell: decide again over its voxels with the dropped owners removed.
+        int verdict = -1;
+        for (int k = cz * side; k < std::min(n[2], (cz + 1) * side) && verdict != kMixedCell; ++k)
+          for (int j = cy * side; j < std::min(n[1], (cy + 1) * side) && verdict != kMixedCell;
+               ++j) {
+            const std::uint16_t* row =
+                owner.data() + std::size_t(n[0]) * (std::size_t(j) + std::size_t(n[1]) * k);
+            for (int i = cx * side; i < std::min(n[0], (cx + 1) * side); ++i) {
+              const int o = kept(row[i]);
+              if (verdict < 0) verdict = o;
+              if (o != verdict) {
+                verdict = kMixedCell;
+                break;
+              }
+            }
+          }
+        result[c] = std::uint16_t(verdict);
+      }
+  });
+  return keptCellOwners_.emplace(key, std::move(result)).first->second;
+}
+
 const std::vector<std::uint8_t>& StepCache::contributes(int object, int step,
                                                         const FieldData& field) {
   std::lock_guard lock(mutex_);

@@ -49,6 +49,9 @@ class StepCache {
   // Per macrocell (8^3 voxels, the grid's cells): the owner of all its voxels, kNoOwner when no
   // voxel has one, kMixedCell (lattice_walk.hpp) when they differ.
   const std::vector<std::uint16_t>& cellOwners(int step, const std::vector<int>& priority);
+  // The same, counting only voxels whose owner has `keep[owner]` set (others as no owner).
+  const std::vector<std::uint16_t>& keptCellOwners(int step, const std::vector<int>& priority,
+                                                   const std::vector<std::uint8_t>& keep);
   // Per macrocell: whether the object's transfer function has non-zero opacity over the range.
   const std::vector<std::uint8_t>& contributes(int object, int step, const FieldData& field);
   // The reference's thinning order for the object at the step (reproduced in sparseness.cpp).
@@ -58,6 +61,7 @@ class StepCache {
   const Scene& scene_;
   std::mutex mutex_;
   std::map<int, std::vector<std::uint16_t>> owners_, cellOwners_;
+  std::map<std::pair<int, std::vector<std::uint8_t>>, std::vector<std::uint16_t>> keptCellOwners_;
   std::map<std::pair<int, int>, std::vector<std::uint8_t>> contributes_;
   std::map<std::pair<int, int>, std::vector<double>> thinning_;
 };

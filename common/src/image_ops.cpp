@@ -46,18 +46,32 @@ Plane chamferDistance(const Plane& inside, ChamferMask mask) {
 }
 
 Plane dilate(const Plane& inside, double radius) {
-  Plane out(inside.width, inside.height, 0.0f);
+  // out(x, y) = 1 where some inside pixel lies within the disc dx² + dy² <= radius² around it:
+  // per disc row dy, a prefix count over row y + dy answers "any inside in [x - w, x + w]".
+  const int width = inside.width, height = inside.height;
+  Plane out(width, height, 0.0f);
   const int r = int(std::floor(radius));
+  if (r < 0) return out;
   const double r2 = radius * radius;
-  for (int y = 0; y < inside.height; ++y)
-    for (int x = 0; x < inside.width; ++x) {
-      if (inside.at(x, y) == 0.0f) continue;
-      for (int dy = -r; dy <= r; ++dy)
-        for (int dx = -r; dx <= r; ++dx) {
-          const int nx = x + dx, ny = y + dy;
-          if (nx < 0 || ny < 0 || nx >= inside.width || ny >= inside.height) continue;
-          if (double(dx * dx + dy * dy) <= r2) out.at(nx, ny) = 1.0f;
-        }
+  std::vector<int> halfWidth(2 * r + 1, -1);  // -1: the disc has no pixel in that row
+  for (int dy = -r; dy <= r; ++dy)
+    for (int dx = 0; dx <= r; ++dx)
+      if (double(dx * dx + dy * dy) <= r2) halfWidth[dy + r] = dx;
+  std::vector<int> prefix(std::size_t(width + 1) * height, 0);  // inside pixels in [0, x) of y
+  for (int y = 0; y < height; ++y) {
+    int* row = prefix.data() + std::size_t(width + 1) * y;
+    for (int x = 0; x < width; ++x) row[x + 1] = row[x] + (inside.at(x, y) != 0.0f ? 1 : 0);
+  }
+  for (int y = 0; y < height; ++y)
+    for (int dy = -r; dy <= r; ++dy) {
+      const int w = halfWidth[dy + r], sy = y + dy;
+      if (w < 0 || sy < 0 || sy >= height) continue;
+      const int* row = prefix.data() + std::size_t(width + 1) * sy;
+      if (row[width] == 0) continue;
+      for (int x = 0; x < width; ++x) {
+        const int lo = std::max(0, x - w), hi = std::min(width, x + w + 1);
+        if (row[hi] > row[lo]) out.at(x, y) = 1.0f;
+      }
     }
   return out;
 }
