@@ -682,11 +682,18 @@ TEST(LatticeWalk, LeapsAcrossAgreeingBlocks) {
     const auto cells = fast::macrocellCounts(c.grid.dims);
     c.cellOwners = computeCellOwners(c.grid.dims, cells, c.owners);
     c.contributes.assign(2, nullptr);
-    c.coarseLevels = true;
     c.proxyMeshes.resize(2);
+    c.coarseLevels = true;
     finishWalkContext(c, 0.5);
     ASSERT_EQ(c.pyramid.codes.size(), 5u);  // 16, 8, 4, 2, 1 blocks per axis
+    ASSERT_EQ(checkPyramid(c), "");
     const int levels = int(c.pyramid.codes.size()) - 1;
+    // The same walk cell by cell, to show what the leap saves.
+    const CellPyramid flat =
+        fast::buildCellPyramid(c.walk.cells, c.walk.cellOwners, c.contributes, false);
+    WalkContext cellByCell = c.walk;
+    cellByCell.pyramid = &flat;
+    std::size_t most = 0;
     for (int i = 0; i < 20; ++i) {
       // From outside the low corner to the high one, a little off the exact diagonal.
       const glm::dvec3 from = glm::dvec3(-5.0) + 0.8 * randomUnit(rng);
@@ -694,15 +701,23 @@ TEST(LatticeWalk, LeapsAcrossAgreeingBlocks) {
       const Ray ray{from, glm::normalize(to - from)};
       WalkStats stats;
       const std::string problem = checkRay(c, ray, stats);
-      const std::size_t pieces = stats.pieces;
       EXPECT_TRUE(problem.empty())
           << "seed " << seed << ", ray " << describe(ray) << ": " << problem;
-      // Cell by cell the ray would take at least 16 pieces (about 3 per cell of the diagonal).
+      // About 3 blocks per level around the odd corner; one block when the grid agrees.
       const std::size_t bound = oddCorner ? std::size_t(3 * levels + 4) : 3u;
-      EXPECT_GE(pieces, 1u);
-      EXPECT_LE(pieces, bound) << "seed " << seed << ", ray " << describe(ray)
-                               << (oddCorner ? ", one odd corner cell" : ", one owner");
+      EXPECT_GE(stats.pieces, 1u);
+      EXPECT_LE(stats.pieces, bound) << "seed " << seed << ", ray " << describe(ray)
+                                     << (oddCorner ? ", one odd corner cell" : ", one owner");
+      most = std::max(most, stats.pieces);
+      // Cell by cell the diagonal crosses at least the 16 cells of each axis.
+      LatticeWalker walker(cellByCell, ray);
+      Piece piece;
+      std::size_t cellPieces = 0;
+      while (walker.next(piece)) ++cellPieces;
+      EXPECT_GE(cellPieces, 16u) << "seed " << seed << ", ray " << describe(ray);
     }
+    std::printf("seed=%u, %s: at most %zu pieces per diagonal ray\n", seed,
+                oddCorner ? "one odd corner cell" : "one owner", most);
   }
 }
 
