@@ -26,10 +26,19 @@ using DI = hn::RebindToSigned<DF>;
 using VF = hn::Vec<DF>;
 using VI = hn::Vec<DI>;
 
+// The eight corners of a trilinear sample and its weights, kept for the gradient.
+struct Stencil {
+  VI base;
+  VF fx, fy, fz;
+  VF v[2][2][2];  // [dz][dy][dx]
+};
+
+HWY_INLINE VF Lerp(VF a, VF b, VF t, VF oneMinusT) { return hn::MulAdd(b, t, a * oneMinusT); }
+
 // Trilinear interpolation at index position (x, y, z), each coordinate clamped to [0, n-1] as the
 // reference does; the padding makes corner i0 + 1 always readable. Same lerp order as the
 // reference (c00 from x, then y, then z), in float.
-HWY_INLINE VF Trilinear(DF d, const PaddedField& f, VF x, VF y, VF z) {
+HWY_INLINE VF Trilinear(DF d, const PaddedField& f, VF x, VF y, VF z, Stencil* keep = nullptr) {
   const DI di;
   const VF zero = hn::Zero(d), one = hn::Set(d, 1.0f);
   x = hn::Min(hn::Max(x, zero), hn::Set(d, float(f.dims[0] - 1)));
@@ -46,10 +55,70 @@ HWY_INLINE VF Trilinear(DF d, const PaddedField& f, VF x, VF y, VF z) {
   const VF v001 = hn::GatherIndex(d, p, bz1), v101 = hn::GatherIndex(d, p, bz1 + i1);
   const VF v011 = hn::GatherIndex(d, p, bz1 + sy), v111 = hn::GatherIndex(d, p, bz1 + sy + i1);
   const VF gx = one - fx, gy = one - fy, gz = one - fz;
-  const VF c00 = hn::MulAdd(v100, fx, v000 * gx), c10 = hn::MulAdd(v110, fx, v010 * gx);
-  const VF c01 = hn::MulAdd(v101, fx, v001 * gx), c11 = hn::MulAdd(v111, fx, v011 * gx);
-  const VF c0 = hn::MulAdd(c10, fy, c00 * gy), c1 = hn::MulAdd(c11, fy, c01 * gy);
-  return hn::MulAdd(c1, fz, c0 * gz);
+  const VF c00 = Lerp(v000, v100, fx, gx), c10 = Lerp(v010, v110, fx, gx);
+  const VF c01 = Lerp(v001, v101, fx, gx), c11 = Lerp(v011, v111, fx, gx);
+  const VF c0 = Lerp(c00, c10, fy, gy), c1 = Lerp(c01, c11, fy, gy);
+  if (keep) {
+    *keep = Stencil{base, fx, fy, fz, {{{v000, v100}, {v010, v110}}, {{v001, v101}, {v011, v111}}}};
+  }
+  return Lerp(c0, c1, fz, gz);
+}
+
+// Central differences of the trilinear field, half (T(p + e_a) - T(p - e_a)) per index axis.
+// Where every lane is at least one voxel inside the grid on every axis, the six shifted samples
+// share the value's weights and corners: 24 more gathers instead of 48. (They equal the six
+// separate interpolations up to float rounding of p ± 1.) Elsewhere, six clamped samples.
+HWY_INLINE void CentralGradient(DF d, const PaddedField& f, VF x, VF y, VF z, const Stencil& s,
+                                VF out[3]) {
+  const VF one = hn::Set(d, 1.0f), half = hn::Set(d, 0.5f);
+  const auto inside = [&](VF u, int n) {
+    return hn::And(u >= one, u <= hn::Set(d, float(n - 2)));
+  };
+  const bool interior = hn::AllTrue(
+      d, hn::And(inside(x, f.dims[0]), hn::And(inside(y, f.dims[1]), inside(z, f.dims[2]))));
+  if (!interior) {
+    out[0] = half * (Trilinear(d, f, x + one, y, z) - Trilinear(d, f, x - one, y, z));
+    out[1] = half * (Trilinear(d, f, x, y + one, z) - Trilinear(d, f, x, y - one, z));
+    out[2] = half * (Trilinear(d, f, x, y, z + one) - Trilinear(d, f, x, y, z - one));
+    return;
+  }
+  const DI di;
+  const float* p = f.data;
+  const VI sx = hn::Set(di, 1), sy = hn::Set(di, f.strideY), sz = hn::Set(di, f.strideZ);
+  const VF gx = one - s.fx, gy = one - s.fy, gz = one - s.fz;
+  auto at = [&](VI offset) { return hn::GatherIndex(d, p, s.base + offset); };
+  auto lerpX = [&](VF a, VF b) { return Lerp(a, b, s.fx, gx); };
+  auto lerpY = [&](VF a, VF b) { return Lerp(a, b, s.fy, gy); };
+  auto lerpZ = [&](VF a, VF b) { return Lerp(a, b, s.fz, gz); };
+  // Rows along x through the four (y, z) corners: voxels x0 - 1 .. x0 + 2.
+  VF plus[2][2], minus[2][2], row[2][2];
+  for (int dz = 0; dz < 2; ++dz)
+    for (int dy = 0; dy < 2; ++dy) {
+      const VI o = hn::Set(di, dy * f.strideY + dz * f.strideZ);
+      const VF before = at(o - sx), after = at(o + sx + sx);
+      const VF v0 = s.v[dz][dy][0], v1 = s.v[dz][dy][1];
+      minus[dz][dy] = lerpX(before, v0);
+      plus[dz][dy] = lerpX(v1, after);
+      row[dz][dy] = lerpX(v0, v1);
+    }
+  const VF xPlus = lerpZ(lerpY(plus[0][0], plus[0][1]), lerpY(plus[1][0], plus[1][1]));
+  const VF xMinus = lerpZ(lerpY(minus[0][0], minus[0][1]), lerpY(minus[1][0], minus[1][1]));
+  // Rows at y0 - 1 and y0 + 2, and at z0 - 1 and z0 + 2, interpolated along x.
+  VF yBelow[2], yAbove[2], zBelow[2], zAbove[2];
+  for (int t = 0; t < 2; ++t) {
+    const VI oz = hn::Set(di, t * f.strideZ), oy = hn::Set(di, t * f.strideY);
+    yBelow[t] = lerpX(at(oz - sy), at(oz - sy + sx));
+    yAbove[t] = lerpX(at(oz + sy + sy), at(oz + sy + sy + sx));
+    zBelow[t] = lerpX(at(oy - sz), at(oy - sz + sx));
+    zAbove[t] = lerpX(at(oy + sz + sz), at(oy + sz + sz + sx));
+  }
+  const VF yPlus = lerpZ(lerpY(row[0][1], yAbove[0]), lerpY(row[1][1], yAbove[1]));
+  const VF yMinus = lerpZ(lerpY(yBelow[0], row[0][0]), lerpY(yBelow[1], row[1][0]));
+  const VF zPlus = lerpZ(lerpY(row[1][0], row[1][1]), lerpY(zAbove[0], zAbove[1]));
+  const VF zMinus = lerpZ(lerpY(zBelow[0], zBelow[1]), lerpY(row[0][0], row[0][1]));
+  out[0] = half * (xPlus - xMinus);
+  out[1] = half * (yPlus - yMinus);
+  out[2] = half * (zPlus - zMinus);
 }
 
 // The transfer function exactly as TransferFunction::evaluate: clamped at the end points, linear
@@ -104,15 +173,14 @@ void ClassifyBatchImpl(const ClassifyParams& P, const ClassifyBatch& B, std::siz
   for (std::size_t i = 0; i < count; i += N) {
     const VF x = hn::LoadU(d, B.position[0] + i), y = hn::LoadU(d, B.position[1] + i),
              z = hn::LoadU(d, B.position[2] + i);
-    const VF value = Trilinear(d, P.field, x, y, z);
+    Stencil stencil;
+    const VF value = Trilinear(d, P.field, x, y, z, &stencil);
     hn::StoreU(value, d, B.value + i);
     VF g[3] = {zero, zero, zero};
     // World gradient by central differences of the trilinear field, or the override normal.
     auto gradient = [&] {
-      const VF gi[3] = {
-          half * (Trilinear(d, P.field, x + one, y, z) - Trilinear(d, P.field, x - one, y, z)),
-          half * (Trilinear(d, P.field, x, y + one, z) - Trilinear(d, P.field, x, y - one, z)),
-          half * (Trilinear(d, P.field, x, y, z + one) - Trilinear(d, P.field, x, y, z - one))};
+      VF gi[3];
+      CentralGradient(d, P.field, x, y, z, stencil, gi);
       const auto override = hn::RebindMask(d, hn::LoadU(di, B.hasNormal + i) != hn::Zero(di));
       for (int r = 0; r < 3; ++r) {
         VF w = gi[0] * hn::Set(d, P.gradientToWorld[3 * r]);
