@@ -8,6 +8,8 @@
 
 #include "kernels.hpp"
 
+#include <algorithm>
+
 #undef HWY_TARGET_INCLUDE
 #define HWY_TARGET_INCLUDE "kernels.cpp"
 #include <hwy/foreach_target.h>  // must come before highway.h
@@ -35,25 +37,47 @@ struct Stencil {
 
 HWY_INLINE VF Lerp(VF a, VF b, VF t, VF oneMinusT) { return hn::MulAdd(b, t, a * oneMinusT); }
 
+// The voxels at linear indices `index` as float: the 32-bit word at each voxel's byte offset,
+// reduced to the voxel's own bytes (little-endian).
+HWY_INLINE VF GatherVoxels(DF d, const FieldView& f, VI index) {
+  const DI di;
+  const std::int32_t* words = reinterpret_cast<const std::int32_t*>(f.bytes);
+  switch (f.type) {
+    case FieldView::kUInt8:
+      return hn::ConvertTo(d, hn::And(hn::GatherOffset(di, words, index), hn::Set(di, 0xff)));
+    case FieldView::kInt16:
+      return hn::ConvertTo(
+          d, hn::ShiftRight<16>(hn::ShiftLeft<16>(hn::GatherOffset(di, words, index + index))));
+    case FieldView::kUInt16:
+      return hn::ConvertTo(
+          d, hn::And(hn::GatherOffset(di, words, index + index), hn::Set(di, 0xffff)));
+    case FieldView::kFloat32: break;
+  }
+  return hn::GatherIndex(d, reinterpret_cast<const float*>(f.bytes), index);
+}
+
 // Trilinear interpolation at index position (x, y, z), each coordinate clamped to [0, n-1] as the
-// reference does; the padding makes corner i0 + 1 always readable. Same lerp order as the
-// reference (c00 from x, then y, then z), in float.
-HWY_INLINE VF Trilinear(DF d, const PaddedField& f, VF x, VF y, VF z, Stencil* keep = nullptr) {
+// reference does. The low corner is at most n - 2 (weight 1 on the high corner at u = n - 1), so
+// every corner is inside the grid. Same lerp order as the reference (c00 from x, then y, then z),
+// in float.
+HWY_INLINE VF Trilinear(DF d, const FieldView& f, VF x, VF y, VF z, Stencil* keep = nullptr) {
   const DI di;
   const VF zero = hn::Zero(d), one = hn::Set(d, 1.0f);
   x = hn::Min(hn::Max(x, zero), hn::Set(d, float(f.dims[0] - 1)));
   y = hn::Min(hn::Max(y, zero), hn::Set(d, float(f.dims[1] - 1)));
   z = hn::Min(hn::Max(z, zero), hn::Set(d, float(f.dims[2] - 1)));
-  const VF bx = hn::Floor(x), by = hn::Floor(y), bz = hn::Floor(z);
+  const VF bx = hn::Min(hn::Floor(x), hn::Set(d, float(std::max(f.dims[0] - 2, 0))));
+  const VF by = hn::Min(hn::Floor(y), hn::Set(d, float(std::max(f.dims[1] - 2, 0))));
+  const VF bz = hn::Min(hn::Floor(z), hn::Set(d, float(std::max(f.dims[2] - 2, 0))));
   const VF fx = x - bx, fy = y - by, fz = z - bz;
-  const VI sy = hn::Set(di, f.strideY), sz = hn::Set(di, f.strideZ), i1 = hn::Set(di, 1);
-  const VI base = hn::ConvertTo(di, bx) + hn::ConvertTo(di, by) * sy + hn::ConvertTo(di, bz) * sz;
-  const float* p = f.data;
-  const VF v000 = hn::GatherIndex(d, p, base), v100 = hn::GatherIndex(d, p, base + i1);
-  const VF v010 = hn::GatherIndex(d, p, base + sy), v110 = hn::GatherIndex(d, p, base + sy + i1);
+  const VI sx = hn::Set(di, f.step[0]), sy = hn::Set(di, f.step[1]), sz = hn::Set(di, f.step[2]);
+  const VI base = hn::ConvertTo(di, bx) + hn::ConvertTo(di, by) * hn::Set(di, f.dims[0]) +
+                  hn::ConvertTo(di, bz) * hn::Set(di, f.dims[0] * f.dims[1]);
+  const VF v000 = GatherVoxels(d, f, base), v100 = GatherVoxels(d, f, base + sx);
+  const VF v010 = GatherVoxels(d, f, base + sy), v110 = GatherVoxels(d, f, base + sy + sx);
   const VI bz1 = base + sz;
-  const VF v001 = hn::GatherIndex(d, p, bz1), v101 = hn::GatherIndex(d, p, bz1 + i1);
-  const VF v011 = hn::GatherIndex(d, p, bz1 + sy), v111 = hn::GatherIndex(d, p, bz1 + sy + i1);
+  const VF v001 = GatherVoxels(d, f, bz1), v101 = GatherVoxels(d, f, bz1 + sx);
+  const VF v011 = GatherVoxels(d, f, bz1 + sy), v111 = GatherVoxels(d, f, bz1 + sy + sx);
   const VF gx = one - fx, gy = one - fy, gz = one - fz;
   const VF c00 = Lerp(v000, v100, fx, gx), c10 = Lerp(v010, v110, fx, gx);
   const VF c01 = Lerp(v001, v101, fx, gx), c11 = Lerp(v011, v111, fx, gx);
@@ -65,15 +89,14 @@ HWY_INLINE VF Trilinear(DF d, const PaddedField& f, VF x, VF y, VF z, Stencil* k
 }
 
 // Central differences of the trilinear field, half (T(p + e_a) - T(p - e_a)) per index axis.
-// Where every lane is at least one voxel inside the grid on every axis, the six shifted samples
-// share the value's weights and corners: 24 more gathers instead of 48. (They equal the six
-// separate interpolations up to float rounding of p ± 1.) Elsewhere, six clamped samples.
-HWY_INLINE void CentralGradient(DF d, const PaddedField& f, VF x, VF y, VF z, const Stencil& s,
+// Where every lane has 1 <= u < n - 2 on every axis, the six shifted samples share the value's
+// weights and corners and read voxels u0 - 1 .. u0 + 2, all inside the grid: 24 more gathers
+// instead of 48. (They equal the six separate interpolations up to float rounding of p ± 1.)
+// Elsewhere, six clamped samples.
+HWY_INLINE void CentralGradient(DF d, const FieldView& f, VF x, VF y, VF z, const Stencil& s,
                                 VF out[3]) {
   const VF one = hn::Set(d, 1.0f), half = hn::Set(d, 0.5f);
-  const auto inside = [&](VF u, int n) {
-    return hn::And(u >= one, u <= hn::Set(d, float(n - 2)));
-  };
+  const auto inside = [&](VF u, int n) { return hn::And(u >= one, u < hn::Set(d, float(n - 2))); };
   const bool interior = hn::AllTrue(
       d, hn::And(inside(x, f.dims[0]), hn::And(inside(y, f.dims[1]), inside(z, f.dims[2]))));
   if (!interior) {
@@ -83,10 +106,9 @@ HWY_INLINE void CentralGradient(DF d, const PaddedField& f, VF x, VF y, VF z, co
     return;
   }
   const DI di;
-  const float* p = f.data;
-  const VI sx = hn::Set(di, 1), sy = hn::Set(di, f.strideY), sz = hn::Set(di, f.strideZ);
+  const VI sx = hn::Set(di, f.step[0]), sy = hn::Set(di, f.step[1]), sz = hn::Set(di, f.step[2]);
   const VF gx = one - s.fx, gy = one - s.fy, gz = one - s.fz;
-  auto at = [&](VI offset) { return hn::GatherIndex(d, p, s.base + offset); };
+  auto at = [&](VI offset) { return GatherVoxels(d, f, s.base + offset); };
   auto lerpX = [&](VF a, VF b) { return Lerp(a, b, s.fx, gx); };
   auto lerpY = [&](VF a, VF b) { return Lerp(a, b, s.fy, gy); };
   auto lerpZ = [&](VF a, VF b) { return Lerp(a, b, s.fz, gz); };
@@ -94,7 +116,7 @@ HWY_INLINE void CentralGradient(DF d, const PaddedField& f, VF x, VF y, VF z, co
   VF plus[2][2], minus[2][2], row[2][2];
   for (int dz = 0; dz < 2; ++dz)
     for (int dy = 0; dy < 2; ++dy) {
-      const VI o = hn::Set(di, dy * f.strideY + dz * f.strideZ);
+      const VI o = hn::Set(di, dy * f.step[1] + dz * f.step[2]);
       const VF before = at(o - sx), after = at(o + sx + sx);
       const VF v0 = s.v[dz][dy][0], v1 = s.v[dz][dy][1];
       minus[dz][dy] = lerpX(before, v0);
@@ -106,7 +128,7 @@ HWY_INLINE void CentralGradient(DF d, const PaddedField& f, VF x, VF y, VF z, co
   // Rows at y0 - 1 and y0 + 2, and at z0 - 1 and z0 + 2, interpolated along x.
   VF yBelow[2], yAbove[2], zBelow[2], zAbove[2];
   for (int t = 0; t < 2; ++t) {
-    const VI oz = hn::Set(di, t * f.strideZ), oy = hn::Set(di, t * f.strideY);
+    const VI oz = hn::Set(di, t * f.step[2]), oy = hn::Set(di, t * f.step[1]);
     yBelow[t] = lerpX(at(oz - sy), at(oz - sy + sx));
     yAbove[t] = lerpX(at(oz + sy + sy), at(oz + sy + sy + sx));
     zBelow[t] = lerpX(at(oy - sz), at(oy - sz + sx));
@@ -169,7 +191,7 @@ void ClassifyBatchImpl(const ClassifyParams& P, const ClassifyBatch& B, std::siz
   const DF d;
   const DI di;
   const std::size_t N = hn::Lanes(d);
-  const VF zero = hn::Zero(d), one = hn::Set(d, 1.0f), half = hn::Set(d, 0.5f);
+  const VF zero = hn::Zero(d), one = hn::Set(d, 1.0f);
   for (std::size_t i = 0; i < count; i += N) {
     const VF x = hn::LoadU(d, B.position[0] + i), y = hn::LoadU(d, B.position[1] + i),
              z = hn::LoadU(d, B.position[2] + i);

@@ -13,12 +13,14 @@ namespace idvr::fast {
 inline constexpr int kMaxLanes = 16;
 inline constexpr int kMaxLights = 16;
 
-// A field padded by one replicated voxel at the high end of each axis, so that the trilinear
-// corner i0 + 1 never needs a bounds test (coordinates are clamped to [0, n-1] first).
-struct PaddedField {
-  const float* data = nullptr;
-  int dims[3] = {0, 0, 0};  // of the original grid
-  std::int32_t strideY = 0, strideZ = 0;
+// A field in its own voxel type (there is no 8- or 16-bit gather: the kernel gathers the 32-bit
+// word at each voxel's byte offset and keeps the voxel's bytes, so the buffer ends with at least
+// 3 bytes of slack). Steps are 0 along an axis of one voxel, so that corner i0 + 1 exists.
+struct FieldView {
+  const std::uint8_t* bytes = nullptr;
+  enum Type : int { kUInt8, kInt16, kUInt16, kFloat32 } type = kFloat32;
+  int dims[3] = {0, 0, 0};
+  std::int32_t step[3] = {0, 0, 0};  // in voxels: 1, nx, nx·ny (0 where the axis has one voxel)
 };
 
 // The transfer function as structure-of-arrays plus a bin table that gives, for any value, a
@@ -41,7 +43,7 @@ struct RayLights {
 };
 
 struct ClassifyParams {
-  PaddedField field;
+  FieldView field;
   TransferTable tf;
   float gradientToWorld[9];      // row-major: g_world[r] = sum_c m[3r + c] g_index[c]
   float opacityExponent = 1.0f;  // Δt/Δu

@@ -142,8 +142,8 @@ void LatticeWalker::advanceProxies() {
   }
 }
 
-int LatticeWalker::resolve(std::uint16_t voxelOwner) const {
-  const int owner = voxelOwner == kNoOwner ? -1 : int(voxelOwner);
+int LatticeWalker::resolve(std::uint16_t ownerOfVoxel) const {
+  const int owner = ownerOfVoxel == kNoOwner ? -1 : int(ownerOfVoxel);
   const int ownerRank = owner < 0 ? ctx().objectCount : ctx().rankOf[owner];
   for (std::size_t p = 0; p < ctx().proxies.size(); ++p) {
     const int proxy = ctx().proxies[p];
@@ -238,7 +238,7 @@ bool LatticeWalker::next(Piece& piece) {
       std::array<int, 3> ijk{};
       auto ownerAt = [&](long k) {
         voxelOf(k, ijk);  // inside the grid: the cell run ends where the grid does
-        return resolve(ctx().owners[voxelIndex(ijk)]);
+        return resolve(voxelOwner(ctx(), voxelIndex(ijk)));
       };
       piece.owner = ownerAt(k_);
       long k = k_ + 1;

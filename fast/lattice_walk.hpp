@@ -44,8 +44,9 @@ struct WalkContext {
   glm::dmat4 worldToIndex{1.0};
   double dt = 1.0;
   glm::dvec3 forward{0.0, 0.0, -1.0};
-  const std::uint16_t* owners = nullptr;      // per voxel (kNoOwner: none)
-  const std::uint16_t* cellOwners = nullptr;  // per macrocell: the one owner, kNoOwner, kMixedCell
+  const std::uint16_t* owners = nullptr;       // per voxel (kNoOwner: none), or
+  const std::uint8_t* narrowOwners = nullptr;  // per voxel, 0xff: none (scenes of < 255 objects)
+  const std::uint16_t* cellOwners = nullptr;   // per macrocell: the one owner, kNoOwner, kMixedCell
   const CellPyramid* pyramid = nullptr;
   std::vector<int> rankOf;  // per object: position in the priority order
   int objectCount = 0;
@@ -55,6 +56,11 @@ struct WalkContext {
 };
 
 // The reference's lattice arithmetic for one ray in index space.
+inline std::uint16_t voxelOwner(const WalkContext& c, std::size_t voxel) {
+  if (!c.narrowOwners) return c.owners[voxel];
+  return c.narrowOwners[voxel] == 0xff ? std::uint16_t(0xffff) : c.narrowOwners[voxel];
+}
+
 struct LatticeRay {
   glm::dvec3 origin{0.0}, direction{0.0};
   double dt = 1.0, depthPerT = 1.0;

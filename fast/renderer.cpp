@@ -733,7 +733,9 @@ class FastRenderer final : public Renderer {
     f.walk.worldToIndex = f.worldToIndex;
     f.walk.dt = f.frame.sampleDistance;
     f.walk.forward = f.frame.camera.forward();
-    f.walk.owners = cache_.owners(f.frame.step, f.priority).data();
+    const OwnerVolume& owners = cache_.owners(f.frame.step, f.priority);
+    f.walk.owners = owners.wide.empty() ? nullptr : owners.wide.data();
+    f.walk.narrowOwners = owners.narrow.empty() ? nullptr : owners.narrow.data();
     f.walk.cellOwners = cache_.cellOwners(f.frame.step, f.priority).data();
     f.walk.rankOf = f.rankOf;
     f.walk.objectCount = n;

@@ -19,20 +19,21 @@ std::array<int, 3> macrocellCounts(const std::array<int, 3>& dims) {
 FieldData makeFieldData(const Volume& volume) {
   FieldData f;
   const auto& n = volume.dims();
-  const int px = n[0] + 1, py = n[1] + 1, pz = n[2] + 1;
-  f.padded.resize(std::size_t(px) * py * pz);
-  tbb::parallel_for(0, pz, [&](int k) {
-    const int sk = std::min(k, n[2] - 1);
-    for (int j = 0; j < py; ++j) {
-      const int sj = std::min(j, n[1] - 1);
-      float* row = f.padded.data() + std::size_t(px) * (j + std::size_t(py) * k);
-      for (int i = 0; i < px; ++i) row[i] = volume.value(std::min(i, n[0] - 1), sj, sk);
-    }
-  });
-  f.view.data = f.padded.data();
-  for (int a = 0; a < 3; ++a) f.view.dims[a] = n[a];
-  f.view.strideY = px;
-  f.view.strideZ = px * py;
+  constexpr std::size_t kSlack = 4;  // the 32-bit gather at the last voxel reads past it
+  f.bytes.resize(volume.byteCount() + kSlack, 0);
+  std::copy_n(volume.data<std::uint8_t>(), volume.byteCount(), f.bytes.data());
+  f.view.bytes = f.bytes.data();
+  switch (volume.type()) {
+    case VoxelType::UInt8: f.view.type = FieldView::kUInt8; break;
+    case VoxelType::Int16: f.view.type = FieldView::kInt16; break;
+    case VoxelType::UInt16: f.view.type = FieldView::kUInt16; break;
+    case VoxelType::Float32: f.view.type = FieldView::kFloat32; break;
+  }
+  const std::int32_t stride[3] = {1, n[0], n[0] * n[1]};
+  for (int a = 0; a < 3; ++a) {
+    f.view.dims[a] = n[a];
+    f.view.step[a] = n[a] > 1 ? stride[a] : 0;
+  }
 
   const int cell = 1 << kMacrocellShift;
   f.cells = macrocellCounts(n);
@@ -95,28 +96,42 @@ TransferData makeTransferData(const TransferFunction& tf) {
   return t;
 }
 
-const std::vector<std::uint16_t>& StepCache::owners(int step, const std::vector<int>& priority) {
+const OwnerVolume& StepCache::owners(int step, const std::vector<int>& priority) {
   std::lock_guard lock(mutex_);
   if (auto it = owners_.find(step); it != owners_.end()) return it->second;
-  std::vector<std::uint16_t> owner(scene_.grid().voxelCount(), kNoOwner);
+  OwnerVolume owner;
+  const std::size_t count = scene_.grid().voxelCount();
+  const bool narrow = scene_.objects.size() < 0xff;
+  if (narrow)
+    owner.narrow.assign(count, 0xff);
+  else
+    owner.wide.assign(count, kNoOwner);
+  auto fill = [&](int o, const std::vector<std::uint8_t>* inside) {
+    for (std::size_t v = 0; v < count; ++v) {
+      if (inside && !(*inside)[v]) continue;
+      if (narrow)
+        owner.narrow[v] = std::uint8_t(o);
+      else
+        owner.wide[v] = std::uint16_t(o);
+    }
+  };
   // Lowest priority first, so higher-priority objects overwrite.
   for (auto it = priority.rbegin(); it != priority.rend(); ++it) {
     const Region& region = scene_.objects[*it].region;
     if (std::holds_alternative<ProxyRegion>(region)) continue;
     if (std::holds_alternative<RestRegion>(region)) {
-      std::fill(owner.begin(), owner.end(), std::uint16_t(*it));
+      fill(*it, nullptr);
       continue;
     }
     const std::vector<std::uint8_t> inside = regionVoxels(scene_, region, step);
-    for (std::size_t v = 0; v < owner.size(); ++v)
-      if (inside[v]) owner[v] = std::uint16_t(*it);
+    fill(*it, &inside);
   }
   return owners_.emplace(step, std::move(owner)).first->second;
 }
 
 const std::vector<std::uint16_t>& StepCache::cellOwners(int step,
                                                         const std::vector<int>& priority) {
-  const std::vector<std::uint16_t>& owner = owners(step, priority);
+  const OwnerVolume& owner = owners(step, priority);
   std::lock_guard lock(mutex_);
   if (auto it = cellOwners_.find(step); it != cellOwners_.end()) return it->second;
   const auto n = scene_.grid().dims;
@@ -127,16 +142,15 @@ const std::vector<std::uint16_t>& StepCache::cellOwners(int step,
     for (int cy = 0; cy < cells[1]; ++cy)
       for (int cx = 0; cx < cells[0]; ++cx) {
         const std::uint16_t firstOwner =
-            owner[std::size_t(cx * side) +
-                  std::size_t(n[0]) * (std::size_t(cy * side) + std::size_t(n[1]) * cz * side)];
+            owner.at(std::size_t(cx * side) +
+                     std::size_t(n[0]) * (std::size_t(cy * side) + std::size_t(n[1]) * cz * side));
         std::uint16_t verdict = firstOwner;
         for (int k = cz * side; k < std::min(n[2], (cz + 1) * side) && verdict != kMixedCell; ++k)
           for (int j = cy * side; j < std::min(n[1], (cy + 1) * side) && verdict != kMixedCell;
                ++j) {
-            const std::uint16_t* row =
-                owner.data() + std::size_t(n[0]) * (std::size_t(j) + std::size_t(n[1]) * k);
+            const std::size_t row = std::size_t(n[0]) * (std::size_t(j) + std::size_t(n[1]) * k);
             for (int i = cx * side; i < std::min(n[0], (cx + 1) * side); ++i)
-              if (row[i] != firstOwner) {
+              if (owner.at(row + i) != firstOwner) {
                 verdict = kMixedCell;
                 break;
               }
@@ -151,7 +165,7 @@ const std::vector<std::uint16_t>& StepCache::cellOwners(int step,
 const std::vector<std::uint16_t>& StepCache::keptCellOwners(int step,
                                                             const std::vector<int>& priority,
                                                             const std::vector<std::uint8_t>& keep) {
-  const std::vector<std::uint16_t>& owner = owners(step, priority);
+  const OwnerVolume& owner = owners(step, priority);
   const std::vector<std::uint16_t>& cells = cellOwners(step, priority);
   std::lock_guard lock(mutex_);
   const auto key = std::pair{step, keep};
@@ -175,10 +189,9 @@ const std::vector<std::uint16_t>& StepCache::keptCellOwners(int step,
         for (int k = cz * side; k < std::min(n[2], (cz + 1) * side) && verdict != kMixedCell; ++k)
           for (int j = cy * side; j < std::min(n[1], (cy + 1) * side) && verdict != kMixedCell;
                ++j) {
-            const std::uint16_t* row =
-                owner.data() + std::size_t(n[0]) * (std::size_t(j) + std::size_t(n[1]) * k);
+            const std::size_t row = std::size_t(n[0]) * (std::size_t(j) + std::size_t(n[1]) * k);
             for (int i = cx * side; i < std::min(n[0], (cx + 1) * side); ++i) {
-              const int o = kept(row[i]);
+              const int o = kept(owner.at(row + i));
               if (verdict < 0) verdict = o;
               if (o != verdict) {
                 verdict = kMixedCell;

@@ -18,15 +18,15 @@ namespace idvr::fast {
 inline constexpr int kMacrocellShift = 3;  // 8^3 voxels
 inline constexpr std::uint16_t kNoOwner = 0xffff;
 
-// A field as float32 with one replicated voxel at the high end of every axis, and the min/max of
-// every macrocell over its voxels plus one voxel on each side (a sample whose nearest voxel is in
-// the cell interpolates voxels up to one beyond it).
 // Macrocells per axis of a grid (the last one may be partial).
 std::array<int, 3> macrocellCounts(const std::array<int, 3>& dims);
 
+// A field's voxels in their own type with gather slack, and the min/max of every macrocell over
+// its voxels plus one voxel on each side (a sample whose nearest voxel is in the cell
+// interpolates voxels up to one beyond it).
 struct FieldData {
-  std::vector<float> padded;
-  PaddedField view;
+  std::vector<std::uint8_t> bytes;
+  FieldView view;
   std::array<int, 3> cells{0, 0, 0};
   std::vector<float> cellMin, cellMax;
 };
@@ -39,13 +39,24 @@ struct TransferData {
 };
 TransferData makeTransferData(const TransferFunction& tf);
 
+// Per voxel: the highest-priority voxel-region object that contains it. One byte per voxel when
+// the scene has at most 254 objects (0xff: none), else two (kNoOwner: none).
+struct OwnerVolume {
+  std::vector<std::uint8_t> narrow;
+  std::vector<std::uint16_t> wide;
+  std::uint16_t at(std::size_t v) const {
+    if (narrow.empty()) return wide[v];
+    return narrow[v] == 0xff ? kNoOwner : narrow[v];
+  }
+};
+
 // Lazily computed, thread-safe per-step data.
 class StepCache {
  public:
   explicit StepCache(const Scene& scene) : scene_(scene) {}
   // Per voxel: the highest-priority object with a voxel-based region (labels, value ranges,
   // rest) that contains the voxel, or kNoOwner. Proxies are decided per sample by the caller.
-  const std::vector<std::uint16_t>& owners(int step, const std::vector<int>& priority);
+  const OwnerVolume& owners(int step, const std::vector<int>& priority);
   // Per macrocell (8^3 voxels, the grid's cells): the owner of all its voxels, kNoOwner when no
   // voxel has one, kMixedCell (lattice_walk.hpp) when they differ.
   const std::vector<std::uint16_t>& cellOwners(int step, const std::vector<int>& priority);
@@ -60,7 +71,8 @@ class StepCache {
  private:
   const Scene& scene_;
   std::mutex mutex_;
-  std::map<int, std::vector<std::uint16_t>> owners_, cellOwners_;
+  std::map<int, OwnerVolume> owners_;
+  std::map<int, std::vector<std::uint16_t>> cellOwners_;
   std::map<std::pair<int, std::vector<std::uint8_t>>, std::vector<std::uint16_t>> keptCellOwners_;
   std::map<std::pair<int, int>, std::vector<std::uint8_t>> contributes_;
   std::map<std::pair<int, int>, std::vector<double>> thinning_;
