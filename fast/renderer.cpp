@@ -47,7 +47,8 @@ struct Frame {
   std::vector<int> priority, rankOf, levelOf;
   std::vector<double> levels;
   std::vector<TriangleMesh> proxyMeshes;
-  std::vector<int> proxies;         // proxy objects in priority order
+  std::vector<int> proxies;  // proxy objects in priority order
+  PixelRays rays{Camera{}, 1, 1};
   WalkContext walk, footprintWalk;  // the latter's blocks agree in owner only
   CellPyramid pyramid, ownerPyramid;
   // Footprints without AOVs: objects of the lowest importance level only need their coverage
@@ -79,7 +80,7 @@ Footprints traceFootprints(const Frame& f) {
     const int x0 = (tile % tilesX) * kTile, y0 = (tile / tilesX) * kTile;
     for (int y = y0; y < std::min(h, y0 + kTile); ++y)
       for (int x = x0; x < std::min(w, x0 + kTile); ++x) {
-        LatticeWalker walker(f.footprintWalk, f.frame.camera.ray(x, y, w, h));
+        LatticeWalker walker(f.footprintWalk, f.rays(x, y));
         Piece piece;
         std::size_t bottomSeen = 0;
         bool upper = false;
@@ -607,7 +608,7 @@ void setRayLights(const Frame& f, const Ray& ray, RayLights& out) {
 
 PixelResult renderPixel(const Frame& f, int x, int y, Scratch& sc) {
   PixelResult none;
-  const Ray ray = f.frame.camera.ray(x, y, f.frame.width, f.frame.height);
+  const Ray ray = f.rays(x, y);
   LatticeWalker walker(f.walk, ray);
   if (walker.empty()) return none;
   if (!sc.allocated) {
@@ -704,6 +705,7 @@ class FastRenderer final : public Renderer {
     Frame f;
     f.scene = &scene;
     f.frame = resolveFrame(scene, request);
+    f.rays = PixelRays(f.frame.camera, f.frame.width, f.frame.height);
     f.grid = scene.grid();
     f.worldToIndex = f.grid.worldToIndex();
     f.skipping = options_.emptySpaceSkipping;

@@ -37,18 +37,32 @@ Ray Camera::ray(int x, int y, int width, int height) const {
 }
 
 Ray Camera::rayThrough(double px, double py, int width, int height) const {
-  const glm::dvec3 f = forward(), r = right(), u = trueUp();
-  const double aspect = double(width) / double(height);
+  return PixelRays(*this, width, height).through(px, py);
+}
+
+PixelRays::PixelRays(const Camera& camera, int width, int height)
+    : projection_(camera.projection),
+      eye_(camera.eye),
+      forward_(camera.forward()),
+      right_(camera.right()),
+      up_(camera.trueUp()),
+      width_(width),
+      height_(height),
+      aspect_(double(width) / double(height)),
+      halfHeight_(camera.projection == Projection::Perspective
+                      ? std::tan(glm::radians(camera.fovYDegrees) * 0.5)
+                      : camera.orthoHeight * 0.5) {}
+
+Ray PixelRays::through(double px, double py) const {
   // Normalised device coordinates in [-1, 1], y up.
-  const double ndcX = 2.0 * px / width - 1.0;
-  const double ndcY = 1.0 - 2.0 * py / height;
-  if (projection == Projection::Perspective) {
-    const double halfHeight = std::tan(glm::radians(fovYDegrees) * 0.5);
-    const glm::dvec3 dir = f + (ndcX * halfHeight * aspect) * r + (ndcY * halfHeight) * u;
-    return {eye, glm::normalize(dir)};
+  const double ndcX = 2.0 * px / width_ - 1.0;
+  const double ndcY = 1.0 - 2.0 * py / height_;
+  if (projection_ == Projection::Perspective) {
+    const glm::dvec3 dir =
+        forward_ + (ndcX * halfHeight_ * aspect_) * right_ + (ndcY * halfHeight_) * up_;
+    return {eye_, glm::normalize(dir)};
   }
-  const double halfHeight = orthoHeight * 0.5;
-  return {eye + (ndcX * halfHeight * aspect) * r + (ndcY * halfHeight) * u, f};
+  return {eye_ + (ndcX * halfHeight_ * aspect_) * right_ + (ndcY * halfHeight_) * up_, forward_};
 }
 
 Camera orbitCamera(const glm::dvec3& centre, double distance, double azimuthDegrees,

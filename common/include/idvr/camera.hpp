@@ -37,6 +37,21 @@ struct Camera {
   Ray rayThrough(double px, double py, int width, int height) const;
 };
 
+// The rays of the pixels of a width x height image, with the camera's basis computed once (the
+// same arithmetic as Camera::ray, which uses it).
+class PixelRays {
+ public:
+  PixelRays(const Camera& camera, int width, int height);
+  Ray through(double px, double py) const;
+  Ray operator()(int x, int y) const { return through(x + 0.5, y + 0.5); }
+
+ private:
+  Projection projection_;
+  glm::dvec3 eye_, forward_, right_, up_;
+  int width_, height_;
+  double aspect_, halfHeight_;
+};
+
 // A camera on a sphere around `centre`, looking at it: at azimuth 0 and elevation 0 the eye is at
 // centre + distance * front; azimuth turns the eye counter-clockwise about `up` (right-handed),
 // elevation lifts it towards `up`; both in degrees. The camera's up vector is `up`.
