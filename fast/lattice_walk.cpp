@@ -168,14 +168,16 @@ long LatticeWalker::nextCellChange(int axis, int blockCoordinate, int blockSide)
     const double s = ray_.shifted(k, axis);
     return up ? !(s < bound) : s < bound;
   };
-  const double estimate = std::ceil(((bound - 0.5) - ray_.origin[axis]) * kPerIndex_[axis]);
+  // Any k near the crossing will do (the loops below make it exact); truncation, not std::ceil,
+  // which is a library call without SSE4.1.
+  const double estimate = ((bound - 0.5) - ray_.origin[axis]) * kPerIndex_[axis];
   long k;
   if (!(estimate > double(k_)))
     k = k_ + 1;
   else if (!(estimate < double(end)))
     k = end;
   else
-    k = long(estimate);
+    k = std::max(long(estimate), k_ + 1);
   while (k > k_ + 1 && outside(k - 1)) --k;
   while (k < end && !outside(k)) ++k;
   return k;
@@ -238,7 +240,9 @@ bool LatticeWalker::next(Piece& piece) {
       std::array<int, 3> ijk{};
       auto ownerAt = [&](long k) {
         voxelOf(k, ijk);  // inside the grid: the cell run ends where the grid does
-        return resolve(voxelOwner(ctx(), voxelIndex(ijk)));
+        return resolve(voxelOwner(
+            ctx(),
+            cell_ * 512 + std::size_t((ijk[0] & 7) | (ijk[1] & 7) << 3 | (ijk[2] & 7) << 6)));
       };
       piece.owner = ownerAt(k_);
       long k = k_ + 1;

@@ -44,9 +44,11 @@ struct WalkContext {
   glm::dmat4 worldToIndex{1.0};
   double dt = 1.0;
   glm::dvec3 forward{0.0, 0.0, -1.0};
-  const std::uint16_t* owners = nullptr;       // per voxel (kNoOwner: none), or
-  const std::uint8_t* narrowOwners = nullptr;  // per voxel, 0xff: none (scenes of < 255 objects)
-  const std::uint16_t* cellOwners = nullptr;   // per macrocell: the one owner, kNoOwner, kMixedCell
+  // Per voxel in brick order (brickedIndex): the owner (kNoOwner: none), or, in scenes of
+  // fewer than 255 objects, narrowOwners with 0xff for none.
+  const std::uint16_t* owners = nullptr;
+  const std::uint8_t* narrowOwners = nullptr;
+  const std::uint16_t* cellOwners = nullptr;  // per macrocell: the one owner, kNoOwner, kMixedCell
   const CellPyramid* pyramid = nullptr;
   std::vector<int> rankOf;  // per object: position in the priority order
   int objectCount = 0;
@@ -56,6 +58,15 @@ struct WalkContext {
 };
 
 // The reference's lattice arithmetic for one ray in index space.
+// Voxel (i, j, k) in brick order: macrocell after macrocell (8^3 voxels each, x fastest, the
+// cells in the grid's order), so that the voxels of a cell share eight cache lines.
+inline std::size_t brickedIndex(const std::array<int, 3>& cells, const std::array<int, 3>& ijk) {
+  const std::size_t cell =
+      std::size_t(ijk[0] >> 3) +
+      std::size_t(cells[0]) * (std::size_t(ijk[1] >> 3) + std::size_t(cells[1]) * (ijk[2] >> 3));
+  return cell * 512 + std::size_t((ijk[0] & 7) | (ijk[1] & 7) << 3 | (ijk[2] & 7) << 6);
+}
+
 inline std::uint16_t voxelOwner(const WalkContext& c, std::size_t voxel) {
   if (!c.narrowOwners) return c.owners[voxel];
   return c.narrowOwners[voxel] == 0xff ? std::uint16_t(0xffff) : c.narrowOwners[voxel];

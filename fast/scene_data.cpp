@@ -100,20 +100,28 @@ const OwnerVolume& StepCache::owners(int step, const std::vector<int>& priority)
   std::lock_guard lock(mutex_);
   if (auto it = owners_.find(step); it != owners_.end()) return it->second;
   OwnerVolume owner;
-  const std::size_t count = scene_.grid().voxelCount();
+  const auto n = scene_.grid().dims;
+  const auto cells = macrocellCounts(n);
+  const std::size_t count = std::size_t(cells[0]) * cells[1] * cells[2] * 512;
   const bool narrow = scene_.objects.size() < 0xff;
   if (narrow)
     owner.narrow.assign(count, 0xff);
   else
     owner.wide.assign(count, kNoOwner);
   auto fill = [&](int o, const std::vector<std::uint8_t>* inside) {
-    for (std::size_t v = 0; v < count; ++v) {
-      if (inside && !(*inside)[v]) continue;
-      if (narrow)
-        owner.narrow[v] = std::uint8_t(o);
-      else
-        owner.wide[v] = std::uint16_t(o);
-    }
+    tbb::parallel_for(0, n[2], [&](int k) {
+      for (int j = 0; j < n[1]; ++j)
+        for (int i = 0; i < n[0]; ++i) {
+          if (inside &&
+              !(*inside)[std::size_t(i) + std::size_t(n[0]) * (j + std::size_t(n[1]) * k)])
+            continue;
+          const std::size_t b = brickedIndex(cells, {i, j, k});
+          if (narrow)
+            owner.narrow[b] = std::uint8_t(o);
+          else
+            owner.wide[b] = std::uint16_t(o);
+        }
+    });
   };
   // Lowest priority first, so higher-priority objects overwrite.
   for (auto it = priority.rbegin(); it != priority.rend(); ++it) {
@@ -148,9 +156,8 @@ const std::vector<std::uint16_t>& StepCache::cellOwners(int step,
         for (int k = cz * side; k < std::min(n[2], (cz + 1) * side) && verdict != kMixedCell; ++k)
           for (int j = cy * side; j < std::min(n[1], (cy + 1) * side) && verdict != kMixedCell;
                ++j) {
-            const std::size_t row = std::size_t(n[0]) * (std::size_t(j) + std::size_t(n[1]) * k);
             for (int i = cx * side; i < std::min(n[0], (cx + 1) * side); ++i)
-              if (owner.at(row + i) != firstOwner) {
+              if (owner.at(brickedIndex(cells, {i, j, k})) != firstOwner) {
                 verdict = kMixedCell;
                 break;
               }
@@ -189,9 +196,8 @@ const std::vector<std::uint16_t>& StepCache::keptCellOwners(int step,
         for (int k = cz * side; k < std::min(n[2], (cz + 1) * side) && verdict != kMixedCell; ++k)
           for (int j = cy * side; j < std::min(n[1], (cy + 1) * side) && verdict != kMixedCell;
                ++j) {
-            const std::size_t row = std::size_t(n[0]) * (std::size_t(j) + std::size_t(n[1]) * k);
             for (int i = cx * side; i < std::min(n[0], (cx + 1) * side); ++i) {
-              const int o = kept(owner.at(row + i));
+              const int o = kept(owner.at(brickedIndex(count, {i, j, k})));
               if (verdict < 0) verdict = o;
               if (o != verdict) {
                 verdict = kMixedCell;

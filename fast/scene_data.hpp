@@ -39,8 +39,9 @@ struct TransferData {
 };
 TransferData makeTransferData(const TransferFunction& tf);
 
-// Per voxel: the highest-priority voxel-region object that contains it. One byte per voxel when
-// the scene has at most 254 objects (0xff: none), else two (kNoOwner: none).
+// Per voxel, in brick order (lattice_walk.hpp, brickedIndex): the highest-priority voxel-region
+// object that contains it. One byte per voxel when the scene has at most 254 objects (0xff:
+// none), else two (kNoOwner: none). Bricks at the grid's high faces are padded.
 struct OwnerVolume {
   std::vector<std::uint8_t> narrow;
   std::vector<std::uint16_t> wide;

@@ -59,6 +59,7 @@ struct WalkCase {
   int objectCount = 0;
   std::vector<int> priority, rankOf;
   std::vector<std::uint16_t> owners, cellOwners;
+  std::vector<std::uint16_t> brickedOwners;  // `owners` in the walk's brick order
   std::vector<TriangleMesh> proxyMeshes;  // per object, empty for voxel objects
   std::vector<int> proxies;               // in priority order
   std::vector<std::vector<std::uint8_t>> contributesStorage;
@@ -124,7 +125,16 @@ void finishWalkContext(WalkCase& c, double dt) {
   c.walk.worldToIndex = c.grid.worldToIndex();
   c.walk.dt = dt;
   c.walk.forward = glm::normalize(glm::dvec3(0.3, -0.2, -1.0));
-  c.walk.owners = c.owners.data();
+  // The walk reads owners in brick order (fast/lattice_walk.hpp, brickedIndex).
+  const auto cells = fast::macrocellCounts(c.grid.dims);
+  c.brickedOwners.assign(std::size_t(cells[0]) * cells[1] * cells[2] * 512, kNoOwner);
+  for (int z = 0; z < c.grid.dims[2]; ++z)
+    for (int y = 0; y < c.grid.dims[1]; ++y)
+      for (int x = 0; x < c.grid.dims[0]; ++x)
+        c.brickedOwners[fast::brickedIndex(cells, {x, y, z})] =
+            c.owners[std::size_t(x) +
+                     std::size_t(c.grid.dims[0]) * (y + std::size_t(c.grid.dims[1]) * z)];
+  c.walk.owners = c.brickedOwners.data();
   c.walk.cellOwners = c.cellOwners.data();
   c.walk.rankOf = c.rankOf;
   c.walk.objectCount = c.objectCount;
