@@ -4,6 +4,8 @@
 #include <cmath>
 #include <limits>
 
+#include <tbb/parallel_for.h>
+
 namespace idvr::fast {
 
 ImportanceMaps computeImportanceMaps(const Scene& scene, const ResolvedFrame& frame,
@@ -15,9 +17,12 @@ ImportanceMaps computeImportanceMaps(const Scene& scene, const ResolvedFrame& fr
   const CompositingSettings& cs = scene.compositing;
   const Footprints& fp = m.footprints;
 
-  for (int o = 0; o < n; ++o)
-    m.smoothed.push_back(boxAverage(dilate(fp.coverage[o], cs.footprintDilationPixels),
-                                    cs.footprintSmoothingPixels));
+  // Objects are independent; the caller's task arena bounds the threads.
+  m.smoothed.assign(n, Plane());
+  tbb::parallel_for(0, n, [&](int o) {
+    m.smoothed[o] = boxAverage(dilate(fp.coverage[o], cs.footprintDilationPixels),
+                               cs.footprintSmoothingPixels);
+  });
   m.level.assign(n, Plane(w, h));
   for (int y = 0; y < h; ++y)
     for (int x = 0; x < w; ++x) {
