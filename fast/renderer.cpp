@@ -358,8 +358,8 @@ bool drawn(const Frame& f, int o, const std::array<int, 3>& ijk, std::size_t vox
   const Sparseness& sp = f.object(o).sparseness;
   if (sp.scheme == SparsenessScheme::ScreenDoor) {
     const int p = sp.screenDoorPeriod;
-    auto mod = [p](int v) { return ((v % p) + p) % p; };
-    const int rank = (*f.screenDoor[o])[mod(ijk[0]) + p * (mod(ijk[1]) + p * mod(ijk[2]))];
+    // Voxel indices inside the grid are non-negative, so % is the lattice's modulo.
+    const int rank = (*f.screenDoor[o])[ijk[0] % p + p * (ijk[1] % p + p * (ijk[2] % p))];
     return (rank + 0.5) / (double(p) * p * p) < level;
   }
   if (sp.scheme == SparsenessScheme::Thinning) {
