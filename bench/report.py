@@ -389,8 +389,9 @@ def main():
       "random-but-fixed positions, one thread. The dense case is the fast backend's DVR with "
       "`FastOptions::emptySpaceSkipping = false` and early termination at opacity 1 (render "
       "setting `earlyTermination = 1.0`; a ray whose opacity rounds to exactly 1 still stops), "
-      "one thread, 512². The renderer also computes gradients (six more samples for central "
-      "differences), shading, compositing and object membership per sample, so 100% is out of "
+      "one thread, 512². The renderer gathers the voxels in their own type (masking a 32-bit "
+      "gather), computes central-difference gradients (24 more gathers for a sample with "
+      "opacity), shading, compositing and object membership per sample, so 100% is out of "
       "reach by construction; the target is 50%. The target is judged against the best "
       "(cache-resident, 64³) roofline: the 256³ kernel's random positions miss the caches, "
       "while the renderer's rays walk coherently through the volume.")
@@ -479,12 +480,13 @@ def main():
         w("```")
         w("")
     if profiles:
-        w("Reading: the scalar per-lattice-point walk in `renderPixel` (ownership, rules and the "
-          "macrocell test for every lattice point, skipped or not) and the footprint pass "
-          "dominate; the SIMD classification kernel (`ClassifyBatchImpl`) is a few percent. "
-          "Empty-space skipping saves the classification of a skipped sample but not the visit: "
-          "the counters above show tens of millions of skipped lattice points per frame against "
-          "a few million classified ones.")
+        w("Reading: the SIMD kernel (`ClassifyBatchImpl`, and its gradient lambda) and the "
+          "per-sample work of phases A and C in `renderPixel` (positions into slot lanes, the "
+          "double-precision front-to-back chain, the termination test per sample, the "
+          "screen-door decision `drawn`) take most of a DVR frame; the exact walk "
+          "(`LatticeWalker::*`: block exits in k, sample-by-sample owners in mixed cells) is most "
+          "of the footprint pass and of frames that cross much empty space. Skipped lattice "
+          "points cost per block, not per point.")
         w("")
 
     # ---- plots --------------------------------------------------------------------------------
