@@ -226,6 +226,25 @@ class Compositor {
                                          ray_.direction));
   }
 
+  // A run of plain-DVR samples (lanes e.lane.. of slot r, samples e.k..): add(e, r, i) for
+  // each, with the termination test after each. Returns the sample index at which the ray
+  // terminated (result.terminated set), or -1.
+  long addPlainRun(const Event& e, const Slot& r, const LatticeRay& ray, double occludingUntil) {
+    flush();
+    glm::dvec4& acc = target(e.occluding);
+    const double threshold = f_.scene->render.earlyTermination;
+    for (int i = 0; i < e.count; ++i) {
+      const int lane = e.lane + i;
+      ++result.classified;
+      over(acc, glm::dvec4(r.pre[0][lane], r.pre[1][lane], r.pre[2][lane], r.pre[3][lane]));
+      if (result.colour.a >= threshold && ray.depth(e.k + i) >= occludingUntil) {
+        result.terminated = true;
+        return e.k + i;
+      }
+    }
+    return -1;
+  }
+
   void flush() {
     if (count_ == 0) return;
     const Object& obj = f_.object(object_);
@@ -547,6 +566,37 @@ long emitEvents(const Frame& f, int x, int y, const LatticeWalker& walker, const
   Slot* slot = slotIndex >= 0 ? &sc.slots[slotIndex] : nullptr;
   std::array<int, 3> ijk{};
   long j = k;
+  if (slot && !perSampleDrawn && pendingCut < 0 && j <= end && work < budget) {
+    // Every sample of the stretch is drawn: its positions go into consecutive lanes at once,
+    // as one event (or the continuation of the last one).
+    const long last = std::min(end, j + long(budget - work) - 1);
+    const int first = int(slot->count);
+    for (long q = j; q <= last; ++q) {
+      const std::size_t lane = slot->count++;
+      const glm::dvec3 p = r.position(q);
+      for (int a = 0; a < 3; ++a) slot->pos[a][lane] = float(p[a]);
+      slot->level[lane] = kernelLevel;
+      slot->hasNormal[lane] = 0;
+    }
+    const int count = int(last - j + 1);
+    work += std::size_t(count);
+    state.segmentOpen = !proto.plain;
+    Event* previous = sc.events.empty() ? nullptr : &sc.events.back();
+    if (previous && previous->kind == Event::kSamples && previous->slot == slotIndex &&
+        previous->k + previous->count == j && previous->lane + previous->count == first &&
+        previous->owner == o && previous->level == proto.level &&
+        previous->occluding == proto.occluding) {
+      previous->count += count;
+    } else {
+      Event e = proto;
+      e.k = j;
+      e.slot = slotIndex;
+      e.lane = first;
+      e.count = count;
+      sc.events.push_back(e);
+    }
+    return last + 1;
+  }
   for (; j <= end && work < budget; ++j) {
     glm::vec3 normal(0.0f);
     bool hasNormal = false;
@@ -655,6 +705,11 @@ PixelResult renderPixel(const Frame& f, int x, int y, Scratch& sc) {
       }
       const Slot* slot = e.slot >= 0 ? &sc.slots[e.slot] : nullptr;
       const int count = e.kind == Event::kSamples ? e.count : 1;
+      if (e.kind == Event::kSamples && e.plain && slot && count > 1) {
+        const long stop = comp.addPlainRun(e, *slot, lr, occludingUntil);
+        if (stop >= 0) return comp.result;
+        continue;
+      }
       for (int i = 0; i < count; ++i) {
         comp.add(e, slot, e.lane + i);
         if (comp.opaque() && lr.depth(e.k + i) >= occludingUntil) {
