@@ -53,6 +53,17 @@ inline const std::vector<std::string>& stackExtensions() {
 void writeAtomically(const std::filesystem::path& target,
                      const std::function<void(const std::filesystem::path&)>& writeInto);
 
+// For a NRRD header with a "data file" field, before its voxels are read: each data file exists
+// and, where the encoding allows knowing it without decompressing (raw, text, hex), holds the
+// `elements` values of `elementSize` bytes after the header's line and byte skips. InputError
+// naming the header and the field ("data file", "size", "line skip", "byte skip", "encoding")
+// otherwise. Does nothing for other files and for header forms it does not parse.
+void checkNrrdDataFiles(const std::filesystem::path& header, std::uint64_t elements,
+                        std::uint64_t elementSize);
+// The part of that check that needs no header values: each data file exists and opens. Run before
+// ITK reads the header, which also opens the data files, so that their absence is named here.
+void checkNrrdDataFilesExist(const std::filesystem::path& header);
+
 // Readers and writers of each family.
 Volume readItkFile(const std::filesystem::path& path, const VolumeReadOptions& options);
 bool folderHasDicomSeries(const std::filesystem::path& folder);

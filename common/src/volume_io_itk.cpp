@@ -207,6 +207,8 @@ Volume readItkFile(const fs::path& path, const VolumeReadOptions& options) {
                                       : std::string("not a volume format that idvr reads; ") +
                                             supportedFormatsText());
     }
+    const bool nrrd = dynamic_cast<itk::NrrdImageIO*>(io.GetPointer()) != nullptr;
+    if (nrrd) checkNrrdDataFilesExist(path);
     io->SetFileName(path.string());
     io->ReadImageInformation();
     requireScalarSupported(path, *io);
@@ -221,6 +223,15 @@ Volume readItkFile(const fs::path& path, const VolumeReadOptions& options) {
         g.claimedDims[0] * g.claimedDims[1] * g.claimedDims[2] * io->GetComponentSize();
     if (!storedAsIs(component)) claim.extraBytes = fileVoxelBytes;
     checkClaim(path, claim, options);
+    // ITK 5.2's NrrdImageIO::Read leaks when teem fails to read a data file, so what can be
+    // known about the data files is checked first.
+    if (nrrd) {
+      std::uint64_t elements = io->GetNumberOfComponents();
+      for (unsigned axis = 0; axis < io->GetNumberOfDimensions(); ++axis) {
+        elements *= io->GetDimensions(axis);
+      }
+      checkNrrdDataFiles(path, elements, io->GetComponentSize());
+    }
 
     Volume volume(makeGrid(path, g.dims, g.spacing, g.origin, g.direction), type);
     const unsigned n = io->GetNumberOfDimensions();

@@ -155,14 +155,17 @@ TEST_F(ReadErrors, MaxDimensionIsTheCallers) {
 TEST_F(ReadErrors, DetachedHeaderWithMissingDataFile) {
   const auto path = nhdr("v.nhdr", "uchar", "4 4 4", 3, "gone.raw");
   const std::string message = errorOf(path);
-  EXPECT_TRUE(contains(message, "couldn't open") && contains(message, "gone.raw")) << message;
+  EXPECT_TRUE(contains(message, "v.nhdr: data file: 'gone.raw' does not exist")) << message;
 }
 
 TEST_F(ReadErrors, DetachedHeaderWithShortDataFile) {
   writeBytes(folder_ / "short.raw", 10);
   const auto path = nhdr("v.nhdr", "uchar", "4 4 4", 3, "short.raw");
   const std::string message = errorOf(path);
-  EXPECT_TRUE(contains(message, "fread got only 10")) << message;
+  EXPECT_TRUE(contains(message,
+                       "size: data file 'short.raw' is too short: the header needs 64 "
+                       "bytes (64 values of 1 byte), the file has 10 bytes"))
+      << message;
 }
 
 TEST_F(ReadErrors, Int32AndMultiComponentAreRejectedByName) {
