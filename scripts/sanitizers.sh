@@ -6,12 +6,20 @@
 #
 #   ASAN_BUILD_DIR=build-asan  TSAN_BUILD_DIR=build-tsan
 #   SANITIZERS="asan tsan"     the stages to run
-#   ASAN_CTEST_ARGS=...        extra ctest arguments for the ASan stage (default: none, every test)
+#   ASAN_RUNNER=binary|ctest   binary (default): each GoogleTest executable runs once, all its
+#                              tests in one process, then the cli ctest; ctest: one process per
+#                              test as ctest discovers them (the same tests, but under ASan every
+#                              process start costs seconds)
+#   ASAN_CTEST_ARGS=...        extra ctest arguments for ASAN_RUNNER=ctest (default: every test)
+#   TSAN_LABELS=differential|robustness  the test areas (executables) of the TSan stage
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
 asan_dir=${ASAN_BUILD_DIR:-"$here/build-asan"}
 tsan_dir=${TSAN_BUILD_DIR:-"$here/build-tsan"}
 stages=${SANITIZERS:-"asan tsan"}
+asan_runner=${ASAN_RUNNER:-binary}
+tsan_labels=${TSAN_LABELS:-"differential|robustness"}
+tsan_tests=$(printf 'idvr_test_%s ' ${tsan_labels//|/ })
 jobs=2
 
 "$here/scripts/setup.sh"
@@ -26,6 +34,21 @@ configure() {
 
 elapsed() { echo $(( $(date +%s) - $1 ))s; }
 
+# Runs GoogleTest executables of build folder $1 (names $3...), $2 at a time, each once with all
+# its tests in one process; a failing one prints its whole log and fails the stage.
+run_test_binaries() {
+  local dir=$1 parallel=$2
+  shift 2
+  mkdir -p "$dir/logs"
+  printf '%s\n' "$@" | xargs -P "$parallel" -I{} bash -c '
+    log="$0/logs/{}.log"
+    if (cd "$0/tests" && "./{}" --gtest_brief=1 >"$log" 2>&1); then
+      echo "sanitizers: {} ok"
+    else
+      cat "$log"; echo "sanitizers: {} FAILED"; exit 1
+    fi' "$dir"
+}
+
 for stage in $stages; do
   start=$(date +%s)
   case $stage in
@@ -37,26 +60,34 @@ for stage in $stages; do
       # OpenImageIO 2.4 leaks the error text of an ImageInput that fails to open (inside
       # libOpenImageIO's ImageInput::geterror); suppressed by name, nothing of ours is.
       printf 'leak:OpenImageIO_v2_4::ImageInput::geterror\n' >"$asan_dir/lsan.supp"
-      LSAN_OPTIONS=suppressions="$asan_dir/lsan.supp" \
-      ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:strict_string_checks=1 \
-      UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+      export LSAN_OPTIONS=suppressions="$asan_dir/lsan.supp"
+      export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:strict_string_checks=1
+      export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
+      test_start=$(date +%s)
+      if [ "$asan_runner" = ctest ]; then
         ctest --test-dir "$asan_dir" --output-on-failure -j "$jobs" --timeout 900 \
           ${ASAN_CTEST_ARGS:-}
-      echo "sanitizers: asan done $(elapsed "$start")"
+      else
+        run_test_binaries "$asan_dir" "$jobs" $(cd "$asan_dir/tests" &&
+          find . -maxdepth 1 -type f -executable -name 'idvr_test_*' -printf '%f\n' | sort)
+        ctest --test-dir "$asan_dir" --output-on-failure --timeout 900 -L cli
+      fi
+      echo "sanitizers: asan tests $(elapsed "$test_start"), stage $(elapsed "$start")"
       ;;
     tsan)
       configure "$tsan_dir" -DIDVR_TSAN=ON -DIDVR_SANITIZE=OFF
-      cmake --build "$tsan_dir" -j "$jobs" --target idvr_test_differential idvr_test_robustness
+      # idvr-reference too: the robustness tests signal it while it renders on several threads.
+      cmake --build "$tsan_dir" -j "$jobs" --target idvr-reference $tsan_tests
       echo "sanitizers: tsan build $(elapsed "$start")"
+      test_start=$(date +%s)
       # TBB's scheduler is not built with TSan, so its internal synchronisation is invisible;
       # reports whose every frame is inside libtbb are suppressed, nothing of ours is.
       supp=$(mktemp)
       trap 'rm -f "$supp"' EXIT
       printf 'race:libtbb.so\nthread:libtbb.so\n' >"$supp"
       TSAN_OPTIONS="halt_on_error=1:second_deadlock_stack=1:suppressions=$supp" \
-        ctest --test-dir "$tsan_dir" --output-on-failure -j 1 --timeout 900 \
-          -L 'differential|robustness'
-      echo "sanitizers: tsan done $(elapsed "$start")"
+        run_test_binaries "$tsan_dir" 1 $tsan_tests
+      echo "sanitizers: tsan tests $(elapsed "$test_start"), stage $(elapsed "$start")"
       ;;
     *)
       echo "sanitizers: unknown stage '$stage' (asan, tsan)" >&2
