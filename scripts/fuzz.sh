@@ -13,6 +13,7 @@ build_dir=${BUILD_DIR:-"$here/build-fuzz"}
 seconds=${FUZZ_SECONDS:-45}
 targets=${FUZZ_TARGETS:-"scene raw image_stack preset mesh nhdr render"}
 
+build_start=$(date +%s)
 "$here/scripts/setup.sh"
 # The compiler and its fuzzer/sanitizer runtimes (idempotent, like setup.sh).
 missing=()
@@ -39,6 +40,8 @@ cmake -S "$here" -B "$build_dir" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
   -DCMAKE_CXX_COMPILER_LAUNCHER="$here/tests/fuzz/itk_gcc_launcher.sh" \
   -DIDVR_FUZZ=ON -DIDVR_BUILD_BENCHMARKS=OFF >/dev/null
 cmake --build "$build_dir" -j 2 --target $(for t in $targets; do printf 'idvr_fuzz_%s ' "$t"; done)
+echo "fuzz: build $(( $(date +%s) - build_start ))s"
+run_start=$(date +%s)
 
 export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:allocator_may_return_null=1}
 # OpenImageIO 2.4 leaks the error text of an ImageInput that fails to open (allocated in
@@ -66,6 +69,7 @@ for t in $targets; do
     failed+=("$t")
   fi
 done
+echo "fuzz: runs $(( $(date +%s) - run_start ))s"
 if [ ${#failed[@]} -gt 0 ]; then
   echo "fuzz: findings in ${failed[*]}"
   exit 1
