@@ -10,8 +10,10 @@
 #                              tests in one process, then the cli ctest; ctest: one process per
 #                              test as ctest discovers them (the same tests, but under ASan every
 #                              process start costs seconds)
+#   ASAN_CLI=1                 0: leave out the cli ctest (tests/cli/cli_tests.sh, ~6 min under
+#                              ASan here) in the binary runner
 #   ASAN_CTEST_ARGS=...        extra ctest arguments for ASAN_RUNNER=ctest (default: every test)
-#   TSAN_LABELS=differential|robustness  the test areas (executables) of the TSan stage
+#   TSAN_LABELS=differential|robustness  the ctest labels (test areas) of the TSan stage
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
 asan_dir=${ASAN_BUILD_DIR:-"$here/build-asan"}
@@ -70,7 +72,9 @@ for stage in $stages; do
       else
         run_test_binaries "$asan_dir" "$jobs" $(cd "$asan_dir/tests" &&
           find . -maxdepth 1 -type f -executable -name 'idvr_test_*' -printf '%f\n' | sort)
-        ctest --test-dir "$asan_dir" --output-on-failure --timeout 900 -L cli
+        if [ "${ASAN_CLI:-1}" != 0 ]; then
+          ctest --test-dir "$asan_dir" --output-on-failure --timeout 900 -L cli
+        fi
       fi
       echo "sanitizers: asan tests $(elapsed "$test_start"), stage $(elapsed "$start")"
       ;;
@@ -80,13 +84,15 @@ for stage in $stages; do
       cmake --build "$tsan_dir" -j "$jobs" --target idvr-reference $tsan_tests
       echo "sanitizers: tsan build $(elapsed "$start")"
       test_start=$(date +%s)
+      # One process per test (ctest), not the binary runner: the signal tests fork, and TSan
+      # refuses a child of a process that TBB has already made multi-threaded.
       # TBB's scheduler is not built with TSan, so its internal synchronisation is invisible;
       # reports whose every frame is inside libtbb are suppressed, nothing of ours is.
       supp=$(mktemp)
       trap 'rm -f "$supp"' EXIT
       printf 'race:libtbb.so\nthread:libtbb.so\n' >"$supp"
       TSAN_OPTIONS="halt_on_error=1:second_deadlock_stack=1:suppressions=$supp" \
-        run_test_binaries "$tsan_dir" 1 $tsan_tests
+        ctest --test-dir "$tsan_dir" --output-on-failure -j 1 --timeout 900 -L "$tsan_labels"
       echo "sanitizers: tsan tests $(elapsed "$test_start"), stage $(elapsed "$start")"
       ;;
     *)
