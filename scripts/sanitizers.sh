@@ -84,14 +84,19 @@ for stage in $stages; do
       cmake --build "$tsan_dir" -j "$jobs" --target idvr-reference $tsan_tests
       echo "sanitizers: tsan build $(elapsed "$start")"
       test_start=$(date +%s)
-      # One process per test (ctest), not the binary runner: the signal tests fork, and TSan
-      # refuses a child of a process that TBB has already made multi-threaded.
+      # The signal tests fork and exec idvr-reference from a process that ITK and TBB have made
+      # multi-threaded; TSan then kills the child as soon as an at-fork handler starts a thread
+      # ("starting new threads after multi-threaded fork"), before the exec that replaces it.
+      # die_after_fork=0 lets the child reach its exec; idvr itself never forks.
       # TBB's scheduler is not built with TSan, so its internal synchronisation is invisible;
-      # reports whose every frame is inside libtbb are suppressed, nothing of ours is.
+      # reports whose every frame is inside libtbb are suppressed. On SIGINT/SIGTERM the CLI's
+      # handler calls _exit at once (docs/cli.md), possibly while a render thread started under
+      # runRender is not yet joined; TSan calls that a thread leak, so thread leaks from there
+      # are suppressed. Nothing else of ours is.
       supp=$(mktemp)
       trap 'rm -f "$supp"' EXIT
-      printf 'race:libtbb.so\nthread:libtbb.so\n' >"$supp"
-      TSAN_OPTIONS="halt_on_error=1:second_deadlock_stack=1:suppressions=$supp" \
+      printf 'race:libtbb.so\nthread:libtbb.so\nthread:runRender\n' >"$supp"
+      TSAN_OPTIONS="halt_on_error=1:second_deadlock_stack=1:die_after_fork=0:suppressions=$supp" \
         ctest --test-dir "$tsan_dir" --output-on-failure -j 1 --timeout 900 -L "$tsan_labels"
       echo "sanitizers: tsan tests $(elapsed "$test_start"), stage $(elapsed "$start")"
       ;;
