@@ -14,6 +14,9 @@
 #                              ASan here) in the binary runner
 #   ASAN_CTEST_ARGS=...        extra ctest arguments for ASAN_RUNNER=ctest (default: every test)
 #   TSAN_LABELS=differential|robustness  the ctest labels (test areas) of the TSan stage
+#   TSAN_RUNNER=ctest|binary   ctest (default): one process per test; binary: each executable
+#                              once, all its tests in one process (differential here: 33 s, not
+#                              125 s)
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
 asan_dir=${ASAN_BUILD_DIR:-"$here/build-asan"}
@@ -96,8 +99,12 @@ for stage in $stages; do
       supp=$(mktemp)
       trap 'rm -f "$supp"' EXIT
       printf 'race:libtbb.so\nthread:libtbb.so\nthread:runRender\n' >"$supp"
-      TSAN_OPTIONS="halt_on_error=1:second_deadlock_stack=1:die_after_fork=0:suppressions=$supp" \
+      export TSAN_OPTIONS="halt_on_error=1:second_deadlock_stack=1:die_after_fork=0:suppressions=$supp"
+      if [ "${TSAN_RUNNER:-ctest}" = binary ]; then
+        run_test_binaries "$tsan_dir" 1 $tsan_tests
+      else
         ctest --test-dir "$tsan_dir" --output-on-failure -j 1 --timeout 900 -L "$tsan_labels"
+      fi
       echo "sanitizers: tsan tests $(elapsed "$test_start"), stage $(elapsed "$start")"
       ;;
     *)
