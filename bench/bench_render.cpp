@@ -88,6 +88,18 @@ void runFrames(benchmark::State& state, const RunSpec& spec) {
   request.threads = spec.threads;
   if (spec.azimuth >= 0) request.camera = cameraAtAzimuth(*scene, spec.azimuth);
 
+  // One untimed frame first: a renderer builds its per-scene and per-time-step caches (owner
+  // volumes, macrocell bits, thinning ranks) on its first frame, and is meant to be reused
+  // across frames (turntables, time series). That first frame is reported on its own. The
+  // reference keeps no caches between frames, so it is not warmed up (a reference frame takes
+  // seconds).
+  double firstFrameMs = 0.0;
+  try {
+    if (spec.backend != "reference") firstFrameMs = renderer->render(request).stats.milliseconds;
+  } catch (const std::exception& e) {
+    state.SkipWithError((std::string("render failed: ") + e.what()).c_str());
+    return;
+  }
   RenderStats total;
   std::int64_t frames = 0;
   for (auto _ : state) {
@@ -112,6 +124,7 @@ void runFrames(benchmark::State& state, const RunSpec& spec) {
   const double seconds = total.milliseconds / 1000.0;
   using benchmark::Counter;
   state.counters["ms_per_frame"] = total.milliseconds / n;
+  state.counters["first_frame_ms"] = firstFrameMs;
   state.counters["footprint_ms"] = total.footprintMilliseconds / n;
   state.counters["rays_per_s"] = seconds > 0 ? double(total.rays) / seconds : 0.0;
   state.counters["samples_per_s"] = seconds > 0 ? double(total.samples) / seconds : 0.0;

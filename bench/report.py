@@ -264,7 +264,9 @@ def main():
     w("Measured by `scripts/bench-report.sh` (Google Benchmark suite in `bench/`, VTK peer in "
       "`bench/peers/`); this page is written by `bench/report.py` from one run. Times are "
       "wall-clock medians over repetitions (`--benchmark_repetitions`, median aggregate); the "
-      "reference backend renders one frame per repetition.")
+      "reference backend renders one frame per repetition. The fast renderer renders one untimed "
+      "frame first (counter `first_frame_ms`): its first frame of a scene builds the per-step "
+      "caches (owner volume, macrocell bits), which later frames reuse.")
     w("")
     if loaded == "1":
         w(f"> **Measured on a loaded machine.** Other jobs (compilers, test suites) shared the two "
