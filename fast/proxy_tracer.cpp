@@ -57,10 +57,10 @@ class EmbreeFloatMode {
 
 }  // namespace
 
-ProxyTracer::ProxyTracer() {
-  device_ = rtcNewDevice("threads=1");
-  if (!device_) throw RenderError("Embree: could not create a device");
-}
+// The device is made on the first scene with proxies. Not "threads=N": Embree implements a
+// thread count with a process-wide tbb::global_control, which would cap every TBB loop of the
+// renderer (the tile loop included) at N threads while the device lives.
+ProxyTracer::ProxyTracer() = default;
 
 ProxyTracer::~ProxyTracer() {
   if (scene_) rtcReleaseScene(scene_);
@@ -72,6 +72,10 @@ void ProxyTracer::prepare(const std::vector<const TriangleMesh*>& meshes,
   std::lock_guard lock(mutex_);
   if (built_ && key == key_ && meshes.size() == proxyCount_) return;
   EmbreeFloatMode mode;
+  if (!device_) {
+    device_ = rtcNewDevice(nullptr);
+    if (!device_) throw RenderError("Embree: could not create a device");
+  }
   if (scene_) rtcReleaseScene(scene_);
   scene_ = rtcNewScene(device_);
   // Robust traversal: rays through edges and vertices are not lost between triangles.

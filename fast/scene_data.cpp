@@ -19,10 +19,10 @@ std::array<int, 3> macrocellCounts(const std::array<int, 3>& dims) {
 FieldData makeFieldData(const Volume& volume) {
   FieldData f;
   const auto& n = volume.dims();
-  constexpr std::size_t kSlack = 4;  // the 32-bit gather at the last voxel reads past it
-  f.bytes.resize(volume.byteCount() + kSlack, 0);
-  std::copy_n(volume.data<std::uint8_t>(), volume.byteCount(), f.bytes.data());
-  f.view.bytes = f.bytes.data();
+  // The volume's own voxels: it keeps Volume::kReadSlack zero bytes after the last one for the
+  // kernel's 32-bit gathers. The scene (and so the volume) outlives the renderer's use of it.
+  static_assert(Volume::kReadSlack >= 3);
+  f.view.bytes = volume.data<std::uint8_t>();
   switch (volume.type()) {
     case VoxelType::UInt8: f.view.type = FieldView::kUInt8; break;
     case VoxelType::Int16: f.view.type = FieldView::kInt16; break;

@@ -21,11 +21,10 @@ inline constexpr std::uint16_t kNoOwner = 0xffff;
 // Macrocells per axis of a grid (the last one may be partial).
 std::array<int, 3> macrocellCounts(const std::array<int, 3>& dims);
 
-// A field's voxels in their own type with gather slack, and the min/max of every macrocell over
-// its voxels plus one voxel on each side (a sample whose nearest voxel is in the cell
-// interpolates voxels up to one beyond it).
+// A view of a field's voxels (the volume's own storage, in its own type), and the min/max of
+// every macrocell over its voxels plus one voxel on each side (a sample whose nearest voxel is in
+// the cell interpolates voxels up to one beyond it).
 struct FieldData {
-  std::vector<std::uint8_t> bytes;
   FieldView view;
   std::array<int, 3> cells{0, 0, 0};
   std::vector<float> cellMin, cellMax;

@@ -64,7 +64,7 @@ Volume::Volume(Grid grid, VoxelType type) : grid_(grid), type_(type) {
     }
     count *= std::size_t(d[axis]);
   }
-  bytes_.assign(count * voxelSize(type), 0);
+  bytes_.assign(count * voxelSize(type) + kReadSlack, 0);
 }
 
 namespace {
@@ -113,7 +113,7 @@ void Volume::setValueAt(std::size_t linear, float v) {
 }
 
 std::pair<float, float> Volume::valueRange() const {
-  const std::size_t count = bytes_.size() / voxelSize(type_);
+  const std::size_t count = byteCount() / voxelSize(type_);
   switch (type_) {
     case VoxelType::UInt8: return rangeOf(data<std::uint8_t>(), count);
     case VoxelType::Int16: return rangeOf(data<std::int16_t>(), count);

@@ -73,7 +73,10 @@ class Volume {
   const T* data() const {
     return reinterpret_cast<const T*>(bytes_.data());
   }
-  std::size_t byteCount() const { return bytes_.size(); }
+  std::size_t byteCount() const { return bytes_.empty() ? 0 : bytes_.size() - kReadSlack; }
+  // Zero bytes after the last voxel: SIMD code may read the 32-bit word at any voxel's byte
+  // offset (there is no 8- or 16-bit gather) without reading past the allocation.
+  static constexpr std::size_t kReadSlack = 4;
 
   // Smallest and largest value over all voxels (finite values only for float volumes); (0, 0)
   // when there is none.
