@@ -1,4 +1,5 @@
 #include "importance.hpp"
+#include "idvr/parallel.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -19,9 +20,9 @@ ImportanceMaps computeImportanceMaps(const Scene& scene, const ResolvedFrame& fr
 
   // Objects are independent; the caller's task arena bounds the threads.
   m.smoothed.assign(n, Plane());
-  tbb::parallel_for(0, n, [&](int o) {
-    m.smoothed[o] = boxAverage(dilate(fp.coverage[o], cs.footprintDilationPixels),
-                               cs.footprintSmoothingPixels);
+  parallelFor(0, n, [&](int o) {
+    m.smoothed[o] =
+        boxAverage(dilate(fp.coverage[o], cs.footprintDilationPixels), cs.footprintSmoothingPixels);
   });
   m.level.assign(n, Plane(w, h));
   for (int y = 0; y < h; ++y)

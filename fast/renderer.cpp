@@ -4,6 +4,7 @@
 // per object with the SIMD kernel (kernels.cpp), then composites them in order. Tiles of pixels
 // run in parallel under TBB; every pixel depends on nothing but its own ray.
 #include "idvr/fast/renderer.hpp"
+#include "idvr/parallel.hpp"
 
 #include <algorithm>
 #include <chrono>
@@ -76,7 +77,7 @@ Footprints traceFootprints(const Frame& f) {
   fp.first.assign(n, Plane(w, h));
   fp.last.assign(n, Plane(w, h));
   const int tilesX = (w + kTile - 1) / kTile, tilesY = (h + kTile - 1) / kTile;
-  tbb::parallel_for(0, tilesX * tilesY, [&](int tile) {
+  parallelFor(0, tilesX * tilesY, [&](int tile) {
     const int x0 = (tile % tilesX) * kTile, y0 = (tile / tilesX) * kTile;
     for (int y = y0; y < std::min(h, y0 + kTile); ++y)
       for (int x = x0; x < std::min(w, x0 + kTile); ++x) {
@@ -894,7 +895,7 @@ class FastRenderer final : public Renderer {
       }
       tbb::enumerable_thread_specific<Scratch> scratch;
       const int tilesX = (w + kTile - 1) / kTile, tilesY = (h + kTile - 1) / kTile;
-      tbb::parallel_for(0, tilesX * tilesY, [&](int tile) {
+      parallelFor(0, tilesX * tilesY, [&](int tile) {
         Scratch& sc = scratch.local();
         const int x0 = (tile % tilesX) * kTile, y0 = (tile / tilesX) * kTile;
         for (int y = y0; y < std::min(h, y0 + kTile); ++y)

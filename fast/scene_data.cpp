@@ -1,4 +1,5 @@
 #include "scene_data.hpp"
+#include "idvr/parallel.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -40,7 +41,7 @@ FieldData makeFieldData(const Volume& volume) {
   const std::size_t cellCount = std::size_t(f.cells[0]) * f.cells[1] * f.cells[2];
   f.cellMin.assign(cellCount, 0.0f);
   f.cellMax.assign(cellCount, 0.0f);
-  tbb::parallel_for(0, f.cells[2], [&](int cz) {
+  parallelFor(0, f.cells[2], [&](int cz) {
     for (int cy = 0; cy < f.cells[1]; ++cy)
       for (int cx = 0; cx < f.cells[0]; ++cx) {
         const int c[3] = {cx, cy, cz};
@@ -109,7 +110,7 @@ const OwnerVolume& StepCache::owners(int step, const std::vector<int>& priority)
   else
     owner.wide.assign(count, kNoOwner);
   auto fill = [&](int o, const std::vector<std::uint8_t>* inside) {
-    tbb::parallel_for(0, n[2], [&](int k) {
+    parallelFor(0, n[2], [&](int k) {
       for (int j = 0; j < n[1]; ++j)
         for (int i = 0; i < n[0]; ++i) {
           if (inside &&
@@ -146,7 +147,7 @@ const std::vector<std::uint16_t>& StepCache::cellOwners(int step,
   const auto cells = macrocellCounts(n);
   const int side = 1 << kMacrocellShift;
   std::vector<std::uint16_t> result(std::size_t(cells[0]) * cells[1] * cells[2]);
-  tbb::parallel_for(0, cells[2], [&](int cz) {
+  parallelFor(0, cells[2], [&](int cz) {
     for (int cy = 0; cy < cells[1]; ++cy)
       for (int cx = 0; cx < cells[0]; ++cx) {
         const std::uint16_t firstOwner =
@@ -182,7 +183,7 @@ const std::vector<std::uint16_t>& StepCache::keptCellOwners(int step,
   const auto count = macrocellCounts(n);
   const int side = 1 << kMacrocellShift;
   std::vector<std::uint16_t> result(cells.size());
-  tbb::parallel_for(0, count[2], [&](int cz) {
+  parallelFor(0, count[2], [&](int cz) {
     for (int cy = 0; cy < count[1]; ++cy)
       for (int cx = 0; cx < count[0]; ++cx) {
         const std::size_t c =

@@ -1,4 +1,5 @@
 #include "sparseness.hpp"
+#include "idvr/parallel.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -118,7 +119,7 @@ std::vector<double> thinningRanks(const Volume& field, const std::vector<std::ui
   const glm::dmat3 A = gradientToWorld(field.grid());
   // Keys per slice in parallel (each slice's list in order), then concatenated in voxel order.
   std::vector<std::vector<Voxel>> slices(dims[2]);
-  tbb::parallel_for(0, dims[2], [&](int k) {
+  parallelFor(0, dims[2], [&](int k) {
     for (int j = 0; j < dims[1]; ++j)
       for (int i = 0; i < dims[0]; ++i) {
         const std::size_t v = field.index(i, j, k);

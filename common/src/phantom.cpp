@@ -1,6 +1,7 @@
 // Procedural phantoms. All geometry is in index space (voxel centres at integer indices, unit
 // spacing, identity placement) so that tests can state exact answers.
 #include "idvr/phantom.hpp"
+#include "idvr/parallel.hpp"
 
 #include <cmath>
 #include <cstdint>
@@ -39,7 +40,7 @@ double squaredDistance(const glm::dvec3& a, const glm::dvec3& b) {
 // Runs body(k) for every z slice; slices are independent, so they are split across threads.
 template <typename Body>
 void forEachSlice(int nz, Body&& body) {
-  tbb::parallel_for(0, nz, [&](int k) { body(k); });
+  parallelFor(0, nz, [&](int k) { body(k); });
 }
 
 }  // namespace

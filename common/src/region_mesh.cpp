@@ -1,5 +1,6 @@
 // Boundary meshes of voxel regions and the voxel membership of scene regions.
 #include "idvr/region_mesh.hpp"
+#include "idvr/parallel.hpp"
 
 #include <algorithm>
 #include <array>
@@ -251,7 +252,7 @@ std::vector<std::uint8_t> voxelsInsideMesh(const Grid& grid, const TriangleMesh&
   const double originX = std::floor(xMin) - 1.0;
   // Plain names, not a structured binding: clang 14 (the fuzz build) cannot capture bindings.
   const int nx = grid.dims[0], ny = grid.dims[1], nz = grid.dims[2];
-  tbb::parallel_for(tbb::blocked_range<int>(0, nz), [&](const tbb::blocked_range<int>& slabs) {
+  parallelForRange(tbb::blocked_range<int>(0, nz), [&](const tbb::blocked_range<int>& slabs) {
     std::vector<std::vector<unsigned>> rows(ny);
     std::vector<double> hits;
     for (int k = slabs.begin(); k < slabs.end(); ++k) {
