@@ -98,7 +98,9 @@ for stage in $stages; do
       # are suppressed. Nothing else of ours is.
       supp=$(mktemp)
       trap 'rm -f "$supp"' EXIT
-      printf 'race:libtbb.so\nthread:libtbb.so\nthread:runRender\n' >"$supp"
+      # Embree (libembree3, not instrumented either) builds a proxy scene's BVH with TBB tasks of
+      # its own: reports with a frame inside it are suppressed as well.
+      printf 'race:libtbb.so\nthread:libtbb.so\nrace:libembree3.so\nthread:runRender\n' >"$supp"
       export TSAN_OPTIONS="halt_on_error=1:second_deadlock_stack=1:die_after_fork=0:suppressions=$supp"
       if [ "${TSAN_RUNNER:-ctest}" = binary ]; then
         run_test_binaries "$tsan_dir" 1 $tsan_tests
