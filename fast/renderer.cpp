@@ -64,7 +64,6 @@ struct Frame {
   std::vector<const std::vector<int>*> screenDoor;            // per object, screen-door only
   std::vector<ClassifyParams> params;                         // per object, lights filled per ray
   const ImportanceMaps* maps = nullptr;
-  const ProxyTracer* tracer = nullptr;  // null: brute-force crossings (common/mesh.hpp)
   bool skipping = true;
 
   const Object& object(int o) const { return scene->objects[o]; }
@@ -810,7 +809,6 @@ class FastRenderer final : public Renderer {
           for (int r = 0; r < 4; ++r) key.push_back(m[c][r]);
       }
       tracer_.prepare(meshes, key);
-      f.tracer = &tracer_;
       f.walk.tracer = &tracer_;
     }
     const glm::dmat3 g2w = glm::transpose(glm::inverse(glm::dmat3(f.grid.indexToWorld)));

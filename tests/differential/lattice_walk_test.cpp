@@ -60,8 +60,8 @@ struct WalkCase {
   std::vector<int> priority, rankOf;
   std::vector<std::uint16_t> owners, cellOwners;
   std::vector<std::uint16_t> brickedOwners;  // `owners` in the walk's brick order
-  std::vector<TriangleMesh> proxyMeshes;  // per object, empty for voxel objects
-  std::vector<int> proxies;               // in priority order
+  std::vector<TriangleMesh> proxyMeshes;     // per object, empty for voxel objects
+  std::vector<int> proxies;                  // in priority order
   std::vector<std::vector<std::uint8_t>> contributesStorage;
   std::vector<const std::vector<std::uint8_t>*> contributes;
   CellPyramid pyramid;
