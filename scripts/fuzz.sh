@@ -43,12 +43,10 @@ cmake --build "$build_dir" -j 2 --target $(for t in $targets; do printf 'idvr_fu
 echo "fuzz: build $(( $(date +%s) - build_start ))s"
 run_start=$(date +%s)
 
-export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:allocator_may_return_null=1}
-# OpenImageIO 2.4 leaks the error text of an ImageInput that fails to open (allocated in
-# ImageInput::geterror inside libOpenImageIO, never freed); not ours, so suppressed by name.
-lsan_supp="$build_dir/lsan.supp"
-printf 'leak:OpenImageIO_v2_4::ImageInput::geterror\n' >"$lsan_supp"
-export LSAN_OPTIONS=${LSAN_OPTIONS:-suppressions=$lsan_supp}
+asan_options=${ASAN_OPTIONS:-detect_leaks=1:allocator_may_return_null=1}
+# Third-party leaks, suppressed by the library function that leaks (scripts/lsan.supp says which
+# and why; nothing of idvr's is suppressed).
+export LSAN_OPTIONS=${LSAN_OPTIONS:-suppressions=$here/scripts/lsan.supp}
 export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
 failed=()
 for t in $targets; do
@@ -57,6 +55,10 @@ for t in $targets; do
   mkdir -p "$corpus" "$artifacts"
   seeds=("$here/tests/fuzz/corpus/$t")
   [ -d "$here/tests/fuzz/regressions/$t" ] && seeds+=("$here/tests/fuzz/regressions/$t")
+  # The teem suppression matches ITK's frame above teem's, which only a full unwind reaches
+  # (teem has no frame pointers); it costs the nhdr target about 3x in executions per second.
+  export ASAN_OPTIONS=$asan_options
+  [ "$t" = nhdr ] && export ASAN_OPTIONS=$asan_options:fast_unwind_on_malloc=0
   echo "fuzz: $t for ${seconds}s"
   start=$(date +%s)
   if "$build_dir/tests/fuzz/idvr_fuzz_$t" "$corpus" "${seeds[@]}" \

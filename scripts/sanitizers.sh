@@ -62,11 +62,11 @@ for stage in $stages; do
       cmake --build "$asan_dir" -j "$jobs"
       echo "sanitizers: asan build $(elapsed "$start")"
       # Leaks are errors too; UBSan stops at the first report (-fno-sanitize-recover).
-      # OpenImageIO 2.4 leaks the error text of an ImageInput that fails to open (inside
-      # libOpenImageIO's ImageInput::geterror); suppressed by name, nothing of ours is.
-      printf 'leak:OpenImageIO_v2_4::ImageInput::geterror\n' >"$asan_dir/lsan.supp"
-      export LSAN_OPTIONS=suppressions="$asan_dir/lsan.supp"
-      export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:strict_string_checks=1
+      # Third-party leaks are suppressed by the library function that leaks (scripts/lsan.supp
+      # says which and why; nothing of ours is). Its ITK entry needs a full unwind through teem,
+      # which has no frame pointers.
+      export LSAN_OPTIONS=suppressions="$here/scripts/lsan.supp"
+      export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:strict_string_checks=1:fast_unwind_on_malloc=0
       export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
       test_start=$(date +%s)
       if [ "$asan_runner" = ctest ]; then

@@ -2,6 +2,7 @@
 // against the limits; only then are the voxels read, straight into the Volume's buffer when the
 // file's component type is one of ours.
 #include <climits>
+#include <cstdlib>
 #include <cstring>
 #include <mutex>
 #include <sstream>
@@ -15,6 +16,8 @@
 #include <itkMetaImageIO.h>
 #include <itkNiftiImageIO.h>
 #include <itkNrrdImageIO.h>
+
+#include <NrrdIO.h>  // ITK's own copy of teem's nrrd reader (symbols prefixed itk_)
 
 #include "idvr/error.hpp"
 #include "volume_io_detail.hpp"
@@ -186,6 +189,41 @@ void readSeriesInto(const std::vector<std::string>& files, itk::GDCMImageIO* io,
   std::memcpy(volume.data<std::uint8_t>(), image->GetBufferPointer(), volume.byteCount());
 }
 
+// The voxels of a NRRD file, read by teem directly rather than by NrrdImageIO::Read. ITK 5.2's
+// Read leaks its Nrrd and the biff error text whenever teem fails while reading voxels (a short,
+// damaged or missing data file, a bad attached payload); here both are freed on every path. The
+// header has already been read by ITK, which decided the geometry and the component type.
+void readNrrdVoxels(const fs::path& path, void* target, std::uint64_t elements,
+                    std::uint64_t elementSize) {
+  Nrrd* nrrd = nrrdNew();
+  if (nrrd == nullptr) throw InputError(path.string(), "", "out of memory reading the voxels");
+  if (nrrdLoad(nrrd, path.c_str(), nullptr) != 0) {
+    char* error = biffGetDone(NRRD);
+    std::string cause = error != nullptr ? error : "teem could not read the voxels";
+    std::free(error);
+    nrrdNuke(nrrd);
+    // teem's trace of nested calls: keep the innermost cause, as itkMessage does.
+    while (!cause.empty() && (cause.back() == '\n' || cause.back() == ' ')) cause.pop_back();
+    const std::size_t lastLine = cause.rfind('\n');
+    if (lastLine != std::string::npos) cause = cause.substr(lastLine + 1);
+    if (cause.rfind("[", 0) == 0) {  // "[nrrd] function: cause"
+      const std::size_t end = cause.find(": ");
+      if (end != std::string::npos) cause = cause.substr(end + 2);
+    }
+    throw InputError(path.string(), "data", "cannot read the voxels: " + cause);
+  }
+  const std::uint64_t got = nrrdElementNumber(nrrd), size = nrrdElementSize(nrrd);
+  if (got != elements || size != elementSize || nrrd->data == nullptr) {
+    nrrdNuke(nrrd);
+    throw InputError(path.string(), "data",
+                     "teem read " + std::to_string(got) + " values of " + std::to_string(size) +
+                         " bytes where the header promised " + std::to_string(elements) + " of " +
+                         std::to_string(elementSize));
+  }
+  std::memcpy(target, nrrd->data, elements * elementSize);
+  nrrdNuke(nrrd);
+}
+
 }  // namespace
 
 Volume readItkFile(const fs::path& path, const VolumeReadOptions& options) {
@@ -223,8 +261,8 @@ Volume readItkFile(const fs::path& path, const VolumeReadOptions& options) {
         g.claimedDims[0] * g.claimedDims[1] * g.claimedDims[2] * io->GetComponentSize();
     if (!storedAsIs(component)) claim.extraBytes = fileVoxelBytes;
     checkClaim(path, claim, options);
-    // ITK 5.2's NrrdImageIO::Read leaks when teem fails to read a data file, so what can be
-    // known about the data files is checked first.
+    // What can be known about the data files is checked first, for messages that name the
+    // field; readNrrdVoxels catches the rest without ITK's leak.
     if (nrrd) {
       std::uint64_t elements = io->GetNumberOfComponents();
       for (unsigned axis = 0; axis < io->GetNumberOfDimensions(); ++axis) {
@@ -241,11 +279,19 @@ Volume readItkFile(const fs::path& path, const VolumeReadOptions& options) {
       region.SetSize(axis, axis < 3 ? g.claimedDims[axis] : 1);
     }
     io->SetIORegion(region);
+    const std::uint64_t elements = fileVoxelBytes / io->GetComponentSize();
+    auto readInto = [&](void* target) {
+      if (nrrd) {
+        readNrrdVoxels(path, target, elements, io->GetComponentSize());
+      } else {
+        io->Read(target);
+      }
+    };
     if (storedAsIs(component)) {
-      io->Read(volume.data<std::uint8_t>());
+      readInto(volume.data<std::uint8_t>());
     } else {
       std::vector<std::uint8_t> fileVoxels(fileVoxelBytes);
-      io->Read(fileVoxels.data());
+      readInto(fileVoxels.data());
       const std::size_t count = volume.grid().voxelCount();
       if (component == Component::CHAR) {
         convertInto<std::int8_t>(fileVoxels, volume.data<std::int16_t>(), count);

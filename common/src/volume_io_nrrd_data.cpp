@@ -1,9 +1,11 @@
-// The data files of a detached NRRD header, checked before ITK reads them. ITK 5.2's
-// NrrdImageIO::Read leaks its Nrrd and the biff error text whenever teem's nrrdLoad fails while
-// reading voxels, so every failure we can foresee is reported here instead. Only the fields that
-// locate and bound the payload are parsed; ITK has already accepted the header, so anything this
-// parser does not understand is left to ITK rather than rejected. Kept out of volume_io_itk.cpp
-// because it needs no ITK header (and so gets the fuzz build's instrumentation and coverage).
+// The data files of a detached NRRD header, checked before the voxels are read, so that a
+// missing, short or mistyped data file gets a message naming the header's field. (The voxels are
+// then read by readNrrdVoxels, which also cleans up after any failure this does not foresee:
+// ITK 5.2's NrrdImageIO::Read leaks its Nrrd and teem's error text on every such failure.) Only
+// the fields that locate and bound the payload are parsed; ITK has already accepted the header,
+// so anything this parser does not understand is left to teem rather than rejected. Kept out of
+// volume_io_itk.cpp because it needs no ITK header (and so gets the fuzz build's
+// instrumentation and coverage).
 #include <algorithm>
 #include <cctype>
 #include <cerrno>
@@ -178,17 +180,23 @@ DataLayout parseLayout(const fs::path& header, std::istream& in) {
   bool first = true, listing = false;
   while (std::getline(in, line)) {
     if (!line.empty() && line.back() == '\r') line.pop_back();
+    // teem holds each line as a C string, so it never sees what follows a NUL. A short such line
+    // is not empty for teem (it counts the characters read); a long one, which teem reads in
+    // pieces, can measure as empty and end the header. That case is not mimicked here: the
+    // voxel read then reports it (readNrrdVoxels).
+    const bool blank = line.empty();
+    if (const std::size_t nul = line.find('\0'); nul != std::string::npos) line.resize(nul);
     if (first) {
       first = false;
       continue;  // the NRRD000N magic, already checked by the caller
     }
     if (listing) {
-      if (line.empty()) break;
+      if (blank) break;
       layout.dataFiles.push_back(line);
       continue;
     }
-    if (line.empty()) break;
-    if (line[0] == '#') continue;
+    if (blank) break;
+    if (line.empty() || line[0] == '#') continue;
     const std::size_t colon = line.find(": ");
     const std::size_t keyValue = line.find(":=");
     if (colon == std::string::npos || (keyValue != std::string::npos && keyValue < colon)) continue;

@@ -1,7 +1,8 @@
 // Detached NRRD headers whose data files are missing, short or not what the encoding says fail
-// with an InputError naming the header and the field before ITK reads any voxel (ITK 5.2 leaks
-// when its read fails; the leak is caught by the ASan stage and the nhdr fuzz target). Every
-// form of "data file" that idvr checks also reads correctly when the data is whole.
+// with an InputError naming the header and the field before any voxel is read. Failures only
+// teem's read can find (damaged compressed data, a short attached payload) are InputErrors too,
+// from readNrrdVoxels; ITK 5.2's own read leaked on them, which the ASan stage and the nhdr fuzz
+// target catch. Every form of "data file" that idvr checks also reads correctly when whole.
 #include <gtest/gtest.h>
 
 #include <itkImage.h>
@@ -257,6 +258,42 @@ TEST_F(NrrdDataFile, AttachedNrrdIsNotMistakenForDetached) {
   for (int n = 0; n < 16; ++n) file += char(3 * n);
   writeText(folder_ / "attached.nrrd", file);
   expectRamp(readVolume(folder_ / "attached.nrrd"));
+}
+
+// Past a matching magic number only decompressing finds the damage; teem's failure is reported
+// (and, unlike ITK 5.2's NrrdImageIO::Read, cleaned up after).
+TEST_F(NrrdDataFile, DamagedGzipDataIsAnInputError) {
+  writeText(folder_ / "d.raw.gz", std::string("\x1f\x8b\x08\x00garbage that is not deflate", 31));
+  const auto path = header("d.raw.gz", "encoding: gzip\n");
+  const InputError e = errorOf(path);
+  EXPECT_EQ(e.file(), path.string());
+  EXPECT_EQ(e.field(), "data");
+  EXPECT_TRUE(contains(e.what(), "cannot read the voxels")) << e.what();
+}
+
+TEST_F(NrrdDataFile, ShortAttachedPayloadIsAnInputError) {
+  std::string file = "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 4 2 2\nencoding: raw\n\n";
+  for (int n = 0; n < 10; ++n) file += char(3 * n);
+  writeText(folder_ / "short.nrrd", file);
+  const InputError e = errorOf(folder_ / "short.nrrd");
+  EXPECT_EQ(e.field(), "data");
+  EXPECT_TRUE(contains(e.what(), "cannot read the voxels")) << e.what();
+  EXPECT_TRUE(contains(e.what(), "not 16")) << e.what();
+}
+
+// teem holds header lines as C strings. A long line that starts with a NUL (longer than teem's
+// first line buffer, which it then grows piecewise) measures as empty, so it ends the header: the
+// "data file" behind the NUL is invisible, and the header's payload is attached and missing. The
+// nhdr fuzz target found this; ITK 5.2's NrrdImageIO::Read leaked on it.
+TEST_F(NrrdDataFile, LongLineBehindANulEndsTheHeader) {
+  writeRamp(folder_ / "d.raw", 16);
+  const fs::path path = folder_ / "nul.nhdr";
+  writeText(path, std::string("NRRD0004\ntype: uchar\ndimension: 3\nsizes: 4 2 2\n"
+                              "encoding: raw\n") +
+                      std::string(1, '\0') + "data file: d.raw" + std::string(28, '\0') + "\n");
+  const InputError e = errorOf(path);
+  EXPECT_EQ(e.field(), "data");
+  EXPECT_TRUE(contains(e.what(), "not 16")) << e.what();
 }
 
 }  // namespace
