@@ -9,5 +9,5 @@ target_compile_options(idvr_common PRIVATE ${IDVR_WARNINGS})
 target_include_directories(idvr_common SYSTEM PRIVATE ${ITK_INCLUDE_DIRS})
 target_link_libraries(idvr_common
   PUBLIC glm::glm TBB::tbb
-  PRIVATE nlohmann_json::nlohmann_json PkgConfig::OIIO ${ITK_LIBRARIES})
+  PRIVATE nlohmann_json::nlohmann_json PkgConfig::OIIO ZLIB::ZLIB ${ITK_LIBRARIES})
 target_compile_definitions(idvr_common PRIVATE ${ITK_DEFINITIONS})

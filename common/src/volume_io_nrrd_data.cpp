@@ -15,6 +15,8 @@
 #include <string>
 #include <vector>
 
+#include <zlib.h>
+
 #include "idvr/error.hpp"
 #include "volume_io_detail.hpp"
 
@@ -32,6 +34,9 @@ struct DataLayout {
   long long byteSkip = 0;  // -1: the payload is the last bytes of the file
   long long lineSkip = 0;
   bool understood = true;  // false: a form this parser does not know; ITK decides
+  // With no data file: the byte offset of an attached payload (just past the blank line that
+  // ends the header), or empty when the header runs to the end of the file.
+  std::optional<std::uint64_t> attachedAt;
 };
 
 std::string lower(std::string s) {
@@ -195,7 +200,10 @@ DataLayout parseLayout(const fs::path& header, std::istream& in) {
       layout.dataFiles.push_back(line);
       continue;
     }
-    if (blank) break;
+    if (blank) {
+      if (const auto at = in.tellg(); at >= 0) layout.attachedAt = std::uint64_t(at);
+      break;
+    }
     if (line.empty() || line[0] == '#') continue;
     const std::size_t colon = line.find(": ");
     const std::size_t keyValue = line.find(":=");
@@ -261,18 +269,66 @@ std::string plural(std::uint64_t n, const char* word) {
   return std::to_string(n) + " " + word + (n == 1 ? "" : "s");
 }
 
+// Bytes that inflating the gzip stream at `in` gives, up to `needed` (one gzip member after
+// another, as zlib's gzread reads them); `cause` is set when the data is damaged.
+std::uint64_t inflatedLength(std::istream& in, std::uint64_t needed, std::string& cause) {
+  z_stream z{};
+  if (inflateInit2(&z, 16 + MAX_WBITS) != Z_OK) {
+    cause = "zlib could not start";
+    return 0;
+  }
+  std::vector<unsigned char> input(1 << 16), output(1 << 16);
+  std::uint64_t produced = 0;
+  bool atEnd = false;
+  while (produced < needed && cause.empty()) {
+    if (z.avail_in == 0) {
+      if (atEnd) break;
+      in.read(reinterpret_cast<char*>(input.data()), std::streamsize(input.size()));
+      z.next_in = input.data();
+      z.avail_in = uInt(in.gcount());
+      if (z.avail_in == 0) {
+        atEnd = true;
+        continue;
+      }
+    }
+    z.next_out = output.data();
+    z.avail_out = uInt(output.size());
+    const int status = inflate(&z, Z_NO_FLUSH);
+    produced += output.size() - z.avail_out;
+    if (status == Z_STREAM_END) {
+      // Another member may follow; anything else ends the data.
+      if (z.avail_in == 0) {
+        in.read(reinterpret_cast<char*>(input.data()), std::streamsize(input.size()));
+        z.next_in = input.data();
+        z.avail_in = uInt(in.gcount());
+      }
+      if (z.avail_in < 2 || z.next_in[0] != 0x1f || z.next_in[1] != 0x8b) break;
+      inflateReset(&z);
+    } else if (status == Z_BUF_ERROR && z.avail_in == 0) {
+      continue;  // needs more input
+    } else if (status != Z_OK) {
+      cause = z.msg != nullptr ? z.msg : "zlib error " + std::to_string(status);
+    }
+  }
+  inflateEnd(&z);
+  return std::min(produced, needed);
+}
+
 struct Payload {
   std::uint64_t elements = 0;  // values in this file
   std::uint64_t elementSize = 0;
 };
 
 // With `payload` null, only that the file exists and opens.
+// `start`: where the payload's file begins (past the header, for an attached payload, whose
+// `name` is then empty).
 void checkOneDataFile(const fs::path& header, const std::string& name, const fs::path& dataFile,
-                      const DataLayout& layout, const Payload* payload) {
+                      const DataLayout& layout, const Payload* payload, std::uint64_t start = 0) {
   const std::string file = header.string();
   // Under the "data file" field the name alone reads best; under other fields, say what it is.
-  const std::string named = "'" + name + "'";
-  const std::string quoted = "data file " + named;
+  const bool attached = name.empty();
+  const std::string named = attached ? "the attached payload" : "'" + name + "'";
+  const std::string quoted = attached ? named : "data file " + named;
   std::error_code ec;
   if (!fs::exists(dataFile, ec)) {
     throw InputError(file, "data file",
@@ -285,7 +341,10 @@ void checkOneDataFile(const fs::path& header, const std::string& name, const fs:
   if (ec) throw InputError(file, "data file", named + ": cannot read its size: " + ec.message());
   std::ifstream in(dataFile, std::ios::binary);
   if (!in) throw InputError(file, "data file", named + " cannot be opened");
-  const auto afterLines = offsetAfterLines(in, layout.lineSkip);
+  if (start > fileSize) return;
+  in.seekg(std::streamoff(start));
+  auto afterLines = offsetAfterLines(in, layout.lineSkip);
+  if (afterLines) *afterLines += start;
   if (!afterLines) {
     throw InputError(file, "line skip",
                      quoted + " has fewer than the " + plural(layout.lineSkip, "line") +
@@ -376,16 +435,35 @@ void checkOneDataFile(const fs::path& header, const std::string& name, const fs:
     }
     case Encoding::Gzip:
     case Encoding::Bzip2: {
-      // The length is only known after decompressing; the magic number at least shows that the
-      // file is what the header says it is.
+      // The magic number shows that the file is what the header says it is.
       const bool gzip = layout.encoding == Encoding::Gzip;
       const std::string magic = gzip ? std::string("\x1f\x8b") : std::string("BZh");
+      const std::streampos payloadStart = in.tellg();
       std::string start(magic.size(), '\0');
       in.read(start.data(), std::streamsize(start.size()));
       if (in.gcount() != std::streamsize(magic.size()) || start != magic) {
         throw InputError(file, "encoding",
                          quoted + " is not " + encodingName(layout.encoding) +
                              " data, as the header's encoding says");
+      }
+      if (!gzip) return;  // ITK's teem has no bzip2 decoder: it refuses the header itself
+      // teem's gzip reader leaks its stream state when inflating fails, so the stream is
+      // inflated here first, as far as teem will read it (the byte skip, then the payload).
+      in.clear();
+      in.seekg(payloadStart);
+      const std::uint64_t needed = std::uint64_t(std::max(layout.byteSkip, 0LL)) + payloadBytes;
+      std::string cause;
+      const std::uint64_t got = inflatedLength(in, needed, cause);
+      if (!cause.empty()) {
+        throw InputError(file, "data file",
+                         named + " is damaged gzip data: " + cause + " after " +
+                             plural(got, "byte") + " of output");
+      }
+      if (got < needed) {
+        throw InputError(file, "size",
+                         quoted + " (gzip encoding) is too short: the header needs " +
+                             plural(needed, "byte") + " once inflated, it holds " +
+                             plural(got, "byte"));
       }
       return;
     }
@@ -403,7 +481,13 @@ void checkDataFiles(const fs::path& header, const Payload* payload) {
   if (!in.read(magic.data(), 4) || magic != "NRRD") return;
   in.seekg(0);
   const DataLayout layout = parseLayout(header, in);
-  if (layout.dataFiles.empty()) return;
+  if (layout.dataFiles.empty()) {
+    // An attached payload: teem's own failures there are clean but for gzip's (see above).
+    if (payload != nullptr && layout.understood && layout.attachedAt &&
+        layout.encoding == Encoding::Gzip)
+      checkOneDataFile(header, "", header, layout, payload, *layout.attachedAt);
+    return;
+  }
   // Each file holds an equal share of the values: teem insists on that when it parses the header.
   const std::uint64_t count = layout.dataFiles.size();
   Payload share;

@@ -260,15 +260,41 @@ TEST_F(NrrdDataFile, AttachedNrrdIsNotMistakenForDetached) {
   expectRamp(readVolume(folder_ / "attached.nrrd"));
 }
 
-// Past a matching magic number only decompressing finds the damage; teem's failure is reported
-// (and, unlike ITK 5.2's NrrdImageIO::Read, cleaned up after).
-TEST_F(NrrdDataFile, DamagedGzipDataIsAnInputError) {
+// Past a matching magic number only inflating finds the damage or the shortfall; teem's gzip
+// reader leaks its stream state when that fails, so the check inflates first.
+TEST_F(NrrdDataFile, GzipDataIsInflatedAndChecked) {
   writeText(folder_ / "d.raw.gz", std::string("\x1f\x8b\x08\x00garbage that is not deflate", 31));
   const auto path = header("d.raw.gz", "encoding: gzip\n");
-  const InputError e = errorOf(path);
+  InputError e = errorOf(path);
   EXPECT_EQ(e.file(), path.string());
-  EXPECT_EQ(e.field(), "data");
-  EXPECT_TRUE(contains(e.what(), "cannot read the voxels")) << e.what();
+  EXPECT_EQ(e.field(), "data file");
+  EXPECT_TRUE(contains(e.what(), "data file: 'd.raw.gz' is damaged gzip data: ")) << e.what();
+
+  // A whole gzip stream of 10 bytes where 16 are needed (Python's gzip, mtime 0, of ten zeros).
+  const unsigned char tenZeros[] = {0x1f, 0x8b, 0x08, 0x00, 0x00, 0x00, 0x00, 0x00,
+                                    0x02, 0xff, 0x63, 0x60, 0x80, 0x01, 0x00, 0x76,
+                                    0x68, 0x8a, 0xe3, 0x0a, 0x00, 0x00, 0x00};
+  writeText(folder_ / "ten.gz",
+            std::string(reinterpret_cast<const char*>(tenZeros), sizeof tenZeros));
+  e = errorOf(header("ten.gz", "encoding: gzip\n", "ten.nhdr"));
+  EXPECT_EQ(e.field(), "size");
+  EXPECT_TRUE(contains(e.what(),
+                       "(gzip encoding) is too short: the header needs 16 bytes once "
+                       "inflated, it holds 10 bytes"))
+      << e.what();
+  // The same stream is enough for 8 values.
+  writeText(folder_ / "eight.nhdr",
+            "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 2 2 2\nencoding: gzip\n"
+            "data file: ten.gz\n");
+  EXPECT_EQ(readVolume(folder_ / "eight.nhdr").dims(), (std::array<int, 3>{2, 2, 2}));
+
+  // Attached: the payload after the header's blank line is checked the same way.
+  writeText(folder_ / "attached.nrrd",
+            std::string("NRRD0004\ntype: uchar\ndimension: 3\nsizes: 4 2 2\nencoding: gzip\n\n") +
+                std::string("\x1f\x8b\x08\x00garbage that is not deflate", 31));
+  e = errorOf(folder_ / "attached.nrrd");
+  EXPECT_EQ(e.field(), "data file");
+  EXPECT_TRUE(contains(e.what(), "the attached payload is damaged gzip data")) << e.what();
 }
 
 TEST_F(NrrdDataFile, ShortAttachedPayloadIsAnInputError) {
