@@ -179,9 +179,21 @@ HWY_INLINE void EvaluateTf(DF d, const TransferTable& tf, VF v, VF out[4]) {
   }
 }
 
-// x^e for x in [0, 1]; 0^e = 0 for e > 0 and 1 for e = 0, as std::pow.
+// x^e for x in [0, 1]; 0^e = 0 for e > 0 and 1 for e = 0, as std::pow. A whole exponent up to
+// 256 (the usual shininess: 32 by default) by repeated squaring, a few multiplies instead of a
+// log and an exp, and no less accurate in float.
 HWY_INLINE VF PowUnit(DF d, VF x, float e) {
   if (e == 0.0f) return hn::Set(d, 1.0f);
+  if (e > 0.0f && e <= 256.0f && e == float(int(e))) {
+    VF result = hn::Set(d, 1.0f), square = x;
+    for (int n = int(e);;) {
+      if (n & 1) result = result * square;
+      n >>= 1;
+      if (n == 0) break;
+      square = square * square;
+    }
+    return result;
+  }
   const VF safe = hn::Max(x, hn::Set(d, 1e-30f));
   const VF r = hn::Exp(d, hn::Set(d, e) * hn::Log(d, safe));
   return hn::IfThenElseZero(x > hn::Zero(d), r);
