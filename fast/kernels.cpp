@@ -199,6 +199,23 @@ HWY_INLINE VF PowUnit(DF d, VF x, float e) {
   return hn::IfThenElseZero(x > hn::Zero(d), r);
 }
 
+// 1 - (1 - a)^e for a in [0, 1), without cancellation for the small opacities of thin steps.
+// e = 2^-m (the default Δt/Δu is 1/2): with r_j = (1 - a)^(2^-j), 1 - r_m = a / Π_j (1 + r_j),
+// square roots only. Otherwise -expm1(e · log1p(-a)).
+HWY_INLINE VF OpacityCorrection(DF d, VF a, float e) {
+  if (e == 1.0f) return a;
+  if (e == 0.5f || e == 0.25f || e == 0.125f) {
+    const VF one = hn::Set(d, 1.0f);
+    VF r = one - a, denominator = one;
+    for (float f = 1.0f; f > e; f *= 0.5f) {
+      r = hn::Sqrt(r);
+      denominator = denominator * (one + r);
+    }
+    return a / denominator;
+  }
+  return hn::Zero(d) - hn::Expm1(d, hn::Set(d, e) * hn::Log1p(d, hn::Zero(d) - a));
+}
+
 void ClassifyBatchImpl(const ClassifyParams& P, const ClassifyBatch& B, std::size_t count) {
   const DF d;
   const DI di;
@@ -241,12 +258,9 @@ void ClassifyBatchImpl(const ClassifyParams& P, const ClassifyBatch& B, std::siz
       rgba[3] = rgba[3] * level;
     }
     for (int c = 0; c < 4; ++c) hn::StoreU(rgba[c], d, B.tf[c] + i);
-    // 1 - (1 - a)^e = -expm1(e · log1p(-a)): accurate for the small opacities of thin steps.
     const VF a0 = rgba[3];
-    VF alpha =
-        zero -
-        hn::Expm1(d, hn::Set(d, P.opacityExponent) *
-                         hn::Log1p(d, zero - hn::Min(hn::Max(a0, zero), hn::Set(d, 0.99999994f))));
+    VF alpha = OpacityCorrection(d, hn::Min(hn::Max(a0, zero), hn::Set(d, 0.99999994f)),
+                                 P.opacityExponent);
     alpha = hn::IfThenElse(a0 >= one, one, alpha);
     alpha = hn::IfThenElseZero(a0 > zero, alpha);
     VF colour[3] = {rgba[0], rgba[1], rgba[2]};
