@@ -179,6 +179,61 @@ HWY_INLINE void EvaluateTf(DF d, const TransferTable& tf, VF v, VF out[4]) {
   }
 }
 
+// A transfer function of at most one vector of control points, held in registers: the segment is
+// found by counting the interior points at or below the value (the search above, for sorted
+// points), and its ends are read by lane permutes instead of gathers.
+struct SmallTf {
+  VF values, rgba[4];
+  float first = 0.0f, last = 0.0f, firstRgba[4] = {}, lastRgba[4] = {};
+  int count = 0;
+};
+
+HWY_INLINE bool MakeSmallTf(DF d, const TransferTable& tf, SmallTf& out) {
+  const std::size_t N = hn::Lanes(d);
+  if (tf.count < 2 || std::size_t(tf.count) > N) return false;
+  HWY_ALIGN float lanes[5][hn::MaxLanes(DF())];
+  for (std::size_t j = 0; j < N; ++j) {
+    const int from = std::min(int(j), tf.count - 1);  // padding repeats the last point
+    lanes[0][j] = tf.values[from];
+    for (int c = 0; c < 4; ++c) lanes[1 + c][j] = tf.rgba[c][from];
+  }
+  out.values = hn::Load(d, lanes[0]);
+  for (int c = 0; c < 4; ++c) {
+    out.rgba[c] = hn::Load(d, lanes[1 + c]);
+    out.firstRgba[c] = tf.rgba[c][0];
+    out.lastRgba[c] = tf.rgba[c][tf.count - 1];
+  }
+  out.first = tf.values[0];
+  out.last = tf.values[tf.count - 1];
+  out.count = tf.count;
+  return true;
+}
+
+HWY_INLINE void EvaluateSmallTf(DF d, const TransferTable& tf, const SmallTf& small, VF v,
+                                VF out[4]) {
+  const DI di;
+  const VF first = hn::Set(d, small.first), last = hn::Set(d, small.last);
+  const auto below = hn::Not(v > first);  // also NaN, like the reference
+  const auto above = v >= last;
+  const VF vin = hn::IfThenElse(hn::Or(below, above), first, v);
+  VI upper = hn::Set(di, 1);
+  for (int j = 1; j < small.count - 1; ++j)
+    upper = upper - hn::VecFromMask(di, hn::RebindMask(di, hn::Set(d, tf.values[j]) <= vin));
+  const auto lowerIndex = hn::IndicesFromVec(d, upper - hn::Set(di, 1));
+  const auto upperIndex = hn::IndicesFromVec(d, upper);
+  const VF a = hn::TableLookupLanes(small.values, lowerIndex);
+  const VF b = hn::TableLookupLanes(small.values, upperIndex);
+  const VF t = (vin - a) / (b - a);
+  for (int c = 0; c < 4; ++c) {
+    const VF ca = hn::TableLookupLanes(small.rgba[c], lowerIndex);
+    const VF cb = hn::TableLookupLanes(small.rgba[c], upperIndex);
+    VF r = ca + t * (cb - ca);
+    r = hn::IfThenElse(below, hn::Set(d, small.firstRgba[c]), r);
+    r = hn::IfThenElse(above, hn::Set(d, small.lastRgba[c]), r);
+    out[c] = r;
+  }
+}
+
 // x^e for x in [0, 1]; 0^e = 0 for e > 0 and 1 for e = 0, as std::pow. A whole exponent up to
 // 256 (the usual shininess: 32 by default) by repeated squaring, a few multiplies instead of a
 // log and an exp, and no less accurate in float.
@@ -221,6 +276,8 @@ void ClassifyBatchImpl(const ClassifyParams& P, const ClassifyBatch& B, std::siz
   const DI di;
   const std::size_t N = hn::Lanes(d);
   const VF zero = hn::Zero(d), one = hn::Set(d, 1.0f);
+  SmallTf smallTf;
+  const bool small = P.classify && MakeSmallTf(d, P.tf, smallTf);
   for (std::size_t i = 0; i < count; i += N) {
     const VF x = hn::LoadU(d, B.position[0] + i), y = hn::LoadU(d, B.position[1] + i),
              z = hn::LoadU(d, B.position[2] + i);
@@ -246,7 +303,10 @@ void ClassifyBatchImpl(const ClassifyParams& P, const ClassifyBatch& B, std::siz
     }
     if (!P.classify) continue;
     VF rgba[4];
-    EvaluateTf(d, P.tf, value, rgba);
+    if (small)
+      EvaluateSmallTf(d, P.tf, smallTf, value, rgba);
+    else
+      EvaluateTf(d, P.tf, value, rgba);
     if (P.opacityScheme) {
       const VF level = hn::LoadU(d, B.level + i);
       if (P.saturation) {
