@@ -61,8 +61,8 @@ CellPyramid buildCellPyramid(const std::array<int, 3>& cells, const std::uint16_
   return p;
 }
 
-LatticeWalker::LatticeWalker(const WalkContext& context, const Ray& worldRay)
-    : contextPtr_(&context) {
+LatticeWalker::LatticeWalker(const WalkContext& context, const Ray& worldRay, bool reverse)
+    : contextPtr_(&context), reverse_(reverse && context.proxies.empty()) {
   ray_.origin = glm::dvec3(context.worldToIndex * glm::dvec4(worldRay.origin, 1.0));
   ray_.direction = glm::dvec3(context.worldToIndex * glm::dvec4(worldRay.direction, 0.0));
   ray_.dt = context.dt;
@@ -84,7 +84,8 @@ LatticeWalker::LatticeWalker(const WalkContext& context, const Ray& worldRay)
   if (!(tNear <= tFar)) return;
   ray_.first = long(std::ceil(tNear / ray_.dt));
   ray_.last = long(std::floor(tFar / ray_.dt));
-  k_ = ray_.first;
+  k_ = reverse_ ? ray_.last : ray_.first;
+  cellStart_ = k_ + 1;
   for (int a = 0; a < 3; ++a) kPerIndex_[a] = 1.0 / (ray_.direction[a] * ray_.dt);
   if (empty() || context.proxies.empty()) {
     nextFlip_ = kNever;
@@ -183,11 +184,33 @@ long LatticeWalker::nextCellChange(int axis, int blockCoordinate, int blockSide)
   return k;
 }
 
-bool LatticeWalker::enterCell() {
-  std::array<int, 3> ijk{};
-  // Only the slab clip's rounding margin lies outside the grid, at either end of the ray.
-  while (k_ <= ray_.last && !voxelOf(k_, ijk)) ++k_;
-  if (k_ > ray_.last) return false;
+// The mirror of nextCellChange: the last k < k_ whose nearest voxel along `axis` is outside
+// the block, or first - 1. Outside-ness is monotone in k here too, so the same correction works.
+long LatticeWalker::previousCellChange(int axis, int blockCoordinate, int blockSide) const {
+  const double d = ray_.direction[axis];
+  const long begin = ray_.first - 1;
+  if (d == 0.0) return begin;
+  const bool up = d < 0.0;  // walking back, u grows
+  const double bound = up ? double(std::min((blockCoordinate + 1) * blockSide, ctx().dims[axis]))
+                          : double(blockCoordinate * blockSide);
+  auto outside = [&](long k) {
+    const double s = ray_.shifted(k, axis);
+    return up ? !(s < bound) : s < bound;
+  };
+  const double estimate = ((bound - 0.5) - ray_.origin[axis]) * kPerIndex_[axis];
+  long k;
+  if (!(estimate < double(k_)))
+    k = k_ - 1;
+  else if (!(estimate > double(begin)))
+    k = begin;
+  else
+    k = std::min(long(estimate), k_ - 1);
+  while (k < k_ - 1 && outside(k + 1)) ++k;
+  while (k > begin && !outside(k)) --k;
+  return k;
+}
+
+int LatticeWalker::locateBlock(const std::array<int, 3>& ijk) {
   const int c[3] = {ijk[0] >> kMacrocellShift, ijk[1] >> kMacrocellShift,
                     ijk[2] >> kMacrocellShift};
   cell_ =
@@ -195,20 +218,75 @@ bool LatticeWalker::enterCell() {
                               (std::size_t(c[1]) + std::size_t(ctx().cells[1]) * std::size_t(c[2]));
   cellOwner_ = ctx().cellOwners[cell_];
   // The coarsest block around the cell whose cells all agree (one owner, one "may contribute").
-  int level = 0;
-  if (cellOwner_ != kMixedCell && ctx().pyramid) {
-    const CellPyramid& p = *ctx().pyramid;
-    for (int l = int(p.codes.size()) - 1; l > 0; --l) {
-      const auto& d = p.dims[l];
-      const std::size_t b =
-          std::size_t(c[0] >> l) +
-          std::size_t(d[0]) * (std::size_t(c[1] >> l) + std::size_t(d[1]) * std::size_t(c[2] >> l));
-      if (p.codes[l][b] != CellPyramid::kMixed) {
-        level = l;
-        break;
-      }
-    }
+  if (cellOwner_ == kMixedCell || !ctx().pyramid) return 0;
+  const CellPyramid& p = *ctx().pyramid;
+  for (int l = int(p.codes.size()) - 1; l > 0; --l) {
+    const auto& d = p.dims[l];
+    const std::size_t b =
+        std::size_t(c[0] >> l) +
+        std::size_t(d[0]) * (std::size_t(c[1] >> l) + std::size_t(d[1]) * std::size_t(c[2] >> l));
+    if (p.codes[l][b] != CellPyramid::kMixed) return l;
   }
+  return 0;
+}
+
+bool LatticeWalker::enterCellReverse() {
+  std::array<int, 3> ijk{};
+  while (k_ >= ray_.first && !voxelOf(k_, ijk)) --k_;
+  if (k_ < ray_.first) return false;
+  const int level = locateBlock(ijk);
+  long start = ray_.first;
+  const int side = (1 << kMacrocellShift) << level;
+  for (int a = 0; a < 3; ++a) {
+    const int coordinate = (ijk[a] >> kMacrocellShift) >> level;
+    if (exitSide_[a] != side || exitCoordinate_[a] != coordinate || exitK_[a] >= k_) {
+      exitK_[a] = previousCellChange(a, coordinate, side);
+      exitSide_[a] = side;
+      exitCoordinate_[a] = coordinate;
+    }
+    start = std::max(start, exitK_[a] + 1);
+  }
+  cellStart_ = start;
+  return true;
+}
+
+int LatticeWalker::ownerAt(long k) const {
+  std::array<int, 3> ijk{};
+  voxelOf(k, ijk);  // inside the grid: the cell run ends where the grid does
+  return resolve(voxelOwner(
+      ctx(), cell_ * 512 + std::size_t((ijk[0] & 7) | (ijk[1] & 7) << 3 | (ijk[2] & 7) << 6)));
+}
+
+bool LatticeWalker::nextReverse(Piece& piece) {
+  while (k_ >= ray_.first && k_ <= ray_.last) {  // the second: a ray that misses the grid
+    if (k_ < cellStart_ && !enterCellReverse()) return false;
+    const long start = cellStart_;
+    piece.cell = cell_;
+    piece.k1 = k_;
+    if (cellOwner_ != kMixedCell) {
+      piece.owner = resolve(cellOwner_);
+      piece.k0 = start;
+      k_ = start - 1;
+    } else {
+      piece.owner = ownerAt(k_);
+      long k = k_ - 1;
+      while (k >= start && ownerAt(k) == piece.owner) --k;
+      piece.k0 = k + 1;
+      k_ = k;
+    }
+    if (piece.owner >= 0) return true;
+  }
+  return false;
+}
+
+bool LatticeWalker::enterCell() {
+  std::array<int, 3> ijk{};
+  // Only the slab clip's rounding margin lies outside the grid, at either end of the ray.
+  while (k_ <= ray_.last && !voxelOf(k_, ijk)) ++k_;
+  if (k_ > ray_.last) return false;
+  const int c[3] = {ijk[0] >> kMacrocellShift, ijk[1] >> kMacrocellShift,
+                    ijk[2] >> kMacrocellShift};
+  const int level = locateBlock(ijk);
   long end = ray_.last + 1;
   const int side = (1 << kMacrocellShift) << level;
   for (int a = 0; a < 3; ++a) {
@@ -225,6 +303,7 @@ bool LatticeWalker::enterCell() {
 }
 
 bool LatticeWalker::next(Piece& piece) {
+  if (reverse_) return nextReverse(piece);
   while (k_ <= ray_.last) {
     if (k_ > cellEnd_ && !enterCell()) return false;
     if (k_ >= nextFlip_) advanceProxies();
@@ -237,13 +316,6 @@ bool LatticeWalker::next(Piece& piece) {
       k_ = end + 1;
     } else {
       // Sample by sample: the run of one owner from k_.
-      std::array<int, 3> ijk{};
-      auto ownerAt = [&](long k) {
-        voxelOf(k, ijk);  // inside the grid: the cell run ends where the grid does
-        return resolve(voxelOwner(
-            ctx(),
-            cell_ * 512 + std::size_t((ijk[0] & 7) | (ijk[1] & 7) << 3 | (ijk[2] & 7) << 6)));
-      };
       piece.owner = ownerAt(k_);
       long k = k_ + 1;
       while (k <= end && ownerAt(k) == piece.owner) ++k;

@@ -92,12 +92,15 @@ struct Piece {
 
 class LatticeWalker {
  public:
-  LatticeWalker(const WalkContext& context, const Ray& worldRay);
+  // reverse: the pieces from the ray's far end back to its start (each piece still has
+  // k0 <= k1), the same pieces as forward, in the opposite order. Only without proxies.
+  LatticeWalker(const WalkContext& context, const Ray& worldRay, bool reverse = false);
 
   const LatticeRay& ray() const { return ray_; }
   bool empty() const { return ray_.first > ray_.last; }
 
-  // The next piece with an owner, in ray order; false at the end of the ray.
+  // The next piece with an owner, in ray order (reverse order for a reverse walker); false at
+  // the end of the ray.
   bool next(Piece& piece);
 
   // Goes on with another context of the same frame and ray (other cell owners and pyramid, the
@@ -105,6 +108,7 @@ class LatticeWalker {
   void switchContext(const WalkContext& context) {
     contextPtr_ = &context;
     cellEnd_ = k_ - 1;
+    cellStart_ = k_ + 1;
   }
 
   // Nearest voxel of lattice point k; false when it is outside the grid.
@@ -117,7 +121,13 @@ class LatticeWalker {
 
  private:
   bool enterCell();
+  bool enterCellReverse();
+  bool nextReverse(Piece& piece);
+  // The block of the cell of voxel `ijk`: sets cell_, cellOwner_; returns the block's level.
+  int locateBlock(const std::array<int, 3>& ijk);
   long nextCellChange(int axis, int blockCoordinate, int blockSide) const;
+  long previousCellChange(int axis, int blockCoordinate, int blockSide) const;
+  int ownerAt(long k) const;
   void advanceProxies();
   int resolve(std::uint16_t voxelOwner) const;
 
@@ -125,12 +135,15 @@ class LatticeWalker {
   const WalkContext& ctx() const { return *contextPtr_; }
   LatticeRay ray_;
   long k_ = 0;
+  bool reverse_ = false;
   long cellEnd_ = -1;     // last k of the current cell
+  long cellStart_ = 0;    // reverse: first k of the current cell
   std::size_t cell_ = 0;  // the level-0 macrocell where the current block was entered
   std::uint16_t cellOwner_ = 0;
   glm::dvec3 kPerIndex_{0.0};  // 1 / (direction · Δt): the cell-boundary estimates
   // Per axis, the last block boundary found: the first k outside block `coordinate` of `side`
-  // voxels. Still right while the walk stays in that block along the axis.
+  // voxels (reverse: the last k before k_ outside it). Still right while the walk stays in that
+  // block along the axis.
   std::array<long, 3> exitK_{-1, -1, -1};
   std::array<int, 3> exitCoordinate_{-1, -1, -1}, exitSide_{0, 0, 0};
   // Proxies: lattice indices where a proxy's inside/outside state flips, per proxy, ascending.

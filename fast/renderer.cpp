@@ -75,15 +75,24 @@ Footprints traceFootprints(const Frame& f) {
   fp.coverage.assign(n, Plane(w, h));
   fp.first.assign(n, Plane(w, h));
   fp.last.assign(n, Plane(w, h));
+  // Once a ray has met every object, the rest of it can only move last depths; they are found
+  // from the far end instead, by the reverse walk (the same pieces backwards), which stops at
+  // each object's last piece. The reverse walk takes no proxies.
+  const bool fromBothEnds = f.proxies.empty();
+  const WalkContext& backContext = f.upperWalkUsable ? f.upperWalk : f.footprintWalk;
+  const int lastsNeeded = f.upperWalkUsable ? n - int(f.bottomObjects.size()) : n;
   const int tilesX = (w + kTile - 1) / kTile, tilesY = (h + kTile - 1) / kTile;
   parallelFor(0, tilesX * tilesY, [&](int tile) {
     const int x0 = (tile % tilesX) * kTile, y0 = (tile / tilesX) * kTile;
+    std::vector<std::uint8_t> lastFound(std::size_t(n), 0);
     for (int y = y0; y < std::min(h, y0 + kTile); ++y)
       for (int x = x0; x < std::min(w, x0 + kTile); ++x) {
-        LatticeWalker walker(f.footprintWalk, f.rays(x, y));
+        const Ray ray = f.rays(x, y);
+        LatticeWalker walker(f.footprintWalk, ray);
         Piece piece;
         std::size_t bottomSeen = 0;
-        bool upper = false;
+        int seen = 0;
+        bool upper = false, allSeen = false;
         // Pieces come in ray order: an object's first sample opens its first piece, its last
         // sample closes its last one.
         while (walker.next(piece)) {
@@ -91,13 +100,29 @@ Footprints traceFootprints(const Frame& f) {
           if (fp.coverage[o].at(x, y) == 0.0f) {
             fp.coverage[o].at(x, y) = 1.0f;
             fp.first[o].at(x, y) = float(walker.ray().depth(piece.k0));
+            ++seen;
             if (f.levelOf[o] == 0) ++bottomSeen;
           }
           fp.last[o].at(x, y) = float(walker.ray().depth(piece.k1));
+          if (fromBothEnds && seen == n) {
+            allSeen = true;
+            break;
+          }
           if (f.upperWalkUsable && !upper && bottomSeen == f.bottomObjects.size()) {
             walker.switchContext(f.upperWalk);
             upper = true;
           }
+        }
+        if (!allSeen) continue;
+        // Objects of the lowest level need no last depth when the upper walk is usable.
+        LatticeWalker back(backContext, ray, true);
+        std::fill(lastFound.begin(), lastFound.end(), 0);
+        for (int found = 0; found < lastsNeeded && back.next(piece);) {
+          const int o = piece.owner;
+          if (lastFound[o] || (f.upperWalkUsable && f.levelOf[o] == 0)) continue;
+          lastFound[o] = 1;
+          ++found;
+          fp.last[o].at(x, y) = float(back.ray().depth(piece.k1));
         }
       }
   });

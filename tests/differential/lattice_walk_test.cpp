@@ -673,6 +673,59 @@ TEST(LatticeWalk, MatchesThePerSampleRuleOnRandomScenes) {
   EXPECT_GT(stats.multiCellPieces, 0u);
 }
 
+// The reverse walk (the footprint pass's search for each object's last sample) gives the forward
+// pieces in the opposite order: the same lattice indices and owners (the cell may be another of
+// the same agreeing block). Cases without proxies, which the reverse walk does not take.
+TEST(LatticeWalk, ReverseWalkGivesTheForwardPiecesBackwards) {
+  const std::uint32_t seed = testSeed();
+  std::mt19937 rng(seed);
+  static constexpr double kSampleDistances[] = {0.5, 1.0, 0.37, 2.3};
+  int failures = 0, cases = 0;
+  std::size_t pieces = 0, mixed = 0;
+  for (int caseIndex = 0; cases < 150 && caseIndex < 2000 && failures < 10; ++caseIndex) {
+    const std::unique_ptr<WalkCase> c = makeRandomCase(rng, kSampleDistances[caseIndex % 4]);
+    if (!c->proxies.empty()) continue;
+    ++cases;
+    for (int i = 0; i < 100 && failures < 10; ++i) {
+      std::string kind;
+      const Ray ray = randomRay(rng, *c, kind);
+      std::vector<Piece> forward, backward;
+      Piece piece;
+      LatticeWalker f(c->walk, ray), b(c->walk, ray, true);
+      while (f.next(piece)) forward.push_back(piece);
+      while (b.next(piece) && backward.size() <= forward.size()) backward.push_back(piece);
+      std::reverse(backward.begin(), backward.end());
+      bool same = forward.size() == backward.size();
+      for (std::size_t n = 0; same && n < forward.size(); ++n)
+        same = forward[n].k0 == backward[n].k0 && forward[n].k1 == backward[n].k1 &&
+               forward[n].owner == backward[n].owner;
+      pieces += forward.size();
+      for (const Piece& p : forward) mixed += c->cellOwners[p.cell] == kMixedCell ? 1 : 0;
+      if (!same) {
+        ++failures;
+        std::ostringstream err;
+        err << "forward " << forward.size() << " pieces, reverse " << backward.size() << ":";
+        for (std::size_t n = 0; n < std::max(forward.size(), backward.size()) && n < 8; ++n) {
+          err << "\n  ";
+          if (n < forward.size())
+            err << "[" << forward[n].k0 << ", " << forward[n].k1 << "] owner " << forward[n].owner;
+          err << "  |  ";
+          if (n < backward.size())
+            err << "[" << backward[n].k0 << ", " << backward[n].k1 << "] owner "
+                << backward[n].owner;
+        }
+        ADD_FAILURE() << "seed " << seed << ", case " << caseIndex << " (" << describe(*c)
+                      << "), ray " << i << " (" << kind << ": " << describe(ray)
+                      << "): " << err.str();
+      }
+    }
+  }
+  std::printf("seed=%u: %d cases, %zu pieces (%zu in mixed cells)\n", seed, cases, pieces, mixed);
+  EXPECT_EQ(cases, 150);
+  EXPECT_GT(pieces, std::size_t(cases) * 20);
+  EXPECT_GT(mixed, 0u);
+}
+
 // One owner in every voxel, or everywhere but one corner cell: the octree of agreeing cells lets
 // a long diagonal ray cross the 128^3 grid in a handful of blocks, not cell by cell.
 TEST(LatticeWalk, LeapsAcrossAgreeingBlocks) {
