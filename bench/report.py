@@ -298,7 +298,11 @@ def main():
             f"{s} {fmt(m[0], 0)} MiB of {fmt(m[2], 0)} allowed"
             + (f" ({fmt(m[0] - m[3], 0)} MiB above the {fmt(m[3], 0)} MiB process baseline)"
                if m[3] is not None else "") for s, m in memory.items())
-          + f" ({verdict(ok_mem)}).")
+          + f": whole process {verdict(ok_mem)}"
+          + (f"; what the scene and rendering add (above the baseline of executable and shared "
+             f"libraries) {verdict(all(m[0] - m[3] <= m[2] for m in memory.values()))}"
+             if all(m[3] is not None for m in memory.values()) else "")
+          + ".")
     w(f"* 1 → 2 threads: **{span(thr_vals, 2)}×** (target ≥ 1.8×: {verdict(ok_thr)}).")
     w("")
 
