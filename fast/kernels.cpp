@@ -56,6 +56,37 @@ HWY_INLINE VF GatherVoxels(DF d, const FieldView& f, VI index) {
   return hn::GatherIndex(d, reinterpret_cast<const float*>(f.bytes), index);
 }
 
+// The voxels at linear indices `index` and `index + 1` (x and x + 1) from one 32-bit gather:
+// the word at the first voxel's byte offset holds both for 8- and 16-bit types (and the volume's
+// read slack covers a word that starts at its last voxel). Floats take two gathers.
+HWY_INLINE void GatherPair(DF d, const FieldView& f, VI index, VF& first, VF& second) {
+  const DI di;
+  const std::int32_t* words = reinterpret_cast<const std::int32_t*>(f.bytes);
+  switch (f.type) {
+    case FieldView::kUInt8: {
+      const VI w = hn::GatherOffset(di, words, index);
+      first = hn::ConvertTo(d, hn::And(w, hn::Set(di, 0xff)));
+      second = hn::ConvertTo(d, hn::And(hn::ShiftRight<8>(w), hn::Set(di, 0xff)));
+      return;
+    }
+    case FieldView::kInt16: {
+      const VI w = hn::GatherOffset(di, words, index + index);
+      first = hn::ConvertTo(d, hn::ShiftRight<16>(hn::ShiftLeft<16>(w)));
+      second = hn::ConvertTo(d, hn::ShiftRight<16>(w));  // arithmetic: the sign of x + 1
+      return;
+    }
+    case FieldView::kUInt16: {
+      const VI w = hn::GatherOffset(di, words, index + index);
+      first = hn::ConvertTo(d, hn::And(w, hn::Set(di, 0xffff)));
+      second = hn::ConvertTo(d, hn::And(hn::ShiftRight<16>(w), hn::Set(di, 0xffff)));
+      return;
+    }
+    case FieldView::kFloat32: break;
+  }
+  first = GatherVoxels(d, f, index);
+  second = GatherVoxels(d, f, index + hn::Set(di, 1));
+}
+
 // Trilinear interpolation at index position (x, y, z), each coordinate clamped to [0, n-1] as the
 // reference does. The low corner is at most n - 2 (weight 1 on the high corner at u = n - 1), so
 // every corner is inside the grid. Same lerp order as the reference (c00 from x, then y, then z),
@@ -73,11 +104,19 @@ HWY_INLINE VF Trilinear(DF d, const FieldView& f, VF x, VF y, VF z, Stencil* kee
   const VI sx = hn::Set(di, f.step[0]), sy = hn::Set(di, f.step[1]), sz = hn::Set(di, f.step[2]);
   const VI base = hn::ConvertTo(di, bx) + hn::ConvertTo(di, by) * hn::Set(di, f.dims[0]) +
                   hn::ConvertTo(di, bz) * hn::Set(di, f.dims[0] * f.dims[1]);
-  const VF v000 = GatherVoxels(d, f, base), v100 = GatherVoxels(d, f, base + sx);
-  const VF v010 = GatherVoxels(d, f, base + sy), v110 = GatherVoxels(d, f, base + sy + sx);
+  VF v000, v100, v010, v110, v001, v101, v011, v111;
   const VI bz1 = base + sz;
-  const VF v001 = GatherVoxels(d, f, bz1), v101 = GatherVoxels(d, f, bz1 + sx);
-  const VF v011 = GatherVoxels(d, f, bz1 + sy), v111 = GatherVoxels(d, f, bz1 + sy + sx);
+  if (f.step[0] == 1) {  // each x-pair of corners from one gather
+    GatherPair(d, f, base, v000, v100);
+    GatherPair(d, f, base + sy, v010, v110);
+    GatherPair(d, f, bz1, v001, v101);
+    GatherPair(d, f, bz1 + sy, v011, v111);
+  } else {  // one voxel along x: both "corners" are that voxel
+    v000 = GatherVoxels(d, f, base), v100 = GatherVoxels(d, f, base + sx);
+    v010 = GatherVoxels(d, f, base + sy), v110 = GatherVoxels(d, f, base + sy + sx);
+    v001 = GatherVoxels(d, f, bz1), v101 = GatherVoxels(d, f, bz1 + sx);
+    v011 = GatherVoxels(d, f, bz1 + sy), v111 = GatherVoxels(d, f, bz1 + sy + sx);
+  }
   const VF gx = one - fx, gy = one - fy, gz = one - fz;
   const VF c00 = Lerp(v000, v100, fx, gx), c10 = Lerp(v010, v110, fx, gx);
   const VF c01 = Lerp(v001, v101, fx, gx), c11 = Lerp(v011, v111, fx, gx);
@@ -113,11 +152,22 @@ HWY_INLINE void CentralGradient(DF d, const FieldView& f, VF x, VF y, VF z, cons
   auto lerpY = [&](VF a, VF b) { return Lerp(a, b, s.fy, gy); };
   auto lerpZ = [&](VF a, VF b) { return Lerp(a, b, s.fz, gz); };
   // Rows along x through the four (y, z) corners: voxels x0 - 1 .. x0 + 2.
+  // An 8-bit row's four voxels x0 - 1 .. x0 + 2 are one 32-bit word.
+  const bool byteRows = f.type == FieldView::kUInt8;
+  const std::int32_t* words = reinterpret_cast<const std::int32_t*>(f.bytes);
   VF plus[2][2], minus[2][2], row[2][2];
   for (int dz = 0; dz < 2; ++dz)
     for (int dy = 0; dy < 2; ++dy) {
       const VI o = hn::Set(di, dy * f.step[1] + dz * f.step[2]);
-      const VF before = at(o - sx), after = at(o + sx + sx);
+      VF before, after;
+      if (byteRows) {
+        const VI w = hn::GatherOffset(di, words, s.base + o - sx);
+        before = hn::ConvertTo(d, hn::And(w, hn::Set(di, 0xff)));
+        after = hn::ConvertTo(d, hn::And(hn::ShiftRight<24>(w), hn::Set(di, 0xff)));
+      } else {
+        before = at(o - sx);
+        after = at(o + sx + sx);
+      }
       const VF v0 = s.v[dz][dy][0], v1 = s.v[dz][dy][1];
       minus[dz][dy] = lerpX(before, v0);
       plus[dz][dy] = lerpX(v1, after);
@@ -127,12 +177,17 @@ HWY_INLINE void CentralGradient(DF d, const FieldView& f, VF x, VF y, VF z, cons
   const VF xMinus = lerpZ(lerpY(minus[0][0], minus[0][1]), lerpY(minus[1][0], minus[1][1]));
   // Rows at y0 - 1 and y0 + 2, and at z0 - 1 and z0 + 2, interpolated along x.
   VF yBelow[2], yAbove[2], zBelow[2], zAbove[2];
+  auto pairX = [&](VI offset) {  // voxels x0 and x0 + 1 of a row, lerped along x
+    VF a, b;
+    GatherPair(d, f, s.base + offset, a, b);
+    return lerpX(a, b);
+  };
   for (int t = 0; t < 2; ++t) {
     const VI oz = hn::Set(di, t * f.step[2]), oy = hn::Set(di, t * f.step[1]);
-    yBelow[t] = lerpX(at(oz - sy), at(oz - sy + sx));
-    yAbove[t] = lerpX(at(oz + sy + sy), at(oz + sy + sy + sx));
-    zBelow[t] = lerpX(at(oy - sz), at(oy - sz + sx));
-    zAbove[t] = lerpX(at(oy + sz + sz), at(oy + sz + sz + sx));
+    yBelow[t] = pairX(oz - sy);
+    yAbove[t] = pairX(oz + sy + sy);
+    zBelow[t] = pairX(oy - sz);
+    zAbove[t] = pairX(oy + sz + sz);
   }
   const VF yPlus = lerpZ(lerpY(row[0][1], yAbove[0]), lerpY(row[1][1], yAbove[1]));
   const VF yMinus = lerpZ(lerpY(yBelow[0], row[0][0]), lerpY(yBelow[1], row[1][0]));
