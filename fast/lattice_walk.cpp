@@ -61,7 +61,8 @@ CellPyramid buildCellPyramid(const std::array<int, 3>& cells, const std::uint16_
   return p;
 }
 
-LatticeWalker::LatticeWalker(const WalkContext& context, const Ray& worldRay, bool reverse)
+LatticeWalker::LatticeWalker(const WalkContext& context, const Ray& worldRay, bool reverse,
+                             const std::vector<std::vector<double>>* traced)
     : contextPtr_(&context), reverse_(reverse && context.proxies.empty()) {
   ray_.origin = glm::dvec3(context.worldToIndex * glm::dvec4(worldRay.origin, 1.0));
   ray_.direction = glm::dvec3(context.worldToIndex * glm::dvec4(worldRay.direction, 0.0));
@@ -92,7 +93,9 @@ LatticeWalker::LatticeWalker(const WalkContext& context, const Ray& worldRay, bo
     return;
   }
   std::vector<std::vector<double>> crossings;
-  if (context.tracer) {
+  if (traced) {
+    crossings = *traced;
+  } else if (context.tracer) {
     context.tracer->crossings(worldRay, crossings);
   } else {
     crossings.resize(context.proxies.size());

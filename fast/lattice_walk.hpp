@@ -94,7 +94,10 @@ class LatticeWalker {
  public:
   // reverse: the pieces from the ray's far end back to its start (each piece still has
   // k0 <= k1), the same pieces as forward, in the opposite order. Only without proxies.
-  LatticeWalker(const WalkContext& context, const Ray& worldRay, bool reverse = false);
+  // crossings: this ray's proxy crossings when the caller traced them already (per proxy, as
+  // ProxyTracer::crossings gives them); null: traced here.
+  LatticeWalker(const WalkContext& context, const Ray& worldRay, bool reverse = false,
+                const std::vector<std::vector<double>>* crossings = nullptr);
 
   const LatticeRay& ray() const { return ray_; }
   bool empty() const { return ray_.first > ray_.last; }

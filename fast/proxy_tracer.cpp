@@ -20,24 +20,51 @@ struct Hit {
   bool entering;  // the triangle faces the ray (outward normals: the ray enters there)
 };
 
-// The context Embree hands to the filter: the standard one first, then where hits go.
+// The context Embree hands to the filter: the standard one first, then where hits go, per ray
+// of the query. A ray's `id` is its index here: Embree may hand a packet's hits to the filter
+// one ray at a time, so the filter's lane index alone would not say which ray it is.
 struct CollectContext {
   RTCIntersectContext context;
-  std::vector<Hit>* hits;
-  float direction[3];
+  std::vector<Hit>* hits;       // per ray
+  const float (*direction)[3];  // per ray
 };
 
 void collectHit(const RTCFilterFunctionNArguments* args) {
   auto* collect = reinterpret_cast<CollectContext*>(args->context);
   for (unsigned i = 0; i < args->N; ++i) {
     if (args->valid[i] == 0) continue;
-    const float facing = RTCHitN_Ng_x(args->hit, args->N, i) * collect->direction[0] +
-                         RTCHitN_Ng_y(args->hit, args->N, i) * collect->direction[1] +
-                         RTCHitN_Ng_z(args->hit, args->N, i) * collect->direction[2];
-    collect->hits->push_back({RTCHitN_geomID(args->hit, args->N, i),
-                              RTCHitN_primID(args->hit, args->N, i),
-                              RTCRayN_tfar(args->ray, args->N, i), facing < 0.0f});
+    const unsigned ray = RTCRayN_id(args->ray, args->N, i);
+    const float* direction = collect->direction[ray];
+    const float facing = RTCHitN_Ng_x(args->hit, args->N, i) * direction[0] +
+                         RTCHitN_Ng_y(args->hit, args->N, i) * direction[1] +
+                         RTCHitN_Ng_z(args->hit, args->N, i) * direction[2];
+    collect->hits[ray].push_back({RTCHitN_geomID(args->hit, args->N, i),
+                                  RTCHitN_primID(args->hit, args->N, i),
+                                  RTCRayN_tfar(args->ray, args->N, i), facing < 0.0f});
     args->valid[i] = 0;  // reject: traversal goes on and reports every crossing
+  }
+}
+
+// One crossing per triangle (a primitive may be tested from more than one BVH leaf), sorted
+// per proxy.
+void toCrossings(std::vector<Hit>& hits, std::vector<std::vector<double>>& out) {
+  std::sort(hits.begin(), hits.end(), [](const Hit& a, const Hit& b) {
+    return a.geometry != b.geometry ? a.geometry < b.geometry
+           : a.t != b.t             ? a.t < b.t
+                                    : a.primitive < b.primitive;
+  });
+  for (std::size_t i = 0; i < hits.size(); ++i) {
+    const Hit& h = hits[i];
+    // A ray through a shared edge or vertex is reported by every triangle there, at the same t
+    // up to rounding. Hits there in the same direction are one crossing (as the reference's
+    // watertight test counts it); an entering and a leaving hit (a graze) stay two.
+    bool duplicate = false;
+    for (std::size_t j = i; j-- > 0;) {
+      const Hit& g = hits[j];
+      if (g.geometry != h.geometry || h.t - g.t > 1e-5f * std::max(1.0f, std::fabs(h.t))) break;
+      if (g.entering == h.entering) duplicate = true;
+    }
+    if (!duplicate) out[h.geometry].push_back(double(h.t));
   }
 }
 
@@ -110,44 +137,66 @@ void ProxyTracer::crossings(const Ray& ray, std::vector<std::vector<double>>& ou
   out.assign(proxyCount_, {});
   if (proxyCount_ == 0) return;
   std::vector<Hit> hits;
+  float direction[1][3] = {
+      {float(ray.direction.x), float(ray.direction.y), float(ray.direction.z)}};
   {
     EmbreeFloatMode mode;
     CollectContext collect;
     rtcInitIntersectContext(&collect.context);
     collect.hits = &hits;
-    for (int a = 0; a < 3; ++a) collect.direction[a] = float(ray.direction[a]);
+    collect.direction = direction;
     RTCRayHit rh{};
     rh.ray.org_x = float(ray.origin.x);
     rh.ray.org_y = float(ray.origin.y);
     rh.ray.org_z = float(ray.origin.z);
-    rh.ray.dir_x = float(ray.direction.x);
-    rh.ray.dir_y = float(ray.direction.y);
-    rh.ray.dir_z = float(ray.direction.z);
+    rh.ray.dir_x = direction[0][0];
+    rh.ray.dir_y = direction[0][1];
+    rh.ray.dir_z = direction[0][2];
     rh.ray.tnear = 0.0f;
     rh.ray.tfar = std::numeric_limits<float>::infinity();
     rh.ray.mask = 0xffffffffu;
+    rh.ray.id = 0;
     rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
     rtcIntersect1(scene_, &collect.context, &rh);
   }
-  // One crossing per triangle (a primitive may be tested from more than one BVH leaf).
-  std::sort(hits.begin(), hits.end(), [](const Hit& a, const Hit& b) {
-    return a.geometry != b.geometry ? a.geometry < b.geometry
-           : a.t != b.t             ? a.t < b.t
-                                    : a.primitive < b.primitive;
-  });
-  for (std::size_t i = 0; i < hits.size(); ++i) {
-    const Hit& h = hits[i];
-    // A ray through a shared edge or vertex is reported by every triangle there, at the same t
-    // up to rounding. Hits there in the same direction are one crossing (as the reference's
-    // watertight test counts it); an entering and a leaving hit (a graze) stay two.
-    bool duplicate = false;
-    for (std::size_t j = i; j-- > 0;) {
-      const Hit& g = hits[j];
-      if (g.geometry != h.geometry || h.t - g.t > 1e-5f * std::max(1.0f, std::fabs(h.t))) break;
-      if (g.entering == h.entering) duplicate = true;
+  toCrossings(hits, out);
+}
+
+void ProxyTracer::crossingsOfPacket(const Ray* rays, int count,
+                                    std::vector<std::vector<double>>* out) const {
+  for (int r = 0; r < count; ++r) out[r].assign(proxyCount_, {});
+  if (proxyCount_ == 0 || count <= 0) return;
+  std::vector<Hit> hits[kPacket];
+  float direction[kPacket][3] = {};
+  {
+    EmbreeFloatMode mode;
+    CollectContext collect;
+    rtcInitIntersectContext(&collect.context);
+    // Rays of one packet are the neighbouring pixels of a block: coherent.
+    collect.context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+    collect.hits = hits;
+    collect.direction = direction;
+    alignas(64) RTCRayHit16 rh{};
+    alignas(64) int valid[kPacket] = {};
+    for (int r = 0; r < kPacket; ++r) {
+      const Ray& ray = rays[std::min(r, count - 1)];
+      for (int a = 0; a < 3; ++a) direction[r][a] = float(ray.direction[a]);
+      valid[r] = r < count ? -1 : 0;
+      rh.ray.org_x[r] = float(ray.origin.x);
+      rh.ray.org_y[r] = float(ray.origin.y);
+      rh.ray.org_z[r] = float(ray.origin.z);
+      rh.ray.dir_x[r] = direction[r][0];
+      rh.ray.dir_y[r] = direction[r][1];
+      rh.ray.dir_z[r] = direction[r][2];
+      rh.ray.tnear[r] = 0.0f;
+      rh.ray.tfar[r] = std::numeric_limits<float>::infinity();
+      rh.ray.mask[r] = 0xffffffffu;
+      rh.ray.id[r] = unsigned(r);
+      rh.hit.geomID[r] = RTC_INVALID_GEOMETRY_ID;
     }
-    if (!duplicate) out[h.geometry].push_back(double(h.t));
+    rtcIntersect16(valid, scene_, &collect.context, &rh);
   }
+  for (int r = 0; r < count; ++r) toCrossings(hits[r], out[r]);
 }
 
 }  // namespace idvr::fast

@@ -1,6 +1,7 @@
 // Proxy crossings with Embree 3: every proxy mesh of a frame (transformed to the frame's time)
 // in one Embree scene; a ray collects all its crossings in one traversal through an intersect
-// filter that records each hit and rejects it. Rebuilt only when a proxy's transform changes.
+// filter that records each hit and rejects it. The renderer traces 4x4 blocks of pixels as
+// coherent 16-wide packets. Rebuilt only when a proxy's transform changes.
 #pragma once
 
 #include <mutex>
@@ -26,6 +27,11 @@ class ProxyTracer {
 
   // crossings[p]: the ray's crossings with proxy p, t >= 0, sorted. Thread-safe after prepare.
   void crossings(const Ray& ray, std::vector<std::vector<double>>& crossings) const;
+
+  // The same for up to kPacket rays in one 16-wide packet query (rtcIntersect16): out[r] for
+  // rays[r], r < count.
+  static constexpr int kPacket = 16;
+  void crossingsOfPacket(const Ray* rays, int count, std::vector<std::vector<double>>* out) const;
 
  private:
   RTCDevice device_ = nullptr;

@@ -69,6 +69,41 @@ struct Frame {
   const Object& object(int o) const { return scene->objects[o]; }
 };
 
+// The proxy crossings of a tile's rays, traced by Embree in 4x4 blocks of pixels: coherent
+// 16-wide packets. Empty without proxies or without the Embree tracer (the walk then intersects
+// the meshes itself, ray by ray).
+class TileCrossings {
+ public:
+  TileCrossings(const Frame& f, int x0, int y0) : x0_(x0), y0_(y0) {
+    const ProxyTracer* tracer = f.walk.tracer;
+    if (!tracer || f.proxies.empty()) return;
+    const int w = f.frame.width, h = f.frame.height;
+    perPixel_.resize(std::size_t(kTile) * kTile);
+    constexpr int kBlock = 4;
+    static_assert(kBlock * kBlock == ProxyTracer::kPacket && kTile % kBlock == 0);
+    Ray rays[ProxyTracer::kPacket];
+    std::vector<std::vector<double>> out[ProxyTracer::kPacket];
+    for (int by = y0; by < std::min(h, y0 + kTile); by += kBlock)
+      for (int bx = x0; bx < std::min(w, x0 + kTile); bx += kBlock) {
+        int count = 0, slots[ProxyTracer::kPacket];
+        for (int y = by; y < std::min(h, by + kBlock); ++y)
+          for (int x = bx; x < std::min(w, bx + kBlock); ++x) {
+            rays[count] = f.rays(x, y);
+            slots[count++] = (y - y0) * kTile + (x - x0);
+          }
+        tracer->crossingsOfPacket(rays, count, out);
+        for (int r = 0; r < count; ++r) perPixel_[std::size_t(slots[r])] = std::move(out[r]);
+      }
+  }
+  const std::vector<std::vector<double>>* at(int x, int y) const {
+    return perPixel_.empty() ? nullptr : &perPixel_[std::size_t((y - y0_) * kTile + (x - x0_))];
+  }
+
+ private:
+  int x0_, y0_;
+  std::vector<std::vector<std::vector<double>>> perPixel_;
+};
+
 Footprints traceFootprints(const Frame& f) {
   const int w = f.frame.width, h = f.frame.height, n = int(f.scene->objects.size());
   Footprints fp;
@@ -85,10 +120,11 @@ Footprints traceFootprints(const Frame& f) {
   parallelFor(0, tilesX * tilesY, [&](int tile) {
     const int x0 = (tile % tilesX) * kTile, y0 = (tile / tilesX) * kTile;
     std::vector<std::uint8_t> lastFound(std::size_t(n), 0);
+    const TileCrossings crossings(f, x0, y0);
     for (int y = y0; y < std::min(h, y0 + kTile); ++y)
       for (int x = x0; x < std::min(w, x0 + kTile); ++x) {
         const Ray ray = f.rays(x, y);
-        LatticeWalker walker(f.footprintWalk, ray);
+        LatticeWalker walker(f.footprintWalk, ray, false, crossings.at(x, y));
         Piece piece;
         std::size_t bottomSeen = 0;
         int seen = 0;
@@ -681,10 +717,10 @@ void setRayLights(const Frame& f, const Ray& ray, RayLights& out) {
   }
 }
 
-PixelResult renderPixel(const Frame& f, int x, int y, Scratch& sc) {
+PixelResult renderPixel(const Frame& f, int x, int y, const TileCrossings& crossings, Scratch& sc) {
   PixelResult none;
   const Ray ray = f.rays(x, y);
-  LatticeWalker walker(f.walk, ray);
+  LatticeWalker walker(f.walk, ray, false, crossings.at(x, y));
   if (walker.empty()) return none;
   if (!sc.allocated) {
     for (Slot& slot : sc.slots) slot.allocate(kMaxChunk + kMaxLanes);
@@ -921,9 +957,10 @@ class FastRenderer final : public Renderer {
       parallelFor(0, tilesX * tilesY, [&](int tile) {
         Scratch& sc = scratch.local();
         const int x0 = (tile % tilesX) * kTile, y0 = (tile / tilesX) * kTile;
+        const TileCrossings crossings(f, x0, y0);
         for (int y = y0; y < std::min(h, y0 + kTile); ++y)
           for (int x = x0; x < std::min(w, x0 + kTile); ++x)
-            pixels[std::size_t(y) * w + x] = renderPixel(f, x, y, sc);
+            pixels[std::size_t(y) * w + x] = renderPixel(f, x, y, crossings, sc);
       });
     });
 

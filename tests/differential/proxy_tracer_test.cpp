@@ -1,0 +1,107 @@
+// The fast backend's Embree proxy tracer (fast/proxy_tracer.hpp): 16-wide packets of neighbouring
+// rays (as the renderer traces a 4x4 block of pixels) give the crossings that single rays give,
+// and both agree with the double-precision brute force (common/mesh.hpp, intersectAll) up to
+// float rounding. Seeded random proxies (spheres, boxes, cylinders, several at once) and rays.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <random>
+#include <vector>
+
+#include "fast/proxy_tracer.hpp"
+#include "idvr/camera.hpp"
+#include "idvr/mesh.hpp"
+#include "support/test_support.hpp"
+
+namespace idvr {
+namespace {
+
+using Crossings = std::vector<std::vector<double>>;
+
+double uniform(std::mt19937& rng, double lo, double hi) {
+  return std::uniform_real_distribution<double>(lo, hi)(rng);
+}
+
+glm::dvec3 randomPoint(std::mt19937& rng, double extent) {
+  return {uniform(rng, -extent, extent), uniform(rng, -extent, extent),
+          uniform(rng, -extent, extent)};
+}
+
+TriangleMesh randomProxy(std::mt19937& rng) {
+  const glm::dvec3 c = randomPoint(rng, 10.0);
+  switch (std::uniform_int_distribution<int>(0, 2)(rng)) {
+    case 0: return tessellateSphere(c, uniform(rng, 2.0, 8.0), 0.05);
+    case 1: {
+      const glm::dvec3 half(uniform(rng, 1.0, 6.0), uniform(rng, 1.0, 6.0), uniform(rng, 1.0, 6.0));
+      return tessellateBox(c - half, c + half);
+    }
+    default: return tessellateCylinder(c, c + randomPoint(rng, 8.0), uniform(rng, 1.0, 5.0), 0.05);
+  }
+}
+
+// Whether two crossing lists agree up to float rounding of t.
+bool agree(const Crossings& a, const Crossings& b, double relative) {
+  if (a.size() != b.size()) return false;
+  for (std::size_t p = 0; p < a.size(); ++p) {
+    if (a[p].size() != b[p].size()) return false;
+    for (std::size_t i = 0; i < a[p].size(); ++i)
+      if (std::abs(a[p][i] - b[p][i]) > relative * std::max(1.0, std::abs(a[p][i]))) return false;
+  }
+  return true;
+}
+
+TEST(ProxyTracer, PacketsGiveTheSingleRayCrossings) {
+  const std::uint32_t seed = testSeed();
+  std::mt19937 rng(seed);
+  int rays = 0, withCrossings = 0, packetMismatch = 0, bruteMismatch = 0;
+  for (int sceneIndex = 0; sceneIndex < 20; ++sceneIndex) {
+    std::vector<TriangleMesh> meshes;
+    const int count = std::uniform_int_distribution<int>(1, 3)(rng);
+    for (int m = 0; m < count; ++m) meshes.push_back(randomProxy(rng));
+    std::vector<const TriangleMesh*> pointers;
+    for (const TriangleMesh& m : meshes) pointers.push_back(&m);
+    fast::ProxyTracer tracer;
+    tracer.prepare(pointers, {double(sceneIndex)});
+    for (int packet = 0; packet < 40; ++packet) {
+      // A pinhole and a 4x4 block of neighbouring directions (some packets partly filled).
+      const glm::dvec3 eye = randomPoint(rng, 40.0);
+      const glm::dvec3 look = glm::normalize(randomPoint(rng, 8.0) - eye);
+      const glm::dvec3 side = glm::normalize(glm::cross(look, glm::dvec3(0.3, 0.9, 0.1)));
+      const glm::dvec3 up = glm::cross(side, look);
+      const int n = packet % 5 == 0 ? std::uniform_int_distribution<int>(1, 15)(rng) : 16;
+      Ray block[fast::ProxyTracer::kPacket];
+      for (int r = 0; r < n; ++r) {
+        const double spread = 0.01;
+        block[r].origin = eye;
+        block[r].direction =
+            glm::normalize(look + spread * ((r % 4) - 1.5) * side + spread * ((r / 4) - 1.5) * up);
+      }
+      Crossings packetOut[fast::ProxyTracer::kPacket];
+      tracer.crossingsOfPacket(block, n, packetOut);
+      for (int r = 0; r < n; ++r) {
+        ++rays;
+        Crossings single, brute;
+        tracer.crossings(block[r], single);
+        for (const TriangleMesh& m : meshes) brute.push_back(intersectAll(m, block[r]));
+        bool any = false;
+        for (const auto& c : brute) any = any || !c.empty();
+        withCrossings += any ? 1 : 0;
+        if (!agree(packetOut[r], single, 1e-5)) ++packetMismatch;
+        if (!agree(packetOut[r], brute, 1e-4)) ++bruteMismatch;
+      }
+    }
+  }
+  std::printf(
+      "seed=%u: %d rays (%d crossing a proxy), %d packet/single and %d packet/brute-force "
+      "disagreements\n",
+      seed, rays, withCrossings, packetMismatch, bruteMismatch);
+  EXPECT_GT(withCrossings, rays / 4);
+  // The same triangles and the same float arithmetic per ray: a disagreement could only come
+  // from a ray through an edge or a vertex, which random rays meet with probability ~0.
+  EXPECT_LE(packetMismatch, rays / 1000) << "seed " << seed;
+  EXPECT_LE(bruteMismatch, rays / 1000) << "seed " << seed;
+}
+
+}  // namespace
+}  // namespace idvr
