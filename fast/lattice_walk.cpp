@@ -157,15 +157,16 @@ int LatticeWalker::resolve(std::uint16_t ownerOfVoxel) const {
   return owner;
 }
 
-// The first k > k_ whose nearest voxel along `axis` is outside block coordinate
-// `blockCoordinate` of blocks `blockSide` voxels wide (or outside the grid), or last + 1. The
-// estimate from the plane's t is corrected by the exact per-sample test, which is monotone in k
-// (each rounding step of t_k and u_k is monotone).
-long LatticeWalker::nextCellChange(int axis, int blockCoordinate, int blockSide) const {
+// Walking from k_ in direction `dir` (+1 forward, -1 reverse): the first k whose nearest voxel
+// along `axis` is outside block coordinate `blockCoordinate` of blocks `blockSide` voxels wide
+// (or outside the grid), or the ray's end past its last (first) index. The estimate from the
+// plane's t is corrected by the exact per-sample test, which is monotone in k (each rounding
+// step of t_k and u_k is monotone).
+long LatticeWalker::cellChange(int axis, int blockCoordinate, int blockSide, int dir) const {
   const double d = ray_.direction[axis];
-  const long end = ray_.last + 1;
-  if (d == 0.0) return end;
-  const bool up = d > 0.0;
+  const long limit = dir > 0 ? ray_.last + 1 : ray_.first - 1;
+  if (d == 0.0) return limit;
+  const bool up = (d > 0.0) == (dir > 0);  // u grows along the walk
   const double bound = up ? double(std::min((blockCoordinate + 1) * blockSide, ctx().dims[axis]))
                           : double(blockCoordinate * blockSide);
   auto outside = [&](long k) {
@@ -175,41 +176,18 @@ long LatticeWalker::nextCellChange(int axis, int blockCoordinate, int blockSide)
   // Any k near the crossing will do (the loops below make it exact); truncation, not std::ceil,
   // which is a library call without SSE4.1.
   const double estimate = ((bound - 0.5) - ray_.origin[axis]) * kPerIndex_[axis];
+  const long next = k_ + dir;
   long k;
-  if (!(estimate > double(k_)))
-    k = k_ + 1;
-  else if (!(estimate < double(end)))
-    k = end;
+  if (dir > 0)
+    k = !(estimate > double(k_))      ? next
+        : !(estimate < double(limit)) ? limit
+                                      : std::max(long(estimate), next);
   else
-    k = std::max(long(estimate), k_ + 1);
-  while (k > k_ + 1 && outside(k - 1)) --k;
-  while (k < end && !outside(k)) ++k;
-  return k;
-}
-
-// The mirror of nextCellChange: the last k < k_ whose nearest voxel along `axis` is outside
-// the block, or first - 1. Outside-ness is monotone in k here too, so the same correction works.
-long LatticeWalker::previousCellChange(int axis, int blockCoordinate, int blockSide) const {
-  const double d = ray_.direction[axis];
-  const long begin = ray_.first - 1;
-  if (d == 0.0) return begin;
-  const bool up = d < 0.0;  // walking back, u grows
-  const double bound = up ? double(std::min((blockCoordinate + 1) * blockSide, ctx().dims[axis]))
-                          : double(blockCoordinate * blockSide);
-  auto outside = [&](long k) {
-    const double s = ray_.shifted(k, axis);
-    return up ? !(s < bound) : s < bound;
-  };
-  const double estimate = ((bound - 0.5) - ray_.origin[axis]) * kPerIndex_[axis];
-  long k;
-  if (!(estimate < double(k_)))
-    k = k_ - 1;
-  else if (!(estimate > double(begin)))
-    k = begin;
-  else
-    k = std::min(long(estimate), k_ - 1);
-  while (k < k_ - 1 && outside(k + 1)) ++k;
-  while (k > begin && !outside(k)) --k;
+    k = !(estimate < double(k_))      ? next
+        : !(estimate > double(limit)) ? limit
+                                      : std::min(long(estimate), next);
+  while (k != next && outside(k - dir)) k -= dir;
+  while (k != limit && !outside(k)) k += dir;
   return k;
 }
 
@@ -243,7 +221,7 @@ bool LatticeWalker::enterCellReverse() {
   for (int a = 0; a < 3; ++a) {
     const int coordinate = (ijk[a] >> kMacrocellShift) >> level;
     if (exitSide_[a] != side || exitCoordinate_[a] != coordinate || exitK_[a] >= k_) {
-      exitK_[a] = previousCellChange(a, coordinate, side);
+      exitK_[a] = cellChange(a, coordinate, side, -1);
       exitSide_[a] = side;
       exitCoordinate_[a] = coordinate;
     }
@@ -295,7 +273,7 @@ bool LatticeWalker::enterCell() {
   for (int a = 0; a < 3; ++a) {
     const int coordinate = c[a] >> level;
     if (exitSide_[a] != side || exitCoordinate_[a] != coordinate || exitK_[a] <= k_) {
-      exitK_[a] = nextCellChange(a, coordinate, side);
+      exitK_[a] = cellChange(a, coordinate, side, +1);
       exitSide_[a] = side;
       exitCoordinate_[a] = coordinate;
     }

@@ -128,8 +128,7 @@ class LatticeWalker {
   bool nextReverse(Piece& piece);
   // The block of the cell of voxel `ijk`: sets cell_, cellOwner_; returns the block's level.
   int locateBlock(const std::array<int, 3>& ijk);
-  long nextCellChange(int axis, int blockCoordinate, int blockSide) const;
-  long previousCellChange(int axis, int blockCoordinate, int blockSide) const;
+  long cellChange(int axis, int blockCoordinate, int blockSide, int dir) const;
   int ownerAt(long k) const;
   void advanceProxies();
   int resolve(std::uint16_t voxelOwner) const;
