@@ -151,8 +151,8 @@ HWY_INLINE void CentralGradient(DF d, const FieldView& f, VF x, VF y, VF z, cons
   auto lerpX = [&](VF a, VF b) { return Lerp(a, b, s.fx, gx); };
   auto lerpY = [&](VF a, VF b) { return Lerp(a, b, s.fy, gy); };
   auto lerpZ = [&](VF a, VF b) { return Lerp(a, b, s.fz, gz); };
-  // Rows along x through the four (y, z) corners: voxels x0 - 1 .. x0 + 2.
-  // An 8-bit row's four voxels x0 - 1 .. x0 + 2 are one 32-bit word.
+  // Rows along x through the four (y, z) corners: voxels x0 - 1 .. x0 + 2, which for 8 bits
+  // are one 32-bit word.
   const bool byteRows = f.type == FieldView::kUInt8;
   const std::int32_t* words = reinterpret_cast<const std::int32_t*>(f.bytes);
   VF plus[2][2], minus[2][2], row[2][2];

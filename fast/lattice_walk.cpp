@@ -92,16 +92,18 @@ LatticeWalker::LatticeWalker(const WalkContext& context, const Ray& worldRay, bo
     nextFlip_ = kNever;
     return;
   }
-  std::vector<std::vector<double>> crossings;
-  if (traced) {
-    crossings = *traced;
-  } else if (context.tracer) {
-    context.tracer->crossings(worldRay, crossings);
-  } else {
-    crossings.resize(context.proxies.size());
-    for (std::size_t p = 0; p < context.proxies.size(); ++p)
-      crossings[p] = intersectAll((*context.proxyMeshes)[context.proxies[p]], worldRay);
+  std::vector<std::vector<double>> tracedHere;
+  if (!traced) {
+    if (context.tracer) {
+      context.tracer->crossings(worldRay, tracedHere);
+    } else {
+      tracedHere.resize(context.proxies.size());
+      for (std::size_t p = 0; p < context.proxies.size(); ++p)
+        tracedHere[p] = intersectAll((*context.proxyMeshes)[context.proxies[p]], worldRay);
+    }
+    traced = &tracedHere;
   }
+  const std::vector<std::vector<double>>& crossings = *traced;
   // Crossing c is behind lattice point k when crossing < t_k (the reference's lower_bound), so
   // the state flips at the first k with t_k > crossing.
   flips_.resize(crossings.size());
@@ -211,26 +213,6 @@ int LatticeWalker::locateBlock(const std::array<int, 3>& ijk) {
   return 0;
 }
 
-bool LatticeWalker::enterCellReverse() {
-  std::array<int, 3> ijk{};
-  while (k_ >= ray_.first && !voxelOf(k_, ijk)) --k_;
-  if (k_ < ray_.first) return false;
-  const int level = locateBlock(ijk);
-  long start = ray_.first;
-  const int side = (1 << kMacrocellShift) << level;
-  for (int a = 0; a < 3; ++a) {
-    const int coordinate = (ijk[a] >> kMacrocellShift) >> level;
-    if (exitSide_[a] != side || exitCoordinate_[a] != coordinate || exitK_[a] >= k_) {
-      exitK_[a] = cellChange(a, coordinate, side, -1);
-      exitSide_[a] = side;
-      exitCoordinate_[a] = coordinate;
-    }
-    start = std::max(start, exitK_[a] + 1);
-  }
-  cellStart_ = start;
-  return true;
-}
-
 int LatticeWalker::ownerAt(long k) const {
   std::array<int, 3> ijk{};
   voxelOf(k, ijk);  // inside the grid: the cell run ends where the grid does
@@ -240,7 +222,7 @@ int LatticeWalker::ownerAt(long k) const {
 
 bool LatticeWalker::nextReverse(Piece& piece) {
   while (k_ >= ray_.first && k_ <= ray_.last) {  // the second: a ray that misses the grid
-    if (k_ < cellStart_ && !enterCellReverse()) return false;
+    if (k_ < cellStart_ && !enterCell(-1)) return false;
     const long start = cellStart_;
     piece.cell = cell_;
     piece.k1 = k_;
@@ -260,33 +242,38 @@ bool LatticeWalker::nextReverse(Piece& piece) {
   return false;
 }
 
-bool LatticeWalker::enterCell() {
+// Enters the block of the cell at k_ (after skipping, in direction `dir`, the lattice points
+// outside the grid): finds where the walk leaves it, cellEnd_ going forward, cellStart_ going
+// back.
+bool LatticeWalker::enterCell(int dir) {
   std::array<int, 3> ijk{};
   // Only the slab clip's rounding margin lies outside the grid, at either end of the ray.
-  while (k_ <= ray_.last && !voxelOf(k_, ijk)) ++k_;
-  if (k_ > ray_.last) return false;
-  const int c[3] = {ijk[0] >> kMacrocellShift, ijk[1] >> kMacrocellShift,
-                    ijk[2] >> kMacrocellShift};
+  while (k_ >= ray_.first && k_ <= ray_.last && !voxelOf(k_, ijk)) k_ += dir;
+  if (k_ < ray_.first || k_ > ray_.last) return false;
   const int level = locateBlock(ijk);
-  long end = ray_.last + 1;
-  const int side = (1 << kMacrocellShift) << level;
+  const int side = kCell << level;
+  long exit = dir > 0 ? ray_.last + 1 : ray_.first - 1;  // the nearest block exit
   for (int a = 0; a < 3; ++a) {
-    const int coordinate = c[a] >> level;
-    if (exitSide_[a] != side || exitCoordinate_[a] != coordinate || exitK_[a] <= k_) {
-      exitK_[a] = cellChange(a, coordinate, side, +1);
+    const int coordinate = (ijk[a] >> kMacrocellShift) >> level;
+    const bool ahead = dir > 0 ? exitK_[a] > k_ : exitK_[a] < k_;
+    if (exitSide_[a] != side || exitCoordinate_[a] != coordinate || !ahead) {
+      exitK_[a] = cellChange(a, coordinate, side, dir);
       exitSide_[a] = side;
       exitCoordinate_[a] = coordinate;
     }
-    end = std::min(end, exitK_[a]);
+    exit = dir > 0 ? std::min(exit, exitK_[a]) : std::max(exit, exitK_[a]);
   }
-  cellEnd_ = end - 1;
+  if (dir > 0)
+    cellEnd_ = exit - 1;
+  else
+    cellStart_ = exit + 1;
   return true;
 }
 
 bool LatticeWalker::next(Piece& piece) {
   if (reverse_) return nextReverse(piece);
   while (k_ <= ray_.last) {
-    if (k_ > cellEnd_ && !enterCell()) return false;
+    if (k_ > cellEnd_ && !enterCell(+1)) return false;
     if (k_ >= nextFlip_) advanceProxies();
     const long end = std::min(cellEnd_, nextFlip_ == kNever ? cellEnd_ : nextFlip_ - 1);
     piece.cell = cell_;

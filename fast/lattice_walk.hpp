@@ -123,8 +123,7 @@ class LatticeWalker {
   }
 
  private:
-  bool enterCell();
-  bool enterCellReverse();
+  bool enterCell(int dir);
   bool nextReverse(Piece& piece);
   // The block of the cell of voxel `ijk`: sets cell_, cellOwner_; returns the block's level.
   int locateBlock(const std::array<int, 3>& ijk);

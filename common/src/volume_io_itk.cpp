@@ -257,19 +257,14 @@ Volume readItkFile(const fs::path& path, const VolumeReadOptions& options) {
     VolumeClaim claim;
     claim.dims = g.claimedDims;
     claim.type = type;
-    const std::uint64_t fileVoxelBytes =
-        g.claimedDims[0] * g.claimedDims[1] * g.claimedDims[2] * io->GetComponentSize();
+    // Scalar (requireScalarSupported) and at most 3-D beyond axes of size 1 (headerGeometry).
+    const std::uint64_t elements = g.claimedDims[0] * g.claimedDims[1] * g.claimedDims[2];
+    const std::uint64_t fileVoxelBytes = elements * io->GetComponentSize();
     if (!storedAsIs(component)) claim.extraBytes = fileVoxelBytes;
     checkClaim(path, claim, options);
     // What can be known about the data files is checked first, for messages that name the
     // field; readNrrdVoxels catches the rest without ITK's leak.
-    if (nrrd) {
-      std::uint64_t elements = io->GetNumberOfComponents();
-      for (unsigned axis = 0; axis < io->GetNumberOfDimensions(); ++axis) {
-        elements *= io->GetDimensions(axis);
-      }
-      checkNrrdDataFiles(path, elements, io->GetComponentSize());
-    }
+    if (nrrd) checkNrrdDataFiles(path, elements, io->GetComponentSize());
 
     Volume volume(makeGrid(path, g.dims, g.spacing, g.origin, g.direction), type);
     const unsigned n = io->GetNumberOfDimensions();
@@ -279,7 +274,6 @@ Volume readItkFile(const fs::path& path, const VolumeReadOptions& options) {
       region.SetSize(axis, axis < 3 ? g.claimedDims[axis] : 1);
     }
     io->SetIORegion(region);
-    const std::uint64_t elements = fileVoxelBytes / io->GetComponentSize();
     auto readInto = [&](void* target) {
       if (nrrd) {
         readNrrdVoxels(path, target, elements, io->GetComponentSize());

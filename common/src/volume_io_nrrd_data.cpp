@@ -1,5 +1,6 @@
-// The data files of a detached NRRD header, checked before the voxels are read, so that a
-// missing, short or mistyped data file gets a message naming the header's field. (The voxels are
+// The data files of a detached NRRD header (and an attached gzip payload), checked before the
+// voxels are read, so that a missing, short or mistyped payload gets a message naming the
+// header's field. (The voxels are
 // then read by readNrrdVoxels, which also cleans up after any failure this does not foresee:
 // ITK 5.2's NrrdImageIO::Read leaks its Nrrd and teem's error text on every such failure.) Only
 // the fields that locate and bound the payload are parsed; ITK has already accepted the header,
@@ -278,30 +279,22 @@ std::uint64_t inflatedLength(std::istream& in, std::uint64_t needed, std::string
     return 0;
   }
   std::vector<unsigned char> input(1 << 16), output(1 << 16);
+  auto refill = [&] {  // false at the end of the file
+    in.read(reinterpret_cast<char*>(input.data()), std::streamsize(input.size()));
+    z.next_in = input.data();
+    z.avail_in = uInt(in.gcount());
+    return z.avail_in != 0;
+  };
   std::uint64_t produced = 0;
-  bool atEnd = false;
   while (produced < needed && cause.empty()) {
-    if (z.avail_in == 0) {
-      if (atEnd) break;
-      in.read(reinterpret_cast<char*>(input.data()), std::streamsize(input.size()));
-      z.next_in = input.data();
-      z.avail_in = uInt(in.gcount());
-      if (z.avail_in == 0) {
-        atEnd = true;
-        continue;
-      }
-    }
+    if (z.avail_in == 0 && !refill()) break;
     z.next_out = output.data();
     z.avail_out = uInt(output.size());
     const int status = inflate(&z, Z_NO_FLUSH);
     produced += output.size() - z.avail_out;
     if (status == Z_STREAM_END) {
       // Another member may follow; anything else ends the data.
-      if (z.avail_in == 0) {
-        in.read(reinterpret_cast<char*>(input.data()), std::streamsize(input.size()));
-        z.next_in = input.data();
-        z.avail_in = uInt(in.gcount());
-      }
+      if (z.avail_in == 0) refill();
       if (z.avail_in < 2 || z.next_in[0] != 0x1f || z.next_in[1] != 0x8b) break;
       inflateReset(&z);
     } else if (status == Z_BUF_ERROR && z.avail_in == 0) {

@@ -86,7 +86,9 @@ void expectMatch(const std::shared_ptr<const Scene>& scene, const FrameRequest& 
   // Something must be on screen, or the comparison proves nothing.
   double alpha = 0.0;
   for (const glm::vec4& p : ref.image.pixels()) alpha += p.a;
-  if (requireContent) EXPECT_GT(alpha, 1.0) << name << ": the reference image is empty";
+  if (requireContent) {
+    EXPECT_GT(alpha, 1.0) << name << ": the reference image is empty";
+  }
   if (request.auxiliaryOutputs) {
     // Footprints and everything derived from them are exact with brute-force proxy crossings
     // (same lattice, same owners). Embree's float crossings may move a lattice point that lies
@@ -192,6 +194,41 @@ TEST(FastDifferential, EveryModeEverySparsenessScheme) {
                     std::string(compositingModeName(mode)) + "_scheme" +
                         std::to_string(int(scheme)) + "_" + viewName(view));
       }
+}
+
+// The kernel's special cases against the reference: the opacity correction's square-root forms
+// (Δt/Δu = 1, 1/4, 1/8; 1/2 is every other test's) and its general form, the specular power by
+// squaring (whole shininess) and by exp/log (fractional), and a transfer function of more points
+// than a vector holds (evaluated by gathers, not in registers).
+TEST(FastDifferential, KernelSpecialCases) {
+  struct Case {
+    double sampleDistance;
+    float shininess;
+    bool longTf;
+  };
+  for (const Case c : {Case{1.0, 32.0f, false}, Case{0.25, 32.0f, false}, Case{0.125, 32.0f, false},
+                       Case{0.3, 7.5f, false}, Case{0.5, 20.0f, true}}) {
+    SceneBuilder b = spheresBuilder();
+    Scene scene = *b.build();
+    scene.render.sampleDistance = c.sampleDistance;
+    scene.render.opacityUnitDistance = 1.0;
+    scene.render.shading.shininess = c.shininess;
+    if (c.longTf) {
+      std::vector<ControlPoint> points;
+      for (int i = 0; i < 20; ++i) {
+        const float v = 0.05f * float(i);
+        points.push_back({v, {0.5f + 0.5f * v, 0.3f, 1.0f - v, i % 3 == 0 ? 0.0f : 0.3f * v}});
+      }
+      for (Object& o : scene.objects)
+        if (o.name == "organ") o.appearance.transferFunction = TransferFunction(points);
+    }
+    setView(scene, View::Perspective, 48);
+    FrameRequest request;
+    request.mode = CompositingMode::Dvr;
+    expectMatch(std::make_shared<const Scene>(scene), request,
+                "kernel_dt" + std::to_string(c.sampleDistance) + "_shininess" +
+                    std::to_string(c.shininess) + (c.longTf ? "_longtf" : ""));
+  }
 }
 
 // Random transfer functions, importances, styles, schemes and a box proxy.

@@ -288,6 +288,13 @@ TEST_F(NrrdDataFile, GzipDataIsInflatedAndChecked) {
             "data file: ten.gz\n");
   EXPECT_EQ(readVolume(folder_ / "eight.nhdr").dims(), (std::array<int, 3>{2, 2, 2}));
 
+  // Two gzip members one after the other are one stream of 20 bytes, for 16 values.
+  writeText(folder_ / "two.gz",
+            std::string(reinterpret_cast<const char*>(tenZeros), sizeof tenZeros) +
+                std::string(reinterpret_cast<const char*>(tenZeros), sizeof tenZeros));
+  EXPECT_EQ(readVolume(header("two.gz", "encoding: gzip\n", "two.nhdr")).dims(),
+            (std::array<int, 3>{4, 2, 2}));
+
   // Attached: the payload after the header's blank line is checked the same way.
   writeText(folder_ / "attached.nrrd",
             std::string("NRRD0004\ntype: uchar\ndimension: 3\nsizes: 4 2 2\nencoding: gzip\n\n") +
