@@ -16,3 +16,7 @@ target_compile_options(idvr_fast_impl PRIVATE ${IDVR_WARNINGS})
 add_library(idvr_fast STATIC entry_point.cpp)
 add_library(idvr::fast ALIAS idvr_fast)
 target_link_libraries(idvr_fast PUBLIC idvr::fast_impl)
+
+# The walk's SIMD positions must round as the reference's scalar ones: no FMA contraction.
+set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/walk_kernels.cpp
+                            PROPERTIES COMPILE_OPTIONS -ffp-contract=off)

@@ -88,6 +88,10 @@ LatticeWalker::LatticeWalker(const WalkContext& context, const Ray& worldRay, bo
   k_ = reverse_ ? ray_.last : ray_.first;
   cellStart_ = k_ + 1;
   for (int a = 0; a < 3; ++a) kPerIndex_[a] = 1.0 / (ray_.direction[a] * ray_.dt);
+  // The points whose nearest voxel lies in one macrocell lie in a cube of side 8 (index units):
+  // at most 8·√3 / (Δt · |direction|) + 1 of them, and 2 more for rounding.
+  const double spacing = ray_.dt * glm::length(ray_.direction);
+  runFits_ = spacing > 0.0 && 8.0 * std::sqrt(3.0) / spacing + 3.0 < double(kCellRunCapacity);
   if (empty() || context.proxies.empty()) {
     nextFlip_ = kNever;
     return;
@@ -150,6 +154,7 @@ void LatticeWalker::advanceProxies() {
 
 int LatticeWalker::resolve(std::uint16_t ownerOfVoxel) const {
   const int owner = ownerOfVoxel == kNoOwner ? -1 : int(ownerOfVoxel);
+  if (ctx().proxies.empty()) return owner;
   const int ownerRank = owner < 0 ? ctx().objectCount : ctx().rankOf[owner];
   for (std::size_t p = 0; p < ctx().proxies.size(); ++p) {
     const int proxy = ctx().proxies[p];
@@ -194,8 +199,8 @@ long LatticeWalker::cellChange(int axis, int blockCoordinate, int blockSide, int
 }
 
 int LatticeWalker::locateBlock(const std::array<int, 3>& ijk) {
-  const int c[3] = {ijk[0] >> kMacrocellShift, ijk[1] >> kMacrocellShift,
-                    ijk[2] >> kMacrocellShift};
+  int* c = cellCoordinate_.data();
+  for (int a = 0; a < 3; ++a) c[a] = ijk[a] >> kMacrocellShift;
   cell_ =
       std::size_t(c[0]) + std::size_t(ctx().cells[0]) *
                               (std::size_t(c[1]) + std::size_t(ctx().cells[1]) * std::size_t(c[2]));
@@ -231,9 +236,9 @@ bool LatticeWalker::nextReverse(Piece& piece) {
       piece.k0 = start;
       k_ = start - 1;
     } else {
-      piece.owner = ownerAt(k_);
+      piece.owner = mixedOwner(k_);
       long k = k_ - 1;
-      while (k >= start && ownerAt(k) == piece.owner) --k;
+      while (k >= start && mixedOwner(k) == piece.owner) --k;
       piece.k0 = k + 1;
       k_ = k;
     }
@@ -251,6 +256,11 @@ bool LatticeWalker::enterCell(int dir) {
   while (k_ >= ray_.first && k_ <= ray_.last && !voxelOf(k_, ijk)) k_ += dir;
   if (k_ < ray_.first || k_ > ray_.last) return false;
   const int level = locateBlock(ijk);
+  runActive_ = false;
+  if (cellOwner_ == kMixedCell && runFits_) {
+    enterMixedCell(dir);
+    return true;
+  }
   const int side = kCell << level;
   long exit = dir > 0 ? ray_.last + 1 : ray_.first - 1;  // the nearest block exit
   for (int a = 0; a < 3; ++a) {
@@ -270,6 +280,36 @@ bool LatticeWalker::enterCell(int dir) {
   return true;
 }
 
+void LatticeWalker::enterMixedCell(int dir) {
+  CellRunQuery q;
+  for (int a = 0; a < 3; ++a) {
+    q.origin[a] = ray_.origin[a];
+    q.direction[a] = ray_.direction[a];
+    q.low[a] = double(cellCoordinate_[a] * kCell);
+    q.high[a] = double(std::min((cellCoordinate_[a] + 1) * kCell, ctx().dims[a]));
+  }
+  q.dt = ray_.dt;
+  const long available = dir > 0 ? ray_.last - k_ + 1 : k_ - ray_.first + 1;
+  const int count = int(std::min<long>(available, kCellRunCapacity));
+  std::array<std::int32_t, kCellRunCapacity> local;
+  nearestVoxelsInCell(q, k_, dir, count, local.data());
+  // Each axis' nearest voxel is monotone in k, so the points in the cell are a prefix; k_ itself
+  // is in it (enterCell found its voxel there).
+  int inside = 0;
+  const std::size_t base = cell_ * 512;
+  while (inside < count && local[std::size_t(inside)] >= 0) {
+    runOwners_[std::size_t(inside)] =
+        voxelOwner(ctx(), base + std::size_t(local[std::size_t(inside)]));
+    ++inside;
+  }
+  runActive_ = true;
+  runFirst_ = k_;
+  if (dir > 0)
+    cellEnd_ = k_ + inside - 1;
+  else
+    cellStart_ = k_ - inside + 1;
+}
+
 bool LatticeWalker::next(Piece& piece) {
   if (reverse_) return nextReverse(piece);
   while (k_ <= ray_.last) {
@@ -284,9 +324,9 @@ bool LatticeWalker::next(Piece& piece) {
       k_ = end + 1;
     } else {
       // Sample by sample: the run of one owner from k_.
-      piece.owner = ownerAt(k_);
+      piece.owner = mixedOwner(k_);
       long k = k_ + 1;
-      while (k <= end && ownerAt(k) == piece.owner) ++k;
+      while (k <= end && mixedOwner(k) == piece.owner) ++k;
       piece.k1 = k - 1;
       k_ = k;
     }

@@ -16,6 +16,7 @@
 #include "idvr/camera.hpp"
 #include "idvr/mesh.hpp"
 #include "idvr/volume.hpp"
+#include "walk_kernels.hpp"
 
 namespace idvr::fast {
 
@@ -129,6 +130,15 @@ class LatticeWalker {
   int locateBlock(const std::array<int, 3>& ijk);
   long cellChange(int axis, int blockCoordinate, int blockSide, int dir) const;
   int ownerAt(long k) const;
+  // The owner of lattice point k of the current mixed cell: from the run the SIMD walk filled
+  // on entering the cell, else ownerAt.
+  int mixedOwner(long k) const {
+    if (!runActive_) return ownerAt(k);
+    return resolve(runOwners_[std::size_t(reverse_ ? runFirst_ - k : k - runFirst_)]);
+  }
+  // Enters a mixed cell by the SIMD walk: its exit and every lattice point's voxel owner at
+  // once (instead of cellChange, then ownerAt point by point).
+  void enterMixedCell(int dir);
   void advanceProxies();
   int resolve(std::uint16_t voxelOwner) const;
 
@@ -140,6 +150,7 @@ class LatticeWalker {
   long cellEnd_ = -1;     // last k of the current cell
   long cellStart_ = 0;    // reverse: first k of the current cell
   std::size_t cell_ = 0;  // the level-0 macrocell where the current block was entered
+  std::array<int, 3> cellCoordinate_{0, 0, 0};  // cell_'s position in the macrocell grid
   std::uint16_t cellOwner_ = 0;
   glm::dvec3 kPerIndex_{0.0};  // 1 / (direction · Δt): the cell-boundary estimates
   // Per axis, the last block boundary found: the first k outside block `coordinate` of `side`
@@ -152,6 +163,12 @@ class LatticeWalker {
   std::vector<std::size_t> flipCursor_;
   std::vector<std::uint8_t> inside_;
   long nextFlip_ = 0;
+  // Mixed cells by the SIMD walk (only where a ray's lattice points in one macrocell are
+  // certainly fewer than kCellRunCapacity): the voxel owners of the current cell's points from
+  // runFirst_ on, in walk order.
+  bool runFits_ = false, runActive_ = false;
+  long runFirst_ = 0;
+  std::array<std::uint16_t, kCellRunCapacity> runOwners_;
 };
 
 }  // namespace idvr::fast

@@ -717,6 +717,25 @@ void setRayLights(const Frame& f, const Ray& ray, RayLights& out) {
   }
 }
 
+// The kernel work of the next chunk. Samples classified past early termination are wasted, and
+// so are lanes padded up to a vector: where the last chunk's `work` samples took the
+// transmittance from `before` to `after`, assume the same loss per sample and ask for what
+// should reach the threshold (a quarter more, in whole vectors), but never more than double
+// (opacity tends to rise faster as a ray goes in); where nothing was lost yet, double. Only how
+// much is classified ahead depends on this, never what is composited.
+std::size_t nextChunk(std::size_t chunk, std::size_t work, double before, double after,
+                      double threshold) {
+  const double stopAt = 1.0 - threshold;
+  if (work == 0 || !(after < before) || !(after > stopAt) || !(before > 0.0))
+    return std::min<std::size_t>(chunk * 2, kMaxChunk);
+  const double perSample = std::log(after / before) / double(work);  // < 0
+  const double wanted = std::log(stopAt / after) / perSample * 1.25;
+  const std::size_t doubled = std::min<std::size_t>(chunk * 2, kMaxChunk);
+  if (!(wanted < double(doubled))) return doubled;
+  const std::size_t lanes = std::size_t(wanted) + kMaxLanes;
+  return std::max<std::size_t>(lanes / kMaxLanes * kMaxLanes, kMaxLanes);
+}
+
 PixelResult renderPixel(const Frame& f, int x, int y, const TileCrossings& crossings, Scratch& sc) {
   PixelResult none;
   const Ray ray = f.rays(x, y);
@@ -758,6 +777,7 @@ PixelResult renderPixel(const Frame& f, int x, int y, const TileCrossings& cross
     }
     // Phase B: classification by the SIMD kernel, per object.
     runKernels(f, sc);
+    const double transmittanceBefore = 1.0 - comp.result.colour.a;
     // Phase C: compositing in ray order, early termination after the sample that reaches it.
     for (const Event& e : sc.events) {
       if (e.kind == Event::kCut) {
@@ -780,7 +800,8 @@ PixelResult renderPixel(const Frame& f, int x, int y, const TileCrossings& cross
         }
       }
     }
-    chunk = std::min<std::size_t>(chunk * 2, kMaxChunk);
+    chunk = nextChunk(chunk, work, transmittanceBefore, 1.0 - comp.result.colour.a,
+                      f.scene->render.earlyTermination);
   }
   comp.flush();
   return comp.result;

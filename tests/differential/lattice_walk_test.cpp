@@ -22,6 +22,8 @@
 #include <glm/glm.hpp>
 #include <glm/gtc/matrix_transform.hpp>
 
+#include <hwy/highway.h>
+
 #include "fast/lattice_walk.hpp"
 #include "fast/scene_data.hpp"
 #include "idvr/camera.hpp"
@@ -629,8 +631,27 @@ std::string checkRay(const WalkCase& c, const Ray& ray, WalkStats& stats) {
   return {};
 }
 
+void checkRandomScenesPerSample(std::uint32_t seed);
+
+// Every Highway target the CPU has walks the mixed cells (walk_kernels.cpp) through the same
+// seeded cases: the walk is exact, so each must match the per-sample rule, not merely come close.
 TEST(LatticeWalk, MatchesThePerSampleRuleOnRandomScenes) {
   const std::uint32_t seed = testSeed();
+  int targets = 0;
+  for (const std::int64_t target : {std::int64_t(HWY_EMU128), std::int64_t(HWY_SSE4),
+                                    std::int64_t(HWY_AVX2), std::int64_t(HWY_AVX3)}) {
+    hwy::SetSupportedTargetsForTest(0);
+    if (!(hwy::SupportedTargets() & target)) continue;
+    hwy::SetSupportedTargetsForTest(target | HWY_EMU128);
+    SCOPED_TRACE(hwy::TargetName(target));
+    checkRandomScenesPerSample(seed);
+    ++targets;
+  }
+  hwy::SetSupportedTargetsForTest(0);
+  EXPECT_GE(targets, 2);
+}
+
+void checkRandomScenesPerSample(std::uint32_t seed) {
   std::mt19937 rng(seed);
   static constexpr double kSampleDistances[] = {0.5, 1.0, 0.37, 2.3};
   constexpr int kCases = 400, kRaysPerCase = 100;

@@ -1,0 +1,64 @@
+// Per-target compilation, as kernels.cpp. This file must be compiled with -ffp-contract=off
+// (fast/CMakeLists.txt): the positions are the reference's, rounding for rounding.
+#include "walk_kernels.hpp"
+
+#undef HWY_TARGET_INCLUDE
+#define HWY_TARGET_INCLUDE "walk_kernels.cpp"
+#include <hwy/foreach_target.h>  // must come before highway.h
+
+#include <hwy/highway.h>
+
+HWY_BEFORE_NAMESPACE();
+namespace idvr {
+namespace fast {
+namespace HWY_NAMESPACE {
+namespace hn = hwy::HWY_NAMESPACE;
+
+void NearestVoxelsInCellImpl(const CellRunQuery& q, long k0, int dir, int count,
+                             std::int32_t* local) {
+  const hn::ScalableTag<double> d;
+  const hn::Rebind<std::int32_t, decltype(d)> d32;
+  const std::size_t N = hn::Lanes(d);
+  const auto half = hn::Set(d, 0.5), dt = hn::Set(d, q.dt);
+  const auto step = hn::Iota(d, 0.0) * hn::Set(d, double(dir));
+  const double weight[3] = {1.0, 8.0, 64.0};
+  HWY_ALIGN std::int32_t lanes[hn::MaxLanes(d32)];
+  for (int j = 0; j < count; j += int(N)) {
+    // k is an integer below 2^53: exact in double, as double(k) in the scalar walk.
+    const auto k = hn::Set(d, double(k0 + long(dir) * j)) + step;
+    const auto t = k * dt;
+    auto inCell = hn::Ne(half, half);  // all false, then all true below
+    inCell = hn::Not(inCell);
+    auto index = hn::Zero(d);
+    for (int a = 0; a < 3; ++a) {
+      // u + ½, whose floor is the nearest voxel index along the axis (NaN fails both tests).
+      const auto shifted = (hn::Set(d, q.origin[a]) + t * hn::Set(d, q.direction[a])) + half;
+      const auto low = hn::Set(d, q.low[a]);
+      inCell = hn::And(inCell, hn::And(shifted >= low, shifted < hn::Set(d, q.high[a])));
+      index = index + (hn::Floor(shifted) - low) * hn::Set(d, weight[a]);
+    }
+    index = hn::IfThenElse(inCell, index, hn::Set(d, -1.0));
+    hn::Store(hn::DemoteTo(d32, index), d32, lanes);
+    for (std::size_t i = 0; i < N && j + int(i) < count; ++i) local[j + int(i)] = lanes[i];
+    // The points in the cell are a prefix of the run (each axis' voxel is monotone in k).
+    if (!hn::AllTrue(d, inCell)) return;
+  }
+}
+
+}  // namespace HWY_NAMESPACE
+}  // namespace fast
+}  // namespace idvr
+HWY_AFTER_NAMESPACE();
+
+#if HWY_ONCE
+namespace idvr::fast {
+
+HWY_EXPORT(NearestVoxelsInCellImpl);
+
+void nearestVoxelsInCell(const CellRunQuery& query, long k0, int dir, int count,
+                         std::int32_t* local) {
+  HWY_DYNAMIC_DISPATCH(NearestVoxelsInCellImpl)(query, k0, dir, count, local);
+}
+
+}  // namespace idvr::fast
+#endif
