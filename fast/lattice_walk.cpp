@@ -206,16 +206,20 @@ int LatticeWalker::locateBlock(const std::array<int, 3>& ijk) {
                               (std::size_t(c[1]) + std::size_t(ctx().cells[1]) * std::size_t(c[2]));
   cellOwner_ = ctx().cellOwners[cell_];
   // The coarsest block around the cell whose cells all agree (one owner, one "may contribute").
+  // A block agrees only if its eight children do, so the agreeing levels are 0 .. some L: go up
+  // from the cell (most blocks are small) until a level disagrees.
   if (cellOwner_ == kMixedCell || !ctx().pyramid) return 0;
   const CellPyramid& p = *ctx().pyramid;
-  for (int l = int(p.codes.size()) - 1; l > 0; --l) {
+  const int levels = int(p.codes.size());
+  int l = 1;
+  for (; l < levels; ++l) {
     const auto& d = p.dims[l];
     const std::size_t b =
         std::size_t(c[0] >> l) +
         std::size_t(d[0]) * (std::size_t(c[1] >> l) + std::size_t(d[1]) * std::size_t(c[2] >> l));
-    if (p.codes[l][b] != CellPyramid::kMixed) return l;
+    if (p.codes[l][b] == CellPyramid::kMixed) break;
   }
-  return 0;
+  return l - 1;
 }
 
 int LatticeWalker::ownerAt(long k) const {
