@@ -468,6 +468,80 @@ def main():
               f"{fmt(c.get('rays_terminated_early', 0) / 1e3)} k |")
     w("")
 
+    # ---- what bounds the missed targets ------------------------------------------------------
+    def counters(scene, mode):
+        run = r.find(FAST, scene=scene, backend="fast", mode=mode, scheme="scene", size=512,
+                     view="scene", threads=2, opt="default")
+        return run["counters"] if run and not run.get("error") else None
+
+    if roof_best:
+        w("## What bounds the missed targets")
+        w("")
+        w("Two bounds, computed from this run's own figures, separate what the model and the "
+          "machine forbid from what the implementation still costs.")
+        w("")
+        w(f"**The roofline bound.** A frame classifies at least the samples it composites (the "
+          f"`samples` counter), and no sample can cost less than one lane of the roofline kernel "
+          f"(a trilinear sample and a TF lookup, no gradient, no shading, no membership, no "
+          f"control flow: {fmt(roof_best / 1e6, 0)} M samples/s per core here). So a frame on 2 "
+          f"cores takes at least samples / (2 × {fmt(roof_best / 1e6, 0)} M/s). The columns "
+          f"give that bound, how many times it the measured frame takes, and the ratios to the "
+          f"reference and to VTK that a frame *at* the bound would reach. Where the last two "
+          f"columns clear the targets (50×, 4×), the machine does not forbid them: the gap is "
+          f"the fast backend's own cost per sample (the exact walk, phases A and C, the "
+          f"gradient and shading that the roofline leaves out; see the profile below).")
+        w("")
+        w("| scene | mode | samples | bound ms | fast ms | fast / bound | reference / bound | "
+          "VTK / bound |")
+        w("|---|---|---:|---:|---:|---:|---:|---:|")
+        for scene in REAL:
+            for mode in MODES:
+                c = counters(scene, mode)
+                if not c or not c.get("samples"):
+                    continue
+                bound = c["samples"] / (2.0 * roof_best) * 1000.0
+                ref, f, _ = ref_ratio[(scene, mode)]
+                v = vtk_ratio[scene][0] if mode == "dvr" else None
+                w(f"| {scene} | {mode} | {fmt(c['samples'] / 1e6, 2)} M | {fmt(bound)} | {fmt(f)} | "
+                  f"{fmt(f / bound if f else None)}× | "
+                  f"{fmt(ref / bound if ref else None)}× | "
+                  f"{(fmt(v / bound) + '×') if v else '–'} |")
+        w("")
+        w("**The samples of the modes.** An importance mode shows what DVR hides, so it "
+          "composites samples behind the point where DVR's rays terminate, and it runs a "
+          "footprint pass (first and last depths, Eq. 2 levels, the distance transform) that DVR "
+          "does not. Both are the model's. Where a mode composites more than 1.25× DVR's "
+          "samples, the ≤ 1.25× target asks it to take each sample more cheaply than DVR does, "
+          "with the footprint pass on top; this is not a strict bound (a frame's time is not "
+          "only its samples: engine vpimc composites 2.2× DVR's samples in well under 2.2× the "
+          "time), but no pass can remove those samples. Where it composites fewer, what is left "
+          "over is the footprint pass and the per-sample rules.")
+        w("")
+        w("| scene | mode | samples / DVR's | footprint ms / DVR ms | time / DVR | "
+          "what the excess is |")
+        w("|---|---|---:|---:|---:|---|")
+        for scene in REAL + ["spheres-256"]:
+            base = counters(scene, "dvr")
+            dvr_ms = fast(r, scene, "dvr")
+            if not base or not base.get("samples") or not dvr_ms:
+                continue
+            for mode in MODES[1:]:
+                c = counters(scene, mode)
+                if not c:
+                    continue
+                ratio = c.get("samples", 0) / base["samples"]
+                fp = c.get("footprint_ms", 0.0) / dvr_ms
+                t = mode_ratio[(scene, mode)][1]
+                if t is not None and t <= 1.25:
+                    answer = "met"
+                elif ratio > 1.25:
+                    answer = "only with samples cheaper than DVR's"
+                else:
+                    answer = "missed: the footprint pass and the per-sample rules"
+                w(f"| {scene} | {mode} | {fmt(ratio, 2)}× | {fmt(fp, 2)} | {fmt(t, 2)}× | "
+                  f"{answer} |")
+        w("")
+
     profiles = sorted(glob.glob(os.path.join(args.results, "profile-*.txt")))
     if profiles:
         w("## Where the fast backend's time goes")
