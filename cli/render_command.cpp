@@ -79,6 +79,7 @@ std::optional<CompositingMode> validateArguments(const RenderOptions& o) {
   }
   requireSide(o.width, "--width");
   requireSide(o.height, "--height");
+  requireImageLibrary(o.output);
   if (o.frames && (*o.frames < 1 || *o.frames > kMaxFrames))
     throw InputError("", "--frames",
                      "frame count " + std::to_string(*o.frames) + " is outside 1.." +

@@ -37,6 +37,7 @@ cmake -S "$here" -B "$build_dir" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
   -DCMAKE_C_FLAGS="-fsanitize=fuzzer-no-link $sanitize" \
   -DCMAKE_CXX_FLAGS="-fsanitize=fuzzer-no-link $sanitize" \
   -DCMAKE_EXE_LINKER_FLAGS="-fuse-ld=lld-14 -fsanitize=address,undefined" \
+  -DCMAKE_MODULE_LINKER_FLAGS="-fuse-ld=lld-14 -fsanitize=address,undefined" \
   -DCMAKE_CXX_COMPILER_LAUNCHER="$here/tests/fuzz/itk_gcc_launcher.sh" \
   -DIDVR_FUZZ=ON -DIDVR_BUILD_BENCHMARKS=OFF >/dev/null
 cmake --build "$build_dir" -j 2 --target $(for t in $targets; do printf 'idvr_fuzz_%s ' "$t"; done)

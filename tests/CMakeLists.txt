@@ -34,6 +34,13 @@ foreach(area IN LISTS IDVR_TEST_AREAS)
 endforeach()
 
 # The io tests write DICOM series and foreign voxel types with ITK itself, to read them back.
+# These tests write and read image files with OpenImageIO directly, to check the bytes that
+# idvr's image module writes and to make slice stacks.
+foreach(area image io)
+  if(TARGET idvr_test_${area})
+    target_link_libraries(idvr_test_${area} PRIVATE PkgConfig::OIIO)
+  endif()
+endforeach()
 if(TARGET idvr_test_io)
   target_include_directories(idvr_test_io SYSTEM PRIVATE ${ITK_INCLUDE_DIRS})
   target_link_libraries(idvr_test_io PRIVATE ${ITK_LIBRARIES})

@@ -1,8 +1,8 @@
-// Image files through OpenImageIO. Integer formats (PNG 8-bit, TIFF 16-bit) hold what a viewer
-// should show: the premultiplied colour composited over the background, sRGB-encoded, with the
-// alpha kept alongside; EXR holds the premultiplied linear values exactly as rendered. So
-// readImage(writeImage(x)) is x itself for EXR and x composited over the background (within
-// quantisation) for PNG and TIFF.
+// Image files through OpenImageIO (loaded on first use: image_library.hpp). Integer formats (PNG
+// 8-bit, TIFF 16-bit) hold what a viewer should show: the premultiplied colour composited over the
+// background, sRGB-encoded, with the alpha kept alongside; EXR holds the premultiplied linear
+// values exactly as rendered. So readImage(writeImage(x)) is x itself for EXR and x composited over
+// the background (within quantisation) for PNG and TIFF.
 #include <unistd.h>
 
 #include <algorithm>
@@ -10,15 +10,15 @@
 #include <cctype>
 #include <cmath>
 #include <cstdint>
+#include <memory>
 #include <set>
 #include <string>
 #include <system_error>
 #include <vector>
 
-#include <OpenImageIO/imageio.h>
-
 #include "idvr/error.hpp"
 #include "idvr/image.hpp"
+#include "image_library.hpp"
 
 namespace idvr {
 
@@ -70,40 +70,29 @@ void validateImage(const fs::path& path, const Image& image) {
 // the real extension, because OpenImageIO chooses the writer from it.
 fs::path temporaryPathFor(const fs::path& path) {
   static std::atomic<unsigned> counter{0};
-  const std::string name = "." + path.stem().string() + ".tmp-" + std::to_string(::getpid()) + "-" +
-                           std::to_string(counter++) + path.extension().string();
+  // Appended piece by piece: GCC 12 warns falsely (-Wrestrict, its bug 105329) on a chain of +.
+  std::string name = ".";
+  name += path.stem().string();
+  name += ".tmp-";
+  name += std::to_string(::getpid());
+  name += "-";
+  name += std::to_string(counter++);
+  name += path.extension().string();
   return path.parent_path() / name;
 }
 
-// Writes `pixels` (interleaved, spec.nchannels per pixel, of spec.format) to a temporary file and
+// Writes `pixels` (interleaved, spec.channels per pixel, of spec.format) to a temporary file and
 // renames it into place; on any failure the temporary is removed and InputError names `path`.
-void writeAtomically(const fs::path& path, const OIIO::ImageSpec& spec, const void* pixels) {
+void writeAtomically(const fs::path& path, const detail::ImageFileSpec& spec, const void* pixels) {
+  const detail::ImageLibrary& library = detail::imageLibrary(path);
   const fs::path temporary = temporaryPathFor(path);
   auto fail = [&](const std::string& why) {
     std::error_code ignored;
     fs::remove(temporary, ignored);
     throw InputError(path.string(), "", "cannot write image: " + why);
   };
-  {
-    std::unique_ptr<OIIO::ImageOutput> out = OIIO::ImageOutput::create(temporary.string());
-    if (!out) fail(OIIO::geterror());
-    if (!out->open(temporary.string(), spec)) {
-      std::string why = out->geterror();
-      out.reset();
-      fail(why.empty() ? "cannot open for writing" : why);
-    }
-    if (!out->write_image(spec.format, pixels)) {
-      std::string why = out->geterror();
-      out->close();
-      out.reset();
-      fail(why);
-    }
-    if (!out->close()) {
-      std::string why = out->geterror();
-      out.reset();
-      fail(why);
-    }
-  }
+  std::string why;
+  if (!library.write(temporary.c_str(), spec, pixels, why)) fail(why);
   std::error_code ec;
   fs::rename(temporary, path, ec);
   if (ec) fail(ec.message());
@@ -124,34 +113,40 @@ std::vector<T> encodeForDisplay(const Image& image, const glm::vec3& background,
   return out;
 }
 
-OIIO::ImageSpec rgbaSpec(const Image& image, OIIO::TypeDesc format) {
-  OIIO::ImageSpec spec(image.width(), image.height(), 4, format);
-  spec.channelnames = {"R", "G", "B", "A"};
-  spec.alpha_channel = 3;
+detail::ImageFileSpec rgbaSpec(const Image& image, detail::PixelFormat format) {
+  detail::ImageFileSpec spec;
+  spec.width = image.width();
+  spec.height = image.height();
+  spec.channels = 4;
+  spec.format = format;
+  spec.channelNames = {"R", "G", "B", "A"};
+  spec.alphaChannel = 3;
   return spec;
 }
 
 }  // namespace
 
+void requireImageLibrary(const fs::path& file) { detail::imageLibrary(file); }
+
 void writeImage(const fs::path& path, const Image& image, const glm::vec3& background) {
   const FileKind kind = kindFromPath(path);
   validateImage(path, image);
   if (kind == FileKind::Exr) {
-    OIIO::ImageSpec spec = rgbaSpec(image, OIIO::TypeDesc::FLOAT);
-    spec.attribute("compression", "zip");
+    detail::ImageFileSpec spec = rgbaSpec(image, detail::PixelFormat::Float32);
+    spec.zip = true;
     writeAtomically(path, spec, image.pixels().data());
     return;
   }
   const bool eightBit = kind == FileKind::Png;
-  OIIO::ImageSpec spec = rgbaSpec(image, eightBit ? OIIO::TypeDesc::UINT8 : OIIO::TypeDesc::UINT16);
-  // The colour is already composited; OpenImageIO must not divide it by alpha again.
-  spec.attribute("oiio:UnassociatedAlpha", 1);
-  spec.attribute("oiio:ColorSpace", "sRGB");
+  detail::ImageFileSpec spec =
+      rgbaSpec(image, eightBit ? detail::PixelFormat::UInt8 : detail::PixelFormat::UInt16);
+  // The colour is already composited; the library must not divide it by alpha again.
+  spec.displayEncoded = true;
   if (eightBit) {
     const auto bytes = encodeForDisplay<std::uint8_t>(image, background, 255.0f);
     writeAtomically(path, spec, bytes.data());
   } else {
-    spec.attribute("compression", "zip");
+    spec.zip = true;
     const auto words = encodeForDisplay<std::uint16_t>(image, background, 65535.0f);
     writeAtomically(path, spec, words.data());
   }
@@ -178,11 +173,10 @@ void writeAovs(const fs::path& path, const Image& image, const std::vector<Chann
   }
 
   const int channelCount = 4 + int(channels.size());
-  OIIO::ImageSpec spec(image.width(), image.height(), channelCount, OIIO::TypeDesc::FLOAT);
-  spec.channelnames = {"R", "G", "B", "A"};
-  for (const Channel& channel : channels) spec.channelnames.push_back(channel.name);
-  spec.alpha_channel = 3;
-  spec.attribute("compression", "zip");
+  detail::ImageFileSpec spec = rgbaSpec(image, detail::PixelFormat::Float32);
+  spec.channels = channelCount;
+  for (const Channel& channel : channels) spec.channelNames.push_back(channel.name);
+  spec.zip = true;
 
   const std::size_t pixelCount = image.pixels().size();
   std::vector<float> interleaved(pixelCount * std::size_t(channelCount));
@@ -197,31 +191,32 @@ void writeAovs(const fs::path& path, const Image& image, const std::vector<Chann
 Image readImage(const fs::path& path) {
   std::error_code ec;
   if (!fs::is_regular_file(path, ec)) throw InputError(path.string(), "", "no such image file");
-  OIIO::ImageSpec config;
+  const detail::ImageLibrary& library = detail::imageLibrary(path);
+  detail::ImageFileSpec spec;
+  std::string why;
   // Return the stored colour as is: our PNG/TIFF colour is composited, not straight.
-  config.attribute("oiio:UnassociatedAlpha", 1);
-  std::unique_ptr<OIIO::ImageInput> in = OIIO::ImageInput::open(path.string(), &config);
-  if (!in) throw InputError(path.string(), "", "cannot read image: " + OIIO::geterror());
-  const OIIO::ImageSpec& spec = in->spec();
+  void* handle = library.open(path.c_str(), true, spec, why);
+  if (!handle) throw InputError(path.string(), "", "cannot read image: " + why);
+  const std::unique_ptr<void, void (*)(void*)> closer(handle, library.close);
   if (spec.deep) throw InputError(path.string(), "", "deep images are not supported");
-  if (spec.width <= 0 || spec.height <= 0 || spec.depth > 1 || spec.nchannels <= 0)
+  if (spec.width <= 0 || spec.height <= 0 || spec.depth > 1 || spec.channels <= 0)
     throw InputError(path.string(), "",
                      "not a 2D image (" + std::to_string(spec.width) + "x" +
                          std::to_string(spec.height) + "x" + std::to_string(spec.depth) + ", " +
-                         std::to_string(spec.nchannels) + " channels)");
+                         std::to_string(spec.channels) + " channels)");
   const std::size_t pixelCount = std::size_t(spec.width) * std::size_t(spec.height);
-  if (pixelCount > (std::size_t(1) << 28) || spec.nchannels > 4096)
+  if (pixelCount > (std::size_t(1) << 28) || spec.channels > 4096)
     throw InputError(path.string(), "", "image is too large");
 
-  const int nc = spec.nchannels;
+  const int nc = spec.channels;
   std::vector<float> data(pixelCount * std::size_t(nc));
-  if (!in->read_image(0, 0, 0, nc, OIIO::TypeDesc::FLOAT, data.data()))
-    throw InputError(path.string(), "", "cannot read image: " + in->geterror());
-  const bool encoded = !spec.format.is_floating_point();
+  if (!library.read(handle, nc, detail::PixelFormat::Float32, data.data(), why))
+    throw InputError(path.string(), "", "cannot read image: " + why);
+  const bool encoded = !spec.floatingPoint;
 
   auto channelNamed = [&](const char* name) {
     for (int c = 0; c < nc; ++c)
-      if (c < int(spec.channelnames.size()) && spec.channelnames[c] == name) return c;
+      if (c < int(spec.channelNames.size()) && spec.channelNames[c] == name) return c;
     return -1;
   };
   int r, g, b, a;
@@ -234,7 +229,7 @@ Image readImage(const fs::path& path) {
     b = channelNamed("B");
     if (r < 0 || g < 0 || b < 0) r = 0, g = 1, b = 2;
     a = channelNamed("A");
-    if (a < 0) a = spec.alpha_channel >= 0 ? spec.alpha_channel : (nc >= 4 ? 3 : -1);
+    if (a < 0) a = spec.alphaChannel >= 0 ? spec.alphaChannel : (nc >= 4 ? 3 : -1);
   }
 
   Image image(spec.width, spec.height);

@@ -1,14 +1,15 @@
-// Volumes from stacks of 2-D slices (PNG, TIFF) through OpenImageIO. Slice n of the stack (in
-// natural name order, or in pattern number order) is z = n. Within a slice, pixel row 0 (the top
-// row of the image as viewers show it) is y = 0 and column 0 is x = 0; no flip is applied, so
-// index (x, y) is exactly the pixel (column, row). Stacks carry no spacing: it is 1 x 1 x 1.
-#include <OpenImageIO/imageio.h>
-
+// Volumes from stacks of 2-D slices (PNG, TIFF) through OpenImageIO (image_library.hpp). Slice n of
+// the stack (in natural name order, or in pattern number order) is z = n. Within a slice, pixel row
+// 0 (the top row of the image as viewers show it) is y = 0 and column 0 is x = 0; no flip is
+// applied, so index (x, y) is exactly the pixel (column, row). Stacks carry no spacing: it is 1 x 1
+// x 1.
 #include <climits>
 #include <cstdio>
+#include <memory>
 #include <set>
 
 #include "idvr/error.hpp"
+#include "image_library.hpp"
 #include "volume_io_detail.hpp"
 
 namespace fs = std::filesystem;
@@ -19,31 +20,38 @@ namespace {
 
 struct SliceFormat {
   int width = 0, height = 0, channels = 0;
-  OIIO::TypeDesc format;
+  PixelFormat format = PixelFormat::Other;
+  std::string formatName;
 };
 
-std::optional<VoxelType> voxelTypeOf(OIIO::TypeDesc format) {
-  if (format == OIIO::TypeDesc::UINT8) return VoxelType::UInt8;
-  if (format == OIIO::TypeDesc::UINT16) return VoxelType::UInt16;
-  if (format == OIIO::TypeDesc::INT16) return VoxelType::Int16;
-  if (format == OIIO::TypeDesc::FLOAT) return VoxelType::Float32;
+std::optional<VoxelType> voxelTypeOf(PixelFormat format) {
+  switch (format) {
+    case PixelFormat::UInt8: return VoxelType::UInt8;
+    case PixelFormat::UInt16: return VoxelType::UInt16;
+    case PixelFormat::Int16: return VoxelType::Int16;
+    case PixelFormat::Float32: return VoxelType::Float32;
+    case PixelFormat::Other: break;
+  }
   return std::nullopt;
 }
 
-std::unique_ptr<OIIO::ImageInput> openSlice(const fs::path& file, SliceFormat& out) {
-  auto input = OIIO::ImageInput::open(file.string());
-  if (!input) {
-    std::string why = OIIO::geterror();
-    throw InputError(file.string(), "", "cannot read the slice: " + why);
-  }
-  const OIIO::ImageSpec& spec = input->spec();
+// An open slice, closed when it goes out of scope.
+using OpenSlice = std::unique_ptr<void, void (*)(void*)>;
+
+OpenSlice openSlice(const fs::path& file, SliceFormat& out) {
+  const ImageLibrary& library = imageLibrary(file);
+  ImageFileSpec spec;
+  std::string why;
+  OpenSlice input(library.open(file.c_str(), false, spec, why), library.close);
+  if (!input) throw InputError(file.string(), "", "cannot read the slice: " + why);
   if (spec.depth > 1) {
     throw InputError(file.string(), "", "a slice must be a 2-D image, this one is 3-D");
   }
   out.width = spec.width;
   out.height = spec.height;
-  out.channels = spec.nchannels;
+  out.channels = spec.channels;
   out.format = spec.format;
+  out.formatName = spec.formatName;
   return input;
 }
 
@@ -60,7 +68,7 @@ Volume readSlices(const fs::path& source, const std::vector<fs::path>& slices,
   const auto type = voxelTypeOf(first.format);
   if (!type) {
     throw InputError(slices.front().string(), "pixel format",
-                     std::string("pixel format ") + first.format.c_str() +
+                     "pixel format " + first.formatName +
                          " is not supported; slices must be 8-bit, 16-bit or float greyscale");
   }
   VolumeClaim claim;
@@ -86,16 +94,15 @@ Volume readSlices(const fs::path& source, const std::vector<fs::path>& slices,
                        which + " has " + std::to_string(here.channels) +
                            " channels; image stacks must be single-channel greyscale");
     }
-    if (here.format != first.format) {
-      throw InputError(
-          slices[z].string(), "pixel format",
-          which + " is " + here.format.c_str() + " but slice 1 is " + first.format.c_str());
+    if (here.format != first.format || here.formatName != first.formatName) {
+      throw InputError(slices[z].string(), "pixel format",
+                       which + " is " + here.formatName + " but slice 1 is " + first.formatName);
     }
     std::uint8_t* target = volume.data<std::uint8_t>() + z * sliceBytes;
-    if (!input->read_image(0, 0, 0, 1, first.format, target)) {
-      throw InputError(slices[z].string(), "", "cannot read the pixels: " + input->geterror());
+    std::string why;
+    if (!imageLibrary(slices[z]).read(input.get(), 1, first.format, target, why)) {
+      throw InputError(slices[z].string(), "", "cannot read the pixels: " + why);
     }
-    input->close();
   }
   return volume;
 }

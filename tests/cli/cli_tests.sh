@@ -290,6 +290,13 @@ JSON
   printf '{"version": 1, "volumes": {' >"$dir/malformed.json"
   check_rejected "malformed JSON" "$out" "malformed.json" -- \
     "$bin" render "$dir/malformed.json" -o "$out"
+  # Image files go through a module loaded on demand: without it, the render is refused before
+  # the scene is even read (its field file does not exist here), naming the output and module.
+  write_scene "$dir/no-field.json" 10 "" "no-such-field.nii.gz"
+  check_rejected "image module missing" "$out" "cannot load the image library" -- \
+    env IDVR_IMAGE_LIBRARY="$dir/no-such-module.so" "$bin" render "$dir/no-field.json" -o "$out"
+  check_err_contains "image module missing names the output" "bad.png"
+  check_err_contains "image module missing names the module" "no-such-module.so"
   sed 's/"compositing"/"compositng"/' "$dir/scene.json" >"$dir/unknown-key.json"
   check_rejected "unknown key" "$out" "compositng" -- "$bin" render "$dir/unknown-key.json" -o "$out"
   check_err_contains "unknown key names the file" "unknown-key.json"

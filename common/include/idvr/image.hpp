@@ -53,6 +53,12 @@ void writeImage(const std::filesystem::path& path, const Image& image,
 void writeAovs(const std::filesystem::path& path, const Image& image,
                const std::vector<Channel>& channels);
 
+// Image files go through OpenImageIO, in a module that is loaded on the first image read or
+// written (a program that never touches one does not load OpenImageIO's ~260 shared libraries).
+// This loads it now, so that a program can fail before a long render rather than after it;
+// InputError naming `file` (the image about to be written) when the module cannot be loaded.
+void requireImageLibrary(const std::filesystem::path& file);
+
 // Reads an image written by writeImage (or any 8/16-bit or float image OpenImageIO reads).
 // Integer formats (PNG, TIFF) are decoded from sRGB to linear; their colour is returned as stored,
 // i.e. already composited over the writer's background, with the stored alpha: readImage of
