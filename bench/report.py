@@ -421,8 +421,11 @@ def main():
     w("## Peak memory")
     w("")
     w("One process per scene renders DVR, aimc-image and vpimc at 512² (2 threads); peak = `ru_maxrss` of "
-      "that process (it includes the executable, ITK/OIIO/Embree/TBB libraries and the volume "
-      "as read). Target: ≤ 1.5 × raw volume bytes + 64 MiB.")
+      "that process (it includes the executable, its ITK/Embree/TBB libraries and the volume "
+      "as read). Target: ≤ 1.5 × raw volume bytes + 64 MiB. OpenImageIO is a module loaded "
+      "on the first image file read (`common/src/image_library.hpp`): the benchmarks write no "
+      "image, so only a scene whose volume is a PNG/TIFF slice stack (engine) loads it, and "
+      "its ~260 shared libraries (about 100 MiB resident) then count as that scene's.")
     w("")
     w("The baseline is the process's high-water mark before any scene is loaded (executable and "
       "shared libraries); \"above baseline\" is what loading the scene and rendering added.")
@@ -564,9 +567,10 @@ def main():
           "per-sample work of phases A and C in `renderPixel` (positions into slot lanes, the "
           "double-precision front-to-back chain, the termination test per sample, the "
           "screen-door decision `drawn`) take most of a DVR frame; the exact walk "
-          "(`LatticeWalker::*`: block exits in k, sample-by-sample owners in mixed cells) is most "
-          "of the footprint pass and of frames that cross much empty space. Skipped lattice "
-          "points cost per block, not per point.")
+          "(`LatticeWalker::*`: block exits in k (`cellChange`), finding a cell's block "
+          "(`locateBlock`), and mixed cells, whose lattice points' voxels are found 8 at a time "
+          "(`NearestVoxelsInCellImpl`)) is most of the footprint pass and of frames that cross "
+          "much empty space. Skipped lattice points cost per block, not per point.")
         w("")
 
     # ---- plots --------------------------------------------------------------------------------
