@@ -63,9 +63,12 @@ bool write(const char* path, const ImageFileSpec& s, const void* pixels, std::st
 }
 
 void* open(const char* path, bool unassociatedAlpha, ImageFileSpec& s, std::string& error) {
+  // Without a configuration, as before the module: OpenImageIO then falls back to every reader
+  // when the one the extension picks cannot open the file; with one, it does not.
   OIIO::ImageSpec config;
   if (unassociatedAlpha) config.attribute("oiio:UnassociatedAlpha", 1);
-  std::unique_ptr<OIIO::ImageInput> in = OIIO::ImageInput::open(path, &config);
+  std::unique_ptr<OIIO::ImageInput> in =
+      OIIO::ImageInput::open(path, unassociatedAlpha ? &config : nullptr);
   if (!in) {
     error = OIIO::geterror();
     return nullptr;

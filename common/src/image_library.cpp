@@ -50,8 +50,9 @@ Loaded load() {
       tried += (tried.empty() ? "" : ", ") + path.string() + " (absent)";
       continue;
     }
-    // Never closed: the library's static state lives as long as the process.
-    void* module = dlopen(path.c_str(), RTLD_NOW | RTLD_LOCAL);
+    // Never closed once accepted: the library's static state lives as long as the process. An
+    // absolute path, because dlopen searches the library path for a name without a slash.
+    void* module = dlopen(fs::absolute(path, ec).c_str(), RTLD_NOW | RTLD_LOCAL);
     if (!module) {
       const char* why = dlerror();
       tried += (tried.empty() ? "" : ", ") + path.string() + " (" + (why ? why : "?") + ")";
@@ -60,6 +61,7 @@ Loaded load() {
     auto entry = reinterpret_cast<ImageLibraryEntryPoint>(dlsym(module, kImageLibraryEntryPoint));
     const ImageLibrary* table = entry ? entry() : nullptr;
     if (!table || table->version != kImageLibraryVersion) {
+      dlclose(module);
       tried += (tried.empty() ? "" : ", ") + path.string() +
                " (not an idvr image module of version " + std::to_string(kImageLibraryVersion) +
                ")";

@@ -297,6 +297,25 @@ JSON
     env IDVR_IMAGE_LIBRARY="$dir/no-such-module.so" "$bin" render "$dir/no-field.json" -o "$out"
   check_err_contains "image module missing names the output" "bad.png"
   check_err_contains "image module missing names the module" "no-such-module.so"
+  # A shared library that is not idvr's module is refused too (and unloaded again).
+  local zlib
+  zlib=$(ldd "$bin" | grep -o '/[^ ]*libz\.so[^ ]*' | head -1)
+  if [[ -n $zlib ]]; then
+    check_rejected "image module of another kind" "$out" "not an idvr image module" -- \
+      env IDVR_IMAGE_LIBRARY="$zlib" "$bin" render "$dir/no-field.json" -o "$out"
+  fi
+  # A module named relative to the current folder is loaded from there (dlopen alone would
+  # search the library path for a name without a slash).
+  local module
+  module=$(find "$(dirname "$bin")/.." -maxdepth 2 -name libidvr_oiio.so | head -1)
+  if [[ -n $module ]]; then
+    run bash -c 'cd "$(dirname "$1")" && IDVR_IMAGE_LIBRARY=libidvr_oiio.so "$2" render "$3" -o "$4"' \
+      _ "$module" "$bin" "$dir/scene.json" "$dir/relative-module.png"
+    check_rc "image module by a relative name" 0
+    check_file "image module by a relative name" "$dir/relative-module.png"
+  else
+    fail "image module: libidvr_oiio.so not found near $bin"
+  fi
   sed 's/"compositing"/"compositng"/' "$dir/scene.json" >"$dir/unknown-key.json"
   check_rejected "unknown key" "$out" "compositng" -- "$bin" render "$dir/unknown-key.json" -o "$out"
   check_err_contains "unknown key names the file" "unknown-key.json"
