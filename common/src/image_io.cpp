@@ -3,10 +3,8 @@
 // background, sRGB-encoded, with the alpha kept alongside; EXR holds the premultiplied linear
 // values exactly as rendered. So readImage(writeImage(x)) is x itself for EXR and x composited over
 // the background (within quantisation) for PNG and TIFF.
-#include <unistd.h>
 
 #include <algorithm>
-#include <atomic>
 #include <cctype>
 #include <cmath>
 #include <cstdint>
@@ -19,6 +17,7 @@
 #include "idvr/error.hpp"
 #include "idvr/image.hpp"
 #include "image_library.hpp"
+#include "staging_name.hpp"
 
 namespace idvr {
 
@@ -69,16 +68,7 @@ void validateImage(const fs::path& path, const Image& image) {
 // Temporary name in the destination folder (so the rename cannot cross file systems) that keeps
 // the real extension, because OpenImageIO chooses the writer from it.
 fs::path temporaryPathFor(const fs::path& path) {
-  static std::atomic<unsigned> counter{0};
-  // Appended piece by piece: GCC 12 warns falsely (-Wrestrict, its bug 105329) on a chain of +.
-  std::string name = ".";
-  name += path.stem().string();
-  name += ".tmp-";
-  name += std::to_string(::getpid());
-  name += "-";
-  name += std::to_string(counter++);
-  name += path.extension().string();
-  return path.parent_path() / name;
+  return path.parent_path() / detail::stagingName(path.stem().string(), path.extension().string());
 }
 
 // Writes `pixels` (interleaved, spec.channels per pixel, of spec.format) to a temporary file and

@@ -2,9 +2,7 @@
 // readers, and `idvr info`'s description.
 #include "idvr/volume_io.hpp"
 
-#include <unistd.h>
 #include <algorithm>
-#include <atomic>
 #include <cctype>
 #include <cmath>
 #include <cstdio>
@@ -12,6 +10,7 @@
 #include <sstream>
 
 #include "idvr/error.hpp"
+#include "staging_name.hpp"
 #include "volume_io_detail.hpp"
 
 namespace fs = std::filesystem;
@@ -169,21 +168,12 @@ std::vector<fs::path> filesWithExtensions(const fs::path& folder,
 
 void writeAtomically(const fs::path& target,
                      const std::function<void(const fs::path&)>& writeInto) {
-  static std::atomic<unsigned> counter{0};
   const fs::path folder = target.parent_path().empty() ? fs::path(".") : target.parent_path();
   std::error_code ec;
   if (!fs::is_directory(folder, ec)) {
     throw InputError(target.string(), "", "output folder " + folder.string() + " does not exist");
   }
-  // Hidden and unique per process and call, so concurrent writers never share a folder. (Built
-  // by appending: GCC 12 warns falsely (-Wrestrict) about the chained operator+ form.)
-  std::string stagingName = ".";
-  stagingName += target.filename().string();
-  stagingName += ".tmp-";
-  stagingName += std::to_string(::getpid());
-  stagingName += "-";
-  stagingName += std::to_string(counter++);
-  const fs::path staging = folder / stagingName;
+  const fs::path staging = folder / detail::stagingName(target.filename().string());
   if (!fs::create_directory(staging, ec)) {
     throw InputError(target.string(), "",
                      "cannot create a temporary folder next to it: " + ec.message());
