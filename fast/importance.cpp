@@ -36,13 +36,19 @@ ImportanceMaps computeImportanceMaps(const Scene& scene, const ResolvedFrame& fr
 
   const int levelCount = int(levels.size());
   const double inf = std::numeric_limits<double>::infinity();
-  m.levelCoverage.assign(levelCount, Plane(w, h));
-  m.distance.assign(levelCount, Plane(w, h, float(inf)));
-  m.cut.assign(levelCount, Plane(w, h, float(-inf)));
-  m.front.assign(levelCount, Plane(w, h, float(-inf)));
+  // No level lies above the lowest, so nothing reads its planes: they stay empty (4 planes of
+  // the image's size less per frame).
+  m.levelCoverage.assign(levelCount, Plane());
+  m.distance.assign(levelCount, Plane());
+  m.cut.assign(levelCount, Plane());
+  m.front.assign(levelCount, Plane());
   m.maxLastDepth.assign(levelCount, 0.0);
   m.pixelSize.assign(levelCount, 0.0);
   for (int l = 1; l < levelCount; ++l) {
+    m.levelCoverage[l] = Plane(w, h);
+    m.distance[l] = Plane(w, h, float(inf));
+    m.cut[l] = Plane(w, h, float(-inf));
+    m.front[l] = Plane(w, h, float(-inf));
     Plane& cover = m.levelCoverage[l];
     Plane levelFirst(w, h, float(inf)), levelLast(w, h, float(-inf));
     bool any = false;

@@ -107,9 +107,18 @@ class TileCrossings {
 Footprints traceFootprints(const Frame& f) {
   const int w = f.frame.width, h = f.frame.height, n = int(f.scene->objects.size());
   Footprints fp;
+  // Depths of the lowest level's objects are read by nothing but the AOVs (no level lies above
+  // theirs); without AOVs (f.upperWalkUsable) their planes stay empty.
+  std::vector<std::uint8_t> keepDepths(std::size_t(n), 1);
   fp.coverage.assign(n, Plane(w, h));
-  fp.first.assign(n, Plane(w, h));
-  fp.last.assign(n, Plane(w, h));
+  fp.first.assign(n, Plane());
+  fp.last.assign(n, Plane());
+  for (int o = 0; o < n; ++o) {
+    keepDepths[o] = !f.upperWalkUsable || f.levelOf[o] > 0;
+    if (!keepDepths[o]) continue;
+    fp.first[o] = Plane(w, h);
+    fp.last[o] = Plane(w, h);
+  }
   // Once a ray has met every object, the rest of it can only move last depths; they are found
   // from the far end instead, by the reverse walk (the same pieces backwards), which stops at
   // each object's last piece. The reverse walk takes no proxies.
@@ -135,11 +144,11 @@ Footprints traceFootprints(const Frame& f) {
           const int o = piece.owner;
           if (fp.coverage[o].at(x, y) == 0.0f) {
             fp.coverage[o].at(x, y) = 1.0f;
-            fp.first[o].at(x, y) = float(walker.ray().depth(piece.k0));
+            if (keepDepths[o]) fp.first[o].at(x, y) = float(walker.ray().depth(piece.k0));
             ++seen;
             if (f.levelOf[o] == 0) ++bottomSeen;
           }
-          fp.last[o].at(x, y) = float(walker.ray().depth(piece.k1));
+          if (keepDepths[o]) fp.last[o].at(x, y) = float(walker.ray().depth(piece.k1));
           if (fromBothEnds && seen == n) {
             allSeen = true;
             break;
@@ -207,12 +216,23 @@ struct Event {
   int count = 1, lane = 0, slot = -1;
 };
 
+// Counts of one worker's rays, summed after the frame (integer sums: any order gives the same).
+struct RayCounts {
+  std::uint64_t classified = 0, skipped = 0, terminated = 0;
+};
+
 struct Scratch {
   std::vector<Event> events;
   Slot slots[kSlots];
   int slotCount = 0;
   RayLights lights;
   bool allocated = false;
+  RayCounts counts;
+};
+
+// What VPImC keeps of a ray until the whole image is rendered (docs/model.md 8.5).
+struct RayAccumulators {
+  glm::dvec4 colour{0.0}, occluder{0.0};
 };
 
 struct PixelResult {
@@ -963,9 +983,13 @@ class FastRenderer final : public Renderer {
     const bool needMaps = f.frame.mode != CompositingMode::Dvr || request.auxiliaryOutputs;
     ImportanceMaps maps;
     double footprintMs = 0.0;
-    // Kept across frames (render() holds frameMutex_): a fresh buffer per frame costs page faults.
-    std::vector<PixelResult>& pixels = pixels_;
-    pixels.resize(std::size_t(w) * h);  // every element is assigned below
+    result.image = Image(w, h);
+    // Only VPImC keeps a ray's accumulators past its tile: Eq. 3's correction needs the average
+    // occluder opacity of the whole image first. Kept across frames (render() holds
+    // frameMutex_): a fresh buffer per frame costs page faults. Other modes write the image.
+    std::vector<RayAccumulators>& rays = vpimcRays_;
+    if (vpimc) rays.resize(std::size_t(w) * h);  // every element is assigned below
+    tbb::enumerable_thread_specific<Scratch> scratch;
     arena.execute([&] {
       if (needMaps) {
         const auto footprintStart = std::chrono::steady_clock::now();
@@ -973,37 +997,45 @@ class FastRenderer final : public Renderer {
         footprintMs = msSince(footprintStart);
         if (f.frame.mode != CompositingMode::Dvr) f.maps = &maps;
       }
-      tbb::enumerable_thread_specific<Scratch> scratch;
       const int tilesX = (w + kTile - 1) / kTile, tilesY = (h + kTile - 1) / kTile;
       parallelFor(0, tilesX * tilesY, [&](int tile) {
         Scratch& sc = scratch.local();
         const int x0 = (tile % tilesX) * kTile, y0 = (tile / tilesX) * kTile;
         const TileCrossings crossings(f, x0, y0);
         for (int y = y0; y < std::min(h, y0 + kTile); ++y)
-          for (int x = x0; x < std::min(w, x0 + kTile); ++x)
-            pixels[std::size_t(y) * w + x] = renderPixel(f, x, y, crossings, sc);
+          for (int x = x0; x < std::min(w, x0 + kTile); ++x) {
+            const PixelResult p = renderPixel(f, x, y, crossings, sc);
+            sc.counts.classified += p.classified;
+            sc.counts.skipped += p.skipped;
+            sc.counts.terminated += p.terminated ? 1 : 0;
+            if (vpimc)
+              rays[std::size_t(y) * w + x] = {p.colour, p.occluder};
+            else
+              result.image.at(x, y) = glm::vec4(p.colour);
+          }
       });
     });
+    for (const Scratch& sc : scratch) {
+      result.stats.samples += sc.counts.classified;
+      result.stats.samplesSkipped += sc.counts.skipped;
+      result.stats.raysTerminatedEarly += sc.counts.terminated;
+    }
 
-    result.image = Image(w, h);
-    Plane before(w, h), after(w, h);
-    Correction vc;
-    if (vpimc) vc = visibilityCorrection(f, maps, pixels);
-    for (int y = 0; y < h; ++y)
-      for (int x = 0; x < w; ++x) {
-        const PixelResult& p = pixels[std::size_t(y) * w + x];
-        glm::dvec4 colour = p.colour;
-        if (vpimc) {
+    const bool alphaAovs = vpimc && request.auxiliaryOutputs;
+    Plane before(alphaAovs ? w : 0, alphaAovs ? h : 0), after(before);
+    if (vpimc) {
+      const Correction vc = visibilityCorrection(f, maps, rays);
+      for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) {
+          const RayAccumulators& p = rays[std::size_t(y) * w + x];
           const glm::dvec4 occ = correctOccluder(vc, maps, f, x, y, p.occluder);
-          before.at(x, y) = float(p.occluder.a);
-          after.at(x, y) = float(occ.a);
-          colour = occ + (1.0 - occ.a) * p.colour;
+          if (alphaAovs) {
+            before.at(x, y) = float(p.occluder.a);
+            after.at(x, y) = float(occ.a);
+          }
+          result.image.at(x, y) = glm::vec4(occ + (1.0 - occ.a) * p.colour);
         }
-        result.image.at(x, y) = glm::vec4(colour);
-        result.stats.samples += p.classified;
-        result.stats.samplesSkipped += p.skipped;
-        result.stats.raysTerminatedEarly += p.terminated ? 1 : 0;
-      }
+    }
     result.stats.backend = "fast";
     result.stats.rays = std::uint64_t(w) * h;
     result.stats.footprintMilliseconds = footprintMs;
@@ -1018,7 +1050,7 @@ class FastRenderer final : public Renderer {
     double factor = 1.0;
   };
   static Correction visibilityCorrection(const Frame& f, const ImportanceMaps& m,
-                                         const std::vector<PixelResult>& pixels) {
+                                         const std::vector<RayAccumulators>& pixels) {
     Correction vc;
     if (m.topLevel <= 0) return vc;
     const int w = f.frame.width, h = f.frame.height;
@@ -1088,7 +1120,7 @@ class FastRenderer final : public Renderer {
   std::map<int, std::vector<int>> screenDoor_;  // per period
   ProxyTracer tracer_;
   std::mutex frameMutex_;
-  std::vector<PixelResult> pixels_;
+  std::vector<RayAccumulators> vpimcRays_;
 };
 
 }  // namespace
