@@ -9,9 +9,24 @@
 
 namespace idvr::fast {
 
+MapNeeds mapNeeds(CompositingMode mode, bool auxiliaryOutputs) {
+  MapNeeds needs;
+  if (auxiliaryOutputs) return needs;
+  switch (mode) {
+    case CompositingMode::Dvr: break;  // no maps without AOVs
+    case CompositingMode::AimcImage: needs = {true, false, false, false}; break;
+    case CompositingMode::MimpCylindrical: needs = {false, true, false, false}; break;
+    case CompositingMode::MimpConical: needs = {false, true, true, false}; break;
+    case CompositingMode::AimcObject:
+    case CompositingMode::Vpimc: break;  // all
+  }
+  return needs;
+}
+
 ImportanceMaps computeImportanceMaps(const Scene& scene, const ResolvedFrame& frame,
                                      const std::vector<double>& levels,
-                                     const std::vector<int>& levelOf, Footprints footprints) {
+                                     const std::vector<int>& levelOf, Footprints footprints,
+                                     const MapNeeds& needs) {
   ImportanceMaps m;
   m.footprints = std::move(footprints);
   const int w = frame.width, h = frame.height, n = int(scene.objects.size());
@@ -20,12 +35,15 @@ ImportanceMaps computeImportanceMaps(const Scene& scene, const ResolvedFrame& fr
 
   // Objects are independent; the caller's task arena bounds the threads.
   m.smoothed.assign(n, Plane());
-  parallelFor(0, n, [&](int o) {
-    m.smoothed[o] =
-        boxAverage(dilate(fp.coverage[o], cs.footprintDilationPixels), cs.footprintSmoothingPixels);
-  });
-  m.level.assign(n, Plane(w, h));
-  for (int y = 0; y < h; ++y)
+  m.level.assign(n, Plane());
+  if (needs.levels) {
+    parallelFor(0, n, [&](int o) {
+      m.smoothed[o] = boxAverage(dilate(fp.coverage[o], cs.footprintDilationPixels),
+                                 cs.footprintSmoothingPixels);
+    });
+    for (Plane& level : m.level) level = Plane(w, h);
+  }
+  for (int y = 0; y < h && needs.levels; ++y)
     for (int x = 0; x < w; ++x) {
       double sum = 0.0;
       for (int o = 0; o < n; ++o) sum += scene.objects[o].importance * m.smoothed[o].at(x, y);
@@ -46,11 +64,12 @@ ImportanceMaps computeImportanceMaps(const Scene& scene, const ResolvedFrame& fr
   m.pixelSize.assign(levelCount, 0.0);
   for (int l = 1; l < levelCount; ++l) {
     m.levelCoverage[l] = Plane(w, h);
-    m.distance[l] = Plane(w, h, float(inf));
-    m.cut[l] = Plane(w, h, float(-inf));
-    m.front[l] = Plane(w, h, float(-inf));
+    if (needs.distance) m.distance[l] = Plane(w, h, float(inf));
+    if (needs.depths) m.cut[l] = Plane(w, h, float(-inf));
+    if (needs.front) m.front[l] = Plane(w, h, float(-inf));
     Plane& cover = m.levelCoverage[l];
-    Plane levelFirst(w, h, float(inf)), levelLast(w, h, float(-inf));
+    Plane levelFirst(needs.front ? w : 0, needs.front ? h : 0, float(inf));
+    Plane levelLast(needs.depths ? w : 0, needs.depths ? h : 0, float(-inf));
     bool any = false;
     for (int o = 0; o < n; ++o) {
       if (levelOf[o] != l) continue;
@@ -59,12 +78,14 @@ ImportanceMaps computeImportanceMaps(const Scene& scene, const ResolvedFrame& fr
           if (fp.coverage[o].at(x, y) == 0.0f) continue;
           any = true;
           cover.at(x, y) = 1.0f;
-          levelFirst.at(x, y) = std::min(levelFirst.at(x, y), fp.first[o].at(x, y));
-          levelLast.at(x, y) = std::max(levelLast.at(x, y), fp.last[o].at(x, y));
+          if (needs.front)
+            levelFirst.at(x, y) = std::min(levelFirst.at(x, y), fp.first[o].at(x, y));
+          if (needs.depths) levelLast.at(x, y) = std::max(levelLast.at(x, y), fp.last[o].at(x, y));
         }
     }
     if (!any) continue;
     m.topLevel = l;
+    if (!needs.depths) continue;
     double eMax = -inf;
     for (int y = 0; y < h; ++y)
       for (int x = 0; x < w; ++x)
@@ -74,7 +95,7 @@ ImportanceMaps computeImportanceMaps(const Scene& scene, const ResolvedFrame& fr
     m.pixelSize[l] = cam.projection == Projection::Orthographic
                          ? cam.orthoHeight / h
                          : 2.0 * eMax * std::tan(glm::radians(cam.fovYDegrees) * 0.5) / h;
-    m.distance[l] = chamferDistance(cover, cs.chamferMask);
+    if (needs.distance) m.distance[l] = chamferDistance(cover, cs.chamferMask);
     for (int y = 0; y < h; ++y)
       for (int x = 0; x < w; ++x) {
         const bool inside = cover.at(x, y) != 0.0f;
@@ -84,7 +105,8 @@ ImportanceMaps computeImportanceMaps(const Scene& scene, const ResolvedFrame& fr
         else
           cut = eMax - double(m.distance[l].at(x, y)) * m.pixelSize[l] * cs.countersinkSlope;
         m.cut[l].at(x, y) = float(cut);
-        m.front[l].at(x, y) = float(inside ? std::min(cut, double(levelFirst.at(x, y))) : cut);
+        if (needs.front)
+          m.front[l].at(x, y) = float(inside ? std::min(cut, double(levelFirst.at(x, y))) : cut);
       }
   }
   if (m.topLevel < 0 && levelCount > 0) m.topLevel = 0;

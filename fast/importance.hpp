@@ -23,9 +23,21 @@ struct ImportanceMaps {
   int topLevel = -1;
 };
 
+// Which maps a frame reads (docs/fast.md, "Importance maps"): with AOVs all of them; otherwise
+// what its mode's rule reads. Maps no one reads are left empty, and the footprint pass skips
+// the depths no map needs.
+struct MapNeeds {
+  bool levels = true;    // smoothed footprints and Eq. 2 levels (AImC, VPImC)
+  bool depths = true;    // last depths and cut depths (MImP, AImC object space, VPImC)
+  bool distance = true;  // chamfer distance of each level (conical cuts, front depths)
+  bool front = true;     // first depths and front depths (AImC object space, VPImC)
+};
+MapNeeds mapNeeds(CompositingMode mode, bool auxiliaryOutputs);
+
 ImportanceMaps computeImportanceMaps(const Scene& scene, const ResolvedFrame& frame,
                                      const std::vector<double>& levels,
-                                     const std::vector<int>& levelOf, Footprints footprints);
+                                     const std::vector<int>& levelOf, Footprints footprints,
+                                     const MapNeeds& needs = MapNeeds{});
 
 // The countersink normal of level l at pixel (x, y) (unnormalised, as the reference).
 glm::dvec3 countersinkNormal(const Scene& scene, const ResolvedFrame& frame,

@@ -104,25 +104,29 @@ class TileCrossings {
   std::vector<std::vector<std::vector<double>>> perPixel_;
 };
 
-Footprints traceFootprints(const Frame& f) {
+Footprints traceFootprints(const Frame& f, const MapNeeds& needs) {
   const int w = f.frame.width, h = f.frame.height, n = int(f.scene->objects.size());
   Footprints fp;
   // Depths of the lowest level's objects are read by nothing but the AOVs (no level lies above
-  // theirs); without AOVs (f.upperWalkUsable) their planes stay empty.
-  std::vector<std::uint8_t> keepDepths(std::size_t(n), 1);
+  // theirs); without AOVs (f.upperWalkUsable) their planes stay empty, and so do the first
+  // (last) depths of every object when no map reads them.
+  std::vector<std::uint8_t> keepFirst(std::size_t(n), 0), keepLast(std::size_t(n), 0);
   fp.coverage.assign(n, Plane(w, h));
   fp.first.assign(n, Plane());
   fp.last.assign(n, Plane());
   for (int o = 0; o < n; ++o) {
-    keepDepths[o] = !f.upperWalkUsable || f.levelOf[o] > 0;
-    if (!keepDepths[o]) continue;
-    fp.first[o] = Plane(w, h);
-    fp.last[o] = Plane(w, h);
+    const bool depthsRead = !f.upperWalkUsable || f.levelOf[o] > 0;
+    keepFirst[o] = depthsRead && needs.front;
+    keepLast[o] = depthsRead && needs.depths;
+    if (keepFirst[o]) fp.first[o] = Plane(w, h);
+    if (keepLast[o]) fp.last[o] = Plane(w, h);
   }
   // Once a ray has met every object, the rest of it can only move last depths; they are found
   // from the far end instead, by the reverse walk (the same pieces backwards), which stops at
   // each object's last piece. The reverse walk takes no proxies.
   const bool fromBothEnds = f.proxies.empty();
+  // Without last depths, a ray is done once it has met every object, proxies or not.
+  const bool stopWhenAllSeen = fromBothEnds || !needs.depths;
   const WalkContext& backContext = f.upperWalkUsable ? f.upperWalk : f.footprintWalk;
   const int lastsNeeded = f.upperWalkUsable ? n - int(f.bottomObjects.size()) : n;
   const int tilesX = (w + kTile - 1) / kTile, tilesY = (h + kTile - 1) / kTile;
@@ -144,12 +148,12 @@ Footprints traceFootprints(const Frame& f) {
           const int o = piece.owner;
           if (fp.coverage[o].at(x, y) == 0.0f) {
             fp.coverage[o].at(x, y) = 1.0f;
-            if (keepDepths[o]) fp.first[o].at(x, y) = float(walker.ray().depth(piece.k0));
+            if (keepFirst[o]) fp.first[o].at(x, y) = float(walker.ray().depth(piece.k0));
             ++seen;
             if (f.levelOf[o] == 0) ++bottomSeen;
           }
-          if (keepDepths[o]) fp.last[o].at(x, y) = float(walker.ray().depth(piece.k1));
-          if (fromBothEnds && seen == n) {
+          if (keepLast[o]) fp.last[o].at(x, y) = float(walker.ray().depth(piece.k1));
+          if (stopWhenAllSeen && seen == n) {
             allSeen = true;
             break;
           }
@@ -158,7 +162,7 @@ Footprints traceFootprints(const Frame& f) {
             upper = true;
           }
         }
-        if (!allSeen) continue;
+        if (!allSeen || !needs.depths) continue;
         // Objects of the lowest level need no last depth when the upper walk is usable.
         LatticeWalker back(backContext, ray, true);
         std::fill(lastFound.begin(), lastFound.end(), 0);
@@ -993,7 +997,9 @@ class FastRenderer final : public Renderer {
     arena.execute([&] {
       if (needMaps) {
         const auto footprintStart = std::chrono::steady_clock::now();
-        maps = computeImportanceMaps(scene, f.frame, f.levels, f.levelOf, traceFootprints(f));
+        const MapNeeds needs = mapNeeds(f.frame.mode, request.auxiliaryOutputs);
+        maps = computeImportanceMaps(scene, f.frame, f.levels, f.levelOf, traceFootprints(f, needs),
+                                     needs);
         footprintMs = msSince(footprintStart);
         if (f.frame.mode != CompositingMode::Dvr) f.maps = &maps;
       }

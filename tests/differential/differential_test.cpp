@@ -115,6 +115,16 @@ void expectMatch(const std::shared_ptr<const Scene>& scene, const FrameRequest& 
     const ImageDifference d2 = compareImages(ref.image, exact.image, kMaxError);
     EXPECT_TRUE(d2.fractionAbove <= kMaxFractionAbove && d2.rmse <= kMaxRmse)
         << name << " (brute-force proxies): " << describe(d2);
+    // Without AOVs the fast backend computes only the maps the mode reads and walks less of each
+    // ray for its footprints (docs/fast.md); the maps it reads are the same, so is the image.
+    FrameRequest plain = request;
+    plain.auxiliaryOutputs = false;
+    const RenderResult withoutAovs = fast::makeRenderer(scene)->render(plain);
+    EXPECT_TRUE(withoutAovs.aovs.empty());
+    const ImageDifference d3 = compareImages(fast.image, withoutAovs.image, 0.0);
+    EXPECT_EQ(d3.maxAbsError, 0.0) << name << " without AOVs: " << describe(d3);
+    if (d3.maxAbsError != 0.0)
+      writeComparisonImages(name + "_without_aovs", fast.image, withoutAovs.image);
   }
 }
 
