@@ -1,13 +1,16 @@
 // The fast backend against the reference (docs/fast.md, "Tolerances"): every compositing mode,
 // sparseness scheme and local style, three cameras (orthographic, perspective, inside the
-// volume), seeded random scenes; and the fast backend's own invariants: skipping on == off and
-// 1 thread == 2 threads bit for bit, every Highway target within tolerance of the scalar one.
+// volume), seeded random scenes, the example scenes on the real data; and the fast backend's own
+// invariants: skipping on == off, 1 thread == 2 threads and AOVs on == off bit for bit, every
+// Highway target within tolerance of the scalar one.
 #include <gtest/gtest.h>
 
 #include <hwy/targets.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <random>
 #include <sstream>
 
@@ -73,10 +76,24 @@ std::string describe(const ImageDifference& d) {
 
 // Renders with both backends and checks the tolerances; leaves pictures on failure.
 // `requireContent`: the reference image must show something (random scenes may be nearly empty).
-void expectMatch(const std::shared_ptr<const Scene>& scene, const FrameRequest& request,
-                 const std::string& name, bool requireContent = true) {
-  const RenderResult ref = reference::makeRenderer(scene)->render(request);
-  const RenderResult fast = fast::makeRenderer(scene)->render(request);
+// One scene's renderers, reused across requests (as a program would: per-scene caches included).
+struct Backends {
+  explicit Backends(const std::shared_ptr<const Scene>& scene)
+      : reference(reference::makeRenderer(scene)),
+        fast(fast::makeRenderer(scene)),
+        exact(fast::makeRenderer(scene, bruteForceProxies())) {}
+  static fast::FastOptions bruteForceProxies() {
+    fast::FastOptions options;
+    options.embreeProxies = false;
+    return options;
+  }
+  std::unique_ptr<Renderer> reference, fast, exact;  // exact: brute-force proxy crossings
+};
+
+void expectMatch(Backends& backends, const FrameRequest& request, const std::string& name,
+                 bool requireContent = true) {
+  const RenderResult ref = backends.reference->render(request);
+  const RenderResult fast = backends.fast->render(request);
   ASSERT_EQ(fast.stats.backend, "fast");
   const ImageDifference d = compareImages(ref.image, fast.image, kMaxError);
   const bool ok = d.fractionAbove <= kMaxFractionAbove && d.rmse <= kMaxRmse;
@@ -93,9 +110,7 @@ void expectMatch(const std::shared_ptr<const Scene>& scene, const FrameRequest& 
     // Footprints and everything derived from them are exact with brute-force proxy crossings
     // (same lattice, same owners). Embree's float crossings may move a lattice point that lies
     // within rounding of a proxy surface to the other side (docs/fast.md): a few pixels at most.
-    fast::FastOptions bruteForce;
-    bruteForce.embreeProxies = false;
-    const RenderResult exact = fast::makeRenderer(scene, bruteForce)->render(request);
+    const RenderResult exact = backends.exact->render(request);
     const std::size_t pixels = ref.image.pixels().size();
     for (const auto& [result, allowed] :
          {std::pair{&exact, std::size_t(0)}, std::pair{&fast, pixels / 1000}}) {
@@ -119,13 +134,19 @@ void expectMatch(const std::shared_ptr<const Scene>& scene, const FrameRequest& 
     // ray for its footprints (docs/fast.md); the maps it reads are the same, so is the image.
     FrameRequest plain = request;
     plain.auxiliaryOutputs = false;
-    const RenderResult withoutAovs = fast::makeRenderer(scene)->render(plain);
+    const RenderResult withoutAovs = backends.fast->render(plain);
     EXPECT_TRUE(withoutAovs.aovs.empty());
     const ImageDifference d3 = compareImages(fast.image, withoutAovs.image, 0.0);
     EXPECT_EQ(d3.maxAbsError, 0.0) << name << " without AOVs: " << describe(d3);
     if (d3.maxAbsError != 0.0)
       writeComparisonImages(name + "_without_aovs", fast.image, withoutAovs.image);
   }
+}
+
+void expectMatch(const std::shared_ptr<const Scene>& scene, const FrameRequest& request,
+                 const std::string& name, bool requireContent = true) {
+  Backends backends(scene);
+  expectMatch(backends, request, name, requireContent);
 }
 
 // Nested spheres: a tumour (focus, label 3), the organ (label 2, value range on the field) and
@@ -442,6 +463,47 @@ TEST(FastDifferential, TimeStepsAndMovingProxy) {
   const ImageDifference change =
       compareImages(fastRenderer->render(early).image, fastRenderer->render(late).image);
   EXPECT_GT(change.maxAbsError, 0.05);
+}
+
+// The users' case: the example scenes on the real volumes of ../shared/data (CT, MRI with
+// segmentations, a PNG stack, a detached NRRD), every mode, three cameras (the scene's own, an
+// orthographic one from outside, a perspective one inside the volume), small images.
+TEST(FastDifferential, ExampleScenesOnRealData) {
+  namespace fs = std::filesystem;
+  if (!fs::is_directory(dataDir())) GTEST_SKIP() << "no data folder " << dataDir();
+  std::vector<fs::path> scenes;
+  for (const auto& entry : fs::directory_iterator(fs::path(IDVR_SOURCE_DIR) / "examples"))
+    if (entry.path().extension() == ".json") scenes.push_back(entry.path());
+  std::sort(scenes.begin(), scenes.end());
+  ASSERT_GE(scenes.size(), 5u);
+  SceneLoadOptions options;
+  options.dataDir = dataDir();
+  const CompositingMode modes[] = {CompositingMode::Dvr,         CompositingMode::MimpCylindrical,
+                                   CompositingMode::MimpConical, CompositingMode::AimcImage,
+                                   CompositingMode::AimcObject,  CompositingMode::Vpimc};
+  constexpr int kSize = 40;
+  for (const fs::path& path : scenes) {
+    const auto scene = std::make_shared<const Scene>(loadScene(path, options));
+    Backends backends(scene);
+    for (int camera = 0; camera < 3; ++camera) {
+      FrameRequest request;
+      request.width = kSize;
+      request.height = kSize;
+      if (camera > 0) {
+        Scene placed = *scene;
+        setView(placed, camera == 1 ? View::Orthographic : View::Inside, kSize);
+        request.camera = placed.camera;
+      }
+      for (CompositingMode mode : modes) {
+        request.mode = mode;
+        request.auxiliaryOutputs = true;
+        const std::string name = path.stem().string() + "_camera" + std::to_string(camera) + "_" +
+                                 compositingModeName(mode);
+        // From inside, a view may face only transparent tissue.
+        expectMatch(backends, request, name, /*requireContent=*/camera != 2);
+      }
+    }
+  }
 }
 
 }  // namespace
