@@ -39,6 +39,27 @@ double msSince(std::chrono::steady_clock::time_point t) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t).count();
 }
 
+// A screen-door period's keep test: the sample at position i of the period's cell is drawn at
+// level L when (rank_i + ½) / P³ < L (reference/sparseness.cpp). The left side is computed once
+// per position, in the same double arithmetic, so the comparison is the reference's.
+struct ScreenDoorTable {
+  int period = 0;
+  int mask = -1;  // period - 1 for a power of two: voxel indices are non-negative, & is the modulo
+  std::vector<double> threshold;
+};
+
+ScreenDoorTable makeScreenDoorTable(int period) {
+  ScreenDoorTable table;
+  table.period = period;
+  if ((period & (period - 1)) == 0) table.mask = period - 1;
+  const std::vector<int> ranks = screenDoorRanks(period);
+  table.threshold.resize(ranks.size());
+  const int p = period;
+  for (std::size_t i = 0; i < ranks.size(); ++i)
+    table.threshold[i] = (ranks[i] + 0.5) / (double(p) * p * p);
+  return table;
+}
+
 // Everything one frame needs, resolved once.
 struct Frame {
   const Scene* scene = nullptr;
@@ -61,7 +82,7 @@ struct Frame {
   std::vector<const FieldData*> field;                        // per object, null without a field
   std::vector<const std::vector<std::uint8_t>*> contributes;  // per object, null: never skipped
   std::vector<const std::vector<double>*> thinning;           // per object, thinning scheme only
-  std::vector<const std::vector<int>*> screenDoor;            // per object, screen-door only
+  std::vector<const ScreenDoorTable*> screenDoor;             // per object, screen-door only
   std::vector<ClassifyParams> params;                         // per object, lights filled per ray
   const ImportanceMaps* maps = nullptr;
   bool skipping = true;
@@ -461,10 +482,12 @@ bool drawn(const Frame& f, int o, const std::array<int, 3>& ijk, std::size_t vox
   if (level >= 1.0) return true;
   const Sparseness& sp = f.object(o).sparseness;
   if (sp.scheme == SparsenessScheme::ScreenDoor) {
-    const int p = sp.screenDoorPeriod;
+    const ScreenDoorTable& table = *f.screenDoor[o];
+    const int p = table.period, m = table.mask;
     // Voxel indices inside the grid are non-negative, so % is the lattice's modulo.
-    const int rank = (*f.screenDoor[o])[ijk[0] % p + p * (ijk[1] % p + p * (ijk[2] % p))];
-    return (rank + 0.5) / (double(p) * p * p) < level;
+    const int i = m >= 0 ? (ijk[0] & m) + p * ((ijk[1] & m) + p * (ijk[2] & m))
+                         : ijk[0] % p + p * (ijk[1] % p + p * (ijk[2] % p));
+    return table.threshold[std::size_t(i)] < level;
   }
   if (sp.scheme == SparsenessScheme::Thinning) {
     const std::vector<double>& ranks = *f.thinning[o];
@@ -853,7 +876,7 @@ class FastRenderer final : public Renderer {
     for (const Object& obj : scene_->objects) {
       const int p = obj.sparseness.screenDoorPeriod;
       if (obj.sparseness.scheme == SparsenessScheme::ScreenDoor && p > 0 && !screenDoor_.count(p))
-        screenDoor_[p] = screenDoorRanks(p);
+        screenDoor_[p] = makeScreenDoorTable(p);
     }
   }
   const char* backend() const override { return "fast"; }
@@ -1123,7 +1146,7 @@ class FastRenderer final : public Renderer {
   StepCache cache_;
   std::vector<std::vector<FieldData>> fields_;  // per volume, per step
   std::vector<TransferData> tfs_;               // per object
-  std::map<int, std::vector<int>> screenDoor_;  // per period
+  std::map<int, ScreenDoorTable> screenDoor_;   // per period
   ProxyTracer tracer_;
   std::mutex frameMutex_;
   std::vector<RayAccumulators> vpimcRays_;
