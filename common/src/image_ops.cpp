@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <vector>
 
 namespace idvr {
 
@@ -30,17 +31,45 @@ Plane chamferDistance(const Plane& inside, ChamferMask mask) {
   Plane d(inside.width, inside.height, inf);
   for (std::size_t i = 0; i < d.values.size(); ++i)
     if (inside.values[i] != 0.0f) d.values[i] = 0.0f;
-  auto relax = [&](int x, int y, int dx, int dy, float w) {
-    const int nx = x + dx, ny = y + dy;
-    if (nx < 0 || ny < 0 || nx >= d.width || ny >= d.height) return;
-    d.at(x, y) = std::min(d.at(x, y), d.at(nx, ny) + w);
+  const int width = d.width, height = d.height;
+  // Each pixel takes the minimum over its neighbours of (their distance + weight); a minimum of
+  // the same candidates is the same in any order, so the border (where a neighbour may be
+  // missing) is tested per neighbour and the interior, `reach` pixels in, is not.
+  const int reach = mask == ChamferMask::ThreeFour ? 1 : 2;
+  std::vector<std::ptrdiff_t> offset;
+  for (const Step& s : forward) offset.push_back(std::ptrdiff_t(s.dy) * width + s.dx);
+  float* values = d.values.data();
+  auto pass = [&](int sign, int y) {
+    float* row = values + std::ptrdiff_t(y) * width;
+    const bool rowInterior = sign > 0 ? y >= reach : y < height - reach;
+    auto relaxChecked = [&](int x) {
+      float& here = row[x];
+      for (const Step& s : forward) {
+        const int nx = x + sign * s.dx, ny = y + sign * s.dy;
+        if (nx < 0 || ny < 0 || nx >= width || ny >= height) continue;
+        here = std::min(here, values[std::ptrdiff_t(ny) * width + nx] + s.weight);
+      }
+    };
+    auto relaxInterior = [&](int x) {
+      float here = row[x];
+      for (std::size_t k = 0; k < offset.size(); ++k)
+        here = std::min(here, row[x + sign * offset[k]] + forward[k].weight);
+      row[x] = here;
+    };
+    const int lo = rowInterior ? std::min(reach, width) : width;
+    const int hi = rowInterior ? std::max(lo, width - reach) : width;
+    if (sign > 0) {
+      for (int x = 0; x < lo; ++x) relaxChecked(x);
+      for (int x = lo; x < hi; ++x) relaxInterior(x);
+      for (int x = hi; x < width; ++x) relaxChecked(x);
+    } else {
+      for (int x = width - 1; x >= hi; --x) relaxChecked(x);
+      for (int x = hi - 1; x >= lo; --x) relaxInterior(x);
+      for (int x = lo - 1; x >= 0; --x) relaxChecked(x);
+    }
   };
-  for (int y = 0; y < d.height; ++y)
-    for (int x = 0; x < d.width; ++x)
-      for (const Step& s : forward) relax(x, y, s.dx, s.dy, s.weight);
-  for (int y = d.height - 1; y >= 0; --y)
-    for (int x = d.width - 1; x >= 0; --x)
-      for (const Step& s : forward) relax(x, y, -s.dx, -s.dy, s.weight);
+  for (int y = 0; y < height; ++y) pass(+1, y);
+  for (int y = height - 1; y >= 0; --y) pass(-1, y);
   for (float& v : d.values) v /= unit;
   return d;
 }

@@ -1,9 +1,12 @@
 // Dilation by a disc: the row-prefix implementation against the definition (stamp a disc of
 // radius r around every inside pixel), on seeded random masks, at the borders and radii that
 // fall between and on integer distances.
+#include <algorithm>
 #include <cmath>
 #include <iostream>
+#include <limits>
 #include <random>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -58,6 +61,78 @@ TEST(Dilate, OnePixelBecomesADisc) {
   EXPECT_EQ(d.at(9, 8), 0.0f);
   const Plane corner = dilate(Plane(4, 4), 3.0);
   for (float v : corner.values) EXPECT_EQ(v, 0.0f);
+}
+
+// Chamfer distance (Borgefors): the two raster passes as first written, every neighbour tested
+// against the borders, the definition the optimised passes must reproduce bit for bit.
+Plane chamferByDefinition(const Plane& inside, ChamferMask mask) {
+  struct Step {
+    int dx, dy;
+    float weight;
+  };
+  std::vector<Step> forward;
+  float unit;
+  if (mask == ChamferMask::ThreeFour) {
+    forward = {{-1, 0, 3}, {-1, -1, 4}, {0, -1, 3}, {1, -1, 4}};
+    unit = 3.0f;
+  } else {
+    forward = {{-1, 0, 5},   {-1, -1, 7},  {0, -1, 5},  {1, -1, 7},
+               {-2, -1, 11}, {-1, -2, 11}, {1, -2, 11}, {2, -1, 11}};
+    unit = 5.0f;
+  }
+  Plane d(inside.width, inside.height, std::numeric_limits<float>::infinity());
+  for (std::size_t i = 0; i < d.values.size(); ++i)
+    if (inside.values[i] != 0.0f) d.values[i] = 0.0f;
+  auto relax = [&](int x, int y, int dx, int dy, float w) {
+    const int nx = x + dx, ny = y + dy;
+    if (nx < 0 || ny < 0 || nx >= d.width || ny >= d.height) return;
+    d.at(x, y) = std::min(d.at(x, y), d.at(nx, ny) + w);
+  };
+  for (int y = 0; y < d.height; ++y)
+    for (int x = 0; x < d.width; ++x)
+      for (const Step& s : forward) relax(x, y, s.dx, s.dy, s.weight);
+  for (int y = d.height - 1; y >= 0; --y)
+    for (int x = d.width - 1; x >= 0; --x)
+      for (const Step& s : forward) relax(x, y, -s.dx, -s.dy, s.weight);
+  for (float& v : d.values) v /= unit;
+  return d;
+}
+
+TEST(Chamfer, MatchesTheTwoPassDefinitionOnRandomMasks) {
+  const std::uint32_t seed = test::testSeed();
+  std::cout << "seed=" << seed << "\n";
+  std::mt19937 rng(seed);
+  for (int round = 0; round < 60; ++round) {
+    // Sizes from 1 pixel (all border) up, densities from empty (all infinite) to dense.
+    const int w = 1 + int(rng() % 40), h = 1 + int(rng() % 30);
+    const double density = std::uniform_real_distribution<double>(0.0, 0.1)(rng);
+    Plane inside(w, h);
+    for (float& v : inside.values) v = std::uniform_real_distribution<double>(0, 1)(rng) < density;
+    for (const ChamferMask mask : {ChamferMask::ThreeFour, ChamferMask::FiveSevenEleven}) {
+      const Plane fast = chamferDistance(inside, mask), slow = chamferByDefinition(inside, mask);
+      ASSERT_EQ(fast.values, slow.values) << "seed " << seed << ", round " << round << ", " << w
+                                          << "x" << h << ", mask " << int(mask);
+    }
+  }
+}
+
+TEST(Chamfer, DistancesFromOnePixelAreTheMaskWeights) {
+  Plane inside(21, 17);
+  inside.at(10, 8) = 1.0f;
+  const Plane d34 = chamferDistance(inside, ChamferMask::ThreeFour);
+  const Plane d5711 = chamferDistance(inside, ChamferMask::FiveSevenEleven);
+  for (int y = 0; y < 17; ++y)
+    for (int x = 0; x < 21; ++x) {
+      const int a = std::abs(x - 10), b = std::abs(y - 8);
+      const int hi = std::max(a, b), lo = std::min(a, b);
+      // 3-4: lo diagonal steps and hi - lo straight ones, in units of 3.
+      EXPECT_FLOAT_EQ(d34.at(x, y), float(4 * lo + 3 * (hi - lo)) / 3.0f) << x << "," << y;
+    }
+  EXPECT_FLOAT_EQ(d5711.at(11, 8), 1.0f);
+  EXPECT_FLOAT_EQ(d5711.at(11, 9), 7.0f / 5.0f);
+  EXPECT_FLOAT_EQ(d5711.at(12, 9), 11.0f / 5.0f);
+  EXPECT_FLOAT_EQ(d5711.at(13, 9), 16.0f / 5.0f);     // one knight move and one straight
+  EXPECT_FLOAT_EQ(d5711.at(0, 0), d5711.at(20, 16));  // the mask is symmetric
 }
 
 }  // namespace
