@@ -26,7 +26,12 @@ MapNeeds mapNeeds(CompositingMode mode, bool auxiliaryOutputs) {
 ImportanceMaps computeImportanceMaps(const Scene& scene, const ResolvedFrame& frame,
                                      const std::vector<double>& levels,
                                      const std::vector<int>& levelOf, Footprints footprints,
-                                     const MapNeeds& needs) {
+                                     const MapNeeds& asked) {
+  // Front depths are min(cut, first depth), and every cut but the cylindrical one comes from the
+  // distance map: front implies distance and depths, distance implies depths.
+  MapNeeds needs = asked;
+  needs.distance = needs.distance || needs.front;
+  needs.depths = needs.depths || needs.distance;
   ImportanceMaps m;
   m.footprints = std::move(footprints);
   const int w = frame.width, h = frame.height, n = int(scene.objects.size());

@@ -14,6 +14,7 @@
 #include <random>
 #include <sstream>
 
+#include "idvr/error.hpp"
 #include "idvr/fast/renderer.hpp"
 #include "idvr/frame.hpp"
 #include "idvr/phantom.hpp"
@@ -74,8 +75,6 @@ std::string describe(const ImageDifference& d) {
   return s.str();
 }
 
-// Renders with both backends and checks the tolerances; leaves pictures on failure.
-// `requireContent`: the reference image must show something (random scenes may be nearly empty).
 // One scene's renderers, reused across requests (as a program would: per-scene caches included).
 struct Backends {
   explicit Backends(const std::shared_ptr<const Scene>& scene)
@@ -90,6 +89,8 @@ struct Backends {
   std::unique_ptr<Renderer> reference, fast, exact;  // exact: brute-force proxy crossings
 };
 
+// Renders with both backends and checks the tolerances; leaves pictures on failure.
+// `requireContent`: the reference image must show something (random scenes may be nearly empty).
 void expectMatch(Backends& backends, const FrameRequest& request, const std::string& name,
                  bool requireContent = true) {
   const RenderResult ref = backends.reference->render(request);
@@ -465,9 +466,33 @@ TEST(FastDifferential, TimeStepsAndMovingProxy) {
   EXPECT_GT(change.maxAbsError, 0.05);
 }
 
-// The users' case: the example scenes on the real volumes of ../shared/data (CT, MRI with
-// segmentations, a PNG stack, a detached NRRD), every mode, three cameras (the scene's own, an
-// orthographic one from outside, a perspective one inside the volume), small images.
+// Screen-door periods other than the default 4: a power of two takes the cell position by masks,
+// any other period by division (fast/renderer.cpp, ScreenDoorTable); both against the reference.
+TEST(FastDifferential, ScreenDoorPeriods) {
+  for (int period : {1, 2, 3, 5, 8})
+    for (CompositingMode mode : {CompositingMode::AimcImage, CompositingMode::Vpimc}) {
+      SceneBuilder b = spheresBuilder();
+      Scene scene = *b.build();
+      for (Object& o : scene.objects) {
+        if (o.name == "tumour") continue;
+        o.sparseness.scheme = SparsenessScheme::ScreenDoor;
+        o.sparseness.screenDoorPeriod = period;
+      }
+      setView(scene, View::Perspective, 48);
+      FrameRequest request;
+      request.mode = mode;
+      request.auxiliaryOutputs = true;
+      expectMatch(std::make_shared<const Scene>(scene), request,
+                  std::string("screen_door_period") + std::to_string(period) + "_" +
+                      compositingModeName(mode));
+    }
+}
+
+// The users' case: the example scenes on their real volumes (../shared/data: CT, MRI with
+// segmentations, a PNG stack, a detached NRRD; default.json: Debian's mricron Colin27 head and
+// AAL atlas), every mode, three cameras (the scene's own, an orthographic one from outside, a
+// perspective one inside the volume), small images. A scene whose volume files are not on this
+// machine is skipped by name; any other error in loading it fails the test.
 TEST(FastDifferential, ExampleScenesOnRealData) {
   namespace fs = std::filesystem;
   if (!fs::is_directory(dataDir())) GTEST_SKIP() << "no data folder " << dataDir();
@@ -482,8 +507,17 @@ TEST(FastDifferential, ExampleScenesOnRealData) {
                                    CompositingMode::MimpConical, CompositingMode::AimcImage,
                                    CompositingMode::AimcObject,  CompositingMode::Vpimc};
   constexpr int kSize = 40;
+  int compared = 0;
   for (const fs::path& path : scenes) {
-    const auto scene = std::make_shared<const Scene>(loadScene(path, options));
+    std::shared_ptr<const Scene> scene;
+    try {
+      scene = std::make_shared<const Scene>(loadScene(path, options));
+    } catch (const InputError& e) {
+      if (std::string(e.what()).find("no such file") == std::string::npos) throw;
+      std::printf("skipping %s: %s\n", path.filename().c_str(), e.what());
+      continue;
+    }
+    ++compared;
     Backends backends(scene);
     for (int camera = 0; camera < 3; ++camera) {
       FrameRequest request;
@@ -504,6 +538,7 @@ TEST(FastDifferential, ExampleScenesOnRealData) {
       }
     }
   }
+  if (compared == 0) GTEST_SKIP() << "no example scene's volumes are on this machine";
 }
 
 }  // namespace
