@@ -1015,7 +1015,10 @@ class FastRenderer final : public Renderer {
     // occluder opacity of the whole image first. Kept across frames (render() holds
     // frameMutex_): a fresh buffer per frame costs page faults. Other modes write the image.
     std::vector<RayAccumulators>& rays = vpimcRays_;
-    if (vpimc) rays.resize(std::size_t(w) * h);  // every element is assigned below
+    if (vpimc)
+      rays.resize(std::size_t(w) * h);  // every element is assigned below
+    else
+      std::vector<RayAccumulators>().swap(rays);  // 64 B/pixel that no other mode needs
     tbb::enumerable_thread_specific<Scratch> scratch;
     arena.execute([&] {
       if (needMaps) {
