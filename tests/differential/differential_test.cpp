@@ -80,13 +80,19 @@ struct Backends {
   explicit Backends(const std::shared_ptr<const Scene>& scene)
       : reference(reference::makeRenderer(scene)),
         fast(fast::makeRenderer(scene)),
-        exact(fast::makeRenderer(scene, bruteForceProxies())) {}
+        exact(hasProxy(*scene) ? fast::makeRenderer(scene, bruteForceProxies()) : nullptr) {}
+  // Without proxies, brute-force and Embree crossings are the same code path: nothing to compare.
+  static bool hasProxy(const Scene& scene) {
+    for (const Object& o : scene.objects)
+      if (std::holds_alternative<ProxyRegion>(o.region)) return true;
+    return false;
+  }
   static fast::FastOptions bruteForceProxies() {
     fast::FastOptions options;
     options.embreeProxies = false;
     return options;
   }
-  std::unique_ptr<Renderer> reference, fast, exact;  // exact: brute-force proxy crossings
+  std::unique_ptr<Renderer> reference, fast, exact;  // exact: brute-force proxy crossings, if any
 };
 
 // Renders with both backends and checks the tolerances; leaves pictures on failure.
@@ -111,7 +117,7 @@ void expectMatch(Backends& backends, const FrameRequest& request, const std::str
     // Footprints and everything derived from them are exact with brute-force proxy crossings
     // (same lattice, same owners). Embree's float crossings may move a lattice point that lies
     // within rounding of a proxy surface to the other side (docs/fast.md): a few pixels at most.
-    const RenderResult exact = backends.exact->render(request);
+    const RenderResult exact = backends.exact ? backends.exact->render(request) : fast;
     const std::size_t pixels = ref.image.pixels().size();
     for (const auto& [result, allowed] :
          {std::pair{&exact, std::size_t(0)}, std::pair{&fast, pixels / 1000}}) {

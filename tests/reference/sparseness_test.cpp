@@ -27,7 +27,9 @@ TEST(ReferenceSparseness, ScreenDoorVisibleFractionIsTheLevel) {
           }
       EXPECT_NEAR(double(visible) / total, level, 0.5 / cells + 0.002)
           << "period " << period << " level " << level;
-      if (period == 4) EXPECT_NEAR(double(visible) / total, level, 0.01);
+      if (period == 4) {
+        EXPECT_NEAR(double(visible) / total, level, 0.01);
+      }
     }
   }
 }
@@ -111,7 +113,9 @@ TEST(ReferenceSparseness, ThinningKeepsTheTopVoxelsByTheDocumentedKeys) {
         }
     EXPECT_EQ(keptCount, std::size_t(std::ceil(level * count))) << "level " << level;
     // Above the surface fraction, every kept voxel has a stronger gradient than every dropped one.
-    if (level > surfaceFraction) EXPECT_GE(minKeptGradient, maxDroppedGradient) << level;
+    if (level > surfaceFraction) {
+      EXPECT_GE(minKeptGradient, maxDroppedGradient) << level;
+    }
   }
   // Within the surface fraction, the order is by curvature.
   std::vector<std::pair<double, double>> surface;  // (rank, curvature)
