@@ -9,6 +9,14 @@
 
 namespace idvr::fast {
 
+// Front depths are min(cut, first depth), and every cut but the cylindrical one comes from the
+// distance map: front implies distance and depths, distance implies depths.
+MapNeeds withImplied(MapNeeds needs) {
+  needs.distance = needs.distance || needs.front;
+  needs.depths = needs.depths || needs.distance;
+  return needs;
+}
+
 MapNeeds mapNeeds(CompositingMode mode, bool auxiliaryOutputs) {
   MapNeeds needs;
   if (auxiliaryOutputs) return needs;
@@ -20,18 +28,14 @@ MapNeeds mapNeeds(CompositingMode mode, bool auxiliaryOutputs) {
     case CompositingMode::AimcObject:
     case CompositingMode::Vpimc: break;  // all
   }
-  return needs;
+  return withImplied(needs);
 }
 
 ImportanceMaps computeImportanceMaps(const Scene& scene, const ResolvedFrame& frame,
                                      const std::vector<double>& levels,
                                      const std::vector<int>& levelOf, Footprints footprints,
                                      const MapNeeds& asked) {
-  // Front depths are min(cut, first depth), and every cut but the cylindrical one comes from the
-  // distance map: front implies distance and depths, distance implies depths.
-  MapNeeds needs = asked;
-  needs.distance = needs.distance || needs.front;
-  needs.depths = needs.depths || needs.distance;
+  const MapNeeds needs = withImplied(asked);
   ImportanceMaps m;
   m.footprints = std::move(footprints);
   const int w = frame.width, h = frame.height, n = int(scene.objects.size());

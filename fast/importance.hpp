@@ -32,7 +32,12 @@ struct MapNeeds {
   bool distance = true;  // chamfer distance of each level (conical cuts, front depths)
   bool front = true;     // first depths and front depths (AImC object space, VPImC)
 };
+// The needs of a frame, closed under front => distance => depths (the footprint pass and the
+// maps are both given this result, so the depths it traces are the ones the maps read).
 MapNeeds mapNeeds(CompositingMode mode, bool auxiliaryOutputs);
+// `needs` with what its maps are computed from added: front and distance imply depths, front
+// implies distance.
+MapNeeds withImplied(MapNeeds needs);
 
 ImportanceMaps computeImportanceMaps(const Scene& scene, const ResolvedFrame& frame,
                                      const std::vector<double>& levels,
