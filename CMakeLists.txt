@@ -48,6 +48,8 @@ find_package(embree 3 REQUIRED)
 find_package(CLI11 REQUIRED)
 # zlib: the NRRD check inflates gzip payloads before teem does (teem leaks when that fails).
 find_package(ZLIB REQUIRED)
+# PNG slice stacks are read with libpng directly (common/src/png_slice.hpp says why).
+find_package(PNG REQUIRED)
 # ITKNrrdIO: teem itself, called directly to read NRRD voxels (common/src/volume_io_itk.cpp).
 find_package(ITK REQUIRED COMPONENTS ITKIOImageBase ITKIONIFTI ITKIONRRD ITKNrrdIO ITKIOMeta ITKIOGDCM)
 # Debian 12's OpenImageIO CMake config names /usr/include/opencv4 and fails without it;

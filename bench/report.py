@@ -220,6 +220,7 @@ def main():
             rate = c.get("samples", 0.0) / cpu_s if cpu_s > 0 else None
             dense[scene] = (rate, c.get("samples"), run["time_ms"])
     memory = {}
+    memory_by_mode = {}  # scene -> mode -> the process's high-water mark after that mode's run
     for scene in ["engine", "ct-head", "spheres-256"]:
         peak, raw, base = None, None, None
         for (file_key, name), run in r.runs.items():
@@ -228,6 +229,9 @@ def main():
                 peak = max(peak or 0.0, c.get("peak_rss_MiB", 0.0))
                 raw = c.get("raw_volume_MiB")
                 base = c.get("baseline_rss_MiB", base)
+                m = re.search(r"/mode:([^/]+)/", name)
+                if m:
+                    memory_by_mode.setdefault(scene, {})[m.group(1)] = c.get("peak_rss_MiB")
         if peak is not None:
             memory[scene] = (peak, raw, 1.5 * raw + 64.0, base)
 
@@ -424,8 +428,9 @@ def main():
       "that process (it includes the executable, its ITK/Embree/TBB libraries and the volume "
       "as read). Target: ≤ 1.5 × raw volume bytes + 64 MiB. OpenImageIO is a module loaded "
       "on the first image file read (`common/src/image_library.hpp`): the benchmarks write no "
-      "image, so only a scene whose volume is a PNG/TIFF slice stack (engine) loads it, and "
-      "its ~260 shared libraries (about 100 MiB resident) then count as that scene's.")
+      "image, and PNG slice stacks (engine) are read with libpng (`common/src/png_slice.hpp`), "
+      "so no scene here loads it (a TIFF stack would, with ~260 shared libraries, about "
+      "100 MiB resident).")
     w("")
     w("The baseline is the process's high-water mark before any scene is loaded (executable and "
       "shared libraries); \"above baseline\" is what loading the scene and rendering added.")
@@ -437,6 +442,18 @@ def main():
         w(f"| {scene} | {fmt(raw)} | {fmt(base)} | {fmt(peak)} | {fmt(extra)} | {fmt(allowed)} | "
           f"{verdict(peak <= allowed)} | {verdict(None if extra is None else extra <= allowed)} |")
     w("")
+    if memory_by_mode:
+        w("The same process's high-water mark after each mode's frames, in the order they ran. "
+          "VPImC keeps two double RGBA accumulators per pixel (64 B, 16 MiB at 512²) until Eq. 3's "
+          "image-wide average is known, on top of the 4 MiB float image every mode writes: the "
+          "target's \"beyond the image\" leaves both out, these columns do not.")
+        w("")
+        w("| scene | " + " | ".join(f"after {m} MiB" for m in ["dvr", "aimc-image", "vpimc"]) + " | allowed MiB |")
+        w("|---|---:|---:|---:|---:|")
+        for scene, modes in memory_by_mode.items():
+            w(f"| {scene} | " + " | ".join(fmt(modes.get(m)) for m in ["dvr", "aimc-image", "vpimc"])
+              + f" | {fmt(memory[scene][2])} |")
+        w("")
 
     w("## Threads (fast, 512², scene view)")
     w("")

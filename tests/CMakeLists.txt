@@ -43,7 +43,7 @@ foreach(area image io)
 endforeach()
 if(TARGET idvr_test_io)
   target_include_directories(idvr_test_io SYSTEM PRIVATE ${ITK_INCLUDE_DIRS})
-  target_link_libraries(idvr_test_io PRIVATE ${ITK_LIBRARIES})
+  target_link_libraries(idvr_test_io PRIVATE ${ITK_LIBRARIES} PNG::PNG)
   target_compile_definitions(idvr_test_io PRIVATE ${ITK_DEFINITIONS})
 endif()
 

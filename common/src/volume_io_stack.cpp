@@ -1,4 +1,5 @@
-// Volumes from stacks of 2-D slices (PNG, TIFF) through OpenImageIO (image_library.hpp). Slice n of
+// Volumes from stacks of 2-D slices: PNG through libpng (png_slice.hpp), TIFF (and a ".png" that
+// is not a PNG) through OpenImageIO (image_library.hpp). Slice n of
 // the stack (in natural name order, or in pattern number order) is z = n. Within a slice, pixel row
 // 0 (the top row of the image as viewers show it) is y = 0 and column 0 is x = 0; no flip is
 // applied, so index (x, y) is exactly the pixel (column, row). Stacks carry no spacing: it is 1 x 1
@@ -10,6 +11,7 @@
 
 #include "idvr/error.hpp"
 #include "image_library.hpp"
+#include "png_slice.hpp"
 #include "volume_io_detail.hpp"
 
 namespace fs = std::filesystem;
@@ -35,31 +37,53 @@ std::optional<VoxelType> voxelTypeOf(PixelFormat format) {
   return std::nullopt;
 }
 
-// An open slice, closed when it goes out of scope.
-using OpenSlice = std::unique_ptr<void, void (*)(void*)>;
-
-OpenSlice openSlice(const fs::path& file, SliceFormat& out) {
-  const ImageLibrary& library = imageLibrary(file);
-  ImageFileSpec spec;
-  std::string why;
-  OpenSlice input(library.open(file.c_str(), false, spec, why), library.close);
-  if (!input) throw InputError(file.string(), "", "cannot read the slice: " + why);
-  if (spec.depth > 1) {
-    throw InputError(file.string(), "", "a slice must be a 2-D image, this one is 3-D");
+// An open slice: PNG files through libpng (png_slice.hpp), others through OpenImageIO.
+class OpenSlice {
+ public:
+  OpenSlice(const fs::path& file, SliceFormat& out) : file_(file) {
+    ImageFileSpec spec;
+    std::string why;
+    if (hasPngSignature(file)) {
+      png_ = std::make_unique<PngSlice>(file);
+      if (!png_->open(spec, why)) {
+        throw InputError(file.string(), "", "cannot read the slice: " + why);
+      }
+    } else {
+      library_ = &imageLibrary(file);
+      image_ = Handle(library_->open(file.c_str(), false, spec, why), library_->close);
+      if (!image_) throw InputError(file.string(), "", "cannot read the slice: " + why);
+    }
+    if (spec.depth > 1) {
+      throw InputError(file.string(), "", "a slice must be a 2-D image, this one is 3-D");
+    }
+    out.width = spec.width;
+    out.height = spec.height;
+    out.channels = spec.channels;
+    out.format = spec.format;
+    out.formatName = spec.formatName;
   }
-  out.width = spec.width;
-  out.height = spec.height;
-  out.channels = spec.channels;
-  out.format = spec.format;
-  out.formatName = spec.formatName;
-  return input;
-}
+
+  // The pixels of a single-channel slice, in `format`.
+  void read(PixelFormat format, void* target) {
+    std::string why;
+    const bool done =
+        png_ ? png_->readGrey(target, why) : library_->read(image_.get(), 1, format, target, why);
+    if (!done) throw InputError(file_.string(), "", "cannot read the pixels: " + why);
+  }
+
+ private:
+  using Handle = std::unique_ptr<void, void (*)(void*)>;
+  fs::path file_;
+  std::unique_ptr<PngSlice> png_;
+  const ImageLibrary* library_ = nullptr;
+  Handle image_{nullptr, [](void*) {}};
+};
 
 Volume readSlices(const fs::path& source, const std::vector<fs::path>& slices,
                   const VolumeReadOptions& options) {
   if (slices.empty()) throw InputError(source.string(), "", "no slices found");
   SliceFormat first;
-  openSlice(slices.front(), first);
+  { const OpenSlice header(slices.front(), first); }
   if (first.channels != 1) {
     throw InputError(slices.front().string(), "channels",
                      "slice 1 has " + std::to_string(first.channels) +
@@ -81,7 +105,7 @@ Volume readSlices(const fs::path& source, const std::vector<fs::path>& slices,
   const std::size_t sliceBytes = std::size_t(first.width) * first.height * voxelSize(*type);
   for (std::size_t z = 0; z < slices.size(); ++z) {
     SliceFormat here;
-    auto input = openSlice(slices[z], here);
+    OpenSlice input(slices[z], here);
     const std::string which = "slice " + std::to_string(z + 1);
     if (here.width != first.width || here.height != first.height) {
       throw InputError(slices[z].string(), "size",
@@ -99,10 +123,7 @@ Volume readSlices(const fs::path& source, const std::vector<fs::path>& slices,
                        which + " is " + here.formatName + " but slice 1 is " + first.formatName);
     }
     std::uint8_t* target = volume.data<std::uint8_t>() + z * sliceBytes;
-    std::string why;
-    if (!imageLibrary(slices[z]).read(input.get(), 1, first.format, target, why)) {
-      throw InputError(slices[z].string(), "", "cannot read the pixels: " + why);
-    }
+    input.read(first.format, target);
   }
   return volume;
 }
