@@ -115,6 +115,18 @@ class LatticeWalker {
     cellStart_ = k_ + 1;
   }
 
+  // The lattice index the walk goes on from.
+  long position() const { return k_; }
+  // Goes on from lattice index k when it lies ahead (forward: above the current index; reverse:
+  // below it): the pieces in between are never produced. A piece from k on is what the walk
+  // would have produced from there anyway: the block exits are found again from k.
+  void skipTo(long k) {
+    if (reverse_ ? k >= k_ : k <= k_) return;
+    k_ = k;
+    cellEnd_ = k_ - 1;
+    cellStart_ = k_ + 1;
+  }
+
   // Nearest voxel of lattice point k; false when it is outside the grid.
   bool voxelOf(long k, std::array<int, 3>& ijk) const;
   std::size_t voxelIndex(const std::array<int, 3>& ijk) const {

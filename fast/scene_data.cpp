@@ -170,6 +170,66 @@ const std::vector<std::uint16_t>& StepCache::cellOwners(int step,
   return cellOwners_.emplace(step, std::move(result)).first->second;
 }
 
+const std::vector<CellBox>& StepCache::ownerBoxes(int step, const std::vector<int>& priority) {
+  const OwnerVolume& owner = owners(step, priority);
+  const std::vector<std::uint16_t>& cellOwner = cellOwners(step, priority);
+  std::lock_guard lock(mutex_);
+  if (auto it = ownerBoxes_.find(step); it != ownerBoxes_.end()) return it->second;
+  const std::size_t objects = scene_.objects.size();
+  const auto cells = macrocellCounts(scene_.grid().dims);
+  // Per z slab of cells, then merged: a mixed cell's owners are read from its 512 voxels (the
+  // padding of partial cells holds "no owner").
+  std::vector<std::vector<CellBox>> slabs(static_cast<std::size_t>(cells[2]),
+                                          std::vector<CellBox>(objects));
+  parallelFor(0, cells[2], [&](int cz) {
+    std::vector<CellBox>& boxes = slabs[std::size_t(cz)];
+    std::vector<std::uint8_t> present(objects, 0);
+    auto extend = [&](std::uint16_t o, int cx, int cy) {
+      CellBox& b = boxes[o];
+      b.cells.push_back(std::uint32_t(std::size_t(cx) +
+                                      std::size_t(cells[0]) * (cy + std::size_t(cells[1]) * cz)));
+      const std::array<int, 3> c{cx, cy, cz};
+      for (int a = 0; a < 3; ++a) {
+        b.lo[a] = b.any ? std::min(b.lo[a], c[a]) : c[a];
+        b.hi[a] = b.any ? std::max(b.hi[a], c[a]) : c[a];
+      }
+      b.any = true;
+    };
+    for (int cy = 0; cy < cells[1]; ++cy)
+      for (int cx = 0; cx < cells[0]; ++cx) {
+        const std::size_t c =
+            std::size_t(cx) + std::size_t(cells[0]) * (cy + std::size_t(cells[1]) * cz);
+        const std::uint16_t single = cellOwner[c];
+        if (single == kNoOwner) continue;
+        if (single != kMixedCell) {
+          extend(single, cx, cy);
+          continue;
+        }
+        std::fill(present.begin(), present.end(), 0);
+        for (std::size_t v = c * 512; v < (c + 1) * 512; ++v) {
+          const std::uint16_t o = owner.at(v);
+          if (o != kNoOwner && !present[o]) {
+            present[o] = 1;
+            extend(o, cx, cy);
+          }
+        }
+      }
+  });
+  std::vector<CellBox> result(objects);
+  for (const std::vector<CellBox>& boxes : slabs)
+    for (std::size_t o = 0; o < objects; ++o) {
+      if (!boxes[o].any) continue;
+      CellBox& r = result[o];
+      for (int a = 0; a < 3; ++a) {
+        r.lo[a] = r.any ? std::min(r.lo[a], boxes[o].lo[a]) : boxes[o].lo[a];
+        r.hi[a] = r.any ? std::max(r.hi[a], boxes[o].hi[a]) : boxes[o].hi[a];
+      }
+      r.any = true;
+      r.cells.insert(r.cells.end(), boxes[o].cells.begin(), boxes[o].cells.end());
+    }
+  return ownerBoxes_.emplace(step, std::move(result)).first->second;
+}
+
 const std::vector<std::uint16_t>& StepCache::keptCellOwners(int step,
                                                             const std::vector<int>& priority,
                                                             const std::vector<std::uint8_t>& keep) {

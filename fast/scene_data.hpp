@@ -50,6 +50,14 @@ struct OwnerVolume {
   }
 };
 
+// The macrocells (inclusive, in cell coordinates) that hold an object's voxels: the box of every
+// cell where the object owns at least one voxel. `any` is false when it owns none.
+struct CellBox {
+  bool any = false;
+  std::array<int, 3> lo{0, 0, 0}, hi{-1, -1, -1};
+  std::vector<std::uint32_t> cells;  // the macrocells where it owns voxels, ascending
+};
+
 // Lazily computed, thread-safe per-step data.
 class StepCache {
  public:
@@ -63,6 +71,8 @@ class StepCache {
   // The same, counting only voxels whose owner has `keep[owner]` set (others as no owner).
   const std::vector<std::uint16_t>& keptCellOwners(int step, const std::vector<int>& priority,
                                                    const std::vector<std::uint8_t>& keep);
+  // Per object: the cells where it owns voxels (owners()); proxies own none here.
+  const std::vector<CellBox>& ownerBoxes(int step, const std::vector<int>& priority);
   // Per macrocell: whether the object's transfer function has non-zero opacity over the range.
   const std::vector<std::uint8_t>& contributes(int object, int step, const FieldData& field);
   // The reference's thinning order for the object at the step (reproduced in sparseness.cpp).
@@ -73,6 +83,7 @@ class StepCache {
   std::mutex mutex_;
   std::map<int, OwnerVolume> owners_;
   std::map<int, std::vector<std::uint16_t>> cellOwners_;
+  std::map<int, std::vector<CellBox>> ownerBoxes_;
   std::map<std::pair<int, std::vector<std::uint8_t>>, std::vector<std::uint16_t>> keptCellOwners_;
   std::map<std::pair<int, int>, std::vector<std::uint8_t>> contributes_;
   std::map<std::pair<int, int>, std::vector<double>> thinning_;
