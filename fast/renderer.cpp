@@ -17,6 +17,8 @@
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
+#include "footprints.hpp"
+#include "frame.hpp"
 #include "idvr/error.hpp"
 #include "idvr/frame.hpp"
 #include "idvr/scene_io.hpp"
@@ -32,21 +34,11 @@ namespace idvr::fast {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
-constexpr int kTile = 16;
 constexpr int kMaxChunk = 256;
 
 double msSince(std::chrono::steady_clock::time_point t) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t).count();
 }
-
-// A screen-door period's keep test: the sample at position i of the period's cell is drawn at
-// level L when (rank_i + ½) / P³ < L (reference/sparseness.cpp). The left side is computed once
-// per position, in the same double arithmetic, so the comparison is the reference's.
-struct ScreenDoorTable {
-  int period = 0;
-  int mask = -1;  // period - 1 for a power of two: voxel indices are non-negative, & is the modulo
-  std::vector<double> threshold;
-};
 
 ScreenDoorTable makeScreenDoorTable(int period) {
   ScreenDoorTable table;
@@ -58,324 +50,6 @@ ScreenDoorTable makeScreenDoorTable(int period) {
   for (std::size_t i = 0; i < ranks.size(); ++i)
     table.threshold[i] = (ranks[i] + 0.5) / (double(p) * p * p);
   return table;
-}
-
-// Everything one frame needs, resolved once.
-struct Frame {
-  const Scene* scene = nullptr;
-  ResolvedFrame frame;
-  Grid grid;
-  glm::dmat4 worldToIndex{1.0};
-  std::vector<int> priority, rankOf, levelOf;
-  std::vector<double> levels;
-  std::vector<TriangleMesh> proxyMeshes;
-  std::vector<int> proxies;  // proxy objects in priority order
-  PixelRays rays{Camera{}, 1, 1};
-  WalkContext walk, footprintWalk;  // the latter's blocks agree in owner only
-  CellPyramid pyramid, ownerPyramid;
-  // Footprints without AOVs: objects of the lowest importance level only need their coverage
-  // (Eq. 2); once a ray has met all of them it walks a grid where they own nothing.
-  bool upperWalkUsable = false;
-  std::vector<int> bottomObjects;
-  WalkContext upperWalk;
-  CellPyramid upperPyramid;
-  // Per object, for the footprint pass: the index-space box that holds every sample it can own
-  // (its cells' voxels, grown by half a voxel), or unbounded (proxies); absent: owns no voxel.
-  enum class Extent : std::uint8_t { Unbounded, Box, Absent };
-  std::vector<Extent> extent;
-  std::vector<glm::dvec3> boxLo, boxHi;
-  const std::vector<CellBox>* ownerCells = nullptr;           // per object
-  std::vector<const FieldData*> field;                        // per object, null without a field
-  std::vector<const std::vector<std::uint8_t>*> contributes;  // per object, null: never skipped
-  std::vector<const std::vector<double>*> thinning;           // per object, thinning scheme only
-  std::vector<const ScreenDoorTable*> screenDoor;             // per object, screen-door only
-  std::vector<ClassifyParams> params;                         // per object, lights filled per ray
-  const ImportanceMaps* maps = nullptr;
-  bool skipping = true;
-
-  const Object& object(int o) const { return scene->objects[o]; }
-};
-
-// The proxy crossings of a tile's rays, traced by Embree in 4x4 blocks of pixels: coherent
-// 16-wide packets. Empty without proxies or without the Embree tracer (the walk then intersects
-// the meshes itself, ray by ray).
-class TileCrossings {
- public:
-  TileCrossings(const Frame& f, int x0, int y0) : x0_(x0), y0_(y0) {
-    const ProxyTracer* tracer = f.walk.tracer;
-    if (!tracer || f.proxies.empty()) return;
-    const int w = f.frame.width, h = f.frame.height;
-    perPixel_.resize(std::size_t(kTile) * kTile);
-    constexpr int kBlock = 4;
-    static_assert(kBlock * kBlock == ProxyTracer::kPacket && kTile % kBlock == 0);
-    Ray rays[ProxyTracer::kPacket];
-    std::vector<std::vector<double>> out[ProxyTracer::kPacket];
-    for (int by = y0; by < std::min(h, y0 + kTile); by += kBlock)
-      for (int bx = x0; bx < std::min(w, x0 + kTile); bx += kBlock) {
-        int count = 0, slots[ProxyTracer::kPacket];
-        for (int y = by; y < std::min(h, by + kBlock); ++y)
-          for (int x = bx; x < std::min(w, bx + kBlock); ++x) {
-            rays[count] = f.rays(x, y);
-            slots[count++] = (y - y0) * kTile + (x - x0);
-          }
-        tracer->crossingsOfPacket(rays, count, out);
-        for (int r = 0; r < count; ++r) perPixel_[std::size_t(slots[r])] = std::move(out[r]);
-      }
-  }
-  const std::vector<std::vector<double>>* at(int x, int y) const {
-    return perPixel_.empty() ? nullptr : &perPixel_[std::size_t((y - y0_) * kTile + (x - x0_))];
-  }
-
- private:
-  int x0_, y0_;
-  std::vector<std::vector<std::vector<double>>> perPixel_;
-};
-
-// The lattice indices of the ray whose samples may lie in the box [lo, hi] (index space), one
-// index of margin on each side, clipped to the ray's; false when there is none.
-bool latticeRangeInBox(const LatticeRay& r, const glm::dvec3& lo, const glm::dvec3& hi, long& k0,
-                       long& k1) {
-  double t0 = r.t(r.first), t1 = r.t(r.last);
-  for (int a = 0; a < 3; ++a) {
-    const double o = r.origin[a], d = r.direction[a];
-    if (d == 0.0) {
-      if (!(o >= lo[a] && o <= hi[a])) return false;
-      continue;
-    }
-    double ta = (lo[a] - o) / d, tb = (hi[a] - o) / d;
-    if (ta > tb) std::swap(ta, tb);
-    t0 = std::max(t0, ta);
-    t1 = std::min(t1, tb);
-  }
-  if (!(t0 <= t1)) return false;  // also NaN
-  k0 = std::max(r.first, long(std::floor(t0 / r.dt)) - 1);
-  k1 = std::min(r.last, long(std::ceil(t1 / r.dt)) + 1);
-  return k0 <= k1;
-}
-
-// Per object with a box extent: which pixels' rays may meet one of its samples; empty when any
-// may. A ray that meets a sample of the object leaves the union of the object's macrocells, going
-// on from that sample, through a face of a cell with a neighbour outside the union, in front of
-// the eye; so the projections of those boundary cells' boxes (grown by half a voxel, and a pixel
-// more on every side) cover every such pixel. A boundary box that reaches behind the eye plane
-// (perspective) makes every pixel possible.
-std::vector<std::vector<std::uint8_t>> footprintMasks(const Frame& f) {
-  const int n = int(f.scene->objects.size()), w = f.frame.width, h = f.frame.height;
-  std::vector<std::vector<std::uint8_t>> masks(static_cast<std::size_t>(n));
-  const Camera& camera = f.frame.camera;
-  const bool perspective = camera.projection == Projection::Perspective;
-  const glm::dvec3 eye = camera.eye, forward = camera.forward(), right = camera.right(),
-                   up = camera.trueUp();
-  const double halfHeight =
-      perspective ? std::tan(glm::radians(camera.fovYDegrees) * 0.5) : camera.orthoHeight * 0.5;
-  const double halfWidth = halfHeight * double(w) / double(h);
-  const std::array<int, 3> cells = f.walk.cells;
-  constexpr int kSide = 1 << kMacrocellShift;
-  parallelFor(0, n, [&](int o) {
-    if (f.extent[o] != Frame::Extent::Box) return;
-    const CellBox& box = (*f.ownerCells)[o];
-    std::vector<std::uint8_t> inSet(std::size_t(cells[0]) * cells[1] * cells[2], 0);
-    for (const std::uint32_t c : box.cells) inSet[c] = 1;
-    std::vector<std::uint8_t> mask(std::size_t(w) * h, 0);
-    for (const std::uint32_t c : box.cells) {
-      const int cx = int(c % std::uint32_t(cells[0])),
-                cy = int(c / std::uint32_t(cells[0]) % std::uint32_t(cells[1])),
-                cz = int(c / std::uint32_t(cells[0] * cells[1]));
-      const std::array<int, 3> at{cx, cy, cz};
-      bool boundary = false;
-      for (int a = 0; a < 3 && !boundary; ++a)
-        for (int step = -1; step <= 1 && !boundary; step += 2) {
-          std::array<int, 3> nb = at;
-          nb[a] += step;
-          boundary = nb[a] < 0 || nb[a] >= cells[a] ||
-                     !inSet[std::size_t(nb[0]) +
-                            std::size_t(cells[0]) * (nb[1] + std::size_t(cells[1]) * nb[2])];
-        }
-      if (!boundary) continue;
-      double minX = kInf, maxX = -kInf, minY = kInf, maxY = -kInf;
-      int behind = 0;
-      for (int corner = 0; corner < 8; ++corner) {
-        glm::dvec3 index;
-        for (int a = 0; a < 3; ++a)
-          index[a] = (corner >> a & 1)
-                         ? double(std::min((at[a] + 1) * kSide, f.grid.dims[a]) - 1) + 1.0
-                         : double(at[a] * kSide) - 1.0;
-        const glm::dvec3 v = glm::dvec3(f.grid.indexToWorld * glm::dvec4(index, 1.0)) - eye;
-        double sx = glm::dot(v, right), sy = glm::dot(v, up);
-        if (perspective) {
-          const double z = glm::dot(v, forward);
-          if (!(z > 1e-9 * (1.0 + glm::length(v)))) {
-            ++behind;
-            continue;
-          }
-          sx /= z;
-          sy /= z;
-        }
-        const double px = (sx / halfWidth + 1.0) * 0.5 * w, py = (1.0 - sy / halfHeight) * 0.5 * h;
-        minX = std::min(minX, px);
-        maxX = std::max(maxX, px);
-        minY = std::min(minY, py);
-        maxY = std::max(maxY, py);
-      }
-      if (behind == 8) continue;                                  // no pixel's ray reaches it
-      if (behind > 0 || !(minX <= maxX && minY <= maxY)) return;  // the mask stays empty: all
-      // Pixel x's ray passes through x + 1/2; one pixel of margin on each side.
-      const int x0 = int(std::floor(std::clamp(minX - 1.5, -1.0, double(w)))),
-                x1 = int(std::ceil(std::clamp(maxX + 0.5, -1.0, double(w)))),
-                y0 = int(std::floor(std::clamp(minY - 1.5, -1.0, double(h)))),
-                y1 = int(std::ceil(std::clamp(maxY + 0.5, -1.0, double(h))));
-      for (int y = std::max(0, y0); y <= std::min(h - 1, y1); ++y)
-        std::fill(mask.begin() + std::ptrdiff_t(y) * w + std::max(0, x0),
-                  mask.begin() + std::ptrdiff_t(y) * w + std::min(w - 1, x1) + 1, 1);
-    }
-    masks[std::size_t(o)] = std::move(mask);
-  });
-  return masks;
-}
-
-Footprints traceFootprints(const Frame& f, const MapNeeds& needs) {
-  const int w = f.frame.width, h = f.frame.height, n = int(f.scene->objects.size());
-  Footprints fp;
-  // Depths of the lowest level's objects are read by nothing but the AOVs (no level lies above
-  // theirs); without AOVs (f.upperWalkUsable) their planes stay empty, and so do the first
-  // (last) depths of every object when no map reads them.
-  std::vector<std::uint8_t> keepFirst(std::size_t(n), 0), keepLast(std::size_t(n), 0);
-  fp.coverage.assign(n, Plane(w, h));
-  fp.first.assign(n, Plane());
-  fp.last.assign(n, Plane());
-  for (int o = 0; o < n; ++o) {
-    const bool depthsRead = !f.upperWalkUsable || f.levelOf[o] > 0;
-    keepFirst[o] = depthsRead && needs.front;
-    keepLast[o] = depthsRead && needs.depths;
-    if (keepFirst[o]) fp.first[o] = Plane(w, h);
-    if (keepLast[o]) fp.last[o] = Plane(w, h);
-  }
-  // Once a ray has met every object, the rest of it can only move last depths; they are found
-  // from the far end instead, by the reverse walk (the same pieces backwards), which stops at
-  // each object's last piece. The reverse walk takes no proxies.
-  const bool fromBothEnds = f.proxies.empty();
-  // Without last depths, a ray is done once it has met every object, proxies or not.
-  const bool stopWhenAllSeen = fromBothEnds || !needs.depths;
-  const WalkContext& backContext = f.upperWalkUsable ? f.upperWalk : f.footprintWalk;
-  // The walk leaves out lattice indices where no object it still looks for can be (outside
-  // their boxes, Frame::extent): forward, once the ray has passed every such box; in between,
-  // up to the next one. Pieces left out could only move last depths, which then come from the
-  // reverse walk; with proxies and last depths to find there is none, so nothing is left out.
-  const bool boundsUsable = fromBothEnds || !needs.depths;
-  const std::vector<std::vector<std::uint8_t>> masks =
-      boundsUsable ? footprintMasks(f) : std::vector<std::vector<std::uint8_t>>();
-  const int tilesX = (w + kTile - 1) / kTile, tilesY = (h + kTile - 1) / kTile;
-  parallelFor(0, tilesX * tilesY, [&](int tile) {
-    const int x0 = (tile % tilesX) * kTile, y0 = (tile / tilesX) * kTile;
-    std::vector<std::uint8_t> lastFound(std::size_t(n), 0), possible(std::size_t(n), 0),
-        seenHere(std::size_t(n), 0);
-    std::vector<long> rangeStart(std::size_t(n), 0), rangeEnd(std::size_t(n), -1);
-    const TileCrossings crossings(f, x0, y0);
-    for (int y = y0; y < std::min(h, y0 + kTile); ++y)
-      for (int x = x0; x < std::min(w, x0 + kTile); ++x) {
-        const Ray ray = f.rays(x, y);
-        LatticeWalker walker(f.footprintWalk, ray, false, crossings.at(x, y));
-        if (walker.empty()) continue;
-        const LatticeRay& lattice = walker.ray();
-        int possibleCount = 0;
-        for (int o = 0; o < n; ++o) {
-          long k0 = lattice.first, k1 = lattice.last;
-          bool may = true;
-          if (!boundsUsable || f.extent[o] == Frame::Extent::Unbounded)
-            may = true;
-          else if (f.extent[o] == Frame::Extent::Absent)
-            may = false;
-          else
-            may = (masks[o].empty() || masks[o][std::size_t(y) * w + x]) &&
-                  latticeRangeInBox(lattice, f.boxLo[o], f.boxHi[o], k0, k1);
-          possible[o] = may ? 1 : 0;
-          rangeStart[o] = k0;
-          rangeEnd[o] = k1;
-          possibleCount += may ? 1 : 0;
-          seenHere[o] = 0;
-        }
-        if (possibleCount == 0) continue;
-        Piece piece;
-        std::size_t bottomSeen = 0;
-        int seen = 0;
-        bool upper = false, stoppedEarly = false, skipped = false;
-        // Where the objects not met yet can be: from `nextStart` to `lastEnd`.
-        long nextStart = 0, lastEnd = -1;
-        auto boundsOfUnseen = [&] {
-          nextStart = lattice.last + 1;
-          lastEnd = lattice.first - 1;
-          for (int o = 0; o < n; ++o)
-            if (possible[o] && !seenHere[o]) {
-              nextStart = std::min(nextStart, rangeStart[o]);
-              lastEnd = std::max(lastEnd, rangeEnd[o]);
-            }
-        };
-        boundsOfUnseen();
-        // Pieces come in ray order: an object's first sample opens its first piece, its last
-        // sample closes its last one.
-        for (;;) {
-          if (boundsUsable) {
-            if (walker.position() > lastEnd) {
-              stoppedEarly = walker.position() <= lattice.last;
-              break;
-            }
-            if (nextStart > walker.position()) {
-              walker.skipTo(nextStart);
-              skipped = true;
-            }
-          }
-          if (!walker.next(piece)) break;
-          const int o = piece.owner;
-          if (!seenHere[o]) {
-            seenHere[o] = 1;
-            fp.coverage[o].at(x, y) = 1.0f;
-            if (keepFirst[o]) fp.first[o].at(x, y) = float(lattice.depth(piece.k0));
-            ++seen;
-            if (f.levelOf[o] == 0) ++bottomSeen;
-            if (possible[o]) boundsOfUnseen();
-          }
-          if (keepLast[o]) fp.last[o].at(x, y) = float(lattice.depth(piece.k1));
-          if (stopWhenAllSeen && seen == n) {
-            stoppedEarly = true;
-            break;
-          }
-          if (f.upperWalkUsable && !upper && bottomSeen == f.bottomObjects.size()) {
-            walker.switchContext(f.upperWalk);
-            upper = true;
-          }
-        }
-        if (!needs.depths || !(stoppedEarly || skipped)) continue;
-        // The last depths the forward walk may have missed, from the far end (no proxies here:
-        // boundsUsable or stopWhenAllSeen). Objects of the lowest level need none when the
-        // upper walk is usable.
-        int lastsNeeded = 0;
-        long from = lattice.first - 1;
-        for (int o = 0; o < n; ++o) {
-          lastFound[o] = 1;
-          if (!seenHere[o] || !keepLast[o]) continue;
-          lastFound[o] = 0;
-          ++lastsNeeded;
-          from = std::max(from, possible[o] ? rangeEnd[o] : lattice.last);
-        }
-        if (lastsNeeded == 0) continue;
-        LatticeWalker back(backContext, ray, true);
-        for (int found = 0; found < lastsNeeded;) {
-          if (boundsUsable) {
-            long reach = lattice.first - 1;
-            for (int o = 0; o < n; ++o)
-              if (!lastFound[o]) reach = std::max(reach, possible[o] ? rangeEnd[o] : lattice.last);
-            back.skipTo(std::min(reach, from));
-          }
-          if (!back.next(piece)) break;
-          const int o = piece.owner;
-          if (lastFound[o]) continue;
-          lastFound[o] = 1;
-          ++found;
-          fp.last[o].at(x, y) = float(back.ray().depth(piece.k1));
-        }
-      }
-  });
-  return fp;
 }
 
 // What the samples of an event need from the kernel.
@@ -827,13 +501,15 @@ long emitEvents(const Frame& f, int x, int y, const LatticeWalker& walker, const
     if (!state.segmentOpen &&
         (state.occludingUntil == -kInf || r.depth(end) < state.occludingUntil))
       return end + 1;
+    // Only the last drawn one matters: search from the end.
     std::array<int, 3> ijk{};
-    long lastDrawn = -1;
-    for (long j = k; j <= end; ++j) {
+    for (long j = end; j >= k; --j) {
       walker.voxelOf(j, ijk);
-      if (drawn(f, o, ijk, walker.voxelIndex(ijk), rule.level)) lastDrawn = j;
+      if (drawn(f, o, ijk, walker.voxelIndex(ijk), rule.level)) {
+        addNothing(j);
+        break;
+      }
     }
-    if (lastDrawn >= 0) addNothing(lastDrawn);
     return end + 1;
   }
   int slotIndex = -1;
