@@ -185,10 +185,12 @@ long LatticeWalker::cellChange(int axis, int blockCoordinate, int blockSide, int
   const double estimate = ((bound - 0.5) - ray_.origin[axis]) * kPerIndex_[axis];
   const long next = k_ + dir;
   long k;
+  // Forward, the first k outside is the one after the crossing: truncation + 1 (a step of the
+  // correction loops saved, most of the time); going back it is the truncation itself.
   if (dir > 0)
     k = !(estimate > double(k_))      ? next
         : !(estimate < double(limit)) ? limit
-                                      : std::max(long(estimate), next);
+                                      : std::min(std::max(long(estimate) + 1, next), limit);
   else
     k = !(estimate < double(k_))      ? next
         : !(estimate > double(limit)) ? limit
