@@ -1,4 +1,5 @@
-// Image files through OpenImageIO (loaded on first use: image_library.hpp). Integer formats (PNG
+// Image files through OpenImageIO (loaded on first use: image_library.hpp), except PNG output,
+// which libpng writes (png_writer.hpp). Integer formats (PNG
 // 8-bit, TIFF 16-bit) hold what a viewer should show: the premultiplied colour composited over the
 // background, sRGB-encoded, with the alpha kept alongside; EXR holds the premultiplied linear
 // values exactly as rendered. So readImage(writeImage(x)) is x itself for EXR and x composited over
@@ -17,6 +18,7 @@
 #include "idvr/error.hpp"
 #include "idvr/image.hpp"
 #include "image_library.hpp"
+#include "png_writer.hpp"
 #include "staging_name.hpp"
 
 namespace idvr {
@@ -73,8 +75,11 @@ fs::path temporaryPathFor(const fs::path& path) {
 
 // Writes `pixels` (interleaved, spec.channels per pixel, of spec.format) to a temporary file and
 // renames it into place; on any failure the temporary is removed and InputError names `path`.
+// 8-bit RGBA PNG goes through libpng (png_writer.hpp), everything else through the module.
 void writeAtomically(const fs::path& path, const detail::ImageFileSpec& spec, const void* pixels) {
-  const detail::ImageLibrary& library = detail::imageLibrary(path);
+  const bool png = kindFromPath(path) == FileKind::Png &&
+                   spec.format == detail::PixelFormat::UInt8 && spec.channels == 4;
+  const detail::ImageLibrary* library = png ? nullptr : &detail::imageLibrary(path);
   const fs::path temporary = temporaryPathFor(path);
   auto fail = [&](const std::string& why) {
     std::error_code ignored;
@@ -82,7 +87,10 @@ void writeAtomically(const fs::path& path, const detail::ImageFileSpec& spec, co
     throw InputError(path.string(), "", "cannot write image: " + why);
   };
   std::string why;
-  if (!library.write(temporary.c_str(), spec, pixels, why)) fail(why);
+  const bool written = png ? detail::writePngRgba8(temporary, spec.width, spec.height,
+                                                   static_cast<const std::uint8_t*>(pixels), why)
+                           : library->write(temporary.c_str(), spec, pixels, why);
+  if (!written) fail(why);
   std::error_code ec;
   fs::rename(temporary, path, ec);
   if (ec) fail(ec.message());
@@ -116,7 +124,10 @@ detail::ImageFileSpec rgbaSpec(const Image& image, detail::PixelFormat format) {
 
 }  // namespace
 
-void requireImageLibrary(const fs::path& file) { detail::imageLibrary(file); }
+void requireImageLibrary(const fs::path& file) {
+  if (kindFromPath(file) == FileKind::Png) return;  // written with libpng (png_writer.hpp)
+  detail::imageLibrary(file);
+}
 
 void writeImage(const fs::path& path, const Image& image, const glm::vec3& background) {
   const FileKind kind = kindFromPath(path);

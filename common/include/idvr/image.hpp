@@ -54,8 +54,9 @@ void writeAovs(const std::filesystem::path& path, const Image& image,
                const std::vector<Channel>& channels);
 
 // Image files go through OpenImageIO, in a module that is loaded on the first image read or
-// written (a program that never touches one does not load OpenImageIO's ~260 shared libraries).
-// This loads it now, so that a program can fail before a long render rather than after it;
+// written (a program that never touches one does not load OpenImageIO's ~260 shared libraries);
+// PNG output and PNG slice stacks use libpng and never load it. This loads it now when writing
+// `file` will need it, so that a program can fail before a long render rather than after it;
 // InputError naming `file` (the image about to be written) when the module cannot be loaded.
 void requireImageLibrary(const std::filesystem::path& file);
 
