@@ -227,16 +227,19 @@ TEST(ImageIo, UnwritableDestinationLeavesNoFile) {
   EXPECT_FALSE(fs::exists(dir / "missing"));
   // A destination that is a folder: the file is written completely and the rename fails; the
   // temporary must be removed.
-  fs::create_directories(dir / "taken.exr");
-  try {
-    idvr::writeImage(dir / "taken.exr", testPattern());
-    FAIL() << "replaced a folder with a file";
-  } catch (const InputError& error) {
-    EXPECT_EQ(error.file(), (dir / "taken.exr").string());
+  // (EXR through OpenImageIO, PNG through libpng.)
+  for (const char* name : {"taken.exr", "taken.png"}) {
+    fs::create_directories(dir / name);
+    try {
+      idvr::writeImage(dir / name, testPattern());
+      FAIL() << "replaced a folder with a file: " << name;
+    } catch (const InputError& error) {
+      EXPECT_EQ(error.file(), (dir / name).string());
+    }
+    EXPECT_TRUE(fs::is_directory(dir / name));
+    EXPECT_TRUE(fs::is_empty(dir / name));
   }
-  EXPECT_EQ(folderEntries(dir), std::vector<std::string>{"taken.exr"});
-  EXPECT_TRUE(fs::is_directory(dir / "taken.exr"));
-  EXPECT_TRUE(fs::is_empty(dir / "taken.exr"));
+  EXPECT_EQ(folderEntries(dir), (std::vector<std::string>{"taken.exr", "taken.png"}));
 }
 
 TEST(ImageIo, AovsAreNamedFloatChannelsAfterRgba) {
