@@ -124,10 +124,16 @@ Footprints traceFootprints(const Frame& f, const MapNeeds& needs) {
   // theirs); without AOVs (f.upperWalkUsable) their planes stay empty, and so do the first
   // (last) depths of every object when no map reads them.
   std::vector<std::uint8_t> keepFirst(std::size_t(n), 0), keepLast(std::size_t(n), 0);
-  fp.coverage.assign(n, Plane(w, h));
+  // Without AOVs, a mode that computes no Eq. 2 levels (MImP) reads nothing at all of the lowest
+  // level's objects, not even their coverage: the walk does not look for them, and starts on the
+  // grid where they own nothing.
+  const bool bottomIgnored = f.upperWalkUsable && !needs.levels;
+  auto ignored = [&](int o) { return bottomIgnored && f.levelOf[o] == 0; };
+  fp.coverage.assign(n, Plane());
   fp.first.assign(n, Plane());
   fp.last.assign(n, Plane());
   for (int o = 0; o < n; ++o) {
+    if (!ignored(o)) fp.coverage[o] = Plane(w, h);
     const bool depthsRead = !f.upperWalkUsable || f.levelOf[o] > 0;
     keepFirst[o] = depthsRead && needs.front;
     keepLast[o] = depthsRead && needs.depths;
@@ -157,20 +163,31 @@ Footprints traceFootprints(const Frame& f, const MapNeeds& needs) {
     const TileCrossings crossings(f, x0, y0);
     for (int y = y0; y < std::min(h, y0 + kTile); ++y)
       for (int x = x0; x < std::min(w, x0 + kTile); ++x) {
+        // A pixel outside the mask of every object looked for needs no walk at all.
+        const std::size_t pixel = std::size_t(y) * w + x;
+        bool anyMay = false;
+        for (int o = 0; o < n && !anyMay; ++o)
+          anyMay = !ignored(o) &&
+                   (!boundsUsable || f.extent[o] == Frame::Extent::Unbounded ||
+                    (f.extent[o] == Frame::Extent::Box && (masks[o].empty() || masks[o][pixel])));
+        if (!anyMay) continue;
         const Ray ray = f.rays(x, y);
-        LatticeWalker walker(f.footprintWalk, ray, false, crossings.at(x, y));
+        LatticeWalker walker(bottomIgnored ? f.upperWalk : f.footprintWalk, ray, false,
+                             crossings.at(x, y));
         if (walker.empty()) continue;
         const LatticeRay& lattice = walker.ray();
         int possibleCount = 0;
         for (int o = 0; o < n; ++o) {
           long k0 = lattice.first, k1 = lattice.last;
           bool may = true;
-          if (!boundsUsable || f.extent[o] == Frame::Extent::Unbounded)
+          if (ignored(o))
+            may = false;
+          else if (!boundsUsable || f.extent[o] == Frame::Extent::Unbounded)
             may = true;
           else if (f.extent[o] == Frame::Extent::Absent)
             may = false;
           else
-            may = (masks[o].empty() || masks[o][std::size_t(y) * w + x]) &&
+            may = (masks[o].empty() || masks[o][pixel]) &&
                   latticeRangeInBox(lattice, f.boxLo[o], f.boxHi[o], k0, k1);
           possible[o] = may ? 1 : 0;
           rangeStart[o] = k0;
@@ -182,7 +199,7 @@ Footprints traceFootprints(const Frame& f, const MapNeeds& needs) {
         Piece piece;
         std::size_t bottomSeen = 0;
         int seen = 0;
-        bool upper = false, stoppedEarly = false, skipped = false;
+        bool upper = bottomIgnored, stoppedEarly = false, skipped = false;
         // Where the objects not met yet can be: from `nextStart` to `lastEnd`.
         long nextStart = 0, lastEnd = -1;
         auto boundsOfUnseen = [&] {
@@ -210,6 +227,8 @@ Footprints traceFootprints(const Frame& f, const MapNeeds& needs) {
           }
           if (!walker.next(piece)) break;
           const int o = piece.owner;
+          // The grid where they own nothing still has their voxels in mixed cells.
+          if (ignored(o)) continue;
           if (!seenHere[o]) {
             seenHere[o] = 1;
             fp.coverage[o].at(x, y) = 1.0f;
