@@ -56,6 +56,9 @@ std::vector<std::vector<std::uint8_t>> footprintMasks(const Frame& f) {
   parallelFor(0, n, [&](int o) {
     if (f.extent[o] != Frame::Extent::Box) return;
     const CellBox& box = (*f.ownerCells)[o];
+    // An object in most cells (typically the rest) is seen from nearly every pixel: not worth
+    // the projection.
+    if (2 * box.cells.size() > std::size_t(cells[0]) * cells[1] * cells[2]) return;
     std::vector<std::uint8_t> inSet(std::size_t(cells[0]) * cells[1] * cells[2], 0);
     for (const std::uint32_t c : box.cells) inSet[c] = 1;
     std::vector<std::uint8_t> mask(std::size_t(w) * h, 0);

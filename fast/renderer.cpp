@@ -858,7 +858,7 @@ class FastRenderer final : public Renderer {
                            std::vector<const std::vector<std::uint8_t>*>(n, nullptr), true);
       f.upperWalk.pyramid = &f.upperPyramid;
     }
-    {
+    if (f.frame.mode != CompositingMode::Dvr || request.auxiliaryOutputs) {  // the footprint pass
       const std::vector<CellBox>& boxes = cache_.ownerBoxes(f.frame.step, f.priority);
       f.ownerCells = &boxes;
       f.extent.assign(n, Frame::Extent::Unbounded);
