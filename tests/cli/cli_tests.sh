@@ -378,13 +378,37 @@ JSON
   local written
   written=$(find "$dir/interrupt" -name 'f_*.png' | wc -l)
   if [[ $written -lt 100000 ]]; then pass; else fail "SIGTERM did not stop the turntable"; fi
-  # Every frame that was written is complete: each one decodes.
+  # Every frame that was written is complete: each is a whole PNG (signature, every chunk's CRC,
+  # IEND last; checked in one process, as a turntable of 64x64 frames writes hundreds in 1.5 s),
+  # and the first and the newest two (the last ones written before the signal) decode.
   local bad=0 frame
-  for frame in "$dir"/interrupt/f_*.png; do
-    [[ -e $frame ]] || continue
-    "$bin" compare "$frame" "$frame" >/dev/null 2>&1 || bad=$((bad + 1))
-  done
-  if [[ $bad -eq 0 ]]; then pass; else fail "SIGTERM: $bad written frames do not decode"; fi
+  local frames=()
+  mapfile -t frames < <(find "$dir/interrupt" -name 'f_*.png' | sort)
+  if [[ ${#frames[@]} -gt 0 ]]; then
+    python3 - "${frames[@]}" <<'PY' || bad=$((bad + 1))
+import struct, sys, zlib
+broken = []
+for name in sys.argv[1:]:
+    data = open(name, "rb").read()
+    ok, at, last = data[:8] == b"\x89PNG\r\n\x1a\n", 8, b""
+    while ok and at + 12 <= len(data):
+        length, kind = struct.unpack(">I4s", data[at:at + 8])
+        body = data[at + 8:at + 8 + length]
+        crc = data[at + 8 + length:at + 12 + length]
+        ok = len(body) == length and len(crc) == 4 and \
+            struct.unpack(">I", crc)[0] == zlib.crc32(kind + body)
+        at, last = at + 12 + length, kind
+    if not (ok and last == b"IEND" and at == len(data)):
+        broken.append(name)
+if broken:
+    print("incomplete PNG:", *broken, file=sys.stderr)
+    sys.exit(1)
+PY
+    for frame in "${frames[0]}" "${frames[@]: -2}"; do
+      "$bin" compare "$frame" "$frame" >/dev/null 2>&1 || bad=$((bad + 1))
+    done
+  fi
+  if [[ $bad -eq 0 ]]; then pass; else fail "SIGTERM: written frames are incomplete or do not decode"; fi
 }
 
 # The scenes in examples/ against the real data, small, with the reference backend.
