@@ -118,8 +118,8 @@ class LatticeWalker {
   // The lattice index the walk goes on from.
   long position() const { return k_; }
   // Goes on from lattice index k when it lies ahead (forward: above the current index; reverse:
-  // below it): the pieces in between are never produced. A piece from k on is what the walk
-  // would have produced from there anyway: the block exits are found again from k.
+  // below it): the indices in between are never produced, and a piece that would have run
+  // across k starts (reverse: ends) at k. The block exits are found again from k.
   void skipTo(long k) {
     if (reverse_ ? k >= k_ : k <= k_) return;
     k_ = k;

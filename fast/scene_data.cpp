@@ -177,24 +177,13 @@ const std::vector<CellBox>& StepCache::ownerBoxes(int step, const std::vector<in
   if (auto it = ownerBoxes_.find(step); it != ownerBoxes_.end()) return it->second;
   const std::size_t objects = scene_.objects.size();
   const auto cells = macrocellCounts(scene_.grid().dims);
-  // Per z slab of cells, then merged: a mixed cell's owners are read from its 512 voxels (the
-  // padding of partial cells holds "no owner").
-  std::vector<std::vector<CellBox>> slabs(static_cast<std::size_t>(cells[2]),
-                                          std::vector<CellBox>(objects));
+  // Per z slab of cells, then joined in slab order (so each list is ascending): a mixed cell's
+  // owners are read from its 512 voxels (the padding of partial cells holds "no owner").
+  std::vector<std::vector<std::vector<std::uint32_t>>> slabs(
+      static_cast<std::size_t>(cells[2]), std::vector<std::vector<std::uint32_t>>(objects));
   parallelFor(0, cells[2], [&](int cz) {
-    std::vector<CellBox>& boxes = slabs[std::size_t(cz)];
+    std::vector<std::vector<std::uint32_t>>& owned = slabs[std::size_t(cz)];
     std::vector<std::uint8_t> present(objects, 0);
-    auto extend = [&](std::uint16_t o, int cx, int cy) {
-      CellBox& b = boxes[o];
-      b.cells.push_back(std::uint32_t(std::size_t(cx) +
-                                      std::size_t(cells[0]) * (cy + std::size_t(cells[1]) * cz)));
-      const std::array<int, 3> c{cx, cy, cz};
-      for (int a = 0; a < 3; ++a) {
-        b.lo[a] = b.any ? std::min(b.lo[a], c[a]) : c[a];
-        b.hi[a] = b.any ? std::max(b.hi[a], c[a]) : c[a];
-      }
-      b.any = true;
-    };
     for (int cy = 0; cy < cells[1]; ++cy)
       for (int cx = 0; cx < cells[0]; ++cx) {
         const std::size_t c =
@@ -202,7 +191,7 @@ const std::vector<CellBox>& StepCache::ownerBoxes(int step, const std::vector<in
         const std::uint16_t single = cellOwner[c];
         if (single == kNoOwner) continue;
         if (single != kMixedCell) {
-          extend(single, cx, cy);
+          owned[single].push_back(std::uint32_t(c));
           continue;
         }
         std::fill(present.begin(), present.end(), 0);
@@ -210,23 +199,26 @@ const std::vector<CellBox>& StepCache::ownerBoxes(int step, const std::vector<in
           const std::uint16_t o = owner.at(v);
           if (o != kNoOwner && !present[o]) {
             present[o] = 1;
-            extend(o, cx, cy);
+            owned[o].push_back(std::uint32_t(c));
           }
         }
       }
   });
   std::vector<CellBox> result(objects);
-  for (const std::vector<CellBox>& boxes : slabs)
-    for (std::size_t o = 0; o < objects; ++o) {
-      if (!boxes[o].any) continue;
-      CellBox& r = result[o];
+  for (std::size_t o = 0; o < objects; ++o) {
+    CellBox& r = result[o];
+    for (const auto& owned : slabs) r.cells.insert(r.cells.end(), owned[o].begin(), owned[o].end());
+    r.any = !r.cells.empty();
+    for (const std::uint32_t c : r.cells) {
+      const std::array<int, 3> at{int(c % std::uint32_t(cells[0])),
+                                  int(c / std::uint32_t(cells[0]) % std::uint32_t(cells[1])),
+                                  int(c / std::uint32_t(cells[0] * cells[1]))};
       for (int a = 0; a < 3; ++a) {
-        r.lo[a] = r.any ? std::min(r.lo[a], boxes[o].lo[a]) : boxes[o].lo[a];
-        r.hi[a] = r.any ? std::max(r.hi[a], boxes[o].hi[a]) : boxes[o].hi[a];
+        r.lo[a] = c == r.cells.front() ? at[a] : std::min(r.lo[a], at[a]);
+        r.hi[a] = c == r.cells.front() ? at[a] : std::max(r.hi[a], at[a]);
       }
-      r.any = true;
-      r.cells.insert(r.cells.end(), boxes[o].cells.begin(), boxes[o].cells.end());
     }
+  }
   return ownerBoxes_.emplace(step, std::move(result)).first->second;
 }
 
