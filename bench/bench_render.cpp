@@ -3,6 +3,8 @@
 //   render/scene:<s>/backend:<b>/mode:<m>/scheme:<x>/size:<px>/view:<az|scene>/threads:<t>/opt:<o>
 // scheme "scene" keeps each object's own sparseness; otherwise every object gets that scheme.
 // opt "dense": fast backend without empty-space skipping and with early termination at 1.
+// opt "no-hulls": fast backend whose footprint pass is not bounded by the Embree hulls of the
+// voxel regions (FastOptions::embreeRegionHulls = false), for the A/B in docs/performance.md.
 #include <sys/resource.h>
 
 #include <benchmark/benchmark.h>
@@ -31,12 +33,16 @@ struct RunSpec {
   int azimuth = -1;  // -1: the scene's camera
   int threads = 2;
   bool dense = false;
+  bool noHulls = false;
 
   std::string name() const {
     return "render/scene:" + scene + "/backend:" + backend + "/mode:" + compositingModeName(mode) +
            "/scheme:" + scheme + "/size:" + std::to_string(size) +
            "/view:" + (azimuth < 0 ? std::string("scene") : std::to_string(azimuth)) +
-           "/threads:" + std::to_string(threads) + "/opt:" + (dense ? "dense" : "default");
+           "/threads:" + std::to_string(threads) + "/opt:" +
+           (dense     ? "dense"
+            : noHulls ? "no-hulls"
+                      : "default");
   }
 };
 
@@ -77,6 +83,7 @@ void runFrames(benchmark::State& state, const RunSpec& spec) {
     } else {
       fast::FastOptions options;
       options.emptySpaceSkipping = !spec.dense;
+      options.embreeRegionHulls = !spec.noHulls;
       renderer = fast::makeRenderer(scene, options);
     }
   } catch (const std::exception& e) {
@@ -158,6 +165,12 @@ void registerAll() {
       add({scene, "reference", mode, "scene", 256, -1, 2});
       // Thread scaling.
       add({scene, "fast", mode, "scene", 512, -1, 1});
+      // The footprint pass without the region hulls.
+      if (mode != CompositingMode::Dvr) {
+        RunSpec noHulls{scene, "fast", mode, "scene", 512, -1, 2};
+        noHulls.noHulls = true;
+        add(noHulls);
+      }
       // Five fixed viewpoints.
       for (int az : kAzimuths) add({scene, "fast", mode, "scene", 512, az, 2});
     }

@@ -118,6 +118,74 @@ std::vector<std::vector<std::uint8_t>> footprintMasks(const Frame& f) {
   return masks;
 }
 
+// The hull intervals of a tile's rays (region_hulls.hpp), traced in 4x4 blocks of pixels as
+// coherent 16-wide packets, for the pixels where the mask of some hulled object looked for holds.
+class TileHulls {
+ public:
+  template <typename Ignored>
+  TileHulls(const Frame& f, int x0, int y0, const std::vector<std::vector<std::uint8_t>>& masks,
+            const Ignored& ignored)
+      : x0_(x0), y0_(y0), hullOf_(f.hulls ? &f.hulls->hullOf() : nullptr) {
+    // Without masks (the bounds are not usable) the walk takes no bounds at all.
+    if (!hullOf_ || masks.empty()) {
+      hullOf_ = nullptr;
+      return;
+    }
+    count_ = f.hulls->hullCount();
+    const int w = f.frame.width, h = f.frame.height, n = int(hullOf_->size());
+    intervals_.resize(std::size_t(kTile) * kTile * std::size_t(count_));
+    constexpr int kBlock = 4, kPacket = RegionHulls::kPacket;
+    static_assert(kBlock * kBlock == kPacket && kTile % kBlock == 0);
+    Ray rays[kPacket];
+    int valid[kPacket], slots[kPacket];
+    std::vector<HullInterval> out(std::size_t(kPacket) * count_);
+    for (int by = y0; by < std::min(h, y0 + kTile); by += kBlock)
+      for (int bx = x0; bx < std::min(w, x0 + kTile); bx += kBlock) {
+        int lanes = 0;
+        bool anyValid = false;
+        for (int y = by; y < std::min(h, by + kBlock); ++y)
+          for (int x = bx; x < std::min(w, bx + kBlock); ++x) {
+            const std::size_t pixel = std::size_t(y) * w + x;
+            bool wanted = false;
+            for (int o = 0; o < n && !wanted; ++o)
+              wanted = (*hullOf_)[o] >= 0 && !ignored(o) && (masks[o].empty() || masks[o][pixel]);
+            rays[lanes] = f.rays(x, y);
+            valid[lanes] = wanted ? 1 : 0;
+            slots[lanes++] = (y - y0) * kTile + (x - x0);
+            anyValid = anyValid || wanted;
+          }
+        if (!anyValid) continue;
+        for (int r = lanes; r < kPacket; ++r) {
+          rays[r] = rays[0];
+          valid[r] = 0;
+        }
+        f.hulls->trace(rays, valid, out.data());
+        for (int r = 0; r < lanes; ++r)
+          std::copy_n(out.begin() + std::ptrdiff_t(r) * count_, count_,
+                      intervals_.begin() + std::ptrdiff_t(slots[r]) * count_);
+      }
+  }
+
+  // Narrows [k0, k1] to the lattice indices of the ray's stretch inside the object's hull, one
+  // index of margin on each side; false when the ray misses the hull. Objects without a hull
+  // keep their range. Only for pixels inside the object's mask (those are traced).
+  bool narrow(int x, int y, int o, const LatticeRay& r, long& k0, long& k1) const {
+    if (!hullOf_ || (*hullOf_)[o] < 0) return true;
+    const HullInterval& stretch =
+        intervals_[std::size_t((y - y0_) * kTile + (x - x0_)) * count_ + (*hullOf_)[o]];
+    if (!stretch.meets()) return false;
+    k0 = std::max(k0, long(std::floor(double(stretch.enter) / r.dt)) - 1);
+    if (std::isfinite(stretch.leave))
+      k1 = std::min(k1, long(std::ceil(double(stretch.leave) / r.dt)) + 1);
+    return k0 <= k1;
+  }
+
+ private:
+  int x0_, y0_, count_ = 0;
+  const std::vector<int>* hullOf_;
+  std::vector<HullInterval> intervals_;  // per pixel of the tile, per hull
+};
+
 }  // namespace
 
 Footprints traceFootprints(const Frame& f, const MapNeeds& needs) {
@@ -164,6 +232,7 @@ Footprints traceFootprints(const Frame& f, const MapNeeds& needs) {
         seenHere(std::size_t(n), 0);
     std::vector<long> rangeStart(std::size_t(n), 0), rangeEnd(std::size_t(n), -1);
     const TileCrossings crossings(f, x0, y0);
+    const TileHulls hulls(f, x0, y0, masks, ignored);
     for (int y = y0; y < std::min(h, y0 + kTile); ++y)
       for (int x = x0; x < std::min(w, x0 + kTile); ++x) {
         // A pixel outside the mask of every object looked for needs no walk at all.
@@ -191,7 +260,8 @@ Footprints traceFootprints(const Frame& f, const MapNeeds& needs) {
             may = false;
           else
             may = (masks[o].empty() || masks[o][pixel]) &&
-                  latticeRangeInBox(lattice, f.boxLo[o], f.boxHi[o], k0, k1);
+                  latticeRangeInBox(lattice, f.boxLo[o], f.boxHi[o], k0, k1) &&
+                  hulls.narrow(x, y, o, lattice, k0, k1);
           possible[o] = may ? 1 : 0;
           rangeStart[o] = k0;
           rangeEnd[o] = k1;

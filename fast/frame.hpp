@@ -13,6 +13,7 @@
 #include "importance.hpp"
 #include "kernels.hpp"
 #include "lattice_walk.hpp"
+#include "region_hulls.hpp"
 #include "scene_data.hpp"
 
 namespace idvr::fast {
@@ -52,7 +53,10 @@ struct Frame {
   enum class Extent : std::uint8_t { Unbounded, Box, Absent };
   std::vector<Extent> extent;
   std::vector<glm::dvec3> boxLo, boxHi;
-  const std::vector<CellBox>* ownerCells = nullptr;           // per object
+  const std::vector<CellBox>* ownerCells = nullptr;  // per object
+  // The Embree hulls of the objects with a box extent in at most half the macrocells (those in
+  // more, typically the rest, are seen from nearly every pixel); null: none, or switched off.
+  const RegionHulls* hulls = nullptr;
   std::vector<const FieldData*> field;                        // per object, null without a field
   std::vector<const std::vector<std::uint8_t>*> contributes;  // per object, null: never skipped
   std::vector<const std::vector<double>*> thinning;           // per object, thinning scheme only

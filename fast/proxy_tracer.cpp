@@ -4,9 +4,7 @@
 #include <cmath>
 #include <limits>
 
-#include <pmmintrin.h>
-#include <xmmintrin.h>
-
+#include "embree_float_mode.hpp"
 #include "idvr/error.hpp"
 
 namespace idvr::fast {
@@ -67,20 +65,6 @@ void toCrossings(std::vector<Hit>& hits, std::vector<std::vector<double>>& out) 
     if (!duplicate) out[h.geometry].push_back(double(h.t));
   }
 }
-
-// Sets flush-to-zero and denormals-are-zero for Embree (its recommendation) and restores the
-// caller's mode, so the renderer's own arithmetic is unaffected.
-class EmbreeFloatMode {
- public:
-  EmbreeFloatMode() : saved_(_mm_getcsr()) {
-    _MM_SET_FLUSH_ZERO_MODE(_MM_FLUSH_ZERO_ON);
-    _MM_SET_DENORMALS_ZERO_MODE(_MM_DENORMALS_ZERO_ON);
-  }
-  ~EmbreeFloatMode() { _mm_setcsr(saved_); }
-
- private:
-  unsigned saved_;
-};
 
 }  // namespace
 

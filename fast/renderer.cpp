@@ -108,9 +108,11 @@ struct Scratch {
   RayCounts counts;
 };
 
-// What VPImC keeps of a ray until the whole image is rendered (docs/model.md 8.5).
+// What VPImC keeps of a ray until the whole image is rendered (docs/model.md 8.5), rounded to
+// float: 32 B per pixel instead of 64. The ray composites in double; rounding its two results
+// once moves the image by at most an ulp of float (docs/fast.md, "Tolerances").
 struct RayAccumulators {
-  glm::dvec4 colour{0.0}, occluder{0.0};
+  glm::vec4 colour{0.0f}, occluder{0.0f};
 };
 
 struct PixelResult {
@@ -879,6 +881,20 @@ class FastRenderer final : public Renderer {
           f.boxHi[o][a] = double(std::min((boxes[o].hi[a] + 1) * kSide, f.grid.dims[a]) - 1) + 1.0;
         }
       }
+      if (options_.embreeRegionHulls) {
+        const std::size_t cells = std::size_t(f.walk.cells[0]) * f.walk.cells[1] * f.walk.cells[2];
+        std::vector<std::uint8_t> hulled(n, 0);
+        bool any = false;
+        for (int o = 0; o < n; ++o) {
+          hulled[o] = f.extent[o] == Frame::Extent::Box && 2 * boxes[o].cells.size() <= cells;
+          any = any || hulled[o];
+        }
+        if (any) {
+          hulls_.prepare(f.frame.step, f.grid, cache_.owners(f.frame.step, f.priority), boxes,
+                         hulled);
+          if (hulls_.hullCount() > 0) f.hulls = &hulls_;
+        }
+      }
     }
 
     RenderResult result;
@@ -895,7 +911,7 @@ class FastRenderer final : public Renderer {
     if (vpimc)
       rays.resize(std::size_t(w) * h);  // every element is assigned below
     else
-      std::vector<RayAccumulators>().swap(rays);  // 64 B/pixel that no other mode needs
+      std::vector<RayAccumulators>().swap(rays);  // 32 B/pixel that no other mode needs
     tbb::enumerable_thread_specific<Scratch> scratch;
     arena.execute([&] {
       if (needMaps) {
@@ -918,7 +934,7 @@ class FastRenderer final : public Renderer {
             sc.counts.skipped += p.skipped;
             sc.counts.terminated += p.terminated ? 1 : 0;
             if (vpimc)
-              rays[std::size_t(y) * w + x] = {p.colour, p.occluder};
+              rays[std::size_t(y) * w + x] = {glm::vec4(p.colour), glm::vec4(p.occluder)};
             else
               result.image.at(x, y) = glm::vec4(p.colour);
           }
@@ -937,12 +953,12 @@ class FastRenderer final : public Renderer {
       for (int y = 0; y < h; ++y)
         for (int x = 0; x < w; ++x) {
           const RayAccumulators& p = rays[std::size_t(y) * w + x];
-          const glm::dvec4 occ = correctOccluder(vc, maps, f, x, y, p.occluder);
+          const glm::dvec4 occ = correctOccluder(vc, maps, f, x, y, glm::dvec4(p.occluder));
           if (alphaAovs) {
             before.at(x, y) = float(p.occluder.a);
             after.at(x, y) = float(occ.a);
           }
-          result.image.at(x, y) = glm::vec4(occ + (1.0 - occ.a) * p.colour);
+          result.image.at(x, y) = glm::vec4(occ + (1.0 - occ.a) * glm::dvec4(p.colour));
         }
     }
     result.stats.backend = "fast";
@@ -968,7 +984,7 @@ class FastRenderer final : public Renderer {
     for (int y = 0; y < h; ++y)
       for (int x = 0; x < w; ++x) {
         if (m.levelCoverage[m.topLevel].at(x, y) == 0.0f) continue;
-        alphaSum += pixels[std::size_t(y) * w + x].occluder.a;
+        alphaSum += double(pixels[std::size_t(y) * w + x].occluder.a);
         levelSum += 1.0 - focusLevel(f, m, x, y);
         ++count;
       }
@@ -1028,6 +1044,7 @@ class FastRenderer final : public Renderer {
   std::vector<TransferData> tfs_;               // per object
   std::map<int, ScreenDoorTable> screenDoor_;   // per period
   ProxyTracer tracer_;
+  RegionHulls hulls_;
   std::mutex frameMutex_;
   std::vector<RayAccumulators> vpimcRays_;
 };

@@ -10,6 +10,7 @@
 #include <atomic>
 #include <cmath>
 #include <cstdint>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -37,11 +38,18 @@ namespace idvr::fuzz {
 
 namespace fs = std::filesystem;
 
-// A private scratch folder per process, emptied between inputs by the callers that need it.
+// A private scratch folder per process, emptied between inputs by the callers that need it and
+// removed when the process exits (libFuzzer ends with exit(); each run used to leave one behind).
 inline const fs::path& scratchDir() {
   static const fs::path dir = [] {
     fs::path d = fs::temp_directory_path() / ("idvr-fuzz-" + std::to_string(::getpid()));
     fs::create_directories(d);
+    // Its own copy, never destroyed: the handler may run after `dir` is.
+    static const std::string* const removeAtExit = new std::string(d.string());
+    std::atexit([] {
+      std::error_code ec;
+      fs::remove_all(*removeAtExit, ec);
+    });
     return d;
   }();
   return dir;

@@ -15,6 +15,7 @@ namespace idvr::fast {
 struct FastOptions {
   bool emptySpaceSkipping = true;  // macrocell test before classifying a sample
   bool embreeProxies = true;       // proxy crossings by Embree (false: brute force, as reference)
+  bool embreeRegionHulls = true;   // footprint walks bounded by Embree hulls of voxel regions
 };
 
 std::unique_ptr<Renderer> makeRenderer(std::shared_ptr<const Scene> scene);
