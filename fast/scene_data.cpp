@@ -151,8 +151,7 @@ const std::vector<std::uint16_t>& StepCache::cellOwners(int step,
     for (int cy = 0; cy < cells[1]; ++cy)
       for (int cx = 0; cx < cells[0]; ++cx) {
         const std::uint16_t firstOwner =
-            owner.at(std::size_t(cx * side) +
-                     std::size_t(n[0]) * (std::size_t(cy * side) + std::size_t(n[1]) * cz * side));
+            owner.at(brickedIndex(cells, {cx * side, cy * side, cz * side}));
         std::uint16_t verdict = firstOwner;
         for (int k = cz * side; k < std::min(n[2], (cz + 1) * side) && verdict != kMixedCell; ++k)
           for (int j = cy * side; j < std::min(n[1], (cy + 1) * side) && verdict != kMixedCell;
