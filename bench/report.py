@@ -444,9 +444,10 @@ def main():
     w("")
     if memory_by_mode:
         w("The same process's high-water mark after each mode's frames, in the order they ran. "
-          "VPImC keeps two float RGBA results per pixel (32 B, 8 MiB at 512²) until Eq. 3's "
-          "image-wide average is known, on top of the 4 MiB float image every mode writes: the "
-          "target's \"beyond the image\" leaves both out, these columns do not. Modes with a "
+          "VPImC keeps the occluders' float RGBA per pixel (16 B, 4 MiB at 512²) until Eq. 3's "
+          "image-wide average is known, on top of the 4 MiB float image every mode writes (where "
+          "the rest's colour waits meanwhile): the target's \"beyond the image\" leaves both "
+          "out, these columns do not. Modes with a "
           "footprint pass also hold the Embree hulls of the bounded objects (docs/fast.md).")
         w("")
         w("| scene | " + " | ".join(f"after {m} MiB" for m in ["dvr", "aimc-image", "vpimc"]) + " | allowed MiB |")

@@ -108,13 +108,6 @@ struct Scratch {
   RayCounts counts;
 };
 
-// What VPImC keeps of a ray until the whole image is rendered (docs/model.md 8.5), rounded to
-// float: 32 B per pixel instead of 64. The ray composites in double; rounding its two results
-// once moves the image by at most an ulp of float (docs/fast.md, "Tolerances").
-struct RayAccumulators {
-  glm::vec4 colour{0.0f}, occluder{0.0f};
-};
-
 struct PixelResult {
   glm::dvec4 colour{0.0}, occluder{0.0};
   std::uint64_t classified = 0, skipped = 0;
@@ -904,14 +897,16 @@ class FastRenderer final : public Renderer {
     ImportanceMaps maps;
     double footprintMs = 0.0;
     result.image = Image(w, h);
-    // Only VPImC keeps a ray's accumulators past its tile: Eq. 3's correction needs the average
-    // occluder opacity of the whole image first. Kept across frames (render() holds
-    // frameMutex_): a fresh buffer per frame costs page faults. Other modes write the image.
-    std::vector<RayAccumulators>& rays = vpimcRays_;
+    // Only VPImC keeps a ray's occluders past its tile: Eq. 3's correction needs the average
+    // occluder opacity of the whole image first (docs/model.md 8.5). The rest's colour waits in
+    // the image, the occluders' premultiplied RGBA here, both rounded to float (16 B per pixel;
+    // the ray composites in double, docs/fast.md "Tolerances"). Kept across frames (render()
+    // holds frameMutex_): a fresh buffer per frame costs page faults.
+    std::vector<glm::vec4>& occluders = vpimcOccluders_;
     if (vpimc)
-      rays.resize(std::size_t(w) * h);  // every element is assigned below
+      occluders.resize(std::size_t(w) * h);  // every element is assigned below
     else
-      std::vector<RayAccumulators>().swap(rays);  // 32 B/pixel that no other mode needs
+      std::vector<glm::vec4>().swap(occluders);  // 16 B/pixel that no other mode needs
     tbb::enumerable_thread_specific<Scratch> scratch;
     arena.execute([&] {
       if (needMaps) {
@@ -933,10 +928,8 @@ class FastRenderer final : public Renderer {
             sc.counts.classified += p.classified;
             sc.counts.skipped += p.skipped;
             sc.counts.terminated += p.terminated ? 1 : 0;
-            if (vpimc)
-              rays[std::size_t(y) * w + x] = {glm::vec4(p.colour), glm::vec4(p.occluder)};
-            else
-              result.image.at(x, y) = glm::vec4(p.colour);
+            result.image.at(x, y) = glm::vec4(p.colour);
+            if (vpimc) occluders[std::size_t(y) * w + x] = glm::vec4(p.occluder);
           }
       });
     });
@@ -949,16 +942,17 @@ class FastRenderer final : public Renderer {
     const bool alphaAovs = vpimc && request.auxiliaryOutputs;
     Plane before(alphaAovs ? w : 0, alphaAovs ? h : 0), after(before);
     if (vpimc) {
-      const Correction vc = visibilityCorrection(f, maps, rays);
+      const Correction vc = visibilityCorrection(f, maps, occluders);
       for (int y = 0; y < h; ++y)
         for (int x = 0; x < w; ++x) {
-          const RayAccumulators& p = rays[std::size_t(y) * w + x];
-          const glm::dvec4 occ = correctOccluder(vc, maps, f, x, y, glm::dvec4(p.occluder));
+          const glm::vec4& occluder = occluders[std::size_t(y) * w + x];
+          const glm::dvec4 occ = correctOccluder(vc, maps, f, x, y, glm::dvec4(occluder));
           if (alphaAovs) {
-            before.at(x, y) = float(p.occluder.a);
+            before.at(x, y) = occluder.a;
             after.at(x, y) = float(occ.a);
           }
-          result.image.at(x, y) = glm::vec4(occ + (1.0 - occ.a) * glm::dvec4(p.colour));
+          glm::vec4& pixel = result.image.at(x, y);
+          pixel = glm::vec4(occ + (1.0 - occ.a) * glm::dvec4(pixel));
         }
     }
     result.stats.backend = "fast";
@@ -975,7 +969,7 @@ class FastRenderer final : public Renderer {
     double factor = 1.0;
   };
   static Correction visibilityCorrection(const Frame& f, const ImportanceMaps& m,
-                                         const std::vector<RayAccumulators>& pixels) {
+                                         const std::vector<glm::vec4>& occluders) {
     Correction vc;
     if (m.topLevel <= 0) return vc;
     const int w = f.frame.width, h = f.frame.height;
@@ -984,7 +978,7 @@ class FastRenderer final : public Renderer {
     for (int y = 0; y < h; ++y)
       for (int x = 0; x < w; ++x) {
         if (m.levelCoverage[m.topLevel].at(x, y) == 0.0f) continue;
-        alphaSum += double(pixels[std::size_t(y) * w + x].occluder.a);
+        alphaSum += double(occluders[std::size_t(y) * w + x].a);
         levelSum += 1.0 - focusLevel(f, m, x, y);
         ++count;
       }
@@ -1046,7 +1040,7 @@ class FastRenderer final : public Renderer {
   ProxyTracer tracer_;
   RegionHulls hulls_;
   std::mutex frameMutex_;
-  std::vector<RayAccumulators> vpimcRays_;
+  std::vector<glm::vec4> vpimcOccluders_;
 };
 
 }  // namespace
