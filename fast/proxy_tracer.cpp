@@ -4,7 +4,7 @@
 #include <cmath>
 #include <limits>
 
-#include "embree_float_mode.hpp"
+#include "embree_support.hpp"
 #include "idvr/error.hpp"
 
 namespace idvr::fast {
@@ -92,18 +92,7 @@ void ProxyTracer::prepare(const std::vector<const TriangleMesh*>& meshes,
   // Robust traversal: rays through edges and vertices are not lost between triangles.
   rtcSetSceneFlags(scene_, RTC_SCENE_FLAG_ROBUST);
   for (std::size_t p = 0; p < meshes.size(); ++p) {
-    const TriangleMesh& mesh = *meshes[p];
-    RTCGeometry geometry = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_TRIANGLE);
-    auto* vertices = static_cast<float*>(
-        rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
-                                3 * sizeof(float), mesh.vertices.size()));
-    auto* indices = static_cast<unsigned*>(
-        rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
-                                3 * sizeof(unsigned), mesh.triangles.size()));
-    for (std::size_t v = 0; v < mesh.vertices.size(); ++v)
-      for (int a = 0; a < 3; ++a) vertices[3 * v + a] = float(mesh.vertices[v][a]);
-    for (std::size_t t = 0; t < mesh.triangles.size(); ++t)
-      for (int a = 0; a < 3; ++a) indices[3 * t + a] = mesh.triangles[t][a];
+    RTCGeometry geometry = newTriangleGeometry(device_, *meshes[p]);
     rtcSetGeometryIntersectFilterFunction(geometry, collectHit);
     rtcCommitGeometry(geometry);
     rtcAttachGeometryByID(scene_, geometry, unsigned(p));

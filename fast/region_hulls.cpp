@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <limits>
 
-#include "embree_float_mode.hpp"
+#include "embree_support.hpp"
 #include "idvr/error.hpp"
 #include "idvr/region_mesh.hpp"
 #include "lattice_walk.hpp"
@@ -86,21 +86,12 @@ void RegionHulls::prepare(int step, const Grid& grid, const OwnerVolume& owners,
     built.scenes.push_back(scene);
     // Robust traversal: rays through edges and vertices are not lost between triangles.
     rtcSetSceneFlags(scene, RTC_SCENE_FLAG_ROBUST | RTC_SCENE_FLAG_COMPACT);
-    RTCGeometry geometry = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_TRIANGLE);
-    auto* vertices = static_cast<float*>(
-        rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
-                                3 * sizeof(float), mesh.vertices.size()));
-    auto* indices = static_cast<unsigned*>(
-        rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
-                                3 * sizeof(unsigned), mesh.triangles.size()));
+    RTCGeometry geometry = newTriangleGeometry(device_, mesh);
     glm::dvec3 lo(std::numeric_limits<double>::infinity()), hi(-lo);
-    for (std::size_t v = 0; v < mesh.vertices.size(); ++v) {
-      for (int a = 0; a < 3; ++a) vertices[3 * v + a] = float(mesh.vertices[v][a]);
-      lo = glm::min(lo, mesh.vertices[v]);
-      hi = glm::max(hi, mesh.vertices[v]);
+    for (const glm::dvec3& v : mesh.vertices) {
+      lo = glm::min(lo, v);
+      hi = glm::max(hi, v);
     }
-    for (std::size_t t = 0; t < mesh.triangles.size(); ++t)
-      for (int a = 0; a < 3; ++a) indices[3 * t + a] = mesh.triangles[t][a];
     rtcCommitGeometry(geometry);
     rtcAttachGeometry(scene, geometry);
     rtcReleaseGeometry(geometry);
