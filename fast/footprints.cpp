@@ -134,6 +134,8 @@ class TileHulls {
     count_ = f.hulls->hullCount();
     const int w = f.frame.width, h = f.frame.height, n = int(hullOf_->size());
     intervals_.resize(std::size_t(kTile) * kTile * std::size_t(count_));
+    tileRays_.resize(std::size_t(kTile) * kTile);
+    haveRay_.assign(std::size_t(kTile) * kTile, 0);
     constexpr int kBlock = 4, kPacket = RegionHulls::kPacket;
     static_assert(kBlock * kBlock == kPacket && kTile % kBlock == 0);
     Ray rays[kPacket];
@@ -150,11 +152,13 @@ class TileHulls {
             for (int o = 0; o < n && !wanted; ++o)
               wanted = (*hullOf_)[o] >= 0 && !ignored(o) && (masks[o].empty() || masks[o][pixel]);
             rays[lanes] = f.rays(x, y);
+            tileRays_[std::size_t((y - y0) * kTile + (x - x0))] = rays[lanes];
             valid[lanes] = wanted ? 1 : 0;
             slots[lanes++] = (y - y0) * kTile + (x - x0);
             anyValid = anyValid || wanted;
           }
         if (!anyValid) continue;
+        for (int r = 0; r < lanes; ++r) haveRay_[std::size_t(slots[r])] = 1;
         for (int r = lanes; r < kPacket; ++r) {
           rays[r] = rays[0];
           valid[r] = 0;
@@ -164,6 +168,12 @@ class TileHulls {
           std::copy_n(out.begin() + std::ptrdiff_t(r) * count_, count_,
                       intervals_.begin() + std::ptrdiff_t(slots[r]) * count_);
       }
+  }
+
+  // The pixel's ray, as traced here when its block was, else computed.
+  Ray ray(const Frame& f, int x, int y) const {
+    const std::size_t slot = std::size_t((y - y0_) * kTile + (x - x0_));
+    return !haveRay_.empty() && haveRay_[slot] ? tileRays_[slot] : f.rays(x, y);
   }
 
   // Narrows [k0, k1] to the lattice indices of the ray's stretch inside the object's hull, one
@@ -184,6 +194,8 @@ class TileHulls {
   int x0_, y0_, count_ = 0;
   const std::vector<int>* hullOf_;
   std::vector<HullInterval> intervals_;  // per pixel of the tile, per hull
+  std::vector<Ray> tileRays_;            // per pixel of the tile, where haveRay_
+  std::vector<std::uint8_t> haveRay_;
 };
 
 }  // namespace
@@ -243,7 +255,7 @@ Footprints traceFootprints(const Frame& f, const MapNeeds& needs) {
                    (!boundsUsable || f.extent[o] == Frame::Extent::Unbounded ||
                     (f.extent[o] == Frame::Extent::Box && (masks[o].empty() || masks[o][pixel])));
         if (!anyMay) continue;
-        const Ray ray = f.rays(x, y);
+        const Ray ray = hulls.ray(f, x, y);
         LatticeWalker walker(bottomIgnored ? f.upperWalk : f.footprintWalk, ray, false,
                              crossings.at(x, y));
         if (walker.empty()) continue;

@@ -31,7 +31,7 @@ std::vector<std::uint8_t> hullBlocks(const Grid& grid, const OwnerVolume& owners
   constexpr int kSide = 1 << kMacrocellShift;
   // Block b's widened range [b·B - 1, b·B + B] holds v exactly when
   // ceil(v / B) - 1 <= b <= floor((v + 1) / B); coarse index b + 1.
-  auto firstBlock = [](int v) { return (v + kHullBlock - 1) / kHullBlock - 1 + 1; };
+  auto firstBlock = [](int v) { return (v + kHullBlock - 1) / kHullBlock; };
   auto lastBlock = [](int v) { return (v + 1) / kHullBlock + 1; };
   for (const std::uint32_t c : cells.cells) {
     const std::array<int, 3> at{int(c % std::uint32_t(macro[0])),

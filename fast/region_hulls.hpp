@@ -5,10 +5,8 @@
 // stay the reference's bit for bit (docs/fast.md, "Embree hulls of the voxel regions").
 #pragma once
 
-#include <array>
 #include <cstdint>
 #include <map>
-#include <mutex>
 #include <vector>
 
 #include <embree3/rtcore.h>

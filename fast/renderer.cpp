@@ -883,8 +883,7 @@ class FastRenderer final : public Renderer {
           any = any || hulled[o];
         }
         if (any) {
-          hulls_.prepare(f.frame.step, f.grid, cache_.owners(f.frame.step, f.priority), boxes,
-                         hulled);
+          hulls_.prepare(f.frame.step, f.grid, owners, boxes, hulled);
           if (hulls_.hullCount() > 0) f.hulls = &hulls_;
         }
       }
