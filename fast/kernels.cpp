@@ -28,11 +28,14 @@ using DI = hn::RebindToSigned<DF>;
 using VF = hn::Vec<DF>;
 using VI = hn::Vec<DI>;
 
-// The eight corners of a trilinear sample and its weights, kept for the gradient.
+// The eight corners of a trilinear sample and its weights, kept for the gradient; with `rows`,
+// also the voxels x0 - 1 and x0 + 2 of the four rows through the corners.
 struct Stencil {
   VI base;
   VF fx, fy, fz;
   VF v[2][2][2];  // [dz][dy][dx]
+  bool rows = false;
+  VF before[2][2], after[2][2];  // [dz][dy]
 };
 
 HWY_INLINE VF Lerp(VF a, VF b, VF t, VF oneMinusT) { return hn::MulAdd(b, t, a * oneMinusT); }
@@ -87,11 +90,67 @@ HWY_INLINE void GatherPair(DF d, const FieldView& f, VI index, VF& first, VF& se
   second = GatherVoxels(d, f, index + hn::Set(di, 1));
 }
 
+// Voxels x0 - 1 .. x0 + 2 of the row whose voxel x0 is at linear index `index`, for 8- and 16-bit
+// types, as few gathered elements as the two x-pairs would take: the 32-bit word from x0 - 1 for
+// 8 bits; for 16 bits the 64-bit word from x0 - 1, in two gathers of half a vector each (a gather
+// costs per element, so 2 x N/2 64-bit elements cost about what N 32-bit ones do). The caller
+// guarantees 1 <= x0 <= nx - 3.
+HWY_INLINE void GatherRow(DF d, const FieldView& f, VI index, VF out[4]) {
+  const DI di;
+  const VI from = index - hn::Set(di, 1);
+  if (f.type == FieldView::kUInt8) {
+    const VI w = hn::GatherOffset(di, reinterpret_cast<const std::int32_t*>(f.bytes), from);
+    const VI byte = hn::Set(di, 0xff);
+    out[0] = hn::ConvertTo(d, hn::And(w, byte));
+    out[1] = hn::ConvertTo(d, hn::And(hn::ShiftRight<8>(w), byte));
+    out[2] = hn::ConvertTo(d, hn::And(hn::ShiftRight<16>(w), byte));
+    out[3] = hn::ConvertTo(d, hn::And(hn::ShiftRight<24>(w), byte));
+    return;
+  }
+#if HWY_TARGET == HWY_SCALAR  // one lane: no half vectors
+  for (int i = 0; i < 4; ++i) out[i] = GatherVoxels(d, f, from + hn::Set(di, i));
+#else
+  const hn::Repartition<std::int64_t, DF> d64;
+  const hn::Half<DI> dh;
+  const VI bytes = from + from;
+  const std::int64_t* words = reinterpret_cast<const std::int64_t*>(f.bytes);
+  const auto low = hn::GatherOffset(d64, words, hn::PromoteTo(d64, hn::LowerHalf(dh, bytes)));
+  const auto high = hn::GatherOffset(d64, words, hn::PromoteTo(d64, hn::UpperHalf(dh, bytes)));
+  // Lane i's 32-bit halves: voxels x0 - 1 and x0 (even), x0 + 1 and x0 + 2 (odd).
+  const VI even = hn::ConcatEven(di, hn::BitCast(di, high), hn::BitCast(di, low));
+  const VI odd = hn::ConcatOdd(di, hn::BitCast(di, high), hn::BitCast(di, low));
+  if (f.type == FieldView::kInt16) {
+    out[0] = hn::ConvertTo(d, hn::ShiftRight<16>(hn::ShiftLeft<16>(even)));
+    out[1] = hn::ConvertTo(d, hn::ShiftRight<16>(even));  // arithmetic: the voxel's sign
+    out[2] = hn::ConvertTo(d, hn::ShiftRight<16>(hn::ShiftLeft<16>(odd)));
+    out[3] = hn::ConvertTo(d, hn::ShiftRight<16>(odd));
+    return;
+  }
+  const VI half = hn::Set(di, 0xffff);
+  out[0] = hn::ConvertTo(d, hn::And(even, half));
+  out[1] = hn::ConvertTo(d, hn::And(hn::ShiftRight<16>(even), half));
+  out[2] = hn::ConvertTo(d, hn::And(odd, half));
+  out[3] = hn::ConvertTo(d, hn::And(hn::ShiftRight<16>(odd), half));
+#endif
+}
+
+// Whether every lane has 1 <= u < n - 2 on every axis: then the central differences' rows
+// x0 - 1 .. x0 + 2 (and likewise in y and z) lie inside the grid.
+HWY_INLINE bool Interior(DF d, const FieldView& f, VF x, VF y, VF z) {
+  const VF one = hn::Set(d, 1.0f);
+  const auto inside = [&](VF u, int n) { return hn::And(u >= one, u < hn::Set(d, float(n - 2))); };
+  return hn::AllTrue(
+      d, hn::And(inside(x, f.dims[0]), hn::And(inside(y, f.dims[1]), inside(z, f.dims[2]))));
+}
+
 // Trilinear interpolation at index position (x, y, z), each coordinate clamped to [0, n-1] as the
 // reference does. The low corner is at most n - 2 (weight 1 on the high corner at u = n - 1), so
 // every corner is inside the grid. Same lerp order as the reference (c00 from x, then y, then z),
 // in float.
-HWY_INLINE VF Trilinear(DF d, const FieldView& f, VF x, VF y, VF z, Stencil* keep = nullptr) {
+// With `rows` (the caller has checked Interior, the type is 8- or 16-bit with nx > 1, and `keep`
+// is given), the corners come from GatherRow and `keep` also gets the rows' outer voxels.
+HWY_INLINE VF Trilinear(DF d, const FieldView& f, VF x, VF y, VF z, Stencil* keep = nullptr,
+                        bool rows = false) {
   const DI di;
   const VF zero = hn::Zero(d), one = hn::Set(d, 1.0f);
   x = hn::Min(hn::Max(x, zero), hn::Set(d, float(f.dims[0] - 1)));
@@ -106,7 +165,20 @@ HWY_INLINE VF Trilinear(DF d, const FieldView& f, VF x, VF y, VF z, Stencil* kee
                   hn::ConvertTo(di, bz) * hn::Set(di, f.dims[0] * f.dims[1]);
   VF v000, v100, v010, v110, v001, v101, v011, v111;
   const VI bz1 = base + sz;
-  if (f.step[0] == 1) {  // each x-pair of corners from one gather
+  if (rows) {
+    VF row[2][2][4];
+    GatherRow(d, f, base, row[0][0]);
+    GatherRow(d, f, base + sy, row[0][1]);
+    GatherRow(d, f, bz1, row[1][0]);
+    GatherRow(d, f, bz1 + sy, row[1][1]);
+    v000 = row[0][0][1], v100 = row[0][0][2], v010 = row[0][1][1], v110 = row[0][1][2];
+    v001 = row[1][0][1], v101 = row[1][0][2], v011 = row[1][1][1], v111 = row[1][1][2];
+    for (int dz = 0; dz < 2; ++dz)
+      for (int dy = 0; dy < 2; ++dy) {
+        keep->before[dz][dy] = row[dz][dy][0];
+        keep->after[dz][dy] = row[dz][dy][3];
+      }
+  } else if (f.step[0] == 1) {  // each x-pair of corners from one gather
     GatherPair(d, f, base, v000, v100);
     GatherPair(d, f, base + sy, v010, v110);
     GatherPair(d, f, bz1, v001, v101);
@@ -122,7 +194,12 @@ HWY_INLINE VF Trilinear(DF d, const FieldView& f, VF x, VF y, VF z, Stencil* kee
   const VF c01 = Lerp(v001, v101, fx, gx), c11 = Lerp(v011, v111, fx, gx);
   const VF c0 = Lerp(c00, c10, fy, gy), c1 = Lerp(c01, c11, fy, gy);
   if (keep) {
-    *keep = Stencil{base, fx, fy, fz, {{{v000, v100}, {v010, v110}}, {{v001, v101}, {v011, v111}}}};
+    keep->base = base;
+    keep->fx = fx, keep->fy = fy, keep->fz = fz;
+    keep->v[0][0][0] = v000, keep->v[0][0][1] = v100, keep->v[0][1][0] = v010;
+    keep->v[0][1][1] = v110, keep->v[1][0][0] = v001, keep->v[1][0][1] = v101;
+    keep->v[1][1][0] = v011, keep->v[1][1][1] = v111;
+    keep->rows = rows;
   }
   return Lerp(c0, c1, fz, gz);
 }
@@ -135,10 +212,7 @@ HWY_INLINE VF Trilinear(DF d, const FieldView& f, VF x, VF y, VF z, Stencil* kee
 HWY_INLINE void CentralGradient(DF d, const FieldView& f, VF x, VF y, VF z, const Stencil& s,
                                 VF out[3]) {
   const VF one = hn::Set(d, 1.0f), half = hn::Set(d, 0.5f);
-  const auto inside = [&](VF u, int n) { return hn::And(u >= one, u < hn::Set(d, float(n - 2))); };
-  const bool interior = hn::AllTrue(
-      d, hn::And(inside(x, f.dims[0]), hn::And(inside(y, f.dims[1]), inside(z, f.dims[2]))));
-  if (!interior) {
+  if (!s.rows && !Interior(d, f, x, y, z)) {
     out[0] = half * (Trilinear(d, f, x + one, y, z) - Trilinear(d, f, x - one, y, z));
     out[1] = half * (Trilinear(d, f, x, y + one, z) - Trilinear(d, f, x, y - one, z));
     out[2] = half * (Trilinear(d, f, x, y, z + one) - Trilinear(d, f, x, y, z - one));
@@ -160,7 +234,10 @@ HWY_INLINE void CentralGradient(DF d, const FieldView& f, VF x, VF y, VF z, cons
     for (int dy = 0; dy < 2; ++dy) {
       const VI o = hn::Set(di, dy * f.step[1] + dz * f.step[2]);
       VF before, after;
-      if (byteRows) {
+      if (s.rows) {
+        before = s.before[dz][dy];
+        after = s.after[dz][dy];
+      } else if (byteRows) {
         const VI w = hn::GatherOffset(di, words, s.base + o - sx);
         before = hn::ConvertTo(d, hn::And(w, hn::Set(di, 0xff)));
         after = hn::ConvertTo(d, hn::And(hn::ShiftRight<24>(w), hn::Set(di, 0xff)));
@@ -333,11 +410,15 @@ void ClassifyBatchImpl(const ClassifyParams& P, const ClassifyBatch& B, std::siz
   const VF zero = hn::Zero(d), one = hn::Set(d, 1.0f);
   SmallTf smallTf;
   const bool small = P.classify && MakeSmallTf(d, P.tf, smallTf);
+  const bool wantRows = (P.gradient || (P.classify && P.shading)) && P.field.step[0] == 1 &&
+                        P.field.type != FieldView::kFloat32 && N > 1;
   for (std::size_t i = 0; i < count; i += N) {
     const VF x = hn::LoadU(d, B.position[0] + i), y = hn::LoadU(d, B.position[1] + i),
              z = hn::LoadU(d, B.position[2] + i);
     Stencil stencil;
-    const VF value = Trilinear(d, P.field, x, y, z, &stencil);
+    // Where the gradient may be needed, the corners come with their rows' outer voxels.
+    const bool rows = wantRows && Interior(d, P.field, x, y, z);
+    const VF value = Trilinear(d, P.field, x, y, z, &stencil, rows);
     hn::StoreU(value, d, B.value + i);
     VF g[3] = {zero, zero, zero};
     // World gradient by central differences of the trilinear field, or the override normal.

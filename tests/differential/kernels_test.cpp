@@ -1,0 +1,180 @@
+// The SIMD kernel's trilinear values and central-difference gradients (fast/kernels.cpp) against
+// a plain double-precision statement of the same interpolation, for every voxel type the kernel
+// gathers itself and every Highway target this CPU has. Vectors whose lanes all lie in the grid's
+// interior take the row gathers (one word per row for the value and the x differences); the rest
+// take the per-corner gathers and, near the faces, the clamped samples.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <random>
+#include <vector>
+
+#include <hwy/highway.h>
+
+#include "fast/kernels.hpp"
+#include "support/test_support.hpp"
+
+namespace idvr {
+namespace {
+
+struct TestField {
+  std::vector<std::uint8_t> bytes;  // with slack for the 64-bit row words
+  std::vector<double> values;
+  fast::FieldView view;
+};
+
+TestField makeField(fast::FieldView::Type type, std::array<int, 3> dims, std::mt19937& rng) {
+  TestField f;
+  const std::size_t n = std::size_t(dims[0]) * dims[1] * dims[2];
+  const int size = type == fast::FieldView::kUInt8 ? 1 : type == fast::FieldView::kFloat32 ? 4 : 2;
+  f.bytes.assign(n * size + 8, 0);
+  f.values.resize(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    switch (type) {
+      case fast::FieldView::kUInt8: {
+        const std::uint8_t v = std::uint8_t(rng() & 0xff);
+        f.bytes[i] = v;
+        f.values[i] = v;
+        break;
+      }
+      case fast::FieldView::kInt16: {
+        const std::int16_t v = std::int16_t(int(rng() % 65536) - 32768);
+        std::memcpy(&f.bytes[2 * i], &v, 2);
+        f.values[i] = v;
+        break;
+      }
+      case fast::FieldView::kUInt16: {
+        const std::uint16_t v = std::uint16_t(rng() & 0xffff);
+        std::memcpy(&f.bytes[2 * i], &v, 2);
+        f.values[i] = v;
+        break;
+      }
+      case fast::FieldView::kFloat32: {
+        const float v = std::uniform_real_distribution<float>(-1000.0f, 1000.0f)(rng);
+        std::memcpy(&f.bytes[4 * i], &v, 4);
+        f.values[i] = v;
+        break;
+      }
+    }
+  }
+  f.view.bytes = f.bytes.data();
+  f.view.type = type;
+  for (int a = 0; a < 3; ++a) f.view.dims[a] = dims[a];
+  f.view.step[0] = dims[0] > 1 ? 1 : 0;
+  f.view.step[1] = dims[1] > 1 ? dims[0] : 0;
+  f.view.step[2] = dims[2] > 1 ? dims[0] * dims[1] : 0;
+  return f;
+}
+
+// Trilinear interpolation with each coordinate clamped to [0, n - 1] (reference/sampling's rule).
+double trilinear(const TestField& f, double x, double y, double z) {
+  const int* n = f.view.dims;
+  const double p[3] = {std::clamp(x, 0.0, double(n[0] - 1)), std::clamp(y, 0.0, double(n[1] - 1)),
+                       std::clamp(z, 0.0, double(n[2] - 1))};
+  int lo[3], hi[3];
+  double w[3];
+  for (int a = 0; a < 3; ++a) {
+    lo[a] = std::min(int(std::floor(p[a])), std::max(n[a] - 2, 0));
+    hi[a] = std::min(lo[a] + 1, n[a] - 1);
+    w[a] = p[a] - lo[a];
+  }
+  auto at = [&](int i, int j, int k) { return f.values[(std::size_t(k) * n[1] + j) * n[0] + i]; };
+  double result = 0.0;
+  for (int dz = 0; dz < 2; ++dz)
+    for (int dy = 0; dy < 2; ++dy)
+      for (int dx = 0; dx < 2; ++dx)
+        result += (dx ? w[0] : 1 - w[0]) * (dy ? w[1] : 1 - w[1]) * (dz ? w[2] : 1 - w[2]) *
+                  at(dx ? hi[0] : lo[0], dy ? hi[1] : lo[1], dz ? hi[2] : lo[2]);
+  return result;
+}
+
+void checkType(fast::FieldView::Type type, std::mt19937& rng, const char* target) {
+  const std::array<int, 3> dims{int(7 + rng() % 9), int(6 + rng() % 7), int(5 + rng() % 6)};
+  const TestField field = makeField(type, dims, rng);
+  const double range = type == fast::FieldView::kUInt8     ? 255.0
+                       : type == fast::FieldView::kFloat32 ? 2000.0
+                                                           : 65535.0;
+  constexpr std::size_t kVectors = 64, kCount = kVectors * fast::kMaxLanes;
+  std::vector<float> pos[3], level(kCount, 1.0f), normal[3], value(kCount), grad[3];
+  std::vector<std::int32_t> hasNormal(kCount, 0);
+  for (int a = 0; a < 3; ++a) {
+    pos[a].resize(kCount);
+    normal[a].assign(kCount, 0.0f);
+    grad[a].assign(kCount, 0.0f);
+  }
+  // Even vectors lie in the interior (1 <= u < n - 2 on every axis: the row gathers); odd ones
+  // anywhere in and a little beyond the grid (faces, clamping, the separate samples).
+  for (std::size_t i = 0; i < kCount; ++i) {
+    const bool interior = (i / fast::kMaxLanes) % 2 == 0;
+    for (int a = 0; a < 3; ++a) {
+      const double lo = interior ? 1.0 : -0.7, hi = interior ? dims[a] - 2.001 : dims[a] - 0.3;
+      pos[a][i] = float(std::uniform_real_distribution<double>(lo, hi)(rng));
+    }
+  }
+  // Some whole vectors on voxel centres and faces, where floor() and the clamps decide.
+  for (std::size_t i = 0; i < 2 * fast::kMaxLanes; ++i)
+    for (int a = 0; a < 3; ++a)
+      pos[a][i] = float(1 + int(rng() % (dims[a] - 3))) + (i % 2 ? 0.5f : 0.0f);
+  fast::ClassifyParams params;
+  params.field = field.view;
+  params.classify = false;
+  params.gradient = true;
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) params.gradientToWorld[3 * r + c] = r == c ? 1.0f : 0.0f;
+  fast::ClassifyBatch io{};
+  for (int a = 0; a < 3; ++a) {
+    io.position[a] = pos[a].data();
+    io.normal[a] = normal[a].data();
+    io.gradient[a] = grad[a].data();
+  }
+  io.level = level.data();
+  io.hasNormal = hasNormal.data();
+  io.value = value.data();
+  fast::classifyBatch(params, io, kCount);
+  int failures = 0;
+  for (std::size_t i = 0; i < kCount && failures < 5; ++i) {
+    const double x = pos[0][i], y = pos[1][i], z = pos[2][i];
+    const double expected = trilinear(field, x, y, z);
+    const double g[3] = {0.5 * (trilinear(field, x + 1, y, z) - trilinear(field, x - 1, y, z)),
+                         0.5 * (trilinear(field, x, y + 1, z) - trilinear(field, x, y - 1, z)),
+                         0.5 * (trilinear(field, x, y, z + 1) - trilinear(field, x, y, z - 1))};
+    // Float rounding of a few operations on values up to `range`; a wrong voxel is off by O(range).
+    const double tolerance = 1e-5 * range;
+    bool ok = std::abs(value[i] - expected) <= tolerance;
+    for (int a = 0; a < 3; ++a) ok = ok && std::abs(grad[a][i] - g[a]) <= tolerance;
+    if (!ok) {
+      ++failures;
+      ADD_FAILURE() << target << " type " << int(type) << " dims " << dims[0] << "x" << dims[1]
+                    << "x" << dims[2] << " lane " << i << " at (" << x << ", " << y << ", " << z
+                    << "): value " << value[i] << " vs " << expected << ", gradient (" << grad[0][i]
+                    << ", " << grad[1][i] << ", " << grad[2][i] << ") vs (" << g[0] << ", " << g[1]
+                    << ", " << g[2] << ")";
+    }
+  }
+}
+
+TEST(ClassifyKernel, ValuesAndGradientsMatchDoublePrecisionOnEveryTargetAndType) {
+  const std::uint32_t seed = testSeed();
+  std::mt19937 rng(seed);
+  int targets = 0;
+  for (const std::int64_t target : {std::int64_t(HWY_EMU128), std::int64_t(HWY_SSE4),
+                                    std::int64_t(HWY_AVX2), std::int64_t(HWY_AVX3)}) {
+    hwy::SetSupportedTargetsForTest(0);
+    if (!(hwy::SupportedTargets() & target)) continue;
+    hwy::SetSupportedTargetsForTest(target | HWY_EMU128);
+    for (int round = 0; round < 8; ++round)
+      for (const auto type : {fast::FieldView::kUInt8, fast::FieldView::kInt16,
+                              fast::FieldView::kUInt16, fast::FieldView::kFloat32})
+        checkType(type, rng, hwy::TargetName(target));
+    ++targets;
+  }
+  hwy::SetSupportedTargetsForTest(0);
+  EXPECT_GE(targets, 2);
+}
+
+}  // namespace
+}  // namespace idvr
