@@ -235,6 +235,59 @@ def main():
         if peak is not None:
             memory[scene] = (peak, raw, 1.5 * raw + 64.0, base)
 
+    # ---- time against samples taken: least-squares lines through series of frames ------------
+    def series_points(runs):
+        pts = []
+        for label, run in runs:
+            if run and not run.get("error") and run["counters"].get("samples"):
+                pts.append((label, run["counters"]["samples"], run["time_ms"]))
+        return pts
+
+    def fit(pts):
+        """ms = a + b * samples by least squares; (a, b per M samples, R^2), or None."""
+        if len(pts) < 3:
+            return None
+        xs = [p[1] / 1e6 for p in pts]
+        ys = [p[2] for p in pts]
+        mx, my = statistics.fmean(xs), statistics.fmean(ys)
+        sxx = sum((x - mx) ** 2 for x in xs)
+        if sxx <= 0:
+            return None
+        b = sum((x - mx) * (y - my) for x, y in zip(xs, ys)) / sxx
+        a = my - b * mx
+        ss_tot = sum((y - my) ** 2 for y in ys)
+        ss_res = sum((y - (a + b * x)) ** 2 for x, y in zip(xs, ys))
+        return a, b, (1.0 - ss_res / ss_tot) if ss_tot > 0 else 1.0
+
+    linear_series = []
+    phantom_sides = (64, 128, 256, 512)
+    for opt, title in (("dense", "spheres phantom, dense DVR (no skipping or early termination), "
+                                 "volume 64³ to 512³, 512²"),):
+        pts = series_points(
+            (f"{n}³", r.find(FAST, scene=f"spheres-{n}", backend="fast", mode="dvr",
+                             scheme="scene", size=512, view="scene", threads=2, opt=opt))
+            for n in phantom_sides)
+        linear_series.append((title, pts, fit(pts)))
+    for scene in REAL:
+        for mode in ("dvr", SCENE_MODE[scene]):
+            pts = series_points(
+                (f"{size}²", r.find(FAST, scene=scene, backend="fast", mode=mode, scheme="scene",
+                                    size=size, view="scene", threads=2, opt="default"))
+                for size in (256, 512, 1024))
+            linear_series.append((f"{scene} {mode}, image 256² to 1024²", pts, fit(pts)))
+    fits = [f for _, _, f in linear_series if f]
+    ok_linear = all(f[2] >= 0.98 for f in fits) if fits else None
+
+    # ---- the turntable aim: ct-head at 512², every mode, 10 frames per second -----------------
+    turntable = []
+    for mode in MODES:
+        t = fast(r, "ct-head", mode)
+        views = [fast(r, "ct-head", mode, view=az) for az in (0, 72, 144, 216, 288)]
+        views = [v for v in views if v is not None]
+        turntable.append((mode, t, max(views) if views else None))
+    fps_values = [1000.0 / t for _, t, _ in turntable if t]
+    ok_turntable = all(f >= 10.0 for f in fps_values) if fps_values else None
+
     # ---- targets --------------------------------------------------------------------------
     def all_ok(values, test):
         vals = [v for v in values if v is not None]
@@ -308,6 +361,13 @@ def main():
              if all(m[3] is not None for m in memory.values()) else "")
           + ".")
     w(f"* 1 → 2 threads: **{span(thr_vals, 2)}×** (target ≥ 1.8×: {verdict(ok_thr)}).")
+    if fits:
+        w(f"* Time against samples taken: straight-line fits with R² "
+          f"**{span([f[2] for f in fits], 3)}** over {len(fits)} series (linear, taken as "
+          f"R² ≥ 0.98: {verdict(ok_linear)}).")
+    if fps_values:
+        w(f"* ct-head turntable at 512², 2 threads: **{span(fps_values, 1)}** frames per second "
+          f"over the six modes (aim ≥ 10: {verdict(ok_turntable)}).")
     w("")
 
     w("## Machine")
@@ -400,8 +460,8 @@ def main():
       "`FastOptions::emptySpaceSkipping = false` and early termination at opacity 1 (render "
       "setting `earlyTermination = 1.0`; a ray whose opacity rounds to exactly 1 still stops), "
       "one thread, 512². The renderer gathers the voxels in their own type (masking a 32-bit "
-      "gather), computes central-difference gradients (24 more gathers for a sample with "
-      "opacity), shading, compositing and object membership per sample, so 100% is out of "
+      "gather), computes central-difference gradients (8 more gathers per vector with "
+      "opacity in the interior, 12–16 near the faces), shading, compositing and object membership per sample, so 100% is out of "
       "reach by construction; the target is 50%. The target is judged against the best "
       "(cache-resident, 64³) roofline: the 256³ kernel's random positions miss the caches, "
       "while the renderer's rays walk coherently through the volume.")
@@ -469,6 +529,45 @@ def main():
         w(f"| {scene} | {mode} | {fmt(t1)} | {fmt(t2)} | {fmt(ratio, 2)}× | "
           f"{verdict(None if ratio is None else ratio >= 1.8)} |")
     w("")
+
+    if linear_series:
+        w("## Time against samples taken")
+        w("")
+        w("Least-squares line ms = a + b · samples through each series of frames that differ "
+          "only in how many samples they take (the volume's size under dense DVR, where every "
+          "lattice point inside the volume is classified; the image's size on the real scenes, "
+          "4× the rays per step). The intercept a is what does not grow with samples; b is the "
+          "marginal cost. The 512² points come from the core runs, the 256² and 1024² ones from "
+          "the size sweep minutes later, at whatever load the machine then had. Target: time "
+          "linear in samples, taken as R² ≥ 0.98.")
+        w("")
+        w("| series | points (samples M: ms) | a ms | b ms per M samples | R² | target |")
+        w("|---|---|---:|---:|---:|---|")
+        for title, pts, f in linear_series:
+            cells = ", ".join(f"{label} {fmt(n / 1e6, 2)}: {fmt(ms)}" for label, n, ms in pts)
+            if f:
+                w(f"| {title} | {cells} | {fmt(f[0])} | {fmt(f[1], 2)} | {f[2]:.3f} | "
+                  f"{verdict(f[2] >= 0.98)} |")
+            else:
+                w(f"| {title} | {cells or 'n/a'} | n/a | n/a | n/a | n/a |")
+        w("")
+
+    if fps_values:
+        w("## Turntable aim: ct-head at 512²")
+        w("")
+        w("Frames per second = 1000 / median ms per frame (2 threads, caches built: a turntable "
+          "renders one time step from many views, and the first frame's per-step caches serve "
+          "them all). The aim: ≥ 10 frames per second in every mode. The slowest view is over "
+          "the five fixed azimuths, for the modes the view sweep ran.")
+        w("")
+        w("| mode | ms (scene view) | frames/s | slowest of 5 views ms | frames/s there | aim |")
+        w("|---|---:|---:|---:|---:|---|")
+        for mode, t, worst in turntable:
+            fps = 1000.0 / t if t else None
+            wfps = 1000.0 / worst if worst else None
+            w(f"| {mode} | {fmt(t)} | {fmt(fps)} | {fmt(worst)} | {fmt(wfps)} | "
+              f"{verdict(None if fps is None else fps >= 10.0)} |")
+        w("")
 
     # ---- counters of the main runs ----------------------------------------------------------
     w("## Counters (fast, 512², scene view, 2 threads)")
