@@ -326,7 +326,8 @@ double ruleThreshold(const Frame& f, int x, int y, int o) {
   return threshold;
 }
 
-bool drawn(const Frame& f, int o, const std::array<int, 3>& ijk, std::size_t voxel, double level) {
+inline bool drawn(const Frame& f, int o, const std::array<int, 3>& ijk, std::size_t voxel,
+                  double level) {
   if (level >= 1.0) return true;
   const Sparseness& sp = f.object(o).sparseness;
   if (sp.scheme == SparsenessScheme::ScreenDoor) {
@@ -565,8 +566,11 @@ long emitEvents(const Frame& f, int x, int y, const LatticeWalker& walker, const
       }
       pendingCut = -1;
     }
+    const glm::dvec3 position = r.position(j);
     if (perSampleDrawn) {
-      walker.voxelOf(j, ijk);
+      // LatticeWalker::voxelOf's nearest voxel, from the position the lane needs anyway: every
+      // sample of a piece has its nearest voxel in the piece's cell, so inside the grid.
+      for (int a = 0; a < 3; ++a) ijk[a] = int(position[a] + 0.5);
       if (!drawn(f, o, ijk, walker.voxelIndex(ijk), rule.level)) continue;
     }
     state.segmentOpen = !proto.plain;
@@ -577,7 +581,7 @@ long emitEvents(const Frame& f, int x, int y, const LatticeWalker& walker, const
       sc.events.push_back(e);
       continue;
     }
-    const int lane = slot->push(r.position(j), kernelLevel);
+    const int lane = slot->push(position, kernelLevel);
     if (hasNormal) {
       for (int a = 0; a < 3; ++a) slot->normal[a][lane] = normal[a];
       slot->hasNormal[lane] = 1;
