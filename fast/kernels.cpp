@@ -322,16 +322,11 @@ struct SmallTf {
 
 HWY_INLINE bool MakeSmallTf(DF d, const TransferTable& tf, SmallTf& out) {
   const std::size_t N = hn::Lanes(d);
-  if (tf.count < 2 || std::size_t(tf.count) > N) return false;
-  HWY_ALIGN float lanes[5][hn::MaxLanes(DF())];
-  for (std::size_t j = 0; j < N; ++j) {
-    const int from = std::min(int(j), tf.count - 1);  // padding repeats the last point
-    lanes[0][j] = tf.values[from];
-    for (int c = 0; c < 4; ++c) lanes[1 + c][j] = tf.rgba[c][from];
-  }
-  out.values = hn::Load(d, lanes[0]);
+  if (tf.count < 2 || std::size_t(tf.count) > N || !tf.lanes) return false;
+  // Built once per transfer function (makeTransferData), not per kernel call.
+  out.values = hn::LoadU(d, tf.lanes);
   for (int c = 0; c < 4; ++c) {
-    out.rgba[c] = hn::Load(d, lanes[1 + c]);
+    out.rgba[c] = hn::LoadU(d, tf.lanes + std::size_t(1 + c) * kMaxLanes);
     out.firstRgba[c] = tf.rgba[c][0];
     out.lastRgba[c] = tf.rgba[c][tf.count - 1];
   }

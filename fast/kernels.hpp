@@ -30,6 +30,9 @@ struct TransferTable {
   const float* rgba[4] = {nullptr, nullptr, nullptr, nullptr};
   int count = 0;
   const std::int32_t* binStart = nullptr;
+  // With 2 <= count <= kMaxLanes: 5 rows of kMaxLanes floats (the values, then r, g, b, a), each
+  // padded by repeating the last point, so that any target loads a register-held TF directly.
+  const float* lanes = nullptr;
   int bins = 0;
   float binOrigin = 0.0f, binScale = 0.0f;
 };

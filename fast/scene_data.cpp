@@ -92,6 +92,17 @@ TransferData makeTransferData(const TransferFunction& tf) {
     }
     t.table.binStart = t.binStart.data();
   }
+  const int count = int(t.values.size());
+  if (count >= 2 && count <= kMaxLanes) {
+    t.lanes.resize(5 * std::size_t(kMaxLanes));
+    for (int j = 0; j < kMaxLanes; ++j) {
+      const int from = std::min(j, count - 1);
+      t.lanes[std::size_t(j)] = t.values[std::size_t(from)];
+      for (int c = 0; c < 4; ++c)
+        t.lanes[std::size_t(1 + c) * kMaxLanes + j] = t.rgba[c][std::size_t(from)];
+    }
+    t.table.lanes = t.lanes.data();
+  }
   t.table.values = t.values.data();
   for (int c = 0; c < 4; ++c) t.table.rgba[c] = t.rgba[c].data();
   return t;

@@ -34,6 +34,7 @@ FieldData makeFieldData(const Volume& volume);
 struct TransferData {
   std::vector<float> values, rgba[4];
   std::vector<std::int32_t> binStart;
+  std::vector<float> lanes;
   TransferTable table;
 };
 TransferData makeTransferData(const TransferFunction& tf);
