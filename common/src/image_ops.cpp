@@ -91,50 +91,62 @@ Plane dilate(const Plane& inside, double radius) {
     int* row = prefix.data() + std::size_t(width + 1) * y;
     for (int x = 0; x < width; ++x) row[x + 1] = row[x] + (inside.at(x, y) != 0.0f ? 1 : 0);
   }
-  for (int y = 0; y < height; ++y)
+  for (int y = 0; y < height; ++y) {
+    float* o = out.values.data() + std::size_t(width) * y;
     for (int dy = -r; dy <= r; ++dy) {
       const int w = halfWidth[dy + r], sy = y + dy;
       if (w < 0 || sy < 0 || sy >= height) continue;
       const int* row = prefix.data() + std::size_t(width + 1) * sy;
       if (row[width] == 0) continue;
-      for (int x = 0; x < width; ++x) {
+      auto test = [&](int x) {  // the window [x - w, x + w] clipped to the row
         const int lo = std::max(0, x - w), hi = std::min(width, x + w + 1);
-        if (row[hi] > row[lo]) out.at(x, y) = 1.0f;
-      }
+        if (row[hi] > row[lo]) o[x] = 1.0f;
+      };
+      // Where the window needs no clipping, the same test without it, in a loop the compiler
+      // vectorises.
+      const int first = std::min(w, width), last = std::max(first, width - w);
+      for (int x = 0; x < first; ++x) test(x);
+      for (int x = first; x < last; ++x) o[x] = row[x + w + 1] > row[x - w] ? 1.0f : o[x];
+      for (int x = last; x < width; ++x) test(x);
     }
+  }
   return out;
 }
 
 Plane boxAverage(const Plane& plane, double radius) {
   const int r = int(std::lround(radius));
   if (r <= 0) return plane;
-  // Separable: rows, then columns; each in double so the two backends' sums cannot drift.
-  Plane rows(plane.width, plane.height);
-  for (int y = 0; y < plane.height; ++y)
-    for (int x = 0; x < plane.width; ++x) {
-      double sum = 0.0;
-      int count = 0;
-      for (int dx = -r; dx <= r; ++dx) {
-        const int nx = x + dx;
-        if (nx < 0 || nx >= plane.width) continue;
-        sum += plane.at(nx, y);
-        ++count;
-      }
-      rows.at(x, y) = float(sum / count);
+  // Separable: rows, then columns; each in double so the two backends' sums cannot drift. Each
+  // pixel's sum starts at 0 and adds the window's terms in ascending offset, skipping those
+  // outside the image; the loops run offset by offset over a whole row of sums (so they
+  // vectorise), which adds the same terms in the same order.
+  const int width = plane.width, height = plane.height;
+  std::vector<double> sum(static_cast<std::size_t>(width));
+  Plane rows(width, height);
+  for (int y = 0; y < height; ++y) {
+    const float* in = plane.values.data() + std::size_t(width) * y;
+    std::fill(sum.begin(), sum.end(), 0.0);
+    for (int dx = -r; dx <= r; ++dx) {
+      const int lo = std::max(0, -dx), hi = std::min(width, width - dx);  // 0 <= x + dx < width
+      for (int x = lo; x < hi; ++x) sum[std::size_t(x)] += in[x + dx];
     }
-  Plane out(plane.width, plane.height);
-  for (int y = 0; y < plane.height; ++y)
-    for (int x = 0; x < plane.width; ++x) {
-      double sum = 0.0;
-      int count = 0;
-      for (int dy = -r; dy <= r; ++dy) {
-        const int ny = y + dy;
-        if (ny < 0 || ny >= plane.height) continue;
-        sum += rows.at(x, ny);
-        ++count;
-      }
-      out.at(x, y) = float(sum / count);
+    for (int x = 0; x < width; ++x) {
+      const int count = std::min(width - 1, x + r) - std::max(0, x - r) + 1;
+      rows.at(x, y) = float(sum[std::size_t(x)] / count);
     }
+  }
+  Plane out(width, height);
+  for (int y = 0; y < height; ++y) {
+    std::fill(sum.begin(), sum.end(), 0.0);
+    for (int dy = -r; dy <= r; ++dy) {
+      const int ny = y + dy;
+      if (ny < 0 || ny >= height) continue;
+      const float* in = rows.values.data() + std::size_t(width) * ny;
+      for (int x = 0; x < width; ++x) sum[std::size_t(x)] += in[x];
+    }
+    const int count = std::min(height - 1, y + r) - std::max(0, y - r) + 1;
+    for (int x = 0; x < width; ++x) out.at(x, y) = float(sum[std::size_t(x)] / count);
+  }
   return out;
 }
 

@@ -63,6 +63,58 @@ TEST(Dilate, OnePixelBecomesADisc) {
   for (float v : corner.values) EXPECT_EQ(v, 0.0f);
 }
 
+// Box average as first written: per pixel, the terms of its window in ascending offset, each
+// tested against the border. The row-at-a-time loops must give these sums bit for bit.
+Plane boxAverageByDefinition(const Plane& plane, double radius) {
+  const int r = int(std::lround(radius));
+  if (r <= 0) return plane;
+  Plane rows(plane.width, plane.height), out(plane.width, plane.height);
+  for (int y = 0; y < plane.height; ++y)
+    for (int x = 0; x < plane.width; ++x) {
+      double sum = 0.0;
+      int count = 0;
+      for (int dx = -r; dx <= r; ++dx)
+        if (x + dx >= 0 && x + dx < plane.width) {
+          sum += plane.at(x + dx, y);
+          ++count;
+        }
+      rows.at(x, y) = float(sum / count);
+    }
+  for (int y = 0; y < plane.height; ++y)
+    for (int x = 0; x < plane.width; ++x) {
+      double sum = 0.0;
+      int count = 0;
+      for (int dy = -r; dy <= r; ++dy)
+        if (y + dy >= 0 && y + dy < plane.height) {
+          sum += rows.at(x, y + dy);
+          ++count;
+        }
+      out.at(x, y) = float(sum / count);
+    }
+  return out;
+}
+
+TEST(BoxAverage, MatchesThePerPixelDefinitionBitForBit) {
+  const std::uint32_t seed = test::testSeed();
+  std::cout << "seed=" << seed << "\n";
+  std::mt19937 rng(seed);
+  for (int round = 0; round < 40; ++round) {
+    const int w = 1 + int(rng() % 90), h = 1 + int(rng() % 60);
+    Plane plane(w, h);
+    // Dilated footprints (0 and 1), and values from {2^60, -2^60, 1, 3}: a window holding both
+    // big ones sums in double to a different result in another order ((2^60 - 2^60) + 1 = 1,
+    // but (1 - 2^60) + 2^60 = 0).
+    const bool binary = round % 2 == 0;
+    const float choices[] = {std::ldexp(1.0f, 60), -std::ldexp(1.0f, 60), 1.0f, 3.0f};
+    for (float& v : plane.values) v = binary ? float(rng() % 3 == 0) : choices[rng() % 4];
+    for (const double radius : {0.0, 0.4, 1.0, 2.5, 4.0, 7.0, 40.0}) {
+      const Plane fast = boxAverage(plane, radius), slow = boxAverageByDefinition(plane, radius);
+      ASSERT_EQ(fast.values, slow.values) << "seed " << seed << ", round " << round << ", " << w
+                                          << "x" << h << ", radius " << radius;
+    }
+  }
+}
+
 // Chamfer distance (Borgefors): the two raster passes as first written, every neighbour tested
 // against the borders, the definition the optimised passes must reproduce bit for bit.
 Plane chamferByDefinition(const Plane& inside, ChamferMask mask) {
