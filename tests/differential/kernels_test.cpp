@@ -160,19 +160,12 @@ void checkType(fast::FieldView::Type type, std::mt19937& rng, const char* target
 TEST(ClassifyKernel, ValuesAndGradientsMatchDoublePrecisionOnEveryTargetAndType) {
   const std::uint32_t seed = testSeed();
   std::mt19937 rng(seed);
-  int targets = 0;
-  for (const std::int64_t target : {std::int64_t(HWY_EMU128), std::int64_t(HWY_SSE4),
-                                    std::int64_t(HWY_AVX2), std::int64_t(HWY_AVX3)}) {
-    hwy::SetSupportedTargetsForTest(0);
-    if (!(hwy::SupportedTargets() & target)) continue;
-    hwy::SetSupportedTargetsForTest(target | HWY_EMU128);
+  const int targets = forEachHighwayTarget([&](std::int64_t target) {
     for (int round = 0; round < 8; ++round)
       for (const auto type : {fast::FieldView::kUInt8, fast::FieldView::kInt16,
                               fast::FieldView::kUInt16, fast::FieldView::kFloat32})
         checkType(type, rng, hwy::TargetName(target));
-    ++targets;
-  }
-  hwy::SetSupportedTargetsForTest(0);
+  });
   EXPECT_GE(targets, 2);
 }
 

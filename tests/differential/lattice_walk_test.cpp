@@ -637,17 +637,10 @@ void checkRandomScenesPerSample(std::uint32_t seed);
 // seeded cases: the walk is exact, so each must match the per-sample rule, not merely come close.
 TEST(LatticeWalk, MatchesThePerSampleRuleOnRandomScenes) {
   const std::uint32_t seed = testSeed();
-  int targets = 0;
-  for (const std::int64_t target : {std::int64_t(HWY_EMU128), std::int64_t(HWY_SSE4),
-                                    std::int64_t(HWY_AVX2), std::int64_t(HWY_AVX3)}) {
-    hwy::SetSupportedTargetsForTest(0);
-    if (!(hwy::SupportedTargets() & target)) continue;
-    hwy::SetSupportedTargetsForTest(target | HWY_EMU128);
+  const int targets = forEachHighwayTarget([&](std::int64_t target) {
     SCOPED_TRACE(hwy::TargetName(target));
     checkRandomScenesPerSample(seed);
-    ++targets;
-  }
-  hwy::SetSupportedTargetsForTest(0);
+  });
   EXPECT_GE(targets, 2);
 }
 

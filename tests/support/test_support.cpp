@@ -5,6 +5,7 @@
 #include <stdexcept>
 
 #include <gtest/gtest.h>
+#include <hwy/highway.h>
 
 namespace idvr::test {
 
@@ -62,6 +63,20 @@ std::uint32_t testSeed() {
   std::cout << "seed=" << seed << std::endl;
   ::testing::Test::RecordProperty("seed", std::to_string(seed));
   return seed;
+}
+
+int forEachHighwayTarget(const std::function<void(std::int64_t target)>& body) {
+  int ran = 0;
+  for (const std::int64_t target : {std::int64_t(HWY_EMU128), std::int64_t(HWY_SSE4),
+                                    std::int64_t(HWY_AVX2), std::int64_t(HWY_AVX3)}) {
+    hwy::SetSupportedTargetsForTest(0);
+    if (!(hwy::SupportedTargets() & target)) continue;
+    hwy::SetSupportedTargetsForTest(target | HWY_EMU128);
+    body(target);
+    ++ran;
+  }
+  hwy::SetSupportedTargetsForTest(0);
+  return ran;
 }
 
 }  // namespace idvr::test

@@ -4,6 +4,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <string>
 
 #include "idvr/image.hpp"
@@ -29,10 +30,16 @@ void writeComparisonImages(const std::string& name, const idvr::Image& ref,
 // Prints "seed=N" and records it as the test property "seed", so a failure can be replayed.
 std::uint32_t testSeed();
 
+// Runs body(target) once for each Highway target of EMU128, SSE4, AVX2 and AVX3 that this CPU
+// has, with dispatch restricted to that target (EMU128 kept as the fallback), then restores
+// normal dispatch. Returns how many ran.
+int forEachHighwayTarget(const std::function<void(std::int64_t target)>& body);
+
 }  // namespace idvr::test
 
 // The helpers are also reachable unqualified, as the test briefs name them.
 using idvr::test::dataDir;
+using idvr::test::forEachHighwayTarget;
 using idvr::test::haveData;
 using idvr::test::testOutputDir;
 using idvr::test::testSeed;
