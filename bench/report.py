@@ -668,13 +668,16 @@ def main():
         w("## Where the fast backend's time goes")
         w("")
         w("`perf record` flat profiles (self time, top symbols; no frame pointers, so callers of "
-          "library functions such as `memset` are not attributed) of one engine frame, 512², one "
-          "thread, renderer set-up and volume loading included (`do_lookup_x`, `inflate` and "
+          "library functions such as `memset` are not attributed) of about a second of 512² "
+          "frames on one thread, after one set-up frame (renderer set-up and volume loading are "
+          "in the profile: `do_lookup_x`, `inflate`, `makeFieldData`, `StepCache::owners` and "
           "`_dl_*` are start-up; `pvm_irq_enable` is the hypervisor's share):")
         w("")
     for path in profiles:
-        mode = os.path.basename(path)[len("profile-engine-"):-4]
-        w(f"{mode}:")
+        name = os.path.basename(path)[len("profile-"):-4]
+        scene = next((s for s in REAL if name.startswith(s + "-")), None)
+        label = f"{scene}, {name[len(scene) + 1:]}" if scene else name
+        w(f"{label}:")
         w("")
         w("```")
         w(open(path).read().rstrip())

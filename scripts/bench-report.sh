@@ -48,8 +48,12 @@ if [[ "${BENCH_SKIP_RUN:-0}" != 1 ]]; then
   # sweep (all six: "[^/]*").
   real="scene:(engine|ct-head)/backend:fast"
   run roofline '^roofline' "$REPS" --benchmark_min_time=0.5
+  # Random interleaving spreads each benchmark's repetitions over the whole run, so a drift of
+  # the machine's speed (30-45% within minutes on these VMs) lands on every mode and thread
+  # count alike instead of on whichever ran during it: the ratios below come from these runs.
   run fast-core "$real/mode:[^/]*/scheme:scene/size:512/view:scene/threads:[12]/opt:default/" "$REPS" \
-    --benchmark_min_time="$MIN_TIME" --benchmark_report_aggregates_only=true
+    --benchmark_min_time="$MIN_TIME" --benchmark_report_aggregates_only=true \
+    --benchmark_enable_random_interleaving=true
   # The dense case classifies every lattice point (tens of millions per frame): one thread, as
   # the roofline kernel, and one repetition.
   run fast-dense "$real/mode:dvr/scheme:scene/size:512/view:scene/threads:1/opt:dense/" 1 \
@@ -84,20 +88,23 @@ if [[ "${BENCH_SKIP_RUN:-0}" != 1 ]]; then
   phantoms="spheres-(64|128|256|512)"
   [[ "$LARGE" == 1 ]] || phantoms="spheres-(64|128|256)"
   run fast-phantoms "scene:$phantoms/backend:fast/" "$SWEEP_REPS" --benchmark_min_time=0.01
-  # Where the fast backend's time goes: perf's flat profile of one 1-thread frame of the engine
-  # per mode below (renderer set-up and data loading included), when perf is usable.
+  # Where the fast backend's time goes: perf's flat profile of about a second of 1-thread frames
+  # of each scene's DVR and its own mode (one set-up frame and the volume's loading included),
+  # when perf is usable.
   if [[ "${BENCH_PROFILE:-1}" == 1 ]] && command -v perf >/dev/null; then
-    for mode in dvr aimc-image; do
-      echo "== perf profile $mode" >&2
+    for spec in engine:dvr engine:aimc-image ct-head:dvr ct-head:vpimc; do
+      scene="${spec%%:*}" mode="${spec#*:}"
+      echo "== perf profile $scene $mode" >&2
       if perf record -F 499 -g -o "$OUT.part/perf.data" -- "$BENCH" \
-        --benchmark_filter="scene:engine/backend:fast/mode:$mode/scheme:scene/size:512/view:scene/threads:1/opt:default/" \
-        --benchmark_min_time=0.01 >/dev/null 2>&1; then
+        --benchmark_filter="scene:$scene/backend:fast/mode:$mode/scheme:scene/size:512/view:scene/threads:1/opt:default/" \
+        --benchmark_min_time=1 >/dev/null 2>&1; then
         perf report -i "$OUT.part/perf.data" --no-children --stdio --sort symbol -g none 2>/dev/null |
           grep -E '^ +[0-9]' | sed -E 's/ +- +- +$//' |
           sed -E 's/tbb::detail::d1::dynamic_grainsize_mode.*traceFootprints.*/TBB body of traceFootprints (footprint rays, inlined)/' |
           sed -E 's/tbb::detail::d1::start_for.*makeFieldData.*/TBB body of fast::makeFieldData (renderer set-up)/' |
           sed -E 's/tbb::detail::d1::start_for.*FastRenderer::render.*/TBB body of FastRenderer::render/' |
-          cut -c1-140 | head -15 >"$OUT.part/profile-engine-$mode.txt" || true
+          sed -E 's/idvr::fast::\(anonymous namespace\)::FastRenderer::render\(idvr::FrameRequest const&\)::\{lambda\(\)#2\}::operator\(\)\(\) const::\{lambda\(int\)#1\}::operator\(\).*/render tile body (renderPixel: phases A and C, inlined)/' |
+          cut -c1-140 | head -15 >"$OUT.part/profile-$scene-$mode.txt" || true
       fi
       rm -f "$OUT.part/perf.data"
     done
