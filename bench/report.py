@@ -167,11 +167,15 @@ def main():
         for mode in MODES:
             ref = r.ms(["reference"], scene=scene, backend="reference", mode=mode, size=512,
                        view="scene", threads=2)
-            f = fast(r, scene, mode)
+            # The fast frames of the same interleaved run, where it has them (older runs: the
+            # core runs').
+            same_run = dict(scene=scene, backend="fast", mode=mode, scheme="scene", size=512,
+                            view="scene", threads=2, opt="default")
+            f = r.ms(["reference"], **same_run) or fast(r, scene, mode)
             ref_ratio[(scene, mode)] = (ref, f, ref / f if ref and f else None)
             ref_c = r.ms(["reference"], True, scene=scene, backend="reference", mode=mode,
                          size=512, view="scene", threads=2)
-            f_c = fast(r, scene, mode, cpu=True)
+            f_c = r.ms(["reference"], True, **same_run) or fast(r, scene, mode, cpu=True)
             ref_cpu[(scene, mode)] = ref_c / f_c if ref_c and f_c else None
     mode_ratio = {}
     for scene in REAL + ["spheres-256"]:
@@ -382,7 +386,10 @@ def main():
 
     w("## Fast vs reference, per mode (512², scene view, 2 threads)")
     w("")
-    w("Ratio = median reference ms / median fast ms. Target: ≥ 50× for every mode on both scenes.")
+    w("Ratio = median reference ms / median fast ms, both from one run whose repetitions "
+      "interleave the two backends at random (the fast column is that run's, so it may differ "
+      "from the core runs' figures in the other tables). Target: ≥ 50× for every mode on both "
+      "scenes.")
     w("")
     w("| scene | mode | reference ms | fast ms | ratio | target | ratio of CPU time |")
     w("|---|---|---:|---:|---:|---|---:|")

@@ -7,7 +7,8 @@
 #   BENCH_SKIP_RUN=1 scripts/bench-report.sh   # rewrite the report from the last results
 #
 # Environment: BUILD (build folder, default build-bench), BENCH_REPS (repetitions of the core
-# runs, default 3), BENCH_SWEEP_REPS (of the sweeps, default 1), BENCH_REF256=1 (also the
+# runs, default 3), BENCH_SWEEP_REPS (of the sweeps, default 1), BENCH_REF_REPS (of the run
+# that interleaves the reference with the fast backend, default 3), BENCH_REF256=1 (also the
 # reference at 256^2),
 # BENCH_MIN_TIME (seconds per repetition of a core run, default 0.01: one frame), BENCH_LARGE=0 (skip the
 # 512^3 phantom), VTK_FRAMES (default 10), IDVR_DATA (data folder, default ../shared/data),
@@ -47,6 +48,7 @@ if [[ "${BENCH_SKIP_RUN:-0}" != 1 ]]; then
   # fast frame takes seconds on a loaded machine. BENCH_SWEEP_MODES picks the modes of the view
   # sweep (all six: "[^/]*").
   real="scene:(engine|ct-head)/backend:fast"
+  real_both="scene:(engine|ct-head)/backend:(reference|fast)"
   run roofline '^roofline' "$REPS" --benchmark_min_time=0.5
   # Random interleaving spreads each benchmark's repetitions over the whole run, so a drift of
   # the machine's speed (30-45% within minutes on these VMs) lands on every mode and thread
@@ -76,7 +78,11 @@ if [[ "${BENCH_SKIP_RUN:-0}" != 1 ]]; then
       echo "python3-vtk9 or xvfb missing: no peer figures" >&2
     fi
   done
-  run reference 'backend:reference/.*/size:512/' 1
+  # Fast against the reference: both backends in one run, their repetitions interleaved at
+  # random, so the ratios do not depend on how fast the machine was while one of them ran.
+  run reference "$real_both/mode:[^/]*/scheme:scene/size:512/view:scene/threads:2/opt:default/" \
+    "${BENCH_REF_REPS:-3}" --benchmark_report_aggregates_only=true \
+    --benchmark_enable_random_interleaving=true
   if [[ "${BENCH_REF256:-0}" == 1 ]]; then run reference-256 'backend:reference/.*/size:256/' 1; fi
   # Sweeps last: a run cut short still has the figures the targets need.
   run fast-views "$real/mode:${BENCH_SWEEP_MODES:-(dvr|aimc-image|vpimc)}/scheme:scene/size:512/view:[0-9]+/threads:2/" \
