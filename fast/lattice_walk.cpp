@@ -137,7 +137,7 @@ bool LatticeWalker::voxelOf(long k, std::array<int, 3>& ijk) const {
     // NaN fails the test, as in the reference.
     const double shifted = pos[a] + 0.5;
     if (!(shifted >= 0.0 && shifted < double(ctx().dims[a]))) return false;
-    ijk[a] = int(shifted);
+    ijk[a] = nearestVoxelInside(pos[a]);
   }
   return true;
 }

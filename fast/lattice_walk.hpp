@@ -85,6 +85,10 @@ struct LatticeRay {
   double shifted(long k, int a) const { return position(k)[a] + 0.5; }
 };
 
+// Nearest voxel index along one axis of index-space coordinate u: floor(u + 1/2), which is the
+// truncation wherever u + 1/2 >= 0 (every point inside the grid).
+inline int nearestVoxelInside(double u) { return int(u + 0.5); }
+
 struct Piece {
   long k0 = 0, k1 = -1;  // inclusive
   int owner = -1;

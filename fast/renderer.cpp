@@ -570,7 +570,7 @@ long emitEvents(const Frame& f, int x, int y, const LatticeWalker& walker, const
     if (perSampleDrawn) {
       // LatticeWalker::voxelOf's nearest voxel, from the position the lane needs anyway: every
       // sample of a piece has its nearest voxel in the piece's cell, so inside the grid.
-      for (int a = 0; a < 3; ++a) ijk[a] = int(position[a] + 0.5);
+      for (int a = 0; a < 3; ++a) ijk[a] = nearestVoxelInside(position[a]);
       if (!drawn(f, o, ijk, walker.voxelIndex(ijk), rule.level)) continue;
     }
     state.segmentOpen = !proto.plain;
