@@ -206,6 +206,41 @@ def main():
         f_c = fast(r, scene, "dvr", cpu=True)
         vtk_cpu[scene] = (v_c, f_c, v_c / f_c if v_c and f_c else None)
 
+    # The pinned 1-thread DVR frames (scripts/bench-report.sh, "cpu pair"): per scene, every
+    # frame's ms alone on CPU 0, alone on CPU 1, and on each CPU while the other ran too.
+    pinned = {}
+    for path in sorted(glob.glob(os.path.join(args.results, "cpu-*.json"))):
+        m = re.match(r"cpu-(alone|both)([01])-\d+\.json$", os.path.basename(path))
+        if not m:
+            continue
+        try:
+            doc = json.load(open(path))
+        except (json.JSONDecodeError, OSError):
+            continue
+        for b in doc.get("benchmarks", []):
+            if b.get("run_type") == "aggregate" or b.get("error_occurred"):
+                continue
+            scene = parse_name(b.get("run_name", b["name"])).get("scene")
+            unit = {"ns": 1e-6, "us": 1e-3, "ms": 1.0, "s": 1e3}[b.get("time_unit", "ns")]
+            pinned.setdefault(scene, {}).setdefault((m.group(1), int(m.group(2))), []).append(
+                b["real_time"] * unit)
+    # Two independent processes share nothing, so their combined rate (1/t_both0 + 1/t_both1)
+    # over one CPU's rate alone is the most any threading of this work can gain here. The two
+    # CPUs need not be equally fast, and the 1-thread frame runs on either: against the faster
+    # CPU alone this is the ceiling, against the slower an upper end.
+    cpu_ceiling = {}
+    for scene in REAL:
+        p = pinned.get(scene, {})
+        alone = [p.get(("alone", c), []) for c in (0, 1)]
+        both = [p.get(("both", c), []) for c in (0, 1)]
+        if not all(alone) or not all(both):
+            continue
+        t_alone = [statistics.median(v) for v in alone]
+        t_both = [statistics.median(v) for v in both]
+        rate = 1.0 / t_both[0] + 1.0 / t_both[1]
+        cpu_ceiling[scene] = {"alone": t_alone, "both": t_both,
+                              "ceiling": rate * min(t_alone), "upper": rate * max(t_alone)}
+
     roof = {}
     for side in (64, 256):
         run = r.find(["roofline"], family="roofline", volume=side)
@@ -364,7 +399,15 @@ def main():
              f"libraries) {verdict(all(m[0] - m[3] <= m[2] for m in memory.values()))}"
              if all(m[3] is not None for m in memory.values()) else "")
           + ".")
-    w(f"* 1 → 2 threads: **{span(thr_vals, 2)}×** (target ≥ 1.8×: {verdict(ok_thr)}).")
+    ceiling_note = ""
+    if cpu_ceiling:
+        ceilings = [c["ceiling"] for c in cpu_ceiling.values()]
+        ceiling_note = (f"; what this machine allowed, two pinned 1-thread processes of the same "
+                        f"DVR frames at once against the faster CPU alone: **{span(ceilings, 2)}×**"
+                        + (" (below the target: no threading could meet it on this run's CPUs)"
+                           if max(ceilings) < 1.8 else ""))
+    w(f"* 1 → 2 threads: **{span(thr_vals, 2)}×** (target ≥ 1.8×: {verdict(ok_thr)})"
+      f"{ceiling_note}.")
     if fits:
         w(f"* Time against samples taken: straight-line fits with R² "
           f"**{span([f[2] for f in fits], 3)}** over {len(fits)} series (linear, taken as "
@@ -536,6 +579,26 @@ def main():
         w(f"| {scene} | {mode} | {fmt(t1)} | {fmt(t2)} | {fmt(ratio, 2)}× | "
           f"{verdict(None if ratio is None else ratio >= 1.8)} |")
     w("")
+    if cpu_ceiling:
+        w("**What the machine allows.** The same 1-thread DVR frames (512², scene view), pinned "
+          "with `taskset`: alone on CPU 0, alone on CPU 1, then in two processes on CPU 0 and "
+          "CPU 1 at once, in alternating rounds (medians over every round's frames). The two "
+          "processes share nothing (no tiles, no renderer caches, no synchronisation), so their "
+          "combined rate 1/t_both,0 + 1/t_both,1 over one CPU's rate alone is the most that any "
+          "threading of this work can gain on these two CPUs. The two CPUs of these VMs are not "
+          "always equally fast, and which is the slower changes from run to run; the 1-thread "
+          "frames above ran on whichever CPU the scheduler chose. Against the faster CPU alone "
+          "the combined rate is the ceiling of the speed-up; against the slower, its upper end.")
+        w("")
+        w("| scene | CPU 0 alone ms | CPU 1 alone ms | CPU 0 with CPU 1 busy ms | CPU 1 with CPU 0 "
+          "busy ms | ceiling (vs faster CPU) | upper end (vs slower) | renderer's DVR speed-up |")
+        w("|---|---:|---:|---:|---:|---:|---:|---:|")
+        for scene, c in cpu_ceiling.items():
+            own = thread_ratio.get((scene, "dvr"), (None, None, None))[2]
+            w(f"| {scene} | {fmt(c['alone'][0])} | {fmt(c['alone'][1])} | {fmt(c['both'][0])} | "
+              f"{fmt(c['both'][1])} | {fmt(c['ceiling'], 2)}× | {fmt(c['upper'], 2)}× | "
+              + (f"{fmt(own, 2)}×" if own else "n/a") + " |")
+        w("")
 
     if linear_series:
         w("## Time against samples taken")

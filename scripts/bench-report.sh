@@ -12,7 +12,8 @@
 # reference at 256^2),
 # BENCH_MIN_TIME (seconds per repetition of a core run, default 0.01: one frame), BENCH_LARGE=0 (skip the
 # 512^3 phantom), VTK_FRAMES (default 10), IDVR_DATA (data folder, default ../shared/data),
-# BENCH_LOADED=1 (label the report as measured on a loaded machine; default: decided from the
+# BENCH_PAIR_ROUNDS (rounds of the pinned CPU 0 / CPU 1 / both runs, default 3), BENCH_PAIR_REPS
+# (frames per pinned run, default 5), BENCH_LOADED=1 (label the report as measured on a loaded machine; default: decided from the
 # load average at the start). Needs: cmake, ninja, python3; for the peer python3-vtk9 and
 # xvfb; for plots gnuplot-nox (apt-get install -y python3-vtk9 xvfb gnuplot-nox). The peer runs
 # under /usr/bin/python3, where Debian installs the vtk module.
@@ -60,6 +61,26 @@ if [[ "${BENCH_SKIP_RUN:-0}" != 1 ]]; then
   # the roofline kernel, and one repetition.
   run fast-dense "$real/mode:dvr/scheme:scene/size:512/view:scene/threads:1/opt:dense/" 1 \
     --benchmark_min_time=0.01
+  # What a second thread can gain on this machine at all: the same 1-thread DVR frames pinned to
+  # CPU 0 alone, to CPU 1 alone, and in two processes on CPUs 0 and 1 at once (no shared state, so
+  # their combined rate is what perfect threading could reach); rounds alternate the three so a
+  # drift of the machine's speed lands on each. These VMs' two CPUs do not always run at one speed.
+  if command -v taskset >/dev/null && [[ "$(nproc)" -ge 2 ]]; then
+    pair="$real/mode:dvr/scheme:scene/size:512/view:scene/threads:1/opt:default/"
+    pinned() {  # cpu file
+      taskset -c "$1" "$BENCH" --benchmark_filter="$pair" --benchmark_repetitions="${BENCH_PAIR_REPS:-5}" \
+        --benchmark_min_time="$MIN_TIME" --benchmark_out="$OUT.part/$2.json" \
+        --benchmark_out_format=json >/dev/null 2>&1 || echo "pinned run $2 failed" >&2
+    }
+    echo "== cpu pair ($pair)" >&2
+    for round in $(seq "${BENCH_PAIR_ROUNDS:-3}"); do
+      pinned 0 "cpu-alone0-$round"
+      pinned 1 "cpu-alone1-$round"
+      pinned 0 "cpu-both0-$round" &
+      pinned 1 "cpu-both1-$round"
+      wait
+    done
+  fi
   # Peak memory: one process per scene, so that no other scene's volume is in the high-water
   # mark (ru_maxrss covers the whole process).
   for scene in engine ct-head; do
