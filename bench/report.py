@@ -152,14 +152,45 @@ def main():
     stamp = datetime.datetime.fromtimestamp(
         os.path.getmtime(os.path.join(args.results, "lscpu.txt")), datetime.timezone.utc)
 
-    vtk = {}
+    # The peer's frames of every round (vtk-<scene>-<round>.json; older runs: one vtk-<scene>.json)
+    # and the fast DVR frames rendered between its rounds (peer-fast-<scene>-<round>.json).
+    vtk, peer_fast = {}, {}
     for scene in REAL:
-        text = read(f"vtk-{scene}.json").strip()
-        if text:
+        frames, cpu_frames, last = [], [], None
+        for path in sorted(glob.glob(os.path.join(args.results, f"vtk-{scene}-*.json"))) or \
+                [os.path.join(args.results, f"vtk-{scene}.json")]:
+            text = open(path).read().strip() if os.path.exists(path) else ""
+            if not text:
+                continue
             try:
-                vtk[scene] = json.loads(text.splitlines()[-1])
+                doc = json.loads(text.splitlines()[-1])
             except json.JSONDecodeError:
-                pass
+                continue
+            last = doc
+            frames += doc.get("frames", [])
+            cpu_frames += doc.get("cpu_frames", [])
+        if last:
+            vtk[scene] = dict(last)
+            vtk[scene]["rounds"] = len(glob.glob(os.path.join(args.results, f"vtk-{scene}-*.json")))
+            if frames:
+                vtk[scene]["median_ms"] = statistics.median(frames)
+                vtk[scene]["frame_count"] = len(frames)
+            if cpu_frames:
+                vtk[scene]["median_cpu_ms"] = statistics.median(cpu_frames)
+        real_ms, cpu_ms = [], []
+        for path in sorted(glob.glob(os.path.join(args.results, f"peer-fast-{scene}-*.json"))):
+            try:
+                doc = json.load(open(path))
+            except (json.JSONDecodeError, OSError):
+                continue
+            for b in doc.get("benchmarks", []):
+                if b.get("run_type") == "aggregate" or b.get("error_occurred"):
+                    continue
+                unit = {"ns": 1e-6, "us": 1e-3, "ms": 1.0, "s": 1e3}[b.get("time_unit", "ns")]
+                real_ms.append(b["real_time"] * unit)
+                cpu_ms.append(b["cpu_time"] * unit)
+        if real_ms:
+            peer_fast[scene] = (statistics.median(real_ms), statistics.median(cpu_ms), len(real_ms))
 
     # ---- figures ------------------------------------------------------------------------
     ref_ratio, ref_cpu, mode_cpu, vtk_cpu = {}, {}, {}, {}
@@ -199,11 +230,12 @@ def main():
             thread_ratio[(scene, mode)] = (t1, t2, t1 / t2 if t1 and t2 else None)
     vtk_ratio = {}
     for scene in REAL:
-        f = fast(r, scene, "dvr")
+        # The fast frames between the peer's rounds where the run has them, else the core runs'.
+        f = peer_fast[scene][0] if scene in peer_fast else fast(r, scene, "dvr")
         v = vtk.get(scene, {}).get("median_ms")
         vtk_ratio[scene] = (v, f, v / f if v and f else None)
         v_c = vtk.get(scene, {}).get("median_cpu_ms")
-        f_c = fast(r, scene, "dvr", cpu=True)
+        f_c = peer_fast[scene][1] if scene in peer_fast else fast(r, scene, "dvr", cpu=True)
         vtk_cpu[scene] = (v_c, f_c, v_c / f_c if v_c and f_c else None)
 
     # The pinned 1-thread DVR frames (scripts/bench-report.sh, "cpu pair"): per scene, every
@@ -485,7 +517,14 @@ def main():
     w("The peer (`bench/peers/vtk_peer.py`) renders the same volume with the union of the "
       "scene's transfer-function points (VTK has no per-object regions), the same camera, "
       "sample distance, opacity unit distance and Phong coefficients, through "
-      "vtkFixedPointVolumeRayCastMapper with 2 threads under Xvfb. Target: fast ≥ 4× faster.")
+      "vtkFixedPointVolumeRayCastMapper with 2 threads under Xvfb. Target: fast ≥ 4× faster."
+      + (" The peer ran in rounds that alternate with the fast backend's same DVR frames (2 "
+         "threads, same view), so both saw the same drift of the machine's speed: the fast "
+         "column is those frames' median, and may differ from the core runs' figure in the "
+         "other tables. Frames per side: "
+         + ", ".join(f"{s} {vtk[s].get('frame_count', 'n/a')} VTK, {peer_fast[s][2]} fast"
+                     for s in REAL if s in vtk and s in peer_fast) + "."
+         if peer_fast else ""))
     w("")
     w("| scene | VTK median ms | fast DVR ms | VTK / fast | target | VTK CPU ms | fast CPU ms | CPU ratio |")
     w("|---|---:|---:|---:|---|---:|---:|---:|")

@@ -11,7 +11,8 @@
 # that interleaves the reference with the fast backend, default 3), BENCH_REF256=1 (also the
 # reference at 256^2),
 # BENCH_MIN_TIME (seconds per repetition of a core run, default 0.01: one frame), BENCH_LARGE=0 (skip the
-# 512^3 phantom), VTK_FRAMES (default 10), IDVR_DATA (data folder, default ../shared/data),
+# 512^3 phantom), VTK_FRAMES (frames per peer round, default 5), VTK_ROUNDS
+# (rounds of the peer alternating with the fast backend's DVR frames, default 3), IDVR_DATA (data folder, default ../shared/data),
 # BENCH_PAIR_ROUNDS (rounds of the pinned CPU 0 / CPU 1 / both runs, default 3), BENCH_PAIR_REPS
 # (frames per pinned run, default 5), BENCH_LOADED=1 (label the report as measured on a loaded machine; default: decided from the
 # load average at the start). Needs: cmake, ninja, python3; for the peer python3-vtk9 and
@@ -25,7 +26,7 @@ REPS="${BENCH_REPS:-3}"
 SWEEP_REPS="${BENCH_SWEEP_REPS:-1}"
 MIN_TIME="${BENCH_MIN_TIME:-0.01}"
 LARGE="${BENCH_LARGE:-1}"
-VTK_FRAMES="${VTK_FRAMES:-10}"
+VTK_FRAMES="${VTK_FRAMES:-5}"
 export IDVR_DATA="${IDVR_DATA:-$ROOT/../shared/data}"
 OUT="$BUILD/bench-results"
 BENCH="$BUILD/bench/idvr_bench"
@@ -87,14 +88,23 @@ if [[ "${BENCH_SKIP_RUN:-0}" != 1 ]]; then
     run "memory-$scene" "scene:$scene/backend:fast/mode:(dvr|aimc-image|vpimc)/scheme:scene/size:512/view:scene/threads:2/opt:default/" 1 \
       --benchmark_min_time=0.01
   done
+  # The peer in rounds that alternate with the fast backend's same DVR frames (VTK_ROUNDS,
+  # VTK_FRAMES frames each), so both see the same drift of the machine's speed; the report's
+  # ratios take the fast frames of these rounds.
   for scene in engine ct-head; do
     "$BENCH" --print-peer-setup="$scene" >"$OUT.part/peer-setup-$scene.json"
     if /usr/bin/python3 -c "import vtk" 2>/dev/null && command -v xvfb-run >/dev/null; then
-      echo "== vtk peer $scene" >&2
-      xvfb-run -a /usr/bin/python3 "$ROOT/bench/peers/vtk_peer.py" --scene "$scene" \
-        --setup "$OUT.part/peer-setup-$scene.json" --frames "$VTK_FRAMES" --threads 2 \
-        --size 512 --out "$OUT.part/vtk-$scene.png" >"$OUT.part/vtk-$scene.json" ||
-        echo "vtk peer failed for $scene" >&2
+      for round in $(seq "${VTK_ROUNDS:-3}"); do
+        echo "== vtk peer $scene, round $round" >&2
+        xvfb-run -a /usr/bin/python3 "$ROOT/bench/peers/vtk_peer.py" --scene "$scene" \
+          --setup "$OUT.part/peer-setup-$scene.json" --frames "$VTK_FRAMES" --threads 2 \
+          --size 512 --out "$OUT.part/vtk-$scene.png" >"$OUT.part/vtk-$scene-$round.json" ||
+          echo "vtk peer failed for $scene" >&2
+        "$BENCH" --benchmark_filter="scene:$scene/backend:fast/mode:dvr/scheme:scene/size:512/view:scene/threads:2/opt:default/" \
+          --benchmark_repetitions="$VTK_FRAMES" --benchmark_min_time="$MIN_TIME" \
+          --benchmark_out="$OUT.part/peer-fast-$scene-$round.json" --benchmark_out_format=json \
+          >/dev/null 2>&1 || echo "fast frames beside the peer failed for $scene" >&2
+      done
     else
       echo "python3-vtk9 or xvfb missing: no peer figures" >&2
     fi

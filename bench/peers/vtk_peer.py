@@ -8,7 +8,8 @@ The setup JSON comes from `idvr_bench --print-peer-setup=<scene>` (camera in VTK
 coordinates). VTK has no per-object regions, so the peer renders one transfer function: the
 union of the scene's transfer-function points (its objects are value ranges of one field, so
 this is the scene's DVR appearance up to nearest-voxel membership at range edges).
-Prints one JSON line: {"peer": "vtk", "median_ms": ..., "median_cpu_ms": ..., "frames": [...]}.
+Prints one JSON line: {"peer": "vtk", "median_ms": ..., "median_cpu_ms": ..., "frames": [...],
+"cpu_frames": [...]}.
 """
 import argparse
 import json
@@ -151,6 +152,7 @@ def main():
                       "size": args.size, "median_ms": statistics.median(frames),
                       "median_cpu_ms": statistics.median(cpu_frames),
                       "frames": [round(f, 3) for f in frames],
+                      "cpu_frames": [round(f, 3) for f in cpu_frames],
                       "vtk": vtk.vtkVersion.GetVTKVersion()}))
 
 
