@@ -782,6 +782,84 @@ def main():
           "in the profile: `do_lookup_x`, `inflate`, `makeFieldData`, `StepCache::owners` and "
           "`_dl_*` are start-up; `pvm_irq_enable` is the hypervisor's share):")
         w("")
+    # Every symbol of each profile (profile-*.all), summed by the part of the renderer it
+    # belongs to: first matching pattern wins.
+    groups = [
+        ("SIMD kernel (phase B)", r"ClassifyBatchImpl|classifyBatch"),
+        ("lattice walk", r"LatticeWalker::|[Nn]earestVoxelsInCell|buildCellPyramid"),
+        ("phases A and C (events, lanes, compositing)",
+         r"render tile body|renderPixel|::over\b|sampleRule|emitEvents|Compositor|runKernels|"
+         r"nextChunk|__ieee754_log|setRayLights|PixelRays|drawn|ruleThreshold|needsOf|Event"),
+        ("footprint pass and 2D maps",
+         r"traceFootprints|TileHulls|footprintMasks|RegionHulls|rtc|embree|Importance|dilate|"
+         r"boxAverage|chamfer|TileCrossings|ProxyTracer|closestHits"),
+        ("set-up and loading (first frame, volume)",
+         r"makeFieldData|StepCache|regionVoxels|regionBoundaryMesh|inflate|do_lookup|_dl_|png|itk|"
+         r"Nifti|nifti|gz|z_|adler|crc"),
+        ("memory (memset, memcpy, allocation)", r"memset|memcpy|memmove|malloc|free|operator new|"
+         r"_int_|page_fault|clear_page"),
+        ("TBB scheduling", r"tbb::"),
+        ("kernel and hypervisor", r"\[k\]"),
+    ]
+    breakdown = {}
+    for path in profiles:
+        name = os.path.basename(path)[len("profile-"):-4]
+        full = path[:-4] + ".all"
+        if not os.path.exists(full):
+            continue
+        sums = {g: 0.0 for g, _ in groups}
+        sums["other"] = 0.0
+        for line in open(full):
+            m = re.match(r"\s*([0-9.]+)%\s+(.*)", line)
+            if not m:
+                continue
+            share, symbol = float(m.group(1)), m.group(2)
+            group = next((g for g, pattern in groups if re.search(pattern, symbol)), "other")
+            sums[group] += share
+        breakdown[name] = sums
+    if breakdown:
+        names = list(breakdown)
+        w("Summed over every symbol of each profile, by the part of the renderer it belongs to "
+          "(% of the profile's samples; the kernel's gradient lambda counts as kernel, `over`, "
+          "`log` (the chunk size) and the inlined tile body as phases A and C; the footprint "
+          "pass's own walks are under the lattice walk, whose functions both passes share; "
+          "building the hulls and caches of the first frame is set-up):")
+        w("")
+        def profile_label(name):
+            scene = next((s for s in REAL if name.startswith(s + "-")), None)
+            return f"{scene} {name[len(scene) + 1:]}" if scene else name
+
+        w("| part | " + " | ".join(profile_label(n) for n in names) + " |")
+        w("|---|" + "---:|" * len(names))
+        for g in [g for g, _ in groups] + ["other"]:
+            w(f"| {g} | " + " | ".join(f"{breakdown[n][g]:.1f}%" for n in names) + " |")
+        w("")
+        # If everything but the kernel cost nothing, a frame would take the kernel's share of its
+        # time: the ratios that frame would reach say whether the kernel alone forbids a target.
+        rows = []
+        for n in names:
+            scene = next((sc for sc in REAL if n.startswith(sc + "-")), None)
+            share = breakdown[n]["SIMD kernel (phase B)"] / 100.0
+            if not scene or share <= 0:
+                continue
+            mode = n[len(scene) + 1:]
+            ref = ref_ratio.get((scene, mode), (None, None, None))[2]
+            peer = vtk_ratio.get(scene, (None, None, None))[2] if mode == "dvr" else None
+            rows.append((profile_label(n), share, ref, peer))
+        if rows:
+            w("Against the targets: were the walk, phases A and C and everything else free, a "
+              "frame would take only the kernel's share of its time. The ratios such a frame "
+              "would reach (measured ratio / kernel share; the shares are from these 1-thread "
+              "profiles, the ratios from the 2-thread runs above):")
+            w("")
+            w("| profile | kernel share | vs reference, measured | vs reference, kernel only "
+              "(target 50×) | vs VTK, measured | vs VTK, kernel only (target 4×) |")
+            w("|---|---:|---:|---:|---:|---:|")
+            for label, share, ref, peer in rows:
+                w(f"| {label} | {100 * share:.0f}% | " + (f"{fmt(ref)}×" if ref else "n/a") + " | "
+                  + (f"{fmt(ref / share)}×" if ref else "n/a") + " | "
+                  + (f"{fmt(peer, 2)}× | {fmt(peer / share, 2)}×" if peer else "– | –") + " |")
+            w("")
     for path in profiles:
         name = os.path.basename(path)[len("profile-"):-4]
         scene = next((s for s in REAL if name.startswith(s + "-")), None)

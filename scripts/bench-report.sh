@@ -141,7 +141,8 @@ if [[ "${BENCH_SKIP_RUN:-0}" != 1 ]]; then
           sed -E 's/tbb::detail::d1::start_for.*makeFieldData.*/TBB body of fast::makeFieldData (renderer set-up)/' |
           sed -E 's/tbb::detail::d1::start_for.*FastRenderer::render.*/TBB body of FastRenderer::render/' |
           sed -E 's/idvr::fast::\(anonymous namespace\)::FastRenderer::render\(idvr::FrameRequest const&\)::\{lambda\(\)#2\}::operator\(\)\(\) const::\{lambda\(int\)#1\}::operator\(\).*/render tile body (renderPixel: phases A and C, inlined)/' |
-          cut -c1-140 | head -15 >"$OUT.part/profile-$scene-$mode.txt" || true
+          cut -c1-140 | tee "$OUT.part/profile-$scene-$mode.all" |
+          head -15 >"$OUT.part/profile-$scene-$mode.txt" || true
       fi
       rm -f "$OUT.part/perf.data"
     done
