@@ -69,6 +69,22 @@ def load_runs(results):
     return runs
 
 
+def frames_of(path):
+    """Each repetition of a Google Benchmark JSON file (no aggregates, no errors): (entry, real
+    ms, CPU ms); nothing when the file is missing or unreadable."""
+    try:
+        doc = json.load(open(path))
+    except (json.JSONDecodeError, OSError):
+        return []
+    out = []
+    for b in doc.get("benchmarks", []):
+        if b.get("run_type") == "aggregate" or b.get("error_occurred"):
+            continue
+        unit = {"ns": 1e-6, "us": 1e-3, "ms": 1.0, "s": 1e3}[b.get("time_unit", "ns")]
+        out.append((b, b["real_time"] * unit, b["cpu_time"] * unit))
+    return out
+
+
 class Results:
     def __init__(self, results):
         self.dir = results
@@ -179,16 +195,9 @@ def main():
                 vtk[scene]["median_cpu_ms"] = statistics.median(cpu_frames)
         real_ms, cpu_ms = [], []
         for path in sorted(glob.glob(os.path.join(args.results, f"peer-fast-{scene}-*.json"))):
-            try:
-                doc = json.load(open(path))
-            except (json.JSONDecodeError, OSError):
-                continue
-            for b in doc.get("benchmarks", []):
-                if b.get("run_type") == "aggregate" or b.get("error_occurred"):
-                    continue
-                unit = {"ns": 1e-6, "us": 1e-3, "ms": 1.0, "s": 1e3}[b.get("time_unit", "ns")]
-                real_ms.append(b["real_time"] * unit)
-                cpu_ms.append(b["cpu_time"] * unit)
+            for _, real, cpu in frames_of(path):
+                real_ms.append(real)
+                cpu_ms.append(cpu)
         if real_ms:
             peer_fast[scene] = (statistics.median(real_ms), statistics.median(cpu_ms), len(real_ms))
 
@@ -245,17 +254,9 @@ def main():
         m = re.match(r"cpu-(alone|both)([01])-\d+\.json$", os.path.basename(path))
         if not m:
             continue
-        try:
-            doc = json.load(open(path))
-        except (json.JSONDecodeError, OSError):
-            continue
-        for b in doc.get("benchmarks", []):
-            if b.get("run_type") == "aggregate" or b.get("error_occurred"):
-                continue
+        for b, real, _ in frames_of(path):
             scene = parse_name(b.get("run_name", b["name"])).get("scene")
-            unit = {"ns": 1e-6, "us": 1e-3, "ms": 1.0, "s": 1e3}[b.get("time_unit", "ns")]
-            pinned.setdefault(scene, {}).setdefault((m.group(1), int(m.group(2))), []).append(
-                b["real_time"] * unit)
+            pinned.setdefault(scene, {}).setdefault((m.group(1), int(m.group(2))), []).append(real)
     # Two independent processes share nothing, so their combined rate (1/t_both0 + 1/t_both1)
     # over one CPU's rate alone is the most any threading of this work can gain here. The two
     # CPUs need not be equally fast, and the 1-thread frame runs on either: against the faster
