@@ -10,14 +10,15 @@
 # runs, default 3), BENCH_SWEEP_REPS (of the sweeps, default 1), BENCH_REF_REPS (of the run
 # that interleaves the reference with the fast backend, default 3), BENCH_REF256=1 (also the
 # reference at 256^2),
-# BENCH_MIN_TIME (seconds per repetition of a core run, default 0.01: one frame), BENCH_LARGE=0 (skip the
-# 512^3 phantom), VTK_FRAMES (frames per peer round, default 5), VTK_ROUNDS
-# (rounds of the peer alternating with the fast backend's DVR frames, default 3), IDVR_DATA (data folder, default ../shared/data),
-# BENCH_PAIR_ROUNDS (rounds of the pinned CPU 0 / CPU 1 / both runs, default 3), BENCH_PAIR_REPS
-# (frames per pinned run, default 5), BENCH_LOADED=1 (label the report as measured on a loaded machine; default: decided from the
-# load average at the start). Needs: cmake, ninja, python3; for the peer python3-vtk9 and
-# xvfb; for plots gnuplot-nox (apt-get install -y python3-vtk9 xvfb gnuplot-nox). The peer runs
-# under /usr/bin/python3, where Debian installs the vtk module.
+# BENCH_MIN_TIME (seconds per repetition of a core run, default 0.01: one frame), BENCH_LARGE=0
+# (skip the 512^3 phantom), VTK_FRAMES (frames per peer round, default 5), VTK_ROUNDS (rounds of
+# the peer alternating with the fast backend's DVR frames, default 3), BENCH_PAIR_ROUNDS (rounds
+# of the pinned CPU 0 / CPU 1 / both runs, default 3), BENCH_PAIR_REPS (frames per pinned run,
+# default 5), IDVR_DATA (data folder, default ../shared/data), BENCH_LOADED=1 (label the report
+# as measured on a loaded machine; default: decided from the load average at the start).
+# Needs: cmake, ninja, python3, taskset (util-linux) for the pinned runs; for the peer
+# python3-vtk9 and xvfb; for plots gnuplot-nox (apt-get install -y python3-vtk9 xvfb
+# gnuplot-nox). The peer runs under /usr/bin/python3, where Debian installs the vtk module.
 set -euo pipefail
 
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -141,8 +142,8 @@ if [[ "${BENCH_SKIP_RUN:-0}" != 1 ]]; then
           sed -E 's/tbb::detail::d1::start_for.*makeFieldData.*/TBB body of fast::makeFieldData (renderer set-up)/' |
           sed -E 's/tbb::detail::d1::start_for.*FastRenderer::render.*/TBB body of FastRenderer::render/' |
           sed -E 's/idvr::fast::\(anonymous namespace\)::FastRenderer::render\(idvr::FrameRequest const&\)::\{lambda\(\)#2\}::operator\(\)\(\) const::\{lambda\(int\)#1\}::operator\(\).*/render tile body (renderPixel: phases A and C, inlined)/' |
-          cut -c1-140 | tee "$OUT.part/profile-$scene-$mode.all" |
-          head -15 >"$OUT.part/profile-$scene-$mode.txt" || true
+          cut -c1-140 >"$OUT.part/profile-$scene-$mode.all" || true
+        head -15 "$OUT.part/profile-$scene-$mode.all" >"$OUT.part/profile-$scene-$mode.txt" || true
       fi
       rm -f "$OUT.part/perf.data"
     done
