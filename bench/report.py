@@ -187,7 +187,6 @@ def main():
             cpu_frames += doc.get("cpu_frames", [])
         if last:
             vtk[scene] = dict(last)
-            vtk[scene]["rounds"] = len(glob.glob(os.path.join(args.results, f"vtk-{scene}-*.json")))
             if frames:
                 vtk[scene]["median_ms"] = statistics.median(frames)
                 vtk[scene]["frame_count"] = len(frames)
@@ -520,9 +519,10 @@ def main():
       "sample distance, opacity unit distance and Phong coefficients, through "
       "vtkFixedPointVolumeRayCastMapper with 2 threads under Xvfb. Target: fast ≥ 4× faster."
       + (" The peer ran in rounds that alternate with the fast backend's same DVR frames (2 "
-         "threads, same view), so both saw the same drift of the machine's speed: the fast "
-         "column is those frames' median, and may differ from the core runs' figure in the "
-         "other tables. Frames per side: "
+         "threads, same view), so that a drift of the machine's speed between rounds lands on "
+         "both: the fast column is those frames' median, and may differ from the core runs' "
+         "figure in the other tables. The host's slow phases need not slow the two programs "
+         "alike, so the ratio still moves between runs. Frames per side: "
          + ", ".join(f"{s} {vtk[s].get('frame_count', 'n/a')} VTK, {peer_fast[s][2]} fast"
                      for s in REAL if s in vtk and s in peer_fast) + "."
          if peer_fast else ""))
