@@ -370,14 +370,12 @@ void runKernels(const Frame& f, Scratch& sc) {
     const std::size_t n = slot.count;
     if (n == 0) continue;
     const std::size_t padded = (n + kMaxLanes - 1) / kMaxLanes * kMaxLanes;
-    for (std::size_t j = n; j < padded; ++j) {  // repeat the last sample: valid input, ignored
-      for (int a = 0; a < 3; ++a) {
-        slot.pos[a][j] = slot.pos[a][n - 1];
-        slot.normal[a][j] = slot.normal[a][n - 1];
-      }
-      slot.level[j] = slot.level[n - 1];
-      slot.hasNormal[j] = slot.hasNormal[n - 1];
-    }
+    // Padding lanes repeat the last sample's position, so that they keep a vector in the
+    // interior (the kernel's row gathers) and need the gradient only where the last sample
+    // does; their other inputs are whatever earlier lanes left there (finite: the arrays start
+    // zeroed and only ever hold levels, flags and normals), and their outputs are never read.
+    for (std::size_t j = n; j < padded; ++j)
+      for (int a = 0; a < 3; ++a) slot.pos[a][j] = slot.pos[a][n - 1];
     ClassifyParams p = f.params[slot.object];
     p.classify = (slot.needs & kNeedClassify) != 0;
     p.gradient = (slot.needs & kNeedGradient) != 0;
@@ -397,14 +395,14 @@ void runKernels(const Frame& f, Scratch& sc) {
       io.premultiplied[c] = slot.pre[c].data();
     }
     classifyBatch(p, io, padded);
-    // Outputs the kernel did not write are zero, as the styles expect.
+    // Colours the kernel did not write are zero, as the styles expect of samples that need
+    // only the value. Gradients it did not write are never read: an event whose samples need
+    // the gradient has put kNeedGradient into its slot's needs.
     if (!p.classify)
       for (int c = 0; c < 4; ++c) {
         std::fill_n(slot.tf[c].begin(), n, 0.0f);
         std::fill_n(slot.pre[c].begin(), n, 0.0f);
       }
-    if (!p.gradient)
-      for (int a = 0; a < 3; ++a) std::fill_n(slot.grad[a].begin(), n, 0.0f);
   }
 }
 
