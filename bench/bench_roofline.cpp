@@ -24,6 +24,15 @@ struct RooflineData {
   int tableSize = 256;
   float valueLo = 0.0f, valueScale = 1.0f;
 };
+
+// What one gather instruction costs: a table that stays in L1 and random indices into it, read
+// as 32-bit elements (a full vector of lanes) and as 64-bit elements (half as many lanes).
+struct GatherData {
+  hwy::AlignedFreeUniquePtr<std::int32_t[]> table;  // kGatherTable words, plus one of slack
+  hwy::AlignedFreeUniquePtr<std::int32_t[]> index;  // kGatherIndices word offsets (even)
+};
+inline constexpr std::size_t kGatherTable = 4096;  // 16 KiB
+inline constexpr std::size_t kGatherIndices = std::size_t(1) << 16;
 }  // namespace idvr::bench
 #endif
 
@@ -93,6 +102,59 @@ float SampleAndClassify(const RooflineData& data) {
   return hn::GetLane(hn::SumOfLanes(df, accumulated));
 }
 
+// Gathers of 32-bit elements, four independent chains so that throughput, not latency, bounds
+// the loop. Returns a checksum; `gathers` gets the number of gather instructions executed.
+std::int64_t Gather32(const GatherData& data, std::size_t passes, std::size_t* gathers,
+                      std::size_t* lanes) {
+  const hn::ScalableTag<std::int32_t> d;
+  const std::size_t N = hn::Lanes(d);
+  auto a0 = hn::Zero(d), a1 = a0, a2 = a0, a3 = a0;
+  const std::int32_t* table = data.table.get();
+  std::size_t count = 0;
+  for (std::size_t pass = 0; pass < passes; ++pass)
+    for (std::size_t i = 0; i + 4 * N <= kGatherIndices; i += 4 * N) {
+      const std::int32_t* ix = data.index.get() + i;
+      a0 = hn::Add(a0, hn::GatherIndex(d, table, hn::Load(d, ix)));
+      a1 = hn::Add(a1, hn::GatherIndex(d, table, hn::Load(d, ix + N)));
+      a2 = hn::Add(a2, hn::GatherIndex(d, table, hn::Load(d, ix + 2 * N)));
+      a3 = hn::Add(a3, hn::GatherIndex(d, table, hn::Load(d, ix + 3 * N)));
+      count += 4;
+    }
+  *gathers = count;
+  *lanes = N;
+  return hn::GetLane(hn::SumOfLanes(d, hn::Add(hn::Add(a0, a1), hn::Add(a2, a3))));
+}
+
+// The same with 64-bit elements (the kernel's 16-bit row words): half the lanes per gather.
+std::int64_t Gather64(const GatherData& data, std::size_t passes, std::size_t* gathers,
+                      std::size_t* lanes) {
+#if HWY_TARGET == HWY_SCALAR
+  return Gather32(data, passes, gathers, lanes);
+#else
+  const hn::ScalableTag<std::int64_t> d;
+  const hn::Rebind<std::int32_t, decltype(d)> d32;
+  const std::size_t N = hn::Lanes(d);
+  auto a0 = hn::Zero(d), a1 = a0, a2 = a0, a3 = a0;
+  const std::int64_t* table = reinterpret_cast<const std::int64_t*>(data.table.get());
+  std::size_t count = 0;
+  auto at = [&](const std::int32_t* ix) {  // word offsets are even: 64-bit index = offset / 2
+    return hn::GatherIndex(d, table, hn::ShiftRight<1>(hn::PromoteTo(d, hn::Load(d32, ix))));
+  };
+  for (std::size_t pass = 0; pass < passes; ++pass)
+    for (std::size_t i = 0; i + 4 * N <= kGatherIndices; i += 4 * N) {
+      const std::int32_t* ix = data.index.get() + i;
+      a0 = hn::Add(a0, at(ix));
+      a1 = hn::Add(a1, at(ix + N));
+      a2 = hn::Add(a2, at(ix + 2 * N));
+      a3 = hn::Add(a3, at(ix + 3 * N));
+      count += 4;
+    }
+  *gathers = count;
+  *lanes = N;
+  return hn::GetLane(hn::SumOfLanes(d, hn::Add(hn::Add(a0, a1), hn::Add(a2, a3))));
+#endif
+}
+
 std::int64_t SelectedTarget() { return HWY_TARGET; }
 
 }  // namespace HWY_NAMESPACE
@@ -103,6 +165,8 @@ HWY_AFTER_NAMESPACE();
 namespace idvr::bench {
 HWY_EXPORT(SampleAndClassify);
 HWY_EXPORT(SelectedTarget);
+HWY_EXPORT(Gather32);
+HWY_EXPORT(Gather64);
 
 namespace {
 
@@ -160,6 +224,34 @@ BENCHMARK(BM_Roofline)
     ->Arg(64)
     ->Arg(256)
     ->Unit(benchmark::kMillisecond);
+
+// Arg: element bits (32 or 64). Counters: ns per gather instruction and elements per second, so
+// that the kernel's gathers per vector can be priced (docs/performance.md).
+void BM_Gather(benchmark::State& state) {
+  GatherData data;
+  data.table = hwy::AllocateAligned<std::int32_t>(kGatherTable + 2);
+  for (std::size_t i = 0; i < kGatherTable + 2; ++i) data.table[i] = std::int32_t(i & 0xff);
+  data.index = hwy::AllocateAligned<std::int32_t>(kGatherIndices);
+  std::mt19937 random(20261215u);
+  std::uniform_int_distribution<std::int32_t> word(0, std::int32_t(kGatherTable / 2) - 1);
+  for (std::size_t i = 0; i < kGatherIndices; ++i) data.index[i] = 2 * word(random);
+  const bool wide = state.range(0) == 64;
+  std::size_t gathers = 0, lanes = 0, total = 0;
+  for (auto _ : state) {
+    const std::int64_t sum = wide ? HWY_DYNAMIC_DISPATCH(Gather64)(data, 16, &gathers, &lanes)
+                                  : HWY_DYNAMIC_DISPATCH(Gather32)(data, 16, &gathers, &lanes);
+    benchmark::DoNotOptimize(sum);
+    total += gathers;
+  }
+  state.counters["gathers_per_s"] = benchmark::Counter(double(total), benchmark::Counter::kIsRate);
+  state.counters["ns_per_gather"] =
+      benchmark::Counter(double(total), benchmark::Counter::kIsRate | benchmark::Counter::kInvert,
+                         benchmark::Counter::kIs1000);
+  state.counters["lanes"] = double(lanes);
+  state.SetLabel(hwy::TargetName(HWY_DYNAMIC_DISPATCH(SelectedTarget)()));
+}
+BENCHMARK(BM_Gather)->Name("gather")->ArgName("bits")->Arg(32)->Arg(64)->Unit(
+    benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace idvr::bench

@@ -279,6 +279,12 @@ def main():
         if run and not run.get("error"):
             roof[side] = (run["counters"].get("samples_per_s"), run["counters"].get("label", ""))
     roof_best = max((v[0] for v in roof.values() if v[0]), default=None)
+    gather_ns = {}  # element bits -> ns per gather instruction (one thread, L1-resident table)
+    for bits in (32, 64):
+        run = r.find(["roofline"], family="gather", bits=bits)
+        if run and not run.get("error") and run["counters"].get("ns_per_gather"):
+            gather_ns[bits] = (run["counters"]["ns_per_gather"] * 1e9,  # stored in seconds
+                               run["counters"].get("lanes"))
     dense = {}
     for scene in REAL:
         run = r.find(FAST, scene=scene, backend="fast", mode="dvr", scheme="scene", size=512,
@@ -708,7 +714,7 @@ def main():
     if roof_best:
         w("## What bounds the missed targets")
         w("")
-        w("Two bounds, computed from this run's own figures, separate what the model and the "
+        w("Three bounds, computed from this run's own figures, separate what the model and the "
           "machine forbid from what the implementation still costs.")
         w("")
         w(f"**The roofline bound.** A frame classifies at least the samples it composites (the "
@@ -738,6 +744,40 @@ def main():
                   f"{fmt(ref / bound if ref else None)}× | "
                   f"{(fmt(v / bound) + '×') if v else '–'} |")
         w("")
+        if gather_ns.get(32) and gather_ns.get(64):
+            g32, lanes32 = gather_ns[32]
+            g64, lanes64 = gather_ns[64]
+            w(f"**The gathers' price.** `gather/bits:32` and `gather/bits:64` time one gather "
+              f"instruction from a table that stays in L1: {fmt(g32, 2)} ns for {fmt(lanes32, 0)} "
+              f"32-bit elements, {fmt(g64, 2)} ns for {fmt(lanes64, 0)} 64-bit ones. A gather "
+              f"costs per instruction here, not per element, so one instruction brings at most "
+              f"64 bytes, whatever the element size. A shaded sample in the grid's interior reads "
+              f"32 voxels: the rows x0 − 1 .. x0 + 2 through its four (y, z) corners (16 voxels, "
+              f"the value and the x differences) and the pairs x0, x0 + 1 of the eight rows at "
+              f"y0 − 1, y0 + 2 and z0 − 1, z0 + 2 (16 voxels, the y and z differences). In 16 bits "
+              f"that is 64 bytes, so a vector of 16 shaded samples needs at least 16 gathers, "
+              f"which is what the kernel issues (8 of 64-bit row words, 8 of 32-bit pairs). In "
+              f"8 bits a row of four voxels is one 32-bit word, and no two of the twelve rows "
+              f"share a word, so 12. The table prices the composited samples' gathers as if "
+              f"each were in a shaded vector, on 2 cores, against the time the 4× VTK and 50× "
+              f"reference targets leave for the whole DVR frame. The kernel's arithmetic "
+              f"(trilinear weights, the transfer function, opacity correction, normalisation, "
+              f"Blinn–Phong) costs about as much again (docs/fast.md, \"The kernel's floor\").")
+            w("")
+            w("| scene | voxels | gathers per 16 shaded samples | their time, ms (2 cores) | "
+              "4× VTK leaves ms | 50× reference leaves ms |")
+            w("|---|---|---:|---:|---:|---:|")
+            for scene, kind, per16, ns in (("engine", "8-bit", 12, 12 * g32),
+                                           ("ct-head", "16-bit", 16, 8 * g64 + 8 * g32)):
+                c = counters(scene, "dvr")
+                if not c or not c.get("samples"):
+                    continue
+                gather_ms = c["samples"] / 16.0 * ns / 2.0 / 1e6
+                v = vtk_ratio[scene][0]
+                ref = ref_ratio[(scene, "dvr")][0]
+                w(f"| {scene} | {kind} | {per16} | {fmt(gather_ms)} | "
+                  f"{fmt(v / 4.0 if v else None)} | {fmt(ref / 50.0 if ref else None)} |")
+            w("")
         w("**The samples of the modes.** An importance mode shows what DVR hides, so it "
           "composites samples behind the point where DVR's rays terminate, and it runs a "
           "footprint pass (first and last depths, Eq. 2 levels, the distance transform) that DVR "

@@ -52,7 +52,7 @@ if [[ "${BENCH_SKIP_RUN:-0}" != 1 ]]; then
   # sweep (all six: "[^/]*").
   real="scene:(engine|ct-head)/backend:fast"
   real_both="scene:(engine|ct-head)/backend:(reference|fast)"
-  run roofline '^roofline' "$REPS" --benchmark_min_time=0.5
+  run roofline '^(roofline|gather)' "$REPS" --benchmark_min_time=0.5
   # Random interleaving spreads each benchmark's repetitions over the whole run, so a drift of
   # the machine's speed (30-45% within minutes on these VMs) lands on every mode and thread
   # count alike instead of on whichever ran during it: the ratios below come from these runs.
