@@ -5,6 +5,8 @@
 // opt "dense": fast backend without empty-space skipping and with early termination at 1.
 // opt "no-hulls": fast backend whose footprint pass is not bounded by the Embree hulls of the
 // voxel regions (FastOptions::embreeRegionHulls = false), for the A/B in docs/performance.md.
+// opt "no-clip": fast backend whose render walks are not clipped to the live region
+// (FastOptions::liveRegionClip = false), for the same kind of A/B (docs/fast.md, "Live cells").
 #include <sys/resource.h>
 
 #include <benchmark/benchmark.h>
@@ -34,6 +36,7 @@ struct RunSpec {
   int threads = 2;
   bool dense = false;
   bool noHulls = false;
+  bool noClip = false;
 
   std::string name() const {
     return "render/scene:" + scene + "/backend:" + backend + "/mode:" + compositingModeName(mode) +
@@ -42,6 +45,7 @@ struct RunSpec {
            "/threads:" + std::to_string(threads) + "/opt:" +
            (dense     ? "dense"
             : noHulls ? "no-hulls"
+            : noClip  ? "no-clip"
                       : "default");
   }
 };
@@ -84,6 +88,7 @@ void runFrames(benchmark::State& state, const RunSpec& spec) {
       fast::FastOptions options;
       options.emptySpaceSkipping = !spec.dense;
       options.embreeRegionHulls = !spec.noHulls;
+      options.liveRegionClip = !spec.noClip;
       renderer = fast::makeRenderer(scene, options);
     }
   } catch (const std::exception& e) {
@@ -171,6 +176,10 @@ void registerAll() {
         noHulls.noHulls = true;
         add(noHulls);
       }
+      // The render walks without the live-region clip, 1 thread (the A/B of docs/fast.md).
+      RunSpec noClip{scene, "fast", mode, "scene", 512, -1, 1};
+      noClip.noClip = true;
+      add(noClip);
       // Five fixed viewpoints.
       for (int az : kAzimuths) add({scene, "fast", mode, "scene", 512, az, 2});
     }

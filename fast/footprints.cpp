@@ -5,54 +5,19 @@
 #include <cmath>
 #include <limits>
 
+#include "cell_projection.hpp"
 #include "idvr/parallel.hpp"
 
 namespace idvr::fast {
 
 namespace {
 
-constexpr double kInf = std::numeric_limits<double>::infinity();
-
-// The lattice indices of the ray whose samples may lie in the box [lo, hi] (index space), one
-// index of margin on each side, clipped to the ray's; false when there is none.
-bool latticeRangeInBox(const LatticeRay& r, const glm::dvec3& lo, const glm::dvec3& hi, long& k0,
-                       long& k1) {
-  double t0 = r.t(r.first), t1 = r.t(r.last);
-  for (int a = 0; a < 3; ++a) {
-    const double o = r.origin[a], d = r.direction[a];
-    if (d == 0.0) {
-      if (!(o >= lo[a] && o <= hi[a])) return false;
-      continue;
-    }
-    double ta = (lo[a] - o) / d, tb = (hi[a] - o) / d;
-    if (ta > tb) std::swap(ta, tb);
-    t0 = std::max(t0, ta);
-    t1 = std::min(t1, tb);
-  }
-  if (!(t0 <= t1)) return false;  // also NaN
-  k0 = std::max(r.first, long(std::floor(t0 / r.dt)) - 1);
-  k1 = std::min(r.last, long(std::ceil(t1 / r.dt)) + 1);
-  return k0 <= k1;
-}
-
-// Per object with a box extent: which pixels' rays may meet one of its samples; empty when any
-// may. A ray that meets a sample of the object leaves the union of the object's macrocells, going
-// on from that sample, through a face of a cell with a neighbour outside the union, in front of
-// the eye; so the projections of those boundary cells' boxes (grown by half a voxel, and a pixel
-// more on every side) cover every such pixel. A boundary box that reaches behind the eye plane
-// (perspective) makes every pixel possible.
+// Per object with a box extent: which pixels' rays may meet one of its samples (cellSetMask);
+// empty when any may.
 std::vector<std::vector<std::uint8_t>> footprintMasks(const Frame& f) {
-  const int n = int(f.scene->objects.size()), w = f.frame.width, h = f.frame.height;
+  const int n = int(f.scene->objects.size());
   std::vector<std::vector<std::uint8_t>> masks(static_cast<std::size_t>(n));
-  const Camera& camera = f.frame.camera;
-  const bool perspective = camera.projection == Projection::Perspective;
-  const glm::dvec3 eye = camera.eye, forward = camera.forward(), right = camera.right(),
-                   up = camera.trueUp();
-  const double halfHeight =
-      perspective ? std::tan(glm::radians(camera.fovYDegrees) * 0.5) : camera.orthoHeight * 0.5;
-  const double halfWidth = halfHeight * double(w) / double(h);
   const std::array<int, 3> cells = f.walk.cells;
-  constexpr int kSide = 1 << kMacrocellShift;
   parallelFor(0, n, [&](int o) {
     if (f.extent[o] != Frame::Extent::Box) return;
     const CellBox& box = (*f.ownerCells)[o];
@@ -61,59 +26,7 @@ std::vector<std::vector<std::uint8_t>> footprintMasks(const Frame& f) {
     if (2 * box.cells.size() > std::size_t(cells[0]) * cells[1] * cells[2]) return;
     std::vector<std::uint8_t> inSet(std::size_t(cells[0]) * cells[1] * cells[2], 0);
     for (const std::uint32_t c : box.cells) inSet[c] = 1;
-    std::vector<std::uint8_t> mask(std::size_t(w) * h, 0);
-    for (const std::uint32_t c : box.cells) {
-      const int cx = int(c % std::uint32_t(cells[0])),
-                cy = int(c / std::uint32_t(cells[0]) % std::uint32_t(cells[1])),
-                cz = int(c / std::uint32_t(cells[0] * cells[1]));
-      const std::array<int, 3> at{cx, cy, cz};
-      bool boundary = false;
-      for (int a = 0; a < 3 && !boundary; ++a)
-        for (int step = -1; step <= 1 && !boundary; step += 2) {
-          std::array<int, 3> nb = at;
-          nb[a] += step;
-          boundary = nb[a] < 0 || nb[a] >= cells[a] ||
-                     !inSet[std::size_t(nb[0]) +
-                            std::size_t(cells[0]) * (nb[1] + std::size_t(cells[1]) * nb[2])];
-        }
-      if (!boundary) continue;
-      double minX = kInf, maxX = -kInf, minY = kInf, maxY = -kInf;
-      int behind = 0;
-      for (int corner = 0; corner < 8; ++corner) {
-        glm::dvec3 index;
-        for (int a = 0; a < 3; ++a)
-          index[a] = (corner >> a & 1)
-                         ? double(std::min((at[a] + 1) * kSide, f.grid.dims[a]) - 1) + 1.0
-                         : double(at[a] * kSide) - 1.0;
-        const glm::dvec3 v = glm::dvec3(f.grid.indexToWorld * glm::dvec4(index, 1.0)) - eye;
-        double sx = glm::dot(v, right), sy = glm::dot(v, up);
-        if (perspective) {
-          const double z = glm::dot(v, forward);
-          if (!(z > 1e-9 * (1.0 + glm::length(v)))) {
-            ++behind;
-            continue;
-          }
-          sx /= z;
-          sy /= z;
-        }
-        const double px = (sx / halfWidth + 1.0) * 0.5 * w, py = (1.0 - sy / halfHeight) * 0.5 * h;
-        minX = std::min(minX, px);
-        maxX = std::max(maxX, px);
-        minY = std::min(minY, py);
-        maxY = std::max(maxY, py);
-      }
-      if (behind == 8) continue;                                  // no pixel's ray reaches it
-      if (behind > 0 || !(minX <= maxX && minY <= maxY)) return;  // the mask stays empty: all
-      // Pixel x's ray passes through x + 1/2; one pixel of margin on each side.
-      const int x0 = int(std::floor(std::clamp(minX - 1.5, -1.0, double(w)))),
-                x1 = int(std::ceil(std::clamp(maxX + 0.5, -1.0, double(w)))),
-                y0 = int(std::floor(std::clamp(minY - 1.5, -1.0, double(h)))),
-                y1 = int(std::ceil(std::clamp(maxY + 0.5, -1.0, double(h))));
-      for (int y = std::max(0, y0); y <= std::min(h - 1, y1); ++y)
-        std::fill(mask.begin() + std::ptrdiff_t(y) * w + std::max(0, x0),
-                  mask.begin() + std::ptrdiff_t(y) * w + std::min(w - 1, x1) + 1, 1);
-    }
-    masks[std::size_t(o)] = std::move(mask);
+    masks[std::size_t(o)] = cellSetMask(f, box.cells, inSet);
   });
   return masks;
 }

@@ -13,6 +13,7 @@
 #include "importance.hpp"
 #include "kernels.hpp"
 #include "lattice_walk.hpp"
+#include "live_region.hpp"
 #include "region_hulls.hpp"
 #include "scene_data.hpp"
 
@@ -64,6 +65,7 @@ struct Frame {
   std::vector<ClassifyParams> params;                         // per object, lights filled per ray
   const ImportanceMaps* maps = nullptr;
   bool skipping = true;
+  LiveRegion live;  // the render pass's clip (live_region.hpp)
 
   const Object& object(int o) const { return scene->objects[o]; }
 };

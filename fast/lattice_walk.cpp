@@ -17,6 +17,26 @@ constexpr int kCell = 1 << kMacrocellShift;
 
 }  // namespace
 
+bool latticeRangeInBox(const LatticeRay& r, const glm::dvec3& lo, const glm::dvec3& hi, long& k0,
+                       long& k1) {
+  double t0 = r.t(r.first), t1 = r.t(r.last);
+  for (int a = 0; a < 3; ++a) {
+    const double o = r.origin[a], d = r.direction[a];
+    if (d == 0.0) {
+      if (!(o >= lo[a] && o <= hi[a])) return false;
+      continue;
+    }
+    double ta = (lo[a] - o) / d, tb = (hi[a] - o) / d;
+    if (ta > tb) std::swap(ta, tb);
+    t0 = std::max(t0, ta);
+    t1 = std::min(t1, tb);
+  }
+  if (!(t0 <= t1)) return false;  // also NaN
+  k0 = std::max(r.first, long(std::floor(t0 / r.dt)) - 1);
+  k1 = std::min(r.last, long(std::ceil(t1 / r.dt)) + 1);
+  return k0 <= k1;
+}
+
 CellPyramid buildCellPyramid(const std::array<int, 3>& cells, const std::uint16_t* cellOwners,
                              const std::vector<const std::vector<std::uint8_t>*>& contributes,
                              bool coarseLevels) {

@@ -89,6 +89,11 @@ struct LatticeRay {
 // truncation wherever u + 1/2 >= 0 (every point inside the grid).
 inline int nearestVoxelInside(double u) { return int(u + 0.5); }
 
+// The lattice indices of the ray whose samples may lie in the index-space box [lo, hi], one
+// index of margin on each side, clipped to the ray's; false when there is none.
+bool latticeRangeInBox(const LatticeRay& r, const glm::dvec3& lo, const glm::dvec3& hi, long& k0,
+                       long& k1);
+
 struct Piece {
   long k0 = 0, k1 = -1;  // inclusive
   int owner = -1;

@@ -640,6 +640,21 @@ PixelResult renderPixel(const Frame& f, int x, int y, const TileCrossings& cross
   const Ray ray = f.rays(x, y);
   LatticeWalker walker(f.walk, ray, false, crossings.at(x, y));
   if (walker.empty()) return none;
+  // Outside the live region every sample adds nothing: a ray that cannot meet it is left out,
+  // and the others are walked over its lattice range only (the skipped count takes the rest).
+  long clipEnd = walker.ray().last;
+  if (f.live.active) {
+    const LatticeRay& r = walker.ray();
+    long k0 = 0, k1 = -1;
+    if (!f.live.any || !(f.live.mask.empty() || f.live.mask[std::size_t(y) * f.frame.width + x]) ||
+        !latticeRangeInBox(r, f.live.lo, f.live.hi, k0, k1)) {
+      none.skipped = std::uint64_t(r.last - r.first + 1);
+      return none;
+    }
+    none.skipped = std::uint64_t(k0 - r.first);
+    walker.skipTo(k0);
+    clipEnd = k1;
+  }
   if (!sc.allocated) {
     for (Slot& slot : sc.slots) slot.allocate(kMaxChunk + kMaxLanes);
     sc.allocated = true;
@@ -647,6 +662,7 @@ PixelResult renderPixel(const Frame& f, int x, int y, const TileCrossings& cross
   setRayLights(f, ray, sc.lights);
   const LatticeRay& lr = walker.ray();
   Compositor comp(f, ray);
+  comp.result.skipped = none.skipped;
   WalkState state;
   double& occludingUntil = state.occludingUntil;
   if (f.frame.mode == CompositingMode::Vpimc && f.maps)
@@ -664,6 +680,11 @@ PixelResult renderPixel(const Frame& f, int x, int y, const TileCrossings& cross
     while (work < chunk) {
       if (!havePiece || k > piece.k1) {
         if (!walker.next(piece)) {
+          ended = true;
+          break;
+        }
+        if (piece.k0 > clipEnd) {  // past the live region: the rest adds nothing
+          comp.result.skipped += std::uint64_t(lr.last - piece.k0 + 1);
           ended = true;
           break;
         }
@@ -833,6 +854,7 @@ class FastRenderer final : public Renderer {
         f.skipping ? f.contributes : std::vector<const std::vector<std::uint8_t>*>(n, nullptr),
         f.proxies.empty());
     f.walk.pyramid = &f.pyramid;
+    if (options_.liveRegionClip) f.live = liveRegion(f);
     f.footprintWalk = f.walk;
     f.ownerPyramid = buildCellPyramid(f.walk.cells, f.walk.cellOwners,
                                       std::vector<const std::vector<std::uint8_t>*>(n, nullptr),

@@ -269,8 +269,10 @@ TEST(FastDifferential, KernelSpecialCases) {
   }
 }
 
-// Random transfer functions, importances, styles, schemes and a box proxy.
-std::shared_ptr<const Scene> randomScene(std::mt19937& rng, View view) {
+// Random transfer functions, importances, styles, schemes and a box proxy (unless withProxy is
+// false; then the rest is transparent or has no field half of the time, so that most macrocells
+// add nothing).
+std::shared_ptr<const Scene> randomScene(std::mt19937& rng, View view, bool withProxy = true) {
   std::uniform_real_distribution<float> u(0.0f, 1.0f);
   auto randomTf = [&] {
     std::vector<ControlPoint> pts;
@@ -289,11 +291,18 @@ std::shared_ptr<const Scene> randomScene(std::mt19937& rng, View view) {
   b.addLabelObject("tumour", 1.0 + std::floor(u(rng) * 3) * 4, labels, {3}, field, randomTf());
   b.addRangeObject("organ", 1.0 + std::floor(u(rng) * 3) * 2, field, 0.5f, 0.7f, randomTf());
   const glm::dvec3 c = p.centre + glm::dvec3(u(rng) * 6 - 3, u(rng) * 6 - 3, u(rng) * 6 - 3);
-  b.addProxyObject(
-      "box", 1.0 + std::floor(u(rng) * 3) * 3,
-      tessellateBox(c - glm::dvec3(3.0 + u(rng) * 3), c + glm::dvec3(2.0 + u(rng) * 3)), field,
-      randomTf());
-  b.setRest(field, randomTf());
+  if (withProxy)
+    b.addProxyObject(
+        "box", 1.0 + std::floor(u(rng) * 3) * 3,
+        tessellateBox(c - glm::dvec3(3.0 + u(rng) * 3), c + glm::dvec3(2.0 + u(rng) * 3)), field,
+        randomTf());
+  const float restKind = withProxy ? 1.0f : u(rng);
+  if (restKind < 0.25f)
+    b.setRest(-1, TransferFunction());  // no field: its samples add nothing, not even a zero
+  else if (restKind < 0.5f)
+    b.setRest(field, test::constantTf(glm::vec3(1.0f), 0.0f));
+  else
+    b.setRest(field, randomTf());
   Scene scene = *b.build();
   const LocalStyle styles[] = {LocalStyle::Dvr, LocalStyle::Mip, LocalStyle::Xray,
                                LocalStyle::Contour};
@@ -363,6 +372,41 @@ TEST(FastDifferential, SkippingAndThreadCountChangeNoPixel) {
     const RenderResult two = fast::makeRenderer(scene)->render(request);
     expectBitwiseEqual(skipped.image, two.image, "1 vs 2 threads, case " + std::to_string(i));
   }
+}
+
+// The render pass walks a ray only over the lattice range of the live region (the macrocells
+// whose samples may add to a pixel) and not at all where the region's mask rules it out
+// (fast/live_region.hpp). Scenes without proxies (which switch the clip off), in every mode
+// (MImP conical switches it off too), from outside, in perspective and from inside the volume:
+// the same pixels as without the clip and as without skipping (which walks and classifies every
+// lattice point), and the same samples classified as without the clip. Fails when the region's
+// box or mask is shrunk by a few voxels.
+TEST(FastDifferential, LiveRegionClipChangesNoPixel) {
+  const std::uint32_t seed = testSeed();
+  std::mt19937 rng(seed + 29);
+  int clippedSomewhere = 0;
+  for (int i = 0; i < 18; ++i) {
+    const auto scene = randomScene(rng, View(i % 3), /*withProxy=*/false);
+    FrameRequest request;
+    request.mode = CompositingMode(i % 6);
+    request.threads = 1;
+    fast::FastOptions noClip, noSkip;
+    noClip.liveRegionClip = false;
+    noSkip.emptySpaceSkipping = false;
+    const RenderResult clipped = fast::makeRenderer(scene)->render(request);
+    const RenderResult walked = fast::makeRenderer(scene, noClip)->render(request);
+    const RenderResult full = fast::makeRenderer(scene, noSkip)->render(request);
+    const std::string what = "case " + std::to_string(i) + ", " +
+                             compositingModeName(*request.mode) + ", seed " + std::to_string(seed);
+    expectBitwiseEqual(clipped.image, walked.image, "live-region clip on vs off, " + what);
+    expectBitwiseEqual(clipped.image, full.image, "live-region clip vs no skipping, " + what);
+    EXPECT_EQ(clipped.stats.samples, walked.stats.samples) << what;
+    EXPECT_EQ(clipped.stats.raysTerminatedEarly, walked.stats.raysTerminatedEarly) << what;
+    // The clip counts the lattice points it leaves out as skipped, no-owner ones included.
+    EXPECT_GE(clipped.stats.samplesSkipped, walked.stats.samplesSkipped) << what;
+    if (clipped.stats.samplesSkipped > walked.stats.samplesSkipped) ++clippedSomewhere;
+  }
+  EXPECT_GT(clippedSomewhere, 0) << "no case left out a no-owner point: the clip never ran";
 }
 
 TEST(FastDifferential, SkippingSkipsEmptySpace) {

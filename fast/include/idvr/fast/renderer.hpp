@@ -16,6 +16,7 @@ struct FastOptions {
   bool emptySpaceSkipping = true;  // macrocell test before classifying a sample
   bool embreeProxies = true;       // proxy crossings by Embree (false: brute force, as reference)
   bool embreeRegionHulls = true;   // footprint walks bounded by Embree hulls of voxel regions
+  bool liveRegionClip = true;      // render walks clipped to the cells that may add (skipping on)
 };
 
 std::unique_ptr<Renderer> makeRenderer(std::shared_ptr<const Scene> scene);
