@@ -136,11 +136,13 @@ HWY_INLINE void GatherRow(DF d, const FieldView& f, VI index, VF out[4]) {
 
 // Whether every lane has 1 <= u < n - 2 on every axis: then the central differences' rows
 // x0 - 1 .. x0 + 2 (and likewise in y and z) lie inside the grid.
-HWY_INLINE bool Interior(DF d, const FieldView& f, VF x, VF y, VF z) {
+HWY_INLINE hn::Mask<DF> InteriorLanes(DF d, const FieldView& f, VF x, VF y, VF z) {
   const VF one = hn::Set(d, 1.0f);
   const auto inside = [&](VF u, int n) { return hn::And(u >= one, u < hn::Set(d, float(n - 2))); };
-  return hn::AllTrue(
-      d, hn::And(inside(x, f.dims[0]), hn::And(inside(y, f.dims[1]), inside(z, f.dims[2]))));
+  return hn::And(inside(x, f.dims[0]), hn::And(inside(y, f.dims[1]), inside(z, f.dims[2])));
+}
+HWY_INLINE bool Interior(DF d, const FieldView& f, VF x, VF y, VF z) {
+  return hn::AllTrue(d, InteriorLanes(d, f, x, y, z));
 }
 
 // Trilinear interpolation at index position (x, y, z), each coordinate clamped to [0, n-1] as the
@@ -205,23 +207,40 @@ HWY_INLINE VF Trilinear(DF d, const FieldView& f, VF x, VF y, VF z, Stencil* kee
 }
 
 // Central differences of the trilinear field, half (T(p + e_a) - T(p - e_a)) per index axis.
-// Where every lane has 1 <= u < n - 2 on every axis, the six shifted samples share the value's
+// In a lane with 1 <= u < n - 2 on every axis, the six shifted samples share the value's
 // weights and corners and read voxels u0 - 1 .. u0 + 2, all inside the grid: 24 more gathers
 // instead of 48. (They equal the six separate interpolations up to float rounding of p ± 1.)
-// Elsewhere, six clamped samples.
+// In any other lane, six clamped samples. The choice is each lane's own, so that a sample's
+// gradient does not depend on which samples share its vector (a vector with both kinds of lanes
+// computes both and keeps each lane's).
 HWY_INLINE void CentralGradient(DF d, const FieldView& f, VF x, VF y, VF z, const Stencil& s,
                                 VF out[3]) {
   const VF one = hn::Set(d, 1.0f), half = hn::Set(d, 0.5f);
-  if (!s.rows && !Interior(d, f, x, y, z)) {
-    out[0] = half * (Trilinear(d, f, x + one, y, z) - Trilinear(d, f, x - one, y, z));
-    out[1] = half * (Trilinear(d, f, x, y + one, z) - Trilinear(d, f, x, y - one, z));
-    out[2] = half * (Trilinear(d, f, x, y, z + one) - Trilinear(d, f, x, y, z - one));
-    return;
-  }
+  auto clamped = [&](VF g[3]) {
+    g[0] = half * (Trilinear(d, f, x + one, y, z) - Trilinear(d, f, x - one, y, z));
+    g[1] = half * (Trilinear(d, f, x, y + one, z) - Trilinear(d, f, x, y - one, z));
+    g[2] = half * (Trilinear(d, f, x, y, z + one) - Trilinear(d, f, x, y, z - one));
+  };
   const DI di;
+  auto inside = hn::Not(hn::FirstN(d, 0));  // all lanes: s.rows implies the interior
+  bool mixed = false;
+  VI base = s.base;
+  if (!s.rows) {
+    inside = InteriorLanes(d, f, x, y, z);
+    if (hn::AllFalse(d, inside)) {
+      clamped(out);
+      return;
+    }
+    mixed = !hn::AllTrue(d, inside);
+    // Some lane is interior, so every axis has at least 4 voxels and voxel (1, 1, 1) is too: the
+    // other lanes read around it, and their results are replaced below.
+    if (mixed)
+      base = hn::IfThenElse(hn::RebindMask(di, inside), base,
+                            hn::Set(di, f.step[0] + f.step[1] + f.step[2]));
+  }
   const VI sx = hn::Set(di, f.step[0]), sy = hn::Set(di, f.step[1]), sz = hn::Set(di, f.step[2]);
   const VF gx = one - s.fx, gy = one - s.fy, gz = one - s.fz;
-  auto at = [&](VI offset) { return GatherVoxels(d, f, s.base + offset); };
+  auto at = [&](VI offset) { return GatherVoxels(d, f, base + offset); };
   auto lerpX = [&](VF a, VF b) { return Lerp(a, b, s.fx, gx); };
   auto lerpY = [&](VF a, VF b) { return Lerp(a, b, s.fy, gy); };
   auto lerpZ = [&](VF a, VF b) { return Lerp(a, b, s.fz, gz); };
@@ -238,7 +257,7 @@ HWY_INLINE void CentralGradient(DF d, const FieldView& f, VF x, VF y, VF z, cons
         before = s.before[dz][dy];
         after = s.after[dz][dy];
       } else if (byteRows) {
-        const VI w = hn::GatherOffset(di, words, s.base + o - sx);
+        const VI w = hn::GatherOffset(di, words, base + o - sx);
         before = hn::ConvertTo(d, hn::And(w, hn::Set(di, 0xff)));
         after = hn::ConvertTo(d, hn::And(hn::ShiftRight<24>(w), hn::Set(di, 0xff)));
       } else {
@@ -256,7 +275,7 @@ HWY_INLINE void CentralGradient(DF d, const FieldView& f, VF x, VF y, VF z, cons
   VF yBelow[2], yAbove[2], zBelow[2], zAbove[2];
   auto pairX = [&](VI offset) {  // voxels x0 and x0 + 1 of a row, lerped along x
     VF a, b;
-    GatherPair(d, f, s.base + offset, a, b);
+    GatherPair(d, f, base + offset, a, b);
     return lerpX(a, b);
   };
   for (int t = 0; t < 2; ++t) {
@@ -273,6 +292,11 @@ HWY_INLINE void CentralGradient(DF d, const FieldView& f, VF x, VF y, VF z, cons
   out[0] = half * (xPlus - xMinus);
   out[1] = half * (yPlus - yMinus);
   out[2] = half * (zPlus - zMinus);
+  if (mixed) {
+    VF edge[3];
+    clamped(edge);
+    for (int a = 0; a < 3; ++a) out[a] = hn::IfThenElse(inside, out[a], edge[a]);
+  }
 }
 
 // The transfer function exactly as TransferFunction::evaluate: clamped at the end points, linear

@@ -26,9 +26,7 @@ bool mayAdd(const Frame& f, int o, bool contributes) {
 
 LiveRegion liveRegion(const Frame& f) {
   LiveRegion region;
-  if (!f.skipping || !f.proxies.empty() || f.frame.mode == CompositingMode::MimpConical ||
-      f.pyramid.codes.empty())
-    return region;
+  if (!f.skipping || !f.proxies.empty() || f.pyramid.codes.empty()) return region;
   region.active = true;
   const std::array<int, 3> cells = f.walk.cells;
   const std::vector<std::uint32_t>& codes = f.pyramid.codes[0];

@@ -22,8 +22,9 @@ struct LiveRegion {
   std::vector<std::uint8_t> mask;  // per pixel, 1: the ray may meet a live cell; empty: all may
 };
 
-// Inactive without empty-space skipping, with proxies (they own samples in any cell), and in
-// MImP conical, where a cut before the first live sample gives it its countersink normal.
+// Inactive without empty-space skipping and with proxies (they own samples in any cell, and
+// without them every lattice point inside the grid has an owner, which the clip relies on:
+// docs/fast.md, "Live cells").
 LiveRegion liveRegion(const Frame& f);
 
 }  // namespace idvr::fast

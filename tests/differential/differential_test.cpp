@@ -376,19 +376,22 @@ TEST(FastDifferential, SkippingAndThreadCountChangeNoPixel) {
 
 // The render pass walks a ray only over the lattice range of the live region (the macrocells
 // whose samples may add to a pixel) and not at all where the region's mask rules it out
-// (fast/live_region.hpp). Scenes without proxies (which switch the clip off), in every mode
-// (MImP conical switches it off too), from outside, in perspective and from inside the volume:
+// (fast/live_region.hpp). Scenes without proxies (which switch the clip off), in every mode,
+// from outside, in perspective and from inside the volume:
 // the same pixels as without the clip and as without skipping (which walks and classifies every
 // lattice point), and the same samples classified as without the clip. Fails when the region's
-// box or mask is shrunk by a few voxels.
+// box or mask is shrunk by a few voxels, or when MImP conical clips the head of a ray with a cut.
 TEST(FastDifferential, LiveRegionClipChangesNoPixel) {
   const std::uint32_t seed = testSeed();
   std::mt19937 rng(seed + 29);
   int clippedSomewhere = 0;
-  for (int i = 0; i < 18; ++i) {
+  // Every scene in one of the six modes, and every scene again in MImP conical, whose cuts hand
+  // a countersink normal across the stretch the clip would leave out.
+  for (int i = 0; i < 36; ++i) {
+    if (i == 18) rng.seed(seed + 29);
     const auto scene = randomScene(rng, View(i % 3), /*withProxy=*/false);
     FrameRequest request;
-    request.mode = CompositingMode(i % 6);
+    request.mode = i < 18 ? CompositingMode(i % 6) : CompositingMode::MimpConical;
     request.threads = 1;
     fast::FastOptions noClip, noSkip;
     noClip.liveRegionClip = false;
