@@ -134,8 +134,8 @@ HWY_INLINE void GatherRow(DF d, const FieldView& f, VI index, VF out[4]) {
 #endif
 }
 
-// Whether every lane has 1 <= u < n - 2 on every axis: then the central differences' rows
-// x0 - 1 .. x0 + 2 (and likewise in y and z) lie inside the grid.
+// Per lane, whether 1 <= u < n - 2 on every axis: then the central differences' rows
+// x0 - 1 .. x0 + 2 (and likewise in y and z) lie inside the grid. Interior: every lane.
 HWY_INLINE hn::Mask<DF> InteriorLanes(DF d, const FieldView& f, VF x, VF y, VF z) {
   const VF one = hn::Set(d, 1.0f);
   const auto inside = [&](VF u, int n) { return hn::And(u >= one, u < hn::Set(d, float(n - 2))); };

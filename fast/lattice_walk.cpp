@@ -37,6 +37,14 @@ bool latticeRangeInBox(const LatticeRay& r, const glm::dvec3& lo, const glm::dve
   return k0 <= k1;
 }
 
+void cellRangeBox(const std::array<int, 3>& lo, const std::array<int, 3>& hi,
+                  const std::array<int, 3>& dims, glm::dvec3& boxLo, glm::dvec3& boxHi) {
+  for (int a = 0; a < 3; ++a) {
+    boxLo[a] = double(lo[a] * kCell) - 1.0;
+    boxHi[a] = double(std::min((hi[a] + 1) * kCell, dims[a]) - 1) + 1.0;
+  }
+}
+
 CellPyramid buildCellPyramid(const std::array<int, 3>& cells, const std::uint16_t* cellOwners,
                              const std::vector<const std::vector<std::uint8_t>*>& contributes,
                              bool coarseLevels) {

@@ -94,6 +94,13 @@ inline int nearestVoxelInside(double u) { return int(u + 0.5); }
 bool latticeRangeInBox(const LatticeRay& r, const glm::dvec3& lo, const glm::dvec3& hi, long& k0,
                        long& k1);
 
+// The index-space box that holds every sample whose nearest voxel lies in the macrocells lo..hi
+// (inclusive, cell coordinates) of a grid of `dims` voxels: a sample whose nearest voxel is v lies
+// in [v - 1/2, v + 1/2] per axis, and half a voxel more keeps the box conservative under any
+// rounding of the slab test.
+void cellRangeBox(const std::array<int, 3>& lo, const std::array<int, 3>& hi,
+                  const std::array<int, 3>& dims, glm::dvec3& boxLo, glm::dvec3& boxHi);
+
 struct Piece {
   long k0 = 0, k1 = -1;  // inclusive
   int owner = -1;

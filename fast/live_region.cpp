@@ -50,13 +50,7 @@ LiveRegion liveRegion(const Frame& f) {
   }
   region.any = !live.empty();
   if (!region.any) return region;
-  // A sample whose nearest voxel is v lies in [v - 1/2, v + 1/2] per axis; half a voxel more
-  // keeps the box conservative under any rounding of the slab test (as the footprint boxes).
-  constexpr int kSide = 1 << kMacrocellShift;
-  for (int a = 0; a < 3; ++a) {
-    region.lo[a] = double(lo[a] * kSide) - 1.0;
-    region.hi[a] = double(std::min((hi[a] + 1) * kSide, f.grid.dims[a]) - 1) + 1.0;
-  }
+  cellRangeBox(lo, hi, f.grid.dims, region.lo, region.hi);
   region.mask = cellSetMask(f, live, inSet);
   return region;
 }

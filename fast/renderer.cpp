@@ -883,7 +883,6 @@ class FastRenderer final : public Renderer {
       f.extent.assign(n, Frame::Extent::Unbounded);
       f.boxLo.assign(n, glm::dvec3(0.0));
       f.boxHi.assign(n, glm::dvec3(0.0));
-      constexpr int kSide = 1 << kMacrocellShift;
       for (int o = 0; o < n; ++o) {
         if (std::holds_alternative<ProxyRegion>(scene.objects[o].region)) continue;
         if (!boxes[o].any) {
@@ -891,12 +890,7 @@ class FastRenderer final : public Renderer {
           continue;
         }
         f.extent[o] = Frame::Extent::Box;
-        // A sample whose nearest voxel is v lies in [v - 1/2, v + 1/2] per axis; half a voxel
-        // more keeps the box conservative under any rounding of the slab test.
-        for (int a = 0; a < 3; ++a) {
-          f.boxLo[o][a] = double(boxes[o].lo[a] * kSide) - 1.0;
-          f.boxHi[o][a] = double(std::min((boxes[o].hi[a] + 1) * kSide, f.grid.dims[a]) - 1) + 1.0;
-        }
+        cellRangeBox(boxes[o].lo, boxes[o].hi, f.grid.dims, f.boxLo[o], f.boxHi[o]);
       }
       if (options_.embreeRegionHulls) {
         const std::size_t cells = std::size_t(f.walk.cells[0]) * f.walk.cells[1] * f.walk.cells[2];
