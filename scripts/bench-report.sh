@@ -33,8 +33,13 @@ OUT="$BUILD/bench-results"
 BENCH="$BUILD/bench/idvr_bench"
 
 if [[ "${BENCH_SKIP_RUN:-0}" != 1 ]]; then
+  # A new build folder gets no tests (the report does not need them); an existing one keeps its
+  # own IDVR_BUILD_TESTS, so that a later ctest there does not run test binaries left over from
+  # an older build while ctest still lists them.
+  tests_flag=()
+  [[ -f "$BUILD/CMakeCache.txt" ]] || tests_flag=(-DIDVR_BUILD_TESTS=OFF)
   cmake -S "$ROOT" -B "$BUILD" -G Ninja -DCMAKE_BUILD_TYPE=Release -DIDVR_BUILD_BENCHMARKS=ON \
-    -DIDVR_BUILD_TESTS=OFF >/dev/null
+    "${tests_flag[@]}" >/dev/null
   ninja -C "$BUILD" -j2 idvr_bench
   rm -rf "$OUT.part" && mkdir -p "$OUT.part"
   cat /proc/loadavg >"$OUT.part/loadavg-start"
