@@ -143,6 +143,7 @@ class LatticeWalker {
     cellStart_ = k_ + 1;
   }
 
+  const std::array<int, 3>& dims() const { return ctx().dims; }
   // Nearest voxel of lattice point k; false when it is outside the grid.
   bool voxelOf(long k, std::array<int, 3>& ijk) const;
   std::size_t voxelIndex(const std::array<int, 3>& ijk) const {

@@ -28,6 +28,7 @@
 #include "proxy_tracer.hpp"
 #include "scene_data.hpp"
 #include "sparseness.hpp"
+#include "walk_kernels.hpp"
 
 namespace idvr::fast {
 
@@ -345,6 +346,31 @@ inline bool drawn(const Frame& f, int o, const std::array<int, 3>& ijk, std::siz
   return true;
 }
 
+// `drawn`'s test for the samples of a ray at sparseness level `level` < 1 of object o, for
+// drawnSamples; thresholds stays null when no sample is drawn (thinning without an order).
+DrawnQuery drawnQuery(const Frame& f, int o, const LatticeRay& r, const std::array<int, 3>& dims,
+                      double level) {
+  DrawnQuery q;
+  for (int a = 0; a < 3; ++a) {
+    q.origin[a] = r.origin[a];
+    q.direction[a] = r.direction[a];
+  }
+  q.dt = r.dt;
+  q.level = level;
+  if (f.object(o).sparseness.scheme == SparsenessScheme::ScreenDoor) {
+    const ScreenDoorTable& table = *f.screenDoor[o];
+    q.thresholds = table.threshold.data();
+    q.period = double(table.period);
+  } else {
+    const std::vector<double>& ranks = *f.thinning[o];
+    q.thinning = true;
+    q.thresholds = ranks.empty() ? nullptr : ranks.data();
+    q.nx = double(dims[0]);
+    q.ny = double(dims[1]);
+  }
+  return q;
+}
+
 // Which kernel outputs a drawn sample of object o at add-level `level` needs.
 std::uint8_t needsOf(const Frame& f, int o, double level) {
   const Object& obj = f.object(o);
@@ -521,7 +547,6 @@ long emitEvents(const Frame& f, int x, int y, const LatticeWalker& walker, const
     sc.slots[slotIndex].needs |= proto.needs;
   }
   Slot* slot = slotIndex >= 0 ? &sc.slots[slotIndex] : nullptr;
-  std::array<int, 3> ijk{};
   long j = k;
   if (slot && !perSampleDrawn && pendingCut < 0 && j <= end && work < budget) {
     // Every sample of the stretch is drawn: its positions go into consecutive lanes at once,
@@ -554,49 +579,65 @@ long emitEvents(const Frame& f, int x, int y, const LatticeWalker& walker, const
     }
     return last + 1;
   }
-  for (; j <= end && work < budget; ++j) {
-    glm::vec3 normal(0.0f);
-    bool hasNormal = false;
-    if (pendingCut >= 0) {
-      if (mode == CompositingMode::MimpConical && f.levelOf[o] < pendingCut) {
-        normal = glm::vec3(countersinkNormal(*f.scene, f.frame, *f.maps, pendingCut, x, y));
-        hasNormal = true;
-      }
-      pendingCut = -1;
-    }
-    const glm::dvec3 position = r.position(j);
-    if (perSampleDrawn) {
-      // LatticeWalker::voxelOf's nearest voxel, from the position the lane needs anyway: every
-      // sample of a piece has its nearest voxel in the piece's cell, so inside the grid.
-      for (int a = 0; a < 3; ++a) ijk[a] = nearestVoxelInside(position[a]);
-      if (!drawn(f, o, ijk, walker.voxelIndex(ijk), rule.level)) continue;
-    }
+  // Sample q is drawn: its event (or the continuation of the last one) and its lane.
+  auto emitSample = [&](long q, bool hasNormal, const glm::vec3& normal) {
     state.segmentOpen = !proto.plain;
     Event* previous = sc.events.empty() ? nullptr : &sc.events.back();
     if (!slot) {
       Event e = proto;
-      e.k = j;
+      e.k = q;
       sc.events.push_back(e);
-      continue;
+      return;
     }
-    const int lane = slot->push(position, kernelLevel);
+    const int lane = slot->push(r.position(q), kernelLevel);
     if (hasNormal) {
       for (int a = 0; a < 3; ++a) slot->normal[a][lane] = normal[a];
       slot->hasNormal[lane] = 1;
     }
     ++work;
     if (previous && previous->kind == Event::kSamples && previous->slot == slotIndex &&
-        previous->k + previous->count == j && previous->lane + previous->count == lane &&
+        previous->k + previous->count == q && previous->lane + previous->count == lane &&
         previous->owner == o && previous->level == proto.level &&
         previous->occluding == proto.occluding) {
       ++previous->count;
-      continue;
+      return;
     }
     Event e = proto;
-    e.k = j;
+    e.k = q;
     e.slot = slotIndex;
     e.lane = lane;
     sc.events.push_back(e);
+  };
+  // The first sample looked at consumes a pending cut, drawn or not; only a drawn one takes
+  // its countersink normal.
+  glm::vec3 normal(0.0f);
+  bool hasNormal = false;
+  const long firstK = j;
+  if (pendingCut >= 0 && j <= end && work < budget) {
+    if (mode == CompositingMode::MimpConical && f.levelOf[o] < pendingCut) {
+      normal = glm::vec3(countersinkNormal(*f.scene, f.frame, *f.maps, pendingCut, x, y));
+      hasNormal = true;
+    }
+    pendingCut = -1;
+  }
+  if (!perSampleDrawn) {
+    for (; j <= end && work < budget; ++j) emitSample(j, hasNormal && j == firstK, normal);
+    return j;
+  }
+  // Screen door, thinning: which samples are drawn, a run of them at a time (drawnSamples is
+  // `drawn` for every sample; every sample of a piece has its nearest voxel in the piece's cell,
+  // so inside the grid).
+  const DrawnQuery query = drawnQuery(f, o, r, walker.dims(), rule.level);
+  std::int64_t drawnK[kDrawnRunCapacity + 16];
+  while (j <= end && work < budget) {
+    const int count = int(std::min<long>(end - j + 1, kDrawnRunCapacity));
+    const int n = query.thresholds ? drawnSamples(query, j, count, drawnK) : 0;
+    j += count;
+    for (int i = 0; i < n; ++i) {
+      const long q = long(drawnK[i]);
+      emitSample(q, hasNormal && q == firstK, normal);
+      if (work >= budget) return q + 1;
+    }
   }
   return j;
 }

@@ -45,6 +45,39 @@ void NearestVoxelsInCellImpl(const CellRunQuery& q, long k0, int dir, int count,
   }
 }
 
+int DrawnSamplesImpl(const DrawnQuery& q, long k0, int count, std::int64_t* drawn) {
+  const hn::ScalableTag<double> d;
+  const hn::RebindToSigned<decltype(d)> di;
+  const int N = int(hn::Lanes(d));
+  const auto half = hn::Set(d, 0.5), dt = hn::Set(d, q.dt), level = hn::Set(d, q.level);
+  const auto period = hn::Set(d, q.period);
+  int written = 0;
+  for (int j = 0; j < count; j += N) {
+    // k is an integer below 2^53: exact in double, as double(k) in the scalar renderer.
+    const auto t = (hn::Set(d, double(k0 + j)) + hn::Iota(d, 0.0)) * dt;
+    hn::Vec<decltype(d)> voxel[3];
+    for (int a = 0; a < 3; ++a)  // floor(u + ½) is the scalar truncation: u + ½ >= 0 in the grid
+      voxel[a] = hn::Floor((hn::Set(d, q.origin[a]) + t * hn::Set(d, q.direction[a])) + half);
+    hn::Vec<decltype(d)> index;
+    if (q.thinning) {
+      index = voxel[0] + hn::Set(d, q.nx) * (voxel[1] + hn::Set(d, q.ny) * voxel[2]);
+    } else {
+      // v mod P = v − P·floor(v / P), exact for these small non-negative integers: v / P rounds
+      // to an integer only when it is one.
+      for (int a = 0; a < 3; ++a) voxel[a] = voxel[a] - period * hn::Floor(voxel[a] / period);
+      index = voxel[0] + period * (voxel[1] + period * voxel[2]);
+    }
+    const auto inRun = hn::FirstN(d, std::size_t(count - j));
+    // Lanes past the run read entry 0, which exists.
+    const auto safe = hn::IfThenElseZero(hn::RebindMask(di, inRun), hn::ConvertTo(di, index));
+    const auto threshold = hn::GatherIndex(d, q.thresholds, safe);
+    const auto isDrawn = hn::And(inRun, hn::Lt(threshold, level));
+    const auto k = hn::Set(di, std::int64_t(k0 + j)) + hn::Iota(di, 0);
+    written += int(hn::CompressStore(k, hn::RebindMask(di, isDrawn), di, drawn + written));
+  }
+  return written;
+}
+
 }  // namespace HWY_NAMESPACE
 }  // namespace fast
 }  // namespace idvr
@@ -54,6 +87,11 @@ HWY_AFTER_NAMESPACE();
 namespace idvr::fast {
 
 HWY_EXPORT(NearestVoxelsInCellImpl);
+HWY_EXPORT(DrawnSamplesImpl);
+
+int drawnSamples(const DrawnQuery& query, long k0, int count, std::int64_t* drawn) {
+  return HWY_DYNAMIC_DISPATCH(DrawnSamplesImpl)(query, k0, count, drawn);
+}
 
 void nearestVoxelsInCell(const CellRunQuery& query, long k0, int dir, int count,
                          std::int32_t* local) {

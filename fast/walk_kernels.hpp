@@ -28,4 +28,28 @@ struct CellRunQuery {
 void nearestVoxelsInCell(const CellRunQuery& query, long k0, int dir, int count,
                          std::int32_t* local);
 
+// The screen door's and volume thinning's per-sample test (renderer.cpp, `drawn`) over a run of
+// lattice points, several per instruction: a sample at sparseness level `level` < 1 is drawn when
+// the threshold of its nearest voxel is below the level. Screen door: the threshold is
+// table[(x mod P) + P·((y mod P) + P·(z mod P))]; thinning: ranks[x + nx·(y + ny·z)].
+struct DrawnQuery {
+  double origin[3] = {0.0, 0.0, 0.0};  // the ray in index space
+  double direction[3] = {0.0, 0.0, 0.0};
+  double dt = 1.0;
+  double level = 0.0;
+  const double* thresholds = nullptr;  // screen door: P³ entries; thinning: one per voxel
+  bool thinning = false;
+  double period = 1.0;                 // screen door: P
+  double nx = 0.0, ny = 0.0;           // thinning: the grid's voxels along x and y
+};
+
+// At most this many lattice points per call; `drawn` must hold kDrawnRunCapacity + 16 entries
+// (the compressing store may write a whole vector past the last drawn point).
+inline constexpr int kDrawnRunCapacity = 64;
+
+// Writes the lattice indices k of k0 .. k0 + count - 1 whose samples are drawn, ascending, and
+// returns how many. Every sample's nearest voxel must lie inside the grid (as in one piece of
+// the walk).
+int drawnSamples(const DrawnQuery& query, long k0, int count, std::int64_t* drawn);
+
 }  // namespace idvr::fast
