@@ -142,6 +142,18 @@ def gnuplot(script, data_files, out_png):
     return True
 
 
+def images_alike(like):
+    """The peer's likeness figures (vtk_peer.py --like): True when the two images look alike
+    (coverage overlap >= 0.95, luminance correlation >= 0.85 and at least 0.3 above the
+    mirrored image's), False when not, None when not checked."""
+    if not like:
+        return None
+    iou, corr = like.get("coverage_iou"), like.get("luminance_correlation")
+    mcorr = like.get("mirrored_luminance_correlation")
+    return (iou is not None and corr is not None and iou >= 0.95 and corr >= 0.85 and
+            (mcorr is None or corr - mcorr >= 0.3))
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--results", required=True)
@@ -422,7 +434,11 @@ def main():
         w(f"* Fast DVR vs VTK {vtk.get('engine', vtk.get('ct-head', {})).get('vtk', '9')} "
           f"vtkFixedPointVolumeRayCastMapper (512², 2 threads): VTK time / fast time = "
           f"**{span(vtk_vals, 2)}×** (above 1: fast is faster; target ≥ 4×: {verdict(ok_vtk)}); "
-          f"by CPU time {span(vtk_cpu_vals, 2)}×.")
+          f"by CPU time {span(vtk_cpu_vals, 2)}×. The two images look alike (same view, "
+          f"same transfer function; the check is under \"Fast DVR vs VTK\"): " + ", ".join(
+              f"{scene} " + {True: "yes", False: "**no**", None: "not checked"}[
+                  images_alike((vtk.get(scene) or {}).get("likeness"))]
+              for scene in REAL if scene in vtk) + ".")
     else:
         w("* Fast DVR vs VTK: not measured (python3-vtk9 or xvfb missing).")
     w(f"* Dense case vs Highway roofline: **{span([100 * f for f in dense_fracs], 0)}%** "
@@ -540,11 +556,53 @@ def main():
         w(f"| {scene} | {fmt(v)} | {fmt(f)} | {fmt(ratio)}× | "
           f"{verdict(None if ratio is None else ratio >= 4)} | {fmt(vc)} | {fmt(fc)} | {fmt(rc)}× |")
     w("")
-    w("The peer's last frame is kept as `<build>/bench-results/vtk-<scene>.png` for a visual "
-      "check against `idvr render --mode dvr`. Caveat: VTK's fixed-point mapper works in 15-bit "
-      "fixed point with quantised (encoded) gradient directions and shading tables, so it does "
-      "less arithmetic per sample than idvr's float pipeline with central-difference "
-      "gradients; the comparison is of like images, not identical algorithms.")
+    w("**Do the two images look alike?** The times compare like work only if both programs "
+      "render the same view of the same volume. The peer compares its last frame with "
+      "`idvr render --mode dvr` of the same scene at 512² (`--like`): the coverage overlap "
+      "(pixels of linear luminance above 0.02 in both, over those above it in either) and the "
+      "correlation and mean difference of linear luminance over the pixels either covers "
+      "(idvr's PNG is sRGB-encoded and decoded for this; VTK's frame holds its values as "
+      "computed). The same figures for idvr's image mirrored left to right, a wrong image of the "
+      "same content, show that the check separates a right view from a wrong one. Taken as "
+      "alike: overlap ≥ 0.95 and correlation ≥ 0.85, and the mirrored correlation at least 0.3 "
+      "lower.")
+    w("")
+    w("| scene | coverage overlap | luminance correlation | mean abs luminance difference | "
+      "mirrored: overlap | mirrored: correlation | alike? |")
+    w("|---|---:|---:|---:|---:|---:|---|")
+    sides = []
+    for scene in REAL:
+        like = (vtk.get(scene) or {}).get("likeness")
+        if not like:
+            w(f"| {scene} | n/a | n/a | n/a | n/a | n/a | not checked |")
+            continue
+        iou, corr = like.get("coverage_iou"), like.get("luminance_correlation")
+        miou, mcorr = like.get("mirrored_coverage_iou"), like.get("mirrored_luminance_correlation")
+        ok = images_alike(like)
+        f3 = lambda v: "n/a" if v is None else f"{v:.3f}"
+        w(f"| {scene} | {f3(iou)} | {f3(corr)} | {f3(like.get('mean_abs_luminance_difference'))} | "
+          f"{f3(miou)} | {f3(mcorr)} | {'yes' if ok else '**no**'} |")
+        side = os.path.join(args.results, f"peer-side-{scene}.png")
+        if os.path.exists(side):
+            shutil.copyfile(side, os.path.join(images, f"peer-{scene}.png"))
+            sides.append(scene)
+    w("")
+    for scene in sides:
+        w(f"![{scene}: idvr (left) and VTK (right), the same view and transfer function]"
+          f"(images/peer-{scene}.png)")
+        w("")
+    w("VTK's frame is darker than idvr's (the mean difference; its lighting and colour "
+      "pipeline are its own, and this check does not say which part differs), while where "
+      "things are and how bright they are relative to each other agree (the overlap and the "
+      "correlation). Caveat: VTK's fixed-point mapper "
+      "works in 15-bit fixed point with quantised (encoded) gradient directions and shading "
+      "tables, so it does less arithmetic per sample than idvr's float pipeline with "
+      "central-difference gradients; the comparison is of like images, not identical "
+      "algorithms. Until December 15 the peer rendered `engine` mirrored (VTK 9.1's "
+      "vtkPNGReader puts a slice's top row at the largest y whatever `SetFileLowerLeft` says; "
+      "the peer now flips it back), so engine's VTK figures before then are of another view: "
+      "that mirrored frame scores overlap 0.889 and correlation 0.202 against idvr's image, "
+      "not alike by this check.")
     w("")
 
     w("## Roofline and the dense case")

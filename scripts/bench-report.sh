@@ -40,7 +40,7 @@ if [[ "${BENCH_SKIP_RUN:-0}" != 1 ]]; then
   [[ -f "$BUILD/CMakeCache.txt" ]] || tests_flag=(-DIDVR_BUILD_TESTS=OFF)
   cmake -S "$ROOT" -B "$BUILD" -G Ninja -DCMAKE_BUILD_TYPE=Release -DIDVR_BUILD_BENCHMARKS=ON \
     "${tests_flag[@]}" >/dev/null
-  ninja -C "$BUILD" -j2 idvr_bench
+  ninja -C "$BUILD" -j2 idvr_bench idvr
   rm -rf "$OUT.part" && mkdir -p "$OUT.part"
   cat /proc/loadavg >"$OUT.part/loadavg-start"
   lscpu >"$OUT.part/lscpu.txt"
@@ -100,11 +100,19 @@ if [[ "${BENCH_SKIP_RUN:-0}" != 1 ]]; then
   for scene in engine ct-head; do
     "$BENCH" --print-peer-setup="$scene" >"$OUT.part/peer-setup-$scene.json"
     if /usr/bin/python3 -c "import vtk" 2>/dev/null && command -v xvfb-run >/dev/null; then
+      # idvr's DVR image of the same view, for the peer's check that the two images look alike.
+      "$BUILD/cli/idvr" render "$ROOT/examples/$scene.json" --data "$IDVR_DATA" --mode dvr \
+        --width 512 --height 512 -o "$OUT.part/idvr-$scene.png" >/dev/null ||
+        echo "idvr render failed for $scene: no likeness check" >&2
+      like=()
+      [[ -f "$OUT.part/idvr-$scene.png" ]] &&
+        like=(--like "$OUT.part/idvr-$scene.png" --side "$OUT.part/peer-side-$scene.png")
       for round in $(seq "${VTK_ROUNDS:-3}"); do
         echo "== vtk peer $scene, round $round" >&2
         xvfb-run -a /usr/bin/python3 "$ROOT/bench/peers/vtk_peer.py" --scene "$scene" \
           --setup "$OUT.part/peer-setup-$scene.json" --frames "$VTK_FRAMES" --threads 2 \
-          --size 512 --out "$OUT.part/vtk-$scene.png" >"$OUT.part/vtk-$scene-$round.json" ||
+          --size 512 --out "$OUT.part/vtk-$scene.png" "${like[@]}" \
+          >"$OUT.part/vtk-$scene-$round.json" ||
           echo "vtk peer failed for $scene" >&2
         "$BENCH" --benchmark_filter="scene:$scene/backend:fast/mode:dvr/scheme:scene/size:512/view:scene/threads:2/opt:default/" \
           --benchmark_repetitions="$VTK_FRAMES" --benchmark_min_time="$MIN_TIME" \

@@ -9,7 +9,8 @@ coordinates). VTK has no per-object regions, so the peer renders one transfer fu
 union of the scene's transfer-function points (its objects are value ranges of one field, so
 this is the scene's DVR appearance up to nearest-voxel membership at range edges).
 Prints one JSON line: {"peer": "vtk", "median_ms": ..., "median_cpu_ms": ..., "frames": [...],
-"cpu_frames": [...]}.
+"cpu_frames": [...], "likeness": {...} (with --like: how alike idvr's image of the same view is,
+and how alike it is mirrored)}.
 """
 import argparse
 import json
@@ -45,7 +46,6 @@ def reader_for(scene_name, data_dir, setup):
         reader.SetFilePattern("%s%04d.png")
         nx, ny, nz = setup["dims"]
         reader.SetDataExtent(0, nx - 1, 0, ny - 1, 1, nz)  # files slice0001..slice0256
-        reader.SetFileLowerLeft(True)  # file row 0 is index row 0, as idvr reads it
         reader.SetDataSpacing(*setup["spacing"])
         reader.Update()
         # Shift the extent to start at slice index 0 as idvr numbers them.
@@ -54,7 +54,14 @@ def reader_for(scene_name, data_dir, setup):
         change.SetOutputExtentStart(0, 0, 0)
         change.SetOutputOrigin(0, 0, 0)
         change.Update()
-        return change
+        # idvr puts a slice's file row 0 (its top row) at y = 0. VTK 9.1's vtkPNGReader puts it at
+        # y = ny - 1 whatever SetFileLowerLeft says (checked voxel by voxel against the files), so
+        # without this flip the peer renders the engine mirrored: another view, other work.
+        flip = vtk.vtkImageFlip()
+        flip.SetInputConnection(change.GetOutputPort())
+        flip.SetFilteredAxis(1)
+        flip.Update()
+        return flip
     if scene_name == "ct-head":
         reader = vtk.vtkNIFTIImageReader()
         reader.SetFileName(os.path.join(data_dir, "ct-head", "ct_head.nii.gz"))
@@ -65,6 +72,81 @@ def reader_for(scene_name, data_dir, setup):
         change.Update()
         return change
     raise SystemExit(f"vtk_peer: unknown scene {scene_name!r} (engine, ct-head)")
+
+
+def luminance(image, srgb):
+    """Linear luminance of each pixel's RGB (bottom row first, as VTK holds images)."""
+    scalars = image.GetPointData().GetScalars()
+    comps = scalars.GetNumberOfComponents()
+    data = bytes(memoryview(scalars))
+    def decode(v):  # idvr's PNGs are sRGB-encoded; VTK's frame holds its linear values
+        c = v / 255.0
+        if not srgb:
+            return c
+        return c / 12.92 if c <= 0.04045 else ((c + 0.055) / 1.055) ** 2.4
+    lut = [decode(v) for v in range(256)]
+    return [0.2126 * lut[data[i]] + 0.7152 * lut[data[i + 1]] + 0.0722 * lut[data[i + 2]]
+            for i in range(0, len(data), comps)]
+
+
+def likeness(ours, theirs, width, covered=0.02):
+    """How alike two luminance images are: the overlap of their covered pixels (luminance above
+    `covered`), and the correlation and mean difference of luminance over the pixels either
+    covers."""
+    both = [i for i in range(len(ours)) if ours[i] > covered or theirs[i] > covered]
+    if not both:
+        return None
+    inter = sum(1 for i in both if ours[i] > covered and theirs[i] > covered)
+    a = [ours[i] for i in both]
+    b = [theirs[i] for i in both]
+    ma, mb = statistics.fmean(a), statistics.fmean(b)
+    sab = sum((x - ma) * (y - mb) for x, y in zip(a, b))
+    saa = sum((x - ma) ** 2 for x in a)
+    sbb = sum((y - mb) ** 2 for y in b)
+    corr = sab / (saa * sbb) ** 0.5 if saa > 0 and sbb > 0 else None
+    return {"coverage_iou": inter / len(both), "luminance_correlation": corr,
+            "mean_abs_luminance_difference": statistics.fmean(abs(x - y) for x, y in zip(a, b)),
+            "pixels": len(both), "width": width}
+
+
+def compare_with(ours_path, grab, side_path):
+    """The likeness of idvr's image of the same view (a PNG) to the peer's frame, and of idvr's
+    image mirrored left to right (what a flipped volume axis would look like: the check must
+    tell the two apart). Writes both side by side (idvr left, VTK right, half size)."""
+    reader = vtk.vtkPNGReader()
+    reader.SetFileName(ours_path)
+    reader.Update()
+    ours_image, theirs_image = reader.GetOutput(), grab.GetOutput()
+    w, h, _ = ours_image.GetDimensions()
+    if (w, h) != tuple(theirs_image.GetDimensions()[:2]):
+        raise SystemExit(f"vtk_peer: {ours_path} is {w}x{h}, the peer's frame "
+                         f"{theirs_image.GetDimensions()[0]}x{theirs_image.GetDimensions()[1]}")
+    ours = luminance(ours_image, srgb=True)
+    theirs = luminance(theirs_image, srgb=False)
+    mirrored = [ours[y * w + (w - 1 - x)] for y in range(h) for x in range(w)]
+    result = likeness(ours, theirs, w) or {}
+    other = likeness(mirrored, theirs, w) or {}
+    result["mirrored_luminance_correlation"] = other.get("luminance_correlation")
+    result["mirrored_coverage_iou"] = other.get("coverage_iou")
+    if side_path:
+        rgb = vtk.vtkImageExtractComponents()
+        rgb.SetInputConnection(reader.GetOutputPort())
+        rgb.SetComponents(0, 1, 2)
+        append = vtk.vtkImageAppend()
+        append.SetAppendAxis(0)
+        append.AddInputConnection(rgb.GetOutputPort())
+        append.AddInputConnection(grab.GetOutputPort())
+        shrink = vtk.vtkImageShrink3D()
+        shrink.SetInputConnection(append.GetOutputPort())
+        shrink.SetShrinkFactors(2, 2, 1)
+        shrink.AveragingOn()
+        writer = vtk.vtkPNGWriter()
+        tmp = side_path + ".part"
+        writer.SetFileName(tmp)
+        writer.SetInputConnection(shrink.GetOutputPort())
+        writer.Write()
+        os.replace(tmp, side_path)
+    return result
 
 
 def main():
@@ -79,6 +161,9 @@ def main():
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--size", type=int, default=512)
     ap.add_argument("--out", help="PNG of the last frame")
+    ap.add_argument("--like", help="idvr's PNG of the same view (idvr render --mode dvr): print "
+                    "how alike the two images are")
+    ap.add_argument("--side", help="with --like: write idvr's image and the peer's side by side")
     args = ap.parse_args()
 
     setup = json.load(open(args.setup))
@@ -137,11 +222,12 @@ def main():
         frames.append((time.perf_counter() - start) * 1000.0)
         # All threads of this process: on a shared machine wall time includes waiting for a core.
         cpu_frames.append((time.process_time() - start_cpu) * 1000.0)
+    grab = vtk.vtkWindowToImageFilter()
+    grab.SetInput(window)
+    grab.ReadFrontBufferOff()
+    grab.Update()
+    alike = compare_with(args.like, grab, args.side) if args.like else None
     if args.out:
-        grab = vtk.vtkWindowToImageFilter()
-        grab.SetInput(window)
-        grab.ReadFrontBufferOff()
-        grab.Update()
         writer = vtk.vtkPNGWriter()
         tmp = args.out + ".part"
         writer.SetFileName(tmp)
@@ -153,7 +239,7 @@ def main():
                       "median_cpu_ms": statistics.median(cpu_frames),
                       "frames": [round(f, 3) for f in frames],
                       "cpu_frames": [round(f, 3) for f in cpu_frames],
-                      "vtk": vtk.vtkVersion.GetVTKVersion()}))
+                      "vtk": vtk.vtkVersion.GetVTKVersion(), "likeness": alike}))
 
 
 if __name__ == "__main__":
