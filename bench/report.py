@@ -846,9 +846,13 @@ def main():
           "time), but no pass can remove those samples. Where it composites fewer, what is left "
           "over is the footprint pass and the per-sample rules.")
         w("")
+        w("The column \"without the footprint pass\" is (mode ms − footprint ms) / DVR ms: what "
+          "the mode would cost if its footprint pass and 2D maps were free, so how much of the "
+          "excess is the render pass's own (more samples, the per-sample rules).")
+        w("")
         w("| scene | mode | samples / DVR's | footprint ms / DVR ms | time / DVR | "
-          "what the excess is |")
-        w("|---|---|---:|---:|---:|---|")
+          "without the footprint pass | what the excess is |")
+        w("|---|---|---:|---:|---:|---:|---|")
         for scene in REAL + ["spheres-256"]:
             base = counters(scene, "dvr")
             dvr_ms = fast(r, scene, "dvr")
@@ -861,14 +865,17 @@ def main():
                 ratio = c.get("samples", 0) / base["samples"]
                 fp = c.get("footprint_ms", 0.0) / dvr_ms
                 t = mode_ratio[(scene, mode)][1]
+                rest = None if t is None else t - fp
                 if t is not None and t <= 1.25:
                     answer = "met"
+                elif rest is not None and rest <= 1.25:
+                    answer = "missed by the footprint pass: the render pass alone is within 1.25×"
                 elif ratio > 1.25:
                     answer = "only with samples cheaper than DVR's"
                 else:
                     answer = "missed: the footprint pass and the per-sample rules"
                 w(f"| {scene} | {mode} | {fmt(ratio, 2)}× | {fmt(fp, 2)} | {fmt(t, 2)}× | "
-                  f"{answer} |")
+                  f"{fmt(rest, 2)}× | {answer} |")
         w("")
 
     profiles = sorted(glob.glob(os.path.join(args.results, "profile-*.txt")))
