@@ -210,6 +210,24 @@ Footprints traceFootprints(const Frame& f, const MapNeeds& needs) {
             }
         };
         boundsOfUnseen();
+        // An object of the lowest level whose coverage is all that is asked of it (no depths)
+        // is met by the first lattice point when it owns it (typically the rest, in the air
+        // around the data): then the walk need not start at the grid's entry for it, and goes
+        // straight to where the others may be. Without proxies the owner volume decides.
+        if (fromBothEnds && !bottomIgnored) {
+          const int o = walker.volumeOwnerAt(lattice.first);
+          if (o >= 0 && f.levelOf[o] == 0 && !keepFirst[o] && !keepLast[o]) {
+            seenHere[o] = 1;
+            fp.coverage[o].at(x, y) = 1.0f;
+            ++seen;
+            ++bottomSeen;
+            if (possible[o]) boundsOfUnseen();
+            if (f.upperWalkUsable && bottomSeen == f.bottomObjects.size()) {
+              walker.switchContext(f.upperWalk);
+              upper = true;
+            }
+          }
+        }
         // Pieces come in ray order: an object's first sample opens its first piece, its last
         // sample closes its last one.
         for (;;) {
@@ -259,7 +277,7 @@ Footprints traceFootprints(const Frame& f, const MapNeeds& needs) {
           from = std::max(from, possible[o] ? rangeEnd[o] : lattice.last);
         }
         if (lastsNeeded == 0) continue;
-        LatticeWalker back(backContext, ray, true);
+        LatticeWalker back = walker.reverseOnSameRay(backContext);
         for (int found = 0; found < lastsNeeded;) {
           if (boundsUsable) {
             long reach = lattice.first - 1;

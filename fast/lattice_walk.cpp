@@ -158,6 +158,30 @@ LatticeWalker::LatticeWalker(const WalkContext& context, const Ray& worldRay, bo
   advanceProxies();
 }
 
+LatticeWalker LatticeWalker::reverseOnSameRay(const WalkContext& context) const {
+  // The constructor's state for a reverse walker without proxies: ray_, kPerIndex_ and runFits_
+  // depend only on the grid, the lattice and the ray, which the contexts of a frame share.
+  LatticeWalker w(*this);
+  w.contextPtr_ = &context;
+  w.reverse_ = true;
+  w.k_ = ray_.last;
+  w.cellEnd_ = -1;
+  w.cellStart_ = w.k_ + 1;
+  w.cell_ = 0;
+  w.cellCoordinate_ = {0, 0, 0};
+  w.cellOwner_ = 0;
+  w.exitK_ = {-1, -1, -1};
+  w.exitCoordinate_ = {-1, -1, -1};
+  w.exitSide_ = {0, 0, 0};
+  w.flips_.clear();
+  w.flipCursor_.clear();
+  w.inside_.clear();
+  w.nextFlip_ = kNever;
+  w.runActive_ = false;
+  w.runFirst_ = 0;
+  return w;
+}
+
 bool LatticeWalker::voxelOf(long k, std::array<int, 3>& ijk) const {
   const glm::dvec3 pos = ray_.position(k);
   for (int a = 0; a < 3; ++a) {

@@ -144,6 +144,19 @@ class LatticeWalker {
   }
 
   const std::array<int, 3>& dims() const { return ctx().dims; }
+  // The owner of lattice point k as the owner volume has it (-1: none, or outside the grid),
+  // without moving the walk. Only for contexts without proxies, whose owners are the volume's.
+  int volumeOwnerAt(long k) const {
+    std::array<int, 3> ijk{};
+    if (!voxelOf(k, ijk)) return -1;
+    const std::uint16_t owner = voxelOwner(ctx(), brickedIndex(ctx().cells, ijk));
+    return owner == 0xffff ? -1 : int(owner);  // kNoOwner
+  }
+
+  // A reverse walker of the same ray in `context` (the same grid and lattice, no proxies), from
+  // the ray's far end, as LatticeWalker(context, ray, true) would be, without the slab clip again.
+  LatticeWalker reverseOnSameRay(const WalkContext& context) const;
+
   // Nearest voxel of lattice point k; false when it is outside the grid.
   bool voxelOf(long k, std::array<int, 3>& ijk) const;
   std::size_t voxelIndex(const std::array<int, 3>& ijk) const {
