@@ -39,8 +39,8 @@ struct DrawnQuery {
   double level = 0.0;
   const double* thresholds = nullptr;  // screen door: P³ entries; thinning: one per voxel
   bool thinning = false;
-  double period = 1.0;                 // screen door: P
-  double nx = 0.0, ny = 0.0;           // thinning: the grid's voxels along x and y
+  double period = 1.0;        // screen door: P
+  double nx = 0.0, ny = 0.0;  // thinning: the grid's voxels along x and y
 };
 
 // At most this many lattice points per call; `drawn` must hold kDrawnRunCapacity + 16 entries

@@ -89,7 +89,7 @@ def luminance(image, srgb):
             for i in range(0, len(data), comps)]
 
 
-def likeness(ours, theirs, width, covered=0.02):
+def likeness(ours, theirs, covered=0.02):
     """How alike two luminance images are: the overlap of their covered pixels (luminance above
     `covered`), and the correlation and mean difference of luminance over the pixels either
     covers."""
@@ -106,7 +106,7 @@ def likeness(ours, theirs, width, covered=0.02):
     corr = sab / (saa * sbb) ** 0.5 if saa > 0 and sbb > 0 else None
     return {"coverage_iou": inter / len(both), "luminance_correlation": corr,
             "mean_abs_luminance_difference": statistics.fmean(abs(x - y) for x, y in zip(a, b)),
-            "pixels": len(both), "width": width}
+            "pixels": len(both)}
 
 
 def compare_with(ours_path, grab, side_path):
@@ -124,8 +124,8 @@ def compare_with(ours_path, grab, side_path):
     ours = luminance(ours_image, srgb=True)
     theirs = luminance(theirs_image, srgb=False)
     mirrored = [ours[y * w + (w - 1 - x)] for y in range(h) for x in range(w)]
-    result = likeness(ours, theirs, w) or {}
-    other = likeness(mirrored, theirs, w) or {}
+    result = likeness(ours, theirs) or {}
+    other = likeness(mirrored, theirs) or {}
     result["mirrored_luminance_correlation"] = other.get("luminance_correlation")
     result["mirrored_coverage_iou"] = other.get("coverage_iou")
     if side_path:

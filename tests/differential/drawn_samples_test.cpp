@@ -91,7 +91,8 @@ bool makeCase(std::mt19937& rng, Case& c) {
   const long start = std::uniform_int_distribution<long>(0, last)(rng);
   const long room = last - start + 1;
   c.k0 = start;
-  c.count = int(std::uniform_int_distribution<long>(1, std::min<long>(room, kDrawnRunCapacity))(rng));
+  c.count =
+      int(std::uniform_int_distribution<long>(1, std::min<long>(room, kDrawnRunCapacity))(rng));
   return insideGrid(c, c.k0);
 }
 
@@ -116,8 +117,8 @@ TEST(DrawnSamples, MatchesThePerSampleScreenDoorAndThinningRule) {
         ++failures;
         ADD_FAILURE() << "seed " << seed << ", target " << target << ", case " << caseIndex
                       << (c.query.thinning ? " (thinning" : " (screen door, period ")
-                      << (c.query.thinning ? 0 : int(c.query.period)) << "), run of "
-                      << c.count << " from k = " << c.k0 << ": " << n << " drawn, expected "
+                      << (c.query.thinning ? 0 : int(c.query.period)) << "), run of " << c.count
+                      << " from k = " << c.k0 << ": " << n << " drawn, expected "
                       << expected.size();
       }
     }
