@@ -145,13 +145,15 @@ def gnuplot(script, data_files, out_png):
 def images_alike(like):
     """The peer's likeness figures (vtk_peer.py --like): True when the two images look alike
     (coverage overlap >= 0.95, luminance correlation >= 0.85 and at least 0.3 above the
-    mirrored image's), False when not, None when not checked."""
+    mirrored image's, mean absolute linear-luminance difference <= 0.1), False when not, None
+    when not checked."""
     if not like:
         return None
     iou, corr = like.get("coverage_iou"), like.get("luminance_correlation")
     mcorr = like.get("mirrored_luminance_correlation")
-    return (iou is not None and corr is not None and iou >= 0.95 and corr >= 0.85 and
-            (mcorr is None or corr - mcorr >= 0.3))
+    diff = like.get("mean_abs_luminance_difference")
+    return (iou is not None and corr is not None and diff is not None and iou >= 0.95 and
+            corr >= 0.85 and (mcorr is None or corr - mcorr >= 0.3) and diff <= 0.1)
 
 
 def main():
@@ -564,8 +566,9 @@ def main():
       "(idvr's PNG is sRGB-encoded and decoded for this; VTK's frame holds its values as "
       "computed). The same figures for idvr's image mirrored left to right, a wrong image of the "
       "same content, show that the check separates a right view from a wrong one. Taken as "
-      "alike: overlap ≥ 0.95 and correlation ≥ 0.85, and the mirrored correlation at least 0.3 "
-      "lower.")
+      "alike: overlap ≥ 0.95 and correlation ≥ 0.85, the mirrored correlation at least 0.3 "
+      "lower, and a mean absolute luminance difference of at most 0.1 (the same brightness: "
+      "the same transfer function, opacity correction and lighting).")
     w("")
     w("| scene | coverage overlap | luminance correlation | mean abs luminance difference | "
       "mirrored: overlap | mirrored: correlation | alike? |")
@@ -591,14 +594,20 @@ def main():
         w(f"![{scene}: idvr (left) and VTK (right), the same view and transfer function]"
           f"(images/peer-{scene}.png)")
         w("")
-    w("VTK's frame is darker than idvr's (the mean difference; its lighting and colour "
-      "pipeline are its own, and this check does not say which part differs), while where "
-      "things are and how bright they are relative to each other agree (the overlap and the "
-      "correlation). Caveat: VTK's fixed-point mapper "
+    w("In the side-by-side images both halves are sRGB-encoded, VTK's frame by the peer for "
+      "the picture only, as idvr's PNG is. Caveat: VTK's fixed-point mapper "
       "works in 15-bit fixed point with quantised (encoded) gradient directions and shading "
       "tables, so it does less arithmetic per sample than idvr's float pipeline with "
       "central-difference gradients; the comparison is of like images, not identical "
-      "algorithms. Until December 15 the peer rendered `engine` mirrored (VTK 9.1's "
+      "algorithms. Up to the 11:31 UTC run of December 15 the peer lit the volume with the light VTK's renderer makes "
+      "by itself, whose ambient colour is black, so VTK left out the ambient term k_a = 0.3 of "
+      "every shaded sample: its frames came out at about 0.6 of idvr's linear luminance (mean "
+      "difference 0.18–0.19; with shading off in both the difference was 0.015). The peer now "
+      "adds a white headlight with a white ambient colour, the model's light (section 5 of "
+      "docs/model.md); the mean difference is about 0.04. The time per frame did not move beyond "
+      "the noise (VTK's shading tables are built per frame whatever the light; medians of 4 "
+      "alternating runs of 7 frames: ct-head 320 → 326 ms, engine 255 → 255 ms). "
+      "Until December 15 the peer rendered `engine` mirrored (VTK 9.1's "
       "vtkPNGReader puts a slice's top row at the largest y whatever `SetFileLowerLeft` says; "
       "the peer now flips it back), so engine's VTK figures before then are of another view: "
       "that mirrored frame scores overlap 0.889 and correlation 0.202 against idvr's image, "

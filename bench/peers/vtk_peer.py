@@ -89,6 +89,28 @@ def luminance(image, srgb):
             for i in range(0, len(data), comps)]
 
 
+def srgb_encoded(image):
+    """An RGB copy of VTK's frame with its linear values sRGB-encoded, as idvr's PNG is, so that
+    the two halves of the side-by-side image are shown alike (decoded by the same display)."""
+    scalars = image.GetPointData().GetScalars()
+    comps = scalars.GetNumberOfComponents()
+    w, h, _ = image.GetDimensions()
+    def encode(v):
+        c = v / 255.0
+        c = 12.92 * c if c <= 0.0031308 else 1.055 * c ** (1.0 / 2.4) - 0.055
+        return max(0, min(255, round(c * 255.0)))
+    data = bytes(memoryview(scalars)).translate(bytes(encode(v) for v in range(256)))
+    encoded = vtk.vtkImageData()
+    encoded.SetDimensions(w, h, 1)
+    encoded.AllocateScalars(vtk.VTK_UNSIGNED_CHAR, comps)
+    memoryview(encoded.GetPointData().GetScalars()).cast("B")[:] = data
+    rgb = vtk.vtkImageExtractComponents()
+    rgb.SetInputData(encoded)
+    rgb.SetComponents(0, 1, 2)
+    rgb.Update()
+    return rgb
+
+
 def likeness(ours, theirs, covered=0.02):
     """How alike two luminance images are: the overlap of their covered pixels (luminance above
     `covered`), and the correlation and mean difference of luminance over the pixels either
@@ -135,7 +157,8 @@ def compare_with(ours_path, grab, side_path):
         append = vtk.vtkImageAppend()
         append.SetAppendAxis(0)
         append.AddInputConnection(rgb.GetOutputPort())
-        append.AddInputConnection(grab.GetOutputPort())
+        theirs_shown = srgb_encoded(theirs_image)  # held: the pipeline does not own its producers
+        append.AddInputConnection(theirs_shown.GetOutputPort())
         shrink = vtk.vtkImageShrink3D()
         shrink.SetInputConnection(append.GetOutputPort())
         shrink.SetShrinkFactors(2, 2, 1)
@@ -201,6 +224,18 @@ def main():
     renderer = vtk.vtkRenderer()
     renderer.AddVolume(volume)
     renderer.SetBackground(0, 0, 0)
+    # The model's headlight: ambient k_a, diffuse k_d·|n·l|, specular k_s·|n·h|^p, all of a white
+    # light at the eye. VTK scales a volume's ambient term by its lights' ambient colour, which is
+    # black in the light the renderer makes by itself, so without this VTK drops k_a: ct-head's
+    # frame then came out at about 0.6 of idvr's linear luminance (k_a = 0.3 of the colour
+    # missing on every shaded sample), with the transfer functions and opacities alike.
+    light = vtk.vtkLight()
+    light.SetLightTypeToHeadlight()
+    light.SetIntensity(1.0)
+    light.SetAmbientColor(1.0, 1.0, 1.0)
+    light.SetDiffuseColor(1.0, 1.0, 1.0)
+    light.SetSpecularColor(1.0, 1.0, 1.0)
+    renderer.AddLight(light)
     camera = renderer.GetActiveCamera()
     camera.SetPosition(*setup["eye"])
     camera.SetFocalPoint(*setup["target"])
