@@ -437,7 +437,7 @@ def main():
           f"vtkFixedPointVolumeRayCastMapper (512², 2 threads): VTK time / fast time = "
           f"**{span(vtk_vals, 2)}×** (above 1: fast is faster; target ≥ 4×: {verdict(ok_vtk)}); "
           f"by CPU time {span(vtk_cpu_vals, 2)}×. The two images look alike (same view, "
-          f"same transfer function; the check is under \"Fast DVR vs VTK\"): " + ", ".join(
+          f"same transfer function and lighting; the check is under \"Fast DVR vs VTK\"): " + ", ".join(
               f"{scene} " + {True: "yes", False: "**no**", None: "not checked"}[
                   images_alike((vtk.get(scene) or {}).get("likeness"))]
               for scene in REAL if scene in vtk) + ".")
