@@ -7,6 +7,8 @@
 // voxel regions (FastOptions::embreeRegionHulls = false), for the A/B in docs/performance.md.
 // opt "no-clip": fast backend whose render walks are not clipped to the live region
 // (FastOptions::liveRegionClip = false), for the same kind of A/B (docs/fast.md, "Live cells").
+// opt "no-sample-skip": fast backend without the per-trilinear-cell test inside contributing
+// macrocells (FastOptions::sampleSkipping = false), the A/B of docs/fast.md ("Sample skipping").
 #include <sys/resource.h>
 
 #include <benchmark/benchmark.h>
@@ -37,6 +39,7 @@ struct RunSpec {
   bool dense = false;
   bool noHulls = false;
   bool noClip = false;
+  bool noSampleSkip = false;
 
   std::string name() const {
     return "render/scene:" + scene + "/backend:" + backend + "/mode:" + compositingModeName(mode) +
@@ -45,8 +48,9 @@ struct RunSpec {
            "/threads:" + std::to_string(threads) + "/opt:" +
            (dense     ? "dense"
             : noHulls ? "no-hulls"
-            : noClip  ? "no-clip"
-                      : "default");
+            : noClip       ? "no-clip"
+            : noSampleSkip ? "no-sample-skip"
+                           : "default");
   }
 };
 
@@ -89,6 +93,7 @@ void runFrames(benchmark::State& state, const RunSpec& spec) {
       options.emptySpaceSkipping = !spec.dense;
       options.embreeRegionHulls = !spec.noHulls;
       options.liveRegionClip = !spec.noClip;
+      options.sampleSkipping = !spec.noSampleSkip;
       renderer = fast::makeRenderer(scene, options);
     }
   } catch (const std::exception& e) {
@@ -180,6 +185,10 @@ void registerAll() {
       RunSpec noClip{scene, "fast", mode, "scene", 512, -1, 1};
       noClip.noClip = true;
       add(noClip);
+      // The render walks without the per-trilinear-cell test, 1 thread (docs/fast.md).
+      RunSpec noSampleSkip{scene, "fast", mode, "scene", 512, -1, 1};
+      noSampleSkip.noSampleSkip = true;
+      add(noSampleSkip);
       // Five fixed viewpoints.
       for (int az : kAzimuths) add({scene, "fast", mode, "scene", 512, az, 2});
     }

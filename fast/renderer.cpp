@@ -348,6 +348,23 @@ inline bool drawn(const Frame& f, int o, const std::array<int, 3>& ijk, std::siz
 
 // `drawn`'s test for the samples of a ray at sparseness level `level` < 1 of object o, for
 // drawnSamples; thresholds stays null when no sample is drawn (thinning without an order).
+LiveQuery liveQuery(const Frame& f, const LatticeRay& r) {
+  LiveQuery q;
+  const SampleBits& bits = *f.sampleBits;
+  for (int a = 0; a < 3; ++a) {
+    q.origin[a] = r.origin[a];
+    q.direction[a] = r.direction[a];
+    const int n = f.walk.dims[a];
+    q.maxPosition[a] = double(float(n - 1));  // as the kernel's clamp (Trilinear)
+    q.maxBase[a] = double(std::max(n - 2, 0));
+  }
+  q.dt = r.dt;
+  q.cells[0] = double(bits.cells[0]);
+  q.cells[1] = double(bits.cells[1]);
+  q.bits = bits.words.data();
+  return q;
+}
+
 DrawnQuery drawnQuery(const Frame& f, int o, const LatticeRay& r, const std::array<int, 3>& dims,
                       double level) {
   DrawnQuery q;
@@ -437,6 +454,11 @@ struct WalkState {
   int pendingCut = -1;       // the cut level whose countersink normal the next sample takes
   bool segmentOpen = false;  // the last event was part of a non-DVR segment (not yet flushed)
   double occludingUntil = -kInf;
+  // The sample bits of lattice points liveFrom .. liveFrom + 63 (liveSamples), kept across
+  // pieces and chunks of the ray: a point's bit depends on its position only.
+  bool liveKnown = false;
+  long liveFrom = 0;
+  std::uint64_t live = 0;
 };
 
 long emitEvents(const Frame& f, int x, int y, const LatticeWalker& walker, const Piece& piece,
@@ -548,35 +570,81 @@ long emitEvents(const Frame& f, int x, int y, const LatticeWalker& walker, const
   }
   Slot* slot = slotIndex >= 0 ? &sc.slots[slotIndex] : nullptr;
   long j = k;
-  if (slot && !perSampleDrawn && pendingCut < 0 && j <= end && work < budget) {
-    // Every sample of the stretch is drawn: its positions go into consecutive lanes at once,
-    // as one event (or the continuation of the last one).
-    const long last = std::min(end, j + long(budget - work) - 1);
+  // Samples from .. to, all drawn: their positions go into consecutive lanes at once, as one
+  // event (or the continuation of the last one).
+  auto pushRun = [&](long from, long to) {
     const int first = int(slot->count);
-    for (long q = j; q <= last; ++q) {
+    for (long q = from; q <= to; ++q) {
       const std::size_t lane = slot->count++;
       const glm::dvec3 p = r.position(q);
       for (int a = 0; a < 3; ++a) slot->pos[a][lane] = float(p[a]);
       slot->level[lane] = kernelLevel;
       slot->hasNormal[lane] = 0;
     }
-    const int count = int(last - j + 1);
+    const int count = int(to - from + 1);
     work += std::size_t(count);
     state.segmentOpen = !proto.plain;
     Event* previous = sc.events.empty() ? nullptr : &sc.events.back();
     if (previous && previous->kind == Event::kSamples && previous->slot == slotIndex &&
-        previous->k + previous->count == j && previous->lane + previous->count == first &&
+        previous->k + previous->count == from && previous->lane + previous->count == first &&
         previous->owner == o && previous->level == proto.level &&
         previous->occluding == proto.occluding) {
       previous->count += count;
     } else {
       Event e = proto;
-      e.k = j;
+      e.k = from;
       e.slot = slotIndex;
       e.lane = first;
       e.count = count;
       sc.events.push_back(e);
     }
+  };
+  const bool bulk = slot && !perSampleDrawn && pendingCut < 0 && j <= end && work < budget;
+  if (bulk && proto.plain && f.sampleBits && f.sampleSkippable[o]) {
+    // Inside a contributing macrocell, a sample whose trilinear cell interpolates only values
+    // where the transfer function is zero has opacity exactly 0 (StepCache::sampleBits): like a
+    // skipped cell's, it adds nothing and is not classified (addNothing keeps its place for the
+    // termination test). The others go to the kernel, a run of consecutive ones at a time.
+    while (j <= end && work < budget) {
+      if (!state.liveKnown || j < state.liveFrom || j - state.liveFrom >= 64) {
+        // Points past the piece (or the ray) have positions too: the kernel would clamp them.
+        state.live = liveSamples(liveQuery(f, r), j, 64);
+        state.liveFrom = j;
+        state.liveKnown = true;
+      }
+      const int offset = int(j - state.liveFrom);
+      const int count = int(std::min<long>(end - j + 1, 64 - offset));
+      std::uint64_t live = state.live >> offset;
+      if (count < 64) live &= (std::uint64_t(1) << count) - 1;
+      long next = j;  // the first sample of the run not yet accounted for
+      while (live != 0) {
+        // The next run of consecutive live samples: from bit `first`, `length` of them.
+        const int first = __builtin_ctzll(live);
+        const std::uint64_t fromFirst = live >> first;
+        const int length = ~fromFirst == 0 ? 64 - first : __builtin_ctzll(~fromFirst);
+        const long from = j + first;
+        const long to = std::min(from + length - 1, from + long(budget - work) - 1);
+        if (from > next) {
+          addNothing(from - 1);
+          px.skipped += std::uint64_t(from - next);
+        }
+        pushRun(from, to);
+        next = to + 1;
+        if (work >= budget) return next;
+        live = first + length >= 64 ? 0 : live & (~std::uint64_t(0) << (first + length));
+      }
+      const long runEnd = j + count - 1;
+      if (runEnd >= next) {
+        addNothing(runEnd);
+        px.skipped += std::uint64_t(runEnd - next + 1);
+      }
+      j = runEnd + 1;
+    }
+    return j;
+  }
+  if (bulk) {
+    const long last = std::min(end, j + long(budget - work) - 1);
+    pushRun(j, last);
     return last + 1;
   }
   // Sample q is drawn: its event (or the continuation of the last one) and its lane.
@@ -886,6 +954,30 @@ class FastRenderer final : public Renderer {
         f.thinning[o] = &cache_.thinning(o, f.frame.step, f.priority);
       if (obj.sparseness.scheme == SparsenessScheme::ScreenDoor)
         f.screenDoor[o] = &screenDoor_.at(obj.sparseness.screenDoorPeriod);
+    }
+
+    // Inside contributing macrocells, the trilinear cells whose values the skippable objects'
+    // transfer functions all map to opacity 0 (StepCache::sampleBits).
+    f.sampleBits = nullptr;
+    f.sampleSkippable.assign(n, 0);
+    if (f.skipping && options_.sampleSkipping) {
+      std::vector<std::pair<int, const FieldData*>> covered;
+      bool varying = false;
+      for (int o = 0; o < n; ++o) {
+        if (!f.contributes[o]) continue;
+        const FieldView& v = f.field[o]->view;
+        bool zeroSomewhere = false;
+        for (const ControlPoint& p : scene.objects[o].appearance.transferFunction.points())
+          zeroSomewhere = zeroSomewhere || p.rgba.a == 0.0f;
+        // Every cell of an object whose opacity is nowhere 0 would stay live for all objects.
+        if (!zeroSomewhere || v.dims[0] != f.walk.dims[0] || v.dims[1] != f.walk.dims[1] ||
+            v.dims[2] != f.walk.dims[2])
+          continue;
+        covered.emplace_back(o, f.field[o]);
+        f.sampleSkippable[o] = 1;
+        varying = varying || fields_[scene.objects[o].appearance.field].size() > 1;
+      }
+      if (!covered.empty()) f.sampleBits = &cache_.sampleBits(varying ? f.frame.step : 0, covered);
     }
 
     // Blocks of agreeing macrocells are crossed in one step. A proxy can own part of a block of

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include <tbb/parallel_for.h>
 
@@ -289,6 +290,136 @@ const std::vector<std::uint8_t>& StepCache::contributes(int object, int step,
     bits[c] = tf.maxOpacity(lo - margin, hi + margin) > 0.0f ? 1 : 0;
   }
   return contributes_.emplace(key, std::move(bits)).first->second;
+}
+
+namespace {
+
+// Where a transfer function's opacity is exactly 0: the spans between consecutive control points
+// of opacity 0 (linear between them, so 0 throughout, in float too: 0 + t·(0 − 0)), joined where
+// they meet, and open to infinity past an end point of opacity 0 (the function is clamped there).
+std::vector<std::pair<float, float>> zeroOpacitySpans(const TransferFunction& tf) {
+  constexpr float inf = std::numeric_limits<float>::infinity();
+  const std::vector<ControlPoint>& p = tf.points();
+  std::vector<std::pair<float, float>> spans;
+  for (std::size_t i = 0; i < p.size();) {
+    if (p[i].rgba.a != 0.0f) {
+      ++i;
+      continue;
+    }
+    std::size_t j = i;
+    while (j + 1 < p.size() && p[j + 1].rgba.a == 0.0f) ++j;
+    spans.emplace_back(i == 0 ? -inf : p[i].value, j + 1 == p.size() ? inf : p[j].value);
+    i = j + 1;
+  }
+  return spans;
+}
+
+// Per voxel of slice z (x fastest): 1 + the index of the zero-opacity span that holds the
+// voxel's value widened by `margin` on both sides, 0 when none does.
+template <typename T>
+void spanIds(const FieldView& v, int z, const std::vector<std::pair<float, float>>& spans,
+             float margin, std::uint8_t* ids) {
+  const T* data = reinterpret_cast<const T*>(v.bytes) + std::ptrdiff_t(z) * v.step[2];
+  for (int y = 0; y < v.dims[1]; ++y)
+    for (int x = 0; x < v.dims[0]; ++x) {
+      const float value = float(data[std::ptrdiff_t(y) * v.step[1] + std::ptrdiff_t(x) * v.step[0]]);
+      std::uint8_t id = 0;
+      for (std::size_t s = 0; s < spans.size() && id == 0; ++s)
+        if (spans[s].first <= value - margin && value + margin <= spans[s].second)
+          id = std::uint8_t(s + 1);
+      *ids++ = id;
+    }
+}
+
+void spanIds(const FieldView& v, int z, const std::vector<std::pair<float, float>>& spans,
+             float margin, std::uint8_t* ids) {
+  switch (v.type) {
+    case FieldView::kUInt8: return spanIds<std::uint8_t>(v, z, spans, margin, ids);
+    case FieldView::kInt16: return spanIds<std::int16_t>(v, z, spans, margin, ids);
+    case FieldView::kUInt16: return spanIds<std::uint16_t>(v, z, spans, margin, ids);
+    case FieldView::kFloat32: return spanIds<float>(v, z, spans, margin, ids);
+  }
+}
+
+}  // namespace
+
+const SampleBits& StepCache::sampleBits(
+    int step, const std::vector<std::pair<int, const FieldData*>>& objects) {
+  std::lock_guard lock(mutex_);
+  if (auto it = sampleBits_.find(step); it != sampleBits_.end()) return it->second;
+  SampleBits result;
+  const auto n = scene_.grid().dims;
+  for (int a = 0; a < 3; ++a) result.cells[a] = std::max(n[a] - 1, 1);
+  const std::size_t cellCount =
+      std::size_t(result.cells[0]) * result.cells[1] * std::size_t(result.cells[2]);
+  result.words.assign((cellCount + 63) / 64, 0);
+  struct Part {
+    const FieldView* view;
+    std::vector<std::pair<float, float>> spans;
+    float margin;
+  };
+  std::vector<Part> parts;
+  for (const auto& [o, field] : objects) {
+    Part part{&field->view, zeroOpacitySpans(scene_.objects[o].appearance.transferFunction), 0};
+    // An object with no zero-opacity span keeps every cell live (the caller leaves such objects
+    // out); more spans than a byte can name, the same.
+    if (part.spans.empty() || part.spans.size() > 254) {
+      std::fill(result.words.begin(), result.words.end(), ~std::uint64_t(0));
+      return sampleBits_.emplace(step, std::move(result)).first->second;
+    }
+    // The kernel's float trilinear may round a few ulps past the values it interpolates (as
+    // `contributes`, but over the field's largest magnitude: the same margin for every voxel).
+    float largest = 0.0f;
+    for (std::size_t c = 0; c < field->cellMin.size(); ++c)
+      largest = std::max({largest, std::fabs(field->cellMin[c]), std::fabs(field->cellMax[c])});
+    part.margin = 4e-6f * largest + 1e-30f;
+    parts.push_back(std::move(part));
+  }
+  const std::size_t slice = std::size_t(n[0]) * n[1];
+  // Cell (x, y, z) interpolates voxels x .. x + 1, y .. y + 1, z .. z + 1 (one voxel on an axis
+  // of one). It stays clear only when, for every part, all eight lie in one zero span.
+  parallelFor(0, result.cells[2], [&](int z) {
+    std::vector<std::uint8_t> ids(parts.size() * 2 * slice);
+    const int z1 = std::min(z + 1, n[2] - 1);
+    for (std::size_t p = 0; p < parts.size(); ++p) {
+      spanIds(*parts[p].view, z, parts[p].spans, parts[p].margin, ids.data() + 2 * p * slice);
+      spanIds(*parts[p].view, z1, parts[p].spans, parts[p].margin,
+              ids.data() + (2 * p + 1) * slice);
+    }
+    std::size_t wordIndex = std::size_t(-1);
+    std::uint64_t word = 0;
+    auto flush = [&] {
+      // Planes of cells share the words at their ends: OR them in atomically.
+      if (wordIndex != std::size_t(-1) && word != 0)
+        __atomic_fetch_or(&result.words[wordIndex], word, __ATOMIC_RELAXED);
+    };
+    for (int y = 0; y < result.cells[1]; ++y) {
+      const int y1 = std::min(y + 1, n[1] - 1);
+      for (int x = 0; x < result.cells[0]; ++x) {
+        const int x1 = std::min(x + 1, n[0] - 1);
+        bool live = parts.empty();
+        for (std::size_t p = 0; p < parts.size() && !live; ++p) {
+          const std::uint8_t* a = ids.data() + 2 * p * slice;
+          const std::uint8_t* b = a + slice;
+          const std::size_t i00 = std::size_t(y) * n[0], i10 = std::size_t(y1) * n[0];
+          const std::uint8_t id = a[i00 + x];
+          live = id == 0 || a[i00 + x1] != id || a[i10 + x] != id || a[i10 + x1] != id ||
+                 b[i00 + x] != id || b[i00 + x1] != id || b[i10 + x] != id || b[i10 + x1] != id;
+        }
+        if (!live) continue;
+        const std::size_t c =
+            std::size_t(x) + std::size_t(result.cells[0]) * (y + std::size_t(result.cells[1]) * z);
+        if (c / 64 != wordIndex) {
+          flush();
+          wordIndex = c / 64;
+          word = 0;
+        }
+        word |= std::uint64_t(1) << (c % 64);
+      }
+    }
+    flush();
+  });
+  return sampleBits_.emplace(step, std::move(result)).first->second;
 }
 
 const std::vector<double>& StepCache::thinning(int object, int step,

@@ -59,6 +59,20 @@ struct CellBox {
   std::vector<std::uint32_t> cells;  // the macrocells where it owns voxels, ascending
 };
 
+// One bit per block of 2^shift x 2^shift x 2^shift trilinear cells (a cell is named by its low
+// corner voxel, 0 .. max(n - 2, 0) per axis, as the kernel picks it), x fastest: set when some
+// skippable object's transfer function may have non-zero opacity over the values of the voxels
+// that the block's cells interpolate; clear when a plain-DVR sample interpolating any of them has
+// opacity exactly 0, whichever of those objects owns it (walk_kernels.hpp, LiveQuery).
+// One bit per trilinear cell (named by its low corner voxel, 0 .. max(n - 2, 0) per axis, as
+// the kernel picks it), x fastest: clear when every object it covers has a transfer function of
+// opacity exactly 0 over the eight voxel values the cell interpolates, so that a plain-DVR
+// sample of any of them there has opacity 0 (walk_kernels.hpp, LiveQuery); set otherwise.
+struct SampleBits {
+  std::array<int, 3> cells{0, 0, 0};
+  std::vector<std::uint64_t> words;
+};
+
 // Lazily computed, thread-safe per-step data.
 class StepCache {
  public:
@@ -76,6 +90,11 @@ class StepCache {
   const std::vector<CellBox>& ownerBoxes(int step, const std::vector<int>& priority);
   // Per macrocell: whether the object's transfer function has non-zero opacity over the range.
   const std::vector<std::uint8_t>& contributes(int object, int step, const FieldData& field);
+  // The sample bits of the step over the given objects (skipped by macrocell, each with a
+  // zero-opacity span in its transfer function; with the fields they sample). Computed on the
+  // first call for the step.
+  const SampleBits& sampleBits(int step,
+                               const std::vector<std::pair<int, const FieldData*>>& objects);
   // The reference's thinning order for the object at the step (reproduced in sparseness.cpp).
   const std::vector<double>& thinning(int object, int step, const std::vector<int>& priority);
 
@@ -88,6 +107,7 @@ class StepCache {
   std::map<std::pair<int, std::vector<std::uint8_t>>, std::vector<std::uint16_t>> keptCellOwners_;
   std::map<std::pair<int, int>, std::vector<std::uint8_t>> contributes_;
   std::map<std::pair<int, int>, std::vector<double>> thinning_;
+  std::map<int, SampleBits> sampleBits_;
 };
 
 }  // namespace idvr::fast

@@ -78,6 +78,43 @@ int DrawnSamplesImpl(const DrawnQuery& q, long k0, int count, std::int64_t* draw
   return written;
 }
 
+std::uint64_t LiveSamplesImpl(const LiveQuery& q, long k0, int count) {
+  const hn::ScalableTag<double> d;
+  const hn::RebindToSigned<decltype(d)> di;
+  const hn::RebindToUnsigned<decltype(d)> du;
+  const hn::Rebind<float, decltype(d)> df;
+  const int N = int(hn::Lanes(d));
+  const auto dt = hn::Set(d, q.dt), zero = hn::Zero(d);
+  std::uint64_t live = 0;
+  for (int j = 0; j < count; j += N) {
+    // k is an integer below 2^53: exact in double, as double(k) in the scalar renderer.
+    const auto t = (hn::Set(d, double(k0 + j)) + hn::Iota(d, 0.0)) * dt;
+    hn::Vec<decltype(d)> cell[3];
+    for (int a = 0; a < 3; ++a) {
+      // The position as phase A hands it to the kernel (rounded to float), then the kernel's
+      // clamp and low corner (Trilinear in kernels.cpp); all exact in double from there on.
+      auto u = hn::Set(d, q.origin[a]) + t * hn::Set(d, q.direction[a]);
+      u = hn::PromoteTo(d, hn::DemoteTo(df, u));
+      u = hn::Min(hn::Max(u, zero), hn::Set(d, q.maxPosition[a]));
+      cell[a] = hn::Min(hn::Floor(u), hn::Set(d, q.maxBase[a]));
+    }
+    const auto index =
+        cell[0] + hn::Set(d, q.cells[0]) * (cell[1] + hn::Set(d, q.cells[1]) * cell[2]);
+    const auto inRun = hn::RebindMask(di, hn::FirstN(d, std::size_t(count - j)));
+    // Lanes past the run read word 0, which exists.
+    const auto i = hn::IfThenElseZero(inRun, hn::ConvertTo(di, index));
+    const auto word = hn::GatherIndex(du, q.bits, hn::ShiftRight<6>(i));
+    const auto bit = hn::And(word >> hn::BitCast(du, hn::And(i, hn::Set(di, 63))), hn::Set(du, 1));
+    const auto isLive = hn::And(inRun, hn::RebindMask(di, hn::Ne(bit, hn::Zero(du))));
+    // A bit mask, not a compressed list: Highway 1.0.3's 64-bit Compress copies a 2 KiB table
+    // to the stack on every call, and the masked compressing store is microcoded on AMD Zen.
+    std::uint8_t bits[8] = {0};
+    hn::StoreMaskBits(di, isLive, bits);
+    live |= std::uint64_t(bits[0]) << j;
+  }
+  return live;
+}
+
 }  // namespace HWY_NAMESPACE
 }  // namespace fast
 }  // namespace idvr
@@ -88,6 +125,11 @@ namespace idvr::fast {
 
 HWY_EXPORT(NearestVoxelsInCellImpl);
 HWY_EXPORT(DrawnSamplesImpl);
+HWY_EXPORT(LiveSamplesImpl);
+
+std::uint64_t liveSamples(const LiveQuery& query, long k0, int count) {
+  return HWY_DYNAMIC_DISPATCH(LiveSamplesImpl)(query, k0, count);
+}
 
 int drawnSamples(const DrawnQuery& query, long k0, int count, std::int64_t* drawn) {
   return HWY_DYNAMIC_DISPATCH(DrawnSamplesImpl)(query, k0, count, drawn);

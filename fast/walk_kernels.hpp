@@ -52,4 +52,23 @@ inline constexpr int kDrawnRunCapacity = 64;
 // the walk).
 int drawnSamples(const DrawnQuery& query, long k0, int count, std::int64_t* drawn);
 
+// Sample skipping inside a contributing macrocell: one bit per trilinear cell of the kernel (the
+// cell whose low corner is the voxel floor(u), the position as the kernel rounds and clamps it),
+// clear when the transfer function of every object the bits cover is zero over the eight voxel
+// values that the cell interpolates (StepCache::sampleBits). A plain-DVR sample of such an
+// object whose cell's bit is clear has opacity exactly 0.
+struct LiveQuery {
+  double origin[3] = {0.0, 0.0, 0.0};  // the ray in index space
+  double direction[3] = {0.0, 0.0, 0.0};
+  double dt = 1.0;
+  double maxPosition[3] = {0.0, 0.0, 0.0};  // the kernel's clamp of a position: n - 1
+  double maxBase[3] = {0.0, 0.0, 0.0};      // and of a cell's low corner: max(n - 2, 0)
+  double cells[2] = {0.0, 0.0};             // trilinear cells along x and y: max(n - 1, 1)
+  const std::uint64_t* bits = nullptr;      // bit i of word w: cell 64·w + i, x fastest
+};
+
+// Bit j is set when lattice point k0 + j's trilinear cell's bit is, for j = 0 .. count - 1
+// (count at most 64); the higher bits are clear.
+std::uint64_t liveSamples(const LiveQuery& query, long k0, int count);
+
 }  // namespace idvr::fast

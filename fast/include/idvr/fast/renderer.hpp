@@ -17,6 +17,7 @@ struct FastOptions {
   bool embreeProxies = true;       // proxy crossings by Embree (false: brute force, as reference)
   bool embreeRegionHulls = true;   // footprint walks bounded by Embree hulls of voxel regions
   bool liveRegionClip = true;      // render walks clipped to the cells that may add (skipping on)
+  bool sampleSkipping = true;      // trilinear-cell test inside contributing cells (skipping on)
 };
 
 std::unique_ptr<Renderer> makeRenderer(std::shared_ptr<const Scene> scene);
