@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <type_traits>
 
 #include <tbb/parallel_for.h>
 
@@ -314,30 +315,59 @@ std::vector<std::pair<float, float>> zeroOpacitySpans(const TransferFunction& tf
   return spans;
 }
 
-// Per voxel of slice z (x fastest): 1 + the index of the zero-opacity span that holds the
-// voxel's value widened by `margin` on both sides, 0 when none does.
+// 1 + the index of the zero-opacity span that holds `value` widened by `margin` on both
+// sides, 0 when none does.
+std::uint8_t spanId(float value, const std::vector<std::pair<float, float>>& spans, float margin) {
+  for (std::size_t s = 0; s < spans.size(); ++s)
+    if (spans[s].first <= value - margin && value + margin <= spans[s].second)
+      return std::uint8_t(s + 1);
+  return 0;
+}
+
+// spanId of every voxel of slice z (x fastest); integer voxels through `table`, the id of
+// every value of the type (indexed by the voxel's bits).
 template <typename T>
 void spanIds(const FieldView& v, int z, const std::vector<std::pair<float, float>>& spans,
-             float margin, std::uint8_t* ids) {
+             float margin, const std::vector<std::uint8_t>& table, std::uint8_t* ids) {
   const T* data = reinterpret_cast<const T*>(v.bytes) + std::ptrdiff_t(z) * v.step[2];
   for (int y = 0; y < v.dims[1]; ++y)
     for (int x = 0; x < v.dims[0]; ++x) {
-      const float value = float(data[std::ptrdiff_t(y) * v.step[1] + std::ptrdiff_t(x) * v.step[0]]);
-      std::uint8_t id = 0;
-      for (std::size_t s = 0; s < spans.size() && id == 0; ++s)
-        if (spans[s].first <= value - margin && value + margin <= spans[s].second)
-          id = std::uint8_t(s + 1);
-      *ids++ = id;
+      const T value = data[std::ptrdiff_t(y) * v.step[1] + std::ptrdiff_t(x) * v.step[0]];
+      if constexpr (std::is_integral_v<T>)
+        *ids++ = table[std::make_unsigned_t<T>(value)];
+      else
+        *ids++ = spanId(value, spans, margin);
     }
 }
 
-void spanIds(const FieldView& v, int z, const std::vector<std::pair<float, float>>& spans,
-             float margin, std::uint8_t* ids) {
+template <typename T>
+std::vector<std::uint8_t> spanTable(const std::vector<std::pair<float, float>>& spans,
+                                    float margin) {
+  std::vector<std::uint8_t> table(std::size_t(1) << (8 * sizeof(T)));
+  for (std::size_t i = 0; i < table.size(); ++i)
+    table[i] = spanId(float(T(std::make_unsigned_t<T>(i))), spans, margin);
+  return table;
+}
+
+std::vector<std::uint8_t> spanTable(const FieldView& v,
+                                    const std::vector<std::pair<float, float>>& spans,
+                                    float margin) {
   switch (v.type) {
-    case FieldView::kUInt8: return spanIds<std::uint8_t>(v, z, spans, margin, ids);
-    case FieldView::kInt16: return spanIds<std::int16_t>(v, z, spans, margin, ids);
-    case FieldView::kUInt16: return spanIds<std::uint16_t>(v, z, spans, margin, ids);
-    case FieldView::kFloat32: return spanIds<float>(v, z, spans, margin, ids);
+    case FieldView::kUInt8: return spanTable<std::uint8_t>(spans, margin);
+    case FieldView::kInt16: return spanTable<std::int16_t>(spans, margin);
+    case FieldView::kUInt16: return spanTable<std::uint16_t>(spans, margin);
+    case FieldView::kFloat32: break;
+  }
+  return {};
+}
+
+void spanIds(const FieldView& v, int z, const std::vector<std::pair<float, float>>& spans,
+             float margin, const std::vector<std::uint8_t>& table, std::uint8_t* ids) {
+  switch (v.type) {
+    case FieldView::kUInt8: return spanIds<std::uint8_t>(v, z, spans, margin, table, ids);
+    case FieldView::kInt16: return spanIds<std::int16_t>(v, z, spans, margin, table, ids);
+    case FieldView::kUInt16: return spanIds<std::uint16_t>(v, z, spans, margin, table, ids);
+    case FieldView::kFloat32: return spanIds<float>(v, z, spans, margin, table, ids);
   }
 }
 
@@ -357,10 +387,12 @@ const SampleBits& StepCache::sampleBits(
     const FieldView* view;
     std::vector<std::pair<float, float>> spans;
     float margin;
+    std::vector<std::uint8_t> table;  // integer voxels: the span id of every value
   };
   std::vector<Part> parts;
   for (const auto& [o, field] : objects) {
-    Part part{&field->view, zeroOpacitySpans(scene_.objects[o].appearance.transferFunction), 0};
+    Part part{&field->view, zeroOpacitySpans(scene_.objects[o].appearance.transferFunction), 0,
+              {}};
     // An object with no zero-opacity span keeps every cell live (the caller leaves such objects
     // out); more spans than a byte can name, the same.
     if (part.spans.empty() || part.spans.size() > 254) {
@@ -373,6 +405,7 @@ const SampleBits& StepCache::sampleBits(
     for (std::size_t c = 0; c < field->cellMin.size(); ++c)
       largest = std::max({largest, std::fabs(field->cellMin[c]), std::fabs(field->cellMax[c])});
     part.margin = 4e-6f * largest + 1e-30f;
+    part.table = spanTable(field->view, part.spans, part.margin);
     parts.push_back(std::move(part));
   }
   const std::size_t slice = std::size_t(n[0]) * n[1];
@@ -382,8 +415,9 @@ const SampleBits& StepCache::sampleBits(
     std::vector<std::uint8_t> ids(parts.size() * 2 * slice);
     const int z1 = std::min(z + 1, n[2] - 1);
     for (std::size_t p = 0; p < parts.size(); ++p) {
-      spanIds(*parts[p].view, z, parts[p].spans, parts[p].margin, ids.data() + 2 * p * slice);
-      spanIds(*parts[p].view, z1, parts[p].spans, parts[p].margin,
+      const Part& part = parts[p];
+      spanIds(*part.view, z, part.spans, part.margin, part.table, ids.data() + 2 * p * slice);
+      spanIds(*part.view, z1, part.spans, part.margin, part.table,
               ids.data() + (2 * p + 1) * slice);
     }
     std::size_t wordIndex = std::size_t(-1);

@@ -412,6 +412,38 @@ TEST(FastDifferential, LiveRegionClipChangesNoPixel) {
   EXPECT_GT(clippedSomewhere, 0) << "no case left out a no-owner point: the clip never ran";
 }
 
+// Inside a macrocell that may contribute, a plain-DVR sample whose trilinear cell interpolates
+// only voxel values where the transfer functions are 0 is not classified (StepCache::sampleBits,
+// liveSamples). Random scenes, proxies too, in every mode, from outside, in perspective and from
+// inside: the same pixels as without the test, the same rays terminated early, never more samples
+// classified, and fewer somewhere. Fails when a cell's bit ignores one of its eight voxels, or
+// when the skipped stretch does not keep its place for the termination test.
+TEST(FastDifferential, SampleSkippingChangesNoPixel) {
+  const std::uint32_t seed = testSeed();
+  std::mt19937 rng(seed + 31);
+  int fewerSomewhere = 0;
+  for (int i = 0; i < 24; ++i) {
+    const auto scene = randomScene(rng, View(i % 3), /*withProxy=*/i % 4 == 3);
+    FrameRequest request;
+    request.mode = CompositingMode(i % 6);
+    request.threads = 1;
+    fast::FastOptions noSampleSkip;
+    noSampleSkip.sampleSkipping = false;
+    const RenderResult skipped = fast::makeRenderer(scene)->render(request);
+    const RenderResult classified = fast::makeRenderer(scene, noSampleSkip)->render(request);
+    const std::string what = "case " + std::to_string(i) + ", " +
+                             compositingModeName(*request.mode) + ", seed " + std::to_string(seed);
+    expectBitwiseEqual(skipped.image, classified.image, "sample skipping on vs off, " + what);
+    EXPECT_EQ(skipped.stats.raysTerminatedEarly, classified.stats.raysTerminatedEarly) << what;
+    EXPECT_LE(skipped.stats.samples, classified.stats.samples) << what;
+    EXPECT_EQ(skipped.stats.samples + skipped.stats.samplesSkipped,
+              classified.stats.samples + classified.stats.samplesSkipped)
+        << what;
+    if (skipped.stats.samples < classified.stats.samples) ++fewerSomewhere;
+  }
+  EXPECT_GT(fewerSomewhere, 0) << "no case skipped a sample: the test never ran";
+}
+
 TEST(FastDifferential, SkippingSkipsEmptySpace) {
   // A small tumour in an invisible volume: most lattice points lie in macrocells where no
   // transfer function has opacity, and skipping them must change no pixel.
