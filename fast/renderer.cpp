@@ -357,6 +357,8 @@ LiveQuery liveQuery(const Frame& f, const LatticeRay& r) {
     const int n = f.walk.dims[a];
     q.maxPosition[a] = double(float(n - 1));  // as the kernel's clamp (Trilinear)
     q.maxBase[a] = double(std::max(n - 2, 0));
+    q.lo[a] = double(bits.lo[a]);
+    q.hi[a] = double(bits.lo[a] + bits.cells[a] - 1);
   }
   q.dt = r.dt;
   q.cells[0] = double(bits.cells[0]);
@@ -961,7 +963,7 @@ class FastRenderer final : public Renderer {
     f.sampleBits = nullptr;
     f.sampleSkippable.assign(n, 0);
     if (f.skipping && options_.sampleSkipping) {
-      std::vector<std::pair<int, const FieldData*>> covered;
+      std::vector<StepCache::Covered> covered;
       bool varying = false;
       for (int o = 0; o < n; ++o) {
         if (!f.contributes[o]) continue;
@@ -973,7 +975,7 @@ class FastRenderer final : public Renderer {
         if (!zeroSomewhere || v.dims[0] != f.walk.dims[0] || v.dims[1] != f.walk.dims[1] ||
             v.dims[2] != f.walk.dims[2])
           continue;
-        covered.emplace_back(o, f.field[o]);
+        covered.push_back({o, f.field[o], f.contributes[o]});
         f.sampleSkippable[o] = 1;
         varying = varying || fields_[scene.objects[o].appearance.field].size() > 1;
       }

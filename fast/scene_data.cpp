@@ -373,13 +373,37 @@ void spanIds(const FieldView& v, int z, const std::vector<std::pair<float, float
 
 }  // namespace
 
-const SampleBits& StepCache::sampleBits(
-    int step, const std::vector<std::pair<int, const FieldData*>>& objects) {
+const SampleBits& StepCache::sampleBits(int step, const std::vector<Covered>& objects) {
   std::lock_guard lock(mutex_);
   if (auto it = sampleBits_.find(step); it != sampleBits_.end()) return it->second;
   SampleBits result;
   const auto n = scene_.grid().dims;
-  for (int a = 0; a < 3; ++a) result.cells[a] = std::max(n[a] - 1, 1);
+  const auto macrocells = macrocellCounts(n);
+  // A sample whose nearest voxel lies in macrocell c (voxels 8c .. 8c + 7) has its trilinear
+  // cell's low corner one voxel lower at most: the box of those cells over the contributing
+  // macrocells.
+  std::array<int, 3> lo{n[0], n[1], n[2]}, hi{-1, -1, -1};
+  for (int cz = 0; cz < macrocells[2]; ++cz)
+    for (int cy = 0; cy < macrocells[1]; ++cy)
+      for (int cx = 0; cx < macrocells[0]; ++cx) {
+        const std::size_t c =
+            std::size_t(cx) + std::size_t(macrocells[0]) * (cy + std::size_t(macrocells[1]) * cz);
+        const bool contributing = std::any_of(objects.begin(), objects.end(), [&](const Covered& o) {
+          return (*o.contributes)[c] != 0;
+        });
+        if (!contributing) continue;
+        const std::array<int, 3> cell{cx, cy, cz};
+        for (int a = 0; a < 3; ++a) {
+          const int maxBase = std::max(n[a] - 2, 0);
+          lo[a] = std::min(lo[a], std::clamp((cell[a] << kMacrocellShift) - 1, 0, maxBase));
+          hi[a] = std::max(hi[a], std::min((cell[a] << kMacrocellShift) + 7, maxBase));
+        }
+      }
+  if (hi[0] < 0) lo = hi = {0, 0, 0};  // nothing contributes: no sample is ever tested
+  for (int a = 0; a < 3; ++a) {
+    result.lo[a] = lo[a];
+    result.cells[a] = hi[a] - lo[a] + 1;
+  }
   const std::size_t cellCount =
       std::size_t(result.cells[0]) * result.cells[1] * std::size_t(result.cells[2]);
   result.words.assign((cellCount + 63) / 64, 0);
@@ -390,9 +414,10 @@ const SampleBits& StepCache::sampleBits(
     std::vector<std::uint8_t> table;  // integer voxels: the span id of every value
   };
   std::vector<Part> parts;
-  for (const auto& [o, field] : objects) {
-    Part part{&field->view, zeroOpacitySpans(scene_.objects[o].appearance.transferFunction), 0,
-              {}};
+  for (const Covered& covered : objects) {
+    const FieldData* field = covered.field;
+    Part part{&field->view,
+              zeroOpacitySpans(scene_.objects[covered.object].appearance.transferFunction), 0, {}};
     // An object with no zero-opacity span keeps every cell live (the caller leaves such objects
     // out); more spans than a byte can name, the same.
     if (part.spans.empty() || part.spans.size() > 254) {
@@ -411,7 +436,8 @@ const SampleBits& StepCache::sampleBits(
   const std::size_t slice = std::size_t(n[0]) * n[1];
   // Cell (x, y, z) interpolates voxels x .. x + 1, y .. y + 1, z .. z + 1 (one voxel on an axis
   // of one). It stays clear only when, for every part, all eight lie in one zero span.
-  parallelFor(0, result.cells[2], [&](int z) {
+  parallelFor(0, result.cells[2], [&](int bz) {
+    const int z = lo[2] + bz;
     std::vector<std::uint8_t> ids(parts.size() * 2 * slice);
     const int z1 = std::min(z + 1, n[2] - 1);
     for (std::size_t p = 0; p < parts.size(); ++p) {
@@ -427,10 +453,10 @@ const SampleBits& StepCache::sampleBits(
       if (wordIndex != std::size_t(-1) && word != 0)
         __atomic_fetch_or(&result.words[wordIndex], word, __ATOMIC_RELAXED);
     };
-    for (int y = 0; y < result.cells[1]; ++y) {
-      const int y1 = std::min(y + 1, n[1] - 1);
-      for (int x = 0; x < result.cells[0]; ++x) {
-        const int x1 = std::min(x + 1, n[0] - 1);
+    for (int by = 0; by < result.cells[1]; ++by) {
+      const int y = lo[1] + by, y1 = std::min(y + 1, n[1] - 1);
+      for (int bx = 0; bx < result.cells[0]; ++bx) {
+        const int x = lo[0] + bx, x1 = std::min(x + 1, n[0] - 1);
         bool live = parts.empty();
         for (std::size_t p = 0; p < parts.size() && !live; ++p) {
           const std::uint8_t* a = ids.data() + 2 * p * slice;
@@ -441,8 +467,8 @@ const SampleBits& StepCache::sampleBits(
                  b[i00 + x] != id || b[i00 + x1] != id || b[i10 + x] != id || b[i10 + x1] != id;
         }
         if (!live) continue;
-        const std::size_t c =
-            std::size_t(x) + std::size_t(result.cells[0]) * (y + std::size_t(result.cells[1]) * z);
+        const std::size_t c = std::size_t(bx) +
+                              std::size_t(result.cells[0]) * (by + std::size_t(result.cells[1]) * bz);
         if (c / 64 != wordIndex) {
           flush();
           wordIndex = c / 64;

@@ -65,11 +65,13 @@ struct CellBox {
 // that the block's cells interpolate; clear when a plain-DVR sample interpolating any of them has
 // opacity exactly 0, whichever of those objects owns it (walk_kernels.hpp, LiveQuery).
 // One bit per trilinear cell (named by its low corner voxel, 0 .. max(n - 2, 0) per axis, as
-// the kernel picks it), x fastest: clear when every object it covers has a transfer function of
-// opacity exactly 0 over the eight voxel values the cell interpolates, so that a plain-DVR
-// sample of any of them there has opacity 0 (walk_kernels.hpp, LiveQuery); set otherwise.
+// the kernel picks it) of the box `lo` .. lo + cells - 1 that holds the cells of every sample in
+// a macrocell where a covered object may contribute (the only samples ever tested), x fastest:
+// clear when every covered object has a transfer function of opacity exactly 0 over the eight
+// voxel values the cell interpolates, so that a plain-DVR sample of any of them there has
+// opacity 0 (walk_kernels.hpp, LiveQuery); set otherwise.
 struct SampleBits {
-  std::array<int, 3> cells{0, 0, 0};
+  std::array<int, 3> lo{0, 0, 0}, cells{1, 1, 1};
   std::vector<std::uint64_t> words;
 };
 
@@ -91,10 +93,14 @@ class StepCache {
   // Per macrocell: whether the object's transfer function has non-zero opacity over the range.
   const std::vector<std::uint8_t>& contributes(int object, int step, const FieldData& field);
   // The sample bits of the step over the given objects (skipped by macrocell, each with a
-  // zero-opacity span in its transfer function; with the fields they sample). Computed on the
-  // first call for the step.
-  const SampleBits& sampleBits(int step,
-                               const std::vector<std::pair<int, const FieldData*>>& objects);
+  // zero-opacity span in its transfer function; with the fields they sample and their
+  // "contributes" bits). Computed on the first call for the step.
+  struct Covered {
+    int object;
+    const FieldData* field;
+    const std::vector<std::uint8_t>* contributes;
+  };
+  const SampleBits& sampleBits(int step, const std::vector<Covered>& objects);
   // The reference's thinning order for the object at the step (reproduced in sparseness.cpp).
   const std::vector<double>& thinning(int object, int step, const std::vector<int>& priority);
 

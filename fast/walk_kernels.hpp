@@ -63,7 +63,9 @@ struct LiveQuery {
   double dt = 1.0;
   double maxPosition[3] = {0.0, 0.0, 0.0};  // the kernel's clamp of a position: n - 1
   double maxBase[3] = {0.0, 0.0, 0.0};      // and of a cell's low corner: max(n - 2, 0)
-  double cells[2] = {0.0, 0.0};             // trilinear cells along x and y: max(n - 1, 1)
+  double lo[3] = {0.0, 0.0, 0.0};           // the box of cells the bits cover: lo .. hi
+  double hi[3] = {0.0, 0.0, 0.0};           //   (cells outside it are read at its faces)
+  double cells[2] = {0.0, 0.0};             // its cells along x and y
   const std::uint64_t* bits = nullptr;      // bit i of word w: cell 64·w + i, x fastest
 };
 

@@ -4,7 +4,8 @@
 // kernel, clamped to [0, n - 1] and floored in float as the kernel's Trilinear does, the low corner
 // kept at most n - 2, and that trilinear cell's bit. Seeded random rays (through the grid, outside
 // it where the clamp decides, and landing a hair from a voxel plane where only the float rounding
-// decides), grids with axes of one voxel, and random bits, on every Highway target this CPU has.
+// decides), grids with axes of one voxel, boxes of cells smaller than the grid (cells outside
+// read at the box's faces), and random bits, on every Highway target this CPU has.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -24,7 +25,7 @@ using idvr::fast::LiveQuery;
 
 struct Case {
   std::array<int, 3> dims{};
-  std::array<int, 3> cells{};
+  std::array<int, 3> lo{}, cells{};  // the box of cells the bits cover
   LiveQuery query;
   std::vector<std::uint64_t> bits;
   long k0 = 0;
@@ -40,7 +41,8 @@ std::uint64_t expectedLive(const Case& c) {
     for (int a = 0; a < 3; ++a) {
       float u = float(q.origin[a] + t * q.direction[a]);
       u = std::min(std::max(u, 0.0f), float(c.dims[a] - 1));
-      corner[a] = std::size_t(std::min(std::floor(u), float(std::max(c.dims[a] - 2, 0))));
+      const int low = int(std::min(std::floor(u), float(std::max(c.dims[a] - 2, 0))));
+      corner[a] = std::size_t(std::clamp(low, c.lo[a], c.lo[a] + c.cells[a] - 1) - c.lo[a]);
     }
     const std::size_t cell =
         corner[0] + std::size_t(c.cells[0]) * (corner[1] + std::size_t(c.cells[1]) * corner[2]);
@@ -56,9 +58,19 @@ void makeCase(std::mt19937& rng, Case& c) {
   q = LiveQuery{};
   for (int a = 0; a < 3; ++a) {
     c.dims[a] = unit(rng) < 0.1 ? 1 : side(rng);
-    c.cells[a] = std::max(c.dims[a] - 1, 1);
+    const int maxBase = std::max(c.dims[a] - 2, 0);
+    // Half the boxes are every cell of the grid.
+    int lo = 0, hi = maxBase;
+    if (unit(rng) < 0.5) {
+      lo = std::uniform_int_distribution<int>(0, maxBase)(rng);
+      hi = std::uniform_int_distribution<int>(lo, maxBase)(rng);
+    }
+    c.lo[a] = lo;
+    c.cells[a] = hi - lo + 1;
+    q.lo[a] = double(lo);
+    q.hi[a] = double(hi);
     q.maxPosition[a] = double(float(c.dims[a] - 1));
-    q.maxBase[a] = double(std::max(c.dims[a] - 2, 0));
+    q.maxBase[a] = double(maxBase);
   }
   q.cells[0] = double(c.cells[0]);
   q.cells[1] = double(c.cells[1]);
