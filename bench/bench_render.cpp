@@ -46,8 +46,8 @@ struct RunSpec {
            "/scheme:" + scheme + "/size:" + std::to_string(size) +
            "/view:" + (azimuth < 0 ? std::string("scene") : std::to_string(azimuth)) +
            "/threads:" + std::to_string(threads) + "/opt:" +
-           (dense     ? "dense"
-            : noHulls ? "no-hulls"
+           (dense          ? "dense"
+            : noHulls      ? "no-hulls"
             : noClip       ? "no-clip"
             : noSampleSkip ? "no-sample-skip"
                            : "default");

@@ -60,12 +60,13 @@ struct Frame {
   const RegionHulls* hulls = nullptr;
   std::vector<const FieldData*> field;                        // per object, null without a field
   std::vector<const std::vector<std::uint8_t>*> contributes;  // per object, null: never skipped
-  // Inside contributing cells, per trilinear cell (null: off); the objects it covers.
-  const SampleBits* sampleBits = nullptr;
-  std::vector<std::uint8_t> sampleSkippable;  // per object
   std::vector<const std::vector<double>*> thinning;           // per object, thinning scheme only
   std::vector<const ScreenDoorTable*> screenDoor;             // per object, screen-door only
   std::vector<ClassifyParams> params;                         // per object, lights filled per ray
+  // Inside contributing cells, per trilinear cell (null: off), and per object whether the bits
+  // cover it.
+  const SampleBits* sampleBits = nullptr;
+  std::vector<std::uint8_t> sampleSkippable;
   const ImportanceMaps* maps = nullptr;
   bool skipping = true;
   LiveRegion live;  // the render pass's clip (live_region.hpp)

@@ -388,9 +388,9 @@ const SampleBits& StepCache::sampleBits(int step, const std::vector<Covered>& ob
       for (int cx = 0; cx < macrocells[0]; ++cx) {
         const std::size_t c =
             std::size_t(cx) + std::size_t(macrocells[0]) * (cy + std::size_t(macrocells[1]) * cz);
-        const bool contributing = std::any_of(objects.begin(), objects.end(), [&](const Covered& o) {
-          return (*o.contributes)[c] != 0;
-        });
+        const bool contributing =
+            std::any_of(objects.begin(), objects.end(),
+                        [&](const Covered& o) { return (*o.contributes)[c] != 0; });
         if (!contributing) continue;
         const std::array<int, 3> cell{cx, cy, cz};
         for (int a = 0; a < 3; ++a) {
@@ -417,7 +417,9 @@ const SampleBits& StepCache::sampleBits(int step, const std::vector<Covered>& ob
   for (const Covered& covered : objects) {
     const FieldData* field = covered.field;
     Part part{&field->view,
-              zeroOpacitySpans(scene_.objects[covered.object].appearance.transferFunction), 0, {}};
+              zeroOpacitySpans(scene_.objects[covered.object].appearance.transferFunction),
+              0,
+              {}};
     // An object with no zero-opacity span keeps every cell live (the caller leaves such objects
     // out); more spans than a byte can name, the same.
     if (part.spans.empty() || part.spans.size() > 254) {
@@ -467,8 +469,8 @@ const SampleBits& StepCache::sampleBits(int step, const std::vector<Covered>& ob
                  b[i00 + x] != id || b[i00 + x1] != id || b[i10 + x] != id || b[i10 + x1] != id;
         }
         if (!live) continue;
-        const std::size_t c = std::size_t(bx) +
-                              std::size_t(result.cells[0]) * (by + std::size_t(result.cells[1]) * bz);
+        const std::size_t c = std::size_t(bx) + std::size_t(result.cells[0]) *
+                                                    (by + std::size_t(result.cells[1]) * bz);
         if (c / 64 != wordIndex) {
           flush();
           wordIndex = c / 64;

@@ -97,8 +97,8 @@ std::uint64_t LiveSamplesImpl(const LiveQuery& q, long k0, int count) {
       u = hn::PromoteTo(d, hn::DemoteTo(df, u));
       u = hn::Min(hn::Max(u, zero), hn::Set(d, q.maxPosition[a]));
       cell[a] = hn::Min(hn::Floor(u), hn::Set(d, q.maxBase[a]));
-      cell[a] = hn::Min(hn::Max(cell[a], hn::Set(d, q.lo[a])), hn::Set(d, q.hi[a])) -
-                hn::Set(d, q.lo[a]);
+      cell[a] =
+          hn::Min(hn::Max(cell[a], hn::Set(d, q.lo[a])), hn::Set(d, q.hi[a])) - hn::Set(d, q.lo[a]);
     }
     const auto index =
         cell[0] + hn::Set(d, q.cells[0]) * (cell[1] + hn::Set(d, q.cells[1]) * cell[2]);
