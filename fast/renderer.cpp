@@ -346,8 +346,7 @@ inline bool drawn(const Frame& f, int o, const std::array<int, 3>& ijk, std::siz
   return true;
 }
 
-// `drawn`'s test for the samples of a ray at sparseness level `level` < 1 of object o, for
-// drawnSamples; thresholds stays null when no sample is drawn (thinning without an order).
+// The sample bits' test for the samples of a ray, for liveSamples.
 LiveQuery liveQuery(const Frame& f, const LatticeRay& r) {
   LiveQuery q;
   const SampleBits& bits = *f.sampleBits;
@@ -367,6 +366,8 @@ LiveQuery liveQuery(const Frame& f, const LatticeRay& r) {
   return q;
 }
 
+// `drawn`'s test for the samples of a ray at sparseness level `level` < 1 of object o, for
+// drawnSamples; thresholds stays null when no sample is drawn (thinning without an order).
 DrawnQuery drawnQuery(const Frame& f, int o, const LatticeRay& r, const std::array<int, 3>& dims,
                       double level) {
   DrawnQuery q;
