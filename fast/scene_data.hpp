@@ -59,11 +59,6 @@ struct CellBox {
   std::vector<std::uint32_t> cells;  // the macrocells where it owns voxels, ascending
 };
 
-// One bit per block of 2^shift x 2^shift x 2^shift trilinear cells (a cell is named by its low
-// corner voxel, 0 .. max(n - 2, 0) per axis, as the kernel picks it), x fastest: set when some
-// skippable object's transfer function may have non-zero opacity over the values of the voxels
-// that the block's cells interpolate; clear when a plain-DVR sample interpolating any of them has
-// opacity exactly 0, whichever of those objects owns it (walk_kernels.hpp, LiveQuery).
 // One bit per trilinear cell (named by its low corner voxel, 0 .. max(n - 2, 0) per axis, as
 // the kernel picks it) of the box `lo` .. lo + cells - 1 that holds the cells of every sample in
 // a macrocell where a covered object may contribute (the only samples ever tested), x fastest:
