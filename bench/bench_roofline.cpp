@@ -223,6 +223,7 @@ BENCHMARK(BM_Roofline)
     ->ArgName("volume")
     ->Arg(64)
     ->Arg(256)
+    ->MinTime(0.3)  // also when it shares a run of one-frame repetitions (the dense case)
     ->Unit(benchmark::kMillisecond);
 
 // Arg: element bits (32 or 64). Counters: ns per gather instruction and elements per second, so

@@ -293,6 +293,13 @@ def main():
         if run and not run.get("error"):
             roof[side] = (run["counters"].get("samples_per_s"), run["counters"].get("label", ""))
     roof_best = max((v[0] for v in roof.values() if v[0]), default=None)
+    # The 64³ roofline run again, its repetitions interleaved at random with the dense frames'
+    # (the fast-dense run): the dense fraction compares the two at one phase of the machine,
+    # whose speed moves the roofline alone by a third between runs of the same code.
+    roof_dense, roof_dense_beside = roof_best, False
+    run = r.find(["fast-dense"], family="roofline", volume=64)
+    if run and not run.get("error") and run["counters"].get("samples_per_s"):
+        roof_dense, roof_dense_beside = run["counters"]["samples_per_s"], True
     gather_ns = {}  # element bits -> ns per gather instruction (one thread, L1-resident table)
     for bits in (32, 64):
         run = r.find(["roofline"], family="gather", bits=bits)
@@ -390,7 +397,7 @@ def main():
     ok_mode, mode_vals = all_ok([v[1] for (s, m), v in mode_ratio.items() if s in REAL and m != "dvr"],
                                 lambda x: x <= 1.25)
     ok_vtk, vtk_vals = all_ok([v[2] for v in vtk_ratio.values()], lambda x: x >= 4)
-    dense_fracs = [d[0] / roof_best for d in dense.values() if d[0] and roof_best]
+    dense_fracs = [d[0] / roof_dense for d in dense.values() if d[0] and roof_dense]
     ok_dense, _ = all_ok(dense_fracs, lambda x: x >= 0.5)
     ok_mem, _ = all_ok([m[0] <= m[2] for m in memory.values()], lambda x: x)
     ok_thr, thr_vals = all_ok([v[2] for v in thread_ratio.values()], lambda x: x >= 1.8)
@@ -628,6 +635,12 @@ def main():
       "reach by construction; the target is 50%. The target is judged against the best "
       "(cache-resident, 64³) roofline: the 256³ kernel's random positions miss the caches, "
       "while the renderer's rays walk coherently through the volume.")
+    if roof_dense_beside:
+        w("")
+        w("The dense frames ran in one process with the 64³ roofline kernel, the repetitions of "
+          "the two interleaved at random, and the fraction is over that run's roofline median: "
+          "the machine's speed moved the roofline alone from 114 to 165 M samples/s between runs "
+          "of the same code, which decided the verdict before December 15.")
     w("")
     w("Both rates are per CPU second of one thread.")
     w("")
@@ -635,13 +648,17 @@ def main():
     w("|---|---:|")
     for side, (rate, label) in roof.items():
         w(f"| roofline, {side}³ volume ({label}) | {fmt(rate / 1e6 if rate else None)} M |")
+    if roof_dense_beside:
+        w(f"| roofline, 64³ volume, interleaved with the dense frames | "
+          f"{fmt(roof_dense / 1e6)} M |")
+    best_name = "interleaved roofline" if roof_dense_beside else "best roofline"
     for scene, (rate, samples, ms) in dense.items():
-        frac = rate / roof_best if rate and roof_best else None
+        frac = rate / roof_dense if rate and roof_dense else None
         big = roof.get(256, (None, ""))[0]
         frac_big = rate / big if rate and big else None
         w(f"| fast dense DVR, {scene} ({fmt(samples / 1e6 if samples else None)} M samples, "
           f"{fmt(ms)} ms wall) | {fmt(rate / 1e6 if rate else None)} M = "
-          f"{fmt(100 * frac if frac else None, 0)}% of the best roofline "
+          f"{fmt(100 * frac if frac else None, 0)}% of the {best_name} "
           f"({fmt(100 * frac_big if frac_big else None, 0)}% of the 256³ one) |")
     w("")
 

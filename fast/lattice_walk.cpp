@@ -169,6 +169,7 @@ LatticeWalker LatticeWalker::reverseOnSameRay(const WalkContext& context) const 
   w.cellStart_ = w.k_ + 1;
   w.cell_ = 0;
   w.cellCoordinate_ = {0, 0, 0};
+  w.blockLevel_ = 0;
   w.cellOwner_ = 0;
   w.exitK_ = {-1, -1, -1};
   w.exitCoordinate_ = {-1, -1, -1};
@@ -288,6 +289,8 @@ bool LatticeWalker::nextReverse(Piece& piece) {
     if (k_ < cellStart_ && !enterCell(-1)) return false;
     const long start = cellStart_;
     piece.cell = cell_;
+    piece.cellCoordinate = cellCoordinate_;
+    piece.blockLevel = blockLevel_;
     piece.k1 = k_;
     if (cellOwner_ != kMixedCell) {
       piece.owner = resolve(cellOwner_);
@@ -314,6 +317,7 @@ bool LatticeWalker::enterCell(int dir) {
   while (k_ >= ray_.first && k_ <= ray_.last && !voxelOf(k_, ijk)) k_ += dir;
   if (k_ < ray_.first || k_ > ray_.last) return false;
   const int level = locateBlock(ijk);
+  blockLevel_ = level;
   runActive_ = false;
   if (cellOwner_ == kMixedCell && runFits_) {
     enterMixedCell(dir);
@@ -375,6 +379,8 @@ bool LatticeWalker::next(Piece& piece) {
     if (k_ >= nextFlip_) advanceProxies();
     const long end = std::min(cellEnd_, nextFlip_ == kNever ? cellEnd_ : nextFlip_ - 1);
     piece.cell = cell_;
+    piece.cellCoordinate = cellCoordinate_;
+    piece.blockLevel = blockLevel_;
     piece.k0 = k_;
     if (cellOwner_ != kMixedCell) {
       piece.owner = resolve(cellOwner_);

@@ -104,7 +104,12 @@ void cellRangeBox(const std::array<int, 3>& lo, const std::array<int, 3>& hi,
 struct Piece {
   long k0 = 0, k1 = -1;  // inclusive
   int owner = -1;
-  std::size_t cell = 0;  // macrocell index of every sample of the piece
+  // The block of agreeing macrocells that holds every sample's nearest voxel: its level (0: one
+  // macrocell; always 0 in a mixed cell) and the macrocell where the walk entered it, by index
+  // and by position in the macrocell grid (the block is that position >> level).
+  int blockLevel = 0;
+  std::size_t cell = 0;
+  std::array<int, 3> cellCoordinate{0, 0, 0};
 };
 
 class LatticeWalker {
@@ -193,6 +198,7 @@ class LatticeWalker {
   long cellStart_ = 0;    // reverse: first k of the current cell
   std::size_t cell_ = 0;  // the level-0 macrocell where the current block was entered
   std::array<int, 3> cellCoordinate_{0, 0, 0};  // cell_'s position in the macrocell grid
+  int blockLevel_ = 0;                          // the current block's level
   std::uint16_t cellOwner_ = 0;
   glm::dvec3 kPerIndex_{0.0};  // 1 / (direction · Δt): the cell-boundary estimates
   // Per axis, the last block boundary found: the first k outside block `coordinate` of `side`

@@ -93,6 +93,10 @@ struct Event {
   // kEmpty: k is the last of a run of samples that add nothing (its depth decides termination).
   long k = 0;
   int count = 1, lane = 0, slot = -1;
+  // Lattice points before this event (since the one before it) or in it that skipping left
+  // unclassified: counted when phase C reaches the event, so that points past the sample that
+  // ends the ray are never counted, however far ahead phase A walked.
+  std::uint32_t skipped = 0;
 };
 
 // Counts of one worker's rays, summed after the frame (integer sums: any order gives the same).
@@ -462,12 +466,18 @@ struct WalkState {
   bool liveKnown = false;
   long liveFrom = 0;
   std::uint64_t live = 0;
+  // Points skipped since the last event, for the next one (Event::skipped).
+  std::uint32_t pendingSkipped = 0;
 };
 
 long emitEvents(const Frame& f, int x, int y, const LatticeWalker& walker, const Piece& piece,
-                long k, std::size_t budget, WalkState& state, Scratch& sc, PixelResult& px,
-                std::size_t& work) {
+                long k, std::size_t budget, WalkState& state, Scratch& sc, std::size_t& work) {
   int& pendingCut = state.pendingCut;
+  auto pushEvent = [&](Event e) {
+    e.skipped = state.pendingSkipped;
+    state.pendingSkipped = 0;
+    sc.events.push_back(e);
+  };
   const LatticeRay& r = walker.ray();
   const int o = piece.owner;
   const CompositingMode mode = f.frame.mode;
@@ -493,7 +503,7 @@ long emitEvents(const Frame& f, int x, int y, const LatticeWalker& walker, const
     // that the next sample's countersink normal refers to.
     Event e;
     e.kind = Event::kCut;
-    sc.events.push_back(e);
+    pushEvent(e);
     state.segmentOpen = false;
     pendingCut = sampleRule(f, x, y, o, r.depth(end)).cutBy;
     return end + 1;
@@ -525,16 +535,18 @@ long emitEvents(const Frame& f, int x, int y, const LatticeWalker& walker, const
     state.segmentOpen = false;
     if (!sc.events.empty() && sc.events.back().kind == Event::kEmpty) {
       sc.events.back().k = last;
+      sc.events.back().skipped += state.pendingSkipped;
+      state.pendingSkipped = 0;
       return;
     }
     Event e = proto;
     e.kind = Event::kEmpty;
     e.needs = 0;
     e.k = last;
-    sc.events.push_back(e);
+    pushEvent(e);
   };
   if (proto.plain && (skipped || !proto.needs)) {
-    if (skipped) px.skipped += std::uint64_t(end - k + 1);
+    if (skipped) state.pendingSkipped += std::uint32_t(end - k + 1);
     pendingCut = -1;  // consumed by the first sample, drawn or not; none needs the normal
     if (!perSampleDrawn) {
       addNothing(end);
@@ -599,15 +611,17 @@ long emitEvents(const Frame& f, int x, int y, const LatticeWalker& walker, const
       e.slot = slotIndex;
       e.lane = first;
       e.count = count;
-      sc.events.push_back(e);
+      pushEvent(e);
     }
   };
   const bool bulk = slot && !perSampleDrawn && pendingCut < 0 && j <= end && work < budget;
-  if (bulk && proto.plain && f.sampleBits && f.sampleSkippable[o]) {
-    // Inside a contributing macrocell, a sample whose trilinear cell interpolates only values
-    // where the transfer function is zero has opacity exactly 0 (StepCache::sampleBits): like a
-    // skipped cell's, it adds nothing and is not classified (addNothing keeps its place for the
-    // termination test). The others go to the kernel, a run of consecutive ones at a time.
+  // Inside a contributing macrocell, a sample whose trilinear cell interpolates only values
+  // where the transfer function is zero has opacity exactly 0 (StepCache::sampleBits): like a
+  // skipped cell's, it adds nothing and is not classified (addNothing keeps its place for the
+  // termination test). The others go to the kernel, a run of consecutive ones at a time. In a
+  // block whose cells are all live the test would find one run: the piece goes as a whole.
+  if (bulk && proto.plain && f.sampleBits && f.sampleSkippable[o] &&
+      !f.sampleBits->blockAllLive(piece.blockLevel, piece.cellCoordinate)) {
     while (j <= end && work < budget) {
       if (!state.liveKnown || j < state.liveFrom || j - state.liveFrom >= 64) {
         // Points past the piece (or the ray) have positions too: the kernel would clamp them.
@@ -628,8 +642,8 @@ long emitEvents(const Frame& f, int x, int y, const LatticeWalker& walker, const
         const long from = j + first;
         const long to = std::min(from + length - 1, from + long(budget - work) - 1);
         if (from > next) {
+          state.pendingSkipped += std::uint32_t(from - next);
           addNothing(from - 1);
-          px.skipped += std::uint64_t(from - next);
         }
         pushRun(from, to);
         next = to + 1;
@@ -638,8 +652,8 @@ long emitEvents(const Frame& f, int x, int y, const LatticeWalker& walker, const
       }
       const long runEnd = j + count - 1;
       if (runEnd >= next) {
+        state.pendingSkipped += std::uint32_t(runEnd - next + 1);
         addNothing(runEnd);
-        px.skipped += std::uint64_t(runEnd - next + 1);
       }
       j = runEnd + 1;
     }
@@ -657,7 +671,7 @@ long emitEvents(const Frame& f, int x, int y, const LatticeWalker& walker, const
     if (!slot) {
       Event e = proto;
       e.k = q;
-      sc.events.push_back(e);
+      pushEvent(e);
       return;
     }
     const int lane = slot->push(r.position(q), kernelLevel);
@@ -677,7 +691,7 @@ long emitEvents(const Frame& f, int x, int y, const LatticeWalker& walker, const
     e.k = q;
     e.slot = slotIndex;
     e.lane = lane;
-    sc.events.push_back(e);
+    pushEvent(e);
   };
   // The first sample looked at consumes a pending cut, drawn or not; only a drawn one takes
   // its countersink normal.
@@ -784,6 +798,7 @@ PixelResult renderPixel(const Frame& f, int x, int y, const TileCrossings& cross
   Piece piece;
   long k = 0;
   bool havePiece = false, ended = false;
+  std::uint64_t pastLiveRegion = 0;  // skipped as well, once the ray gets there
   while (!ended) {
     // Phase A: events up to a chunk of kernel work (nothing here depends on compositing).
     sc.events.clear();
@@ -796,7 +811,7 @@ PixelResult renderPixel(const Frame& f, int x, int y, const TileCrossings& cross
           break;
         }
         if (piece.k0 > clipEnd) {  // past the live region: the rest adds nothing
-          comp.result.skipped += std::uint64_t(lr.last - piece.k0 + 1);
+          pastLiveRegion = std::uint64_t(lr.last - piece.k0 + 1);
           ended = true;
           break;
         }
@@ -804,7 +819,7 @@ PixelResult renderPixel(const Frame& f, int x, int y, const TileCrossings& cross
         k = piece.k0;
       }
       const long from = k;
-      k = emitEvents(f, x, y, walker, piece, k, chunk, state, sc, comp.result, work);
+      k = emitEvents(f, x, y, walker, piece, k, chunk, state, sc, work);
       if (k == from) break;  // every slot taken: classify this chunk, then go on from k
     }
     // Phase B: classification by the SIMD kernel, per object.
@@ -812,6 +827,7 @@ PixelResult renderPixel(const Frame& f, int x, int y, const TileCrossings& cross
     const double transmittanceBefore = 1.0 - comp.result.colour.a;
     // Phase C: compositing in ray order, early termination after the sample that reaches it.
     for (const Event& e : sc.events) {
+      comp.result.skipped += e.skipped;
       if (e.kind == Event::kCut) {
         comp.flush();
         continue;
@@ -835,6 +851,7 @@ PixelResult renderPixel(const Frame& f, int x, int y, const TileCrossings& cross
     chunk = nextChunk(chunk, work, transmittanceBefore, 1.0 - comp.result.colour.a,
                       f.scene->render.earlyTermination);
   }
+  comp.result.skipped += state.pendingSkipped + pastLiveRegion;
   comp.flush();
   return comp.result;
 }

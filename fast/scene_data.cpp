@@ -373,6 +373,62 @@ void spanIds(const FieldView& v, int z, const std::vector<std::pair<float, float
 
 }  // namespace
 
+namespace {
+
+// SampleBits::allLive from the bits: a sample whose nearest voxel lies in macrocell c uses a
+// cell whose low corner is at most one voxel lower (8c - 1 .. 8c + 7 per axis, clamped as the
+// kernel clamps it), so a macrocell is all live when those cells' bits are all set; a block of
+// a coarser level when all its blocks one level down are.
+void markAllLive(SampleBits& bits, const std::array<int, 3>& n,
+                 const std::array<int, 3>& macrocells,
+                 const std::vector<std::uint8_t>& contributing) {
+  bits.allLive.assign(1, std::vector<std::uint8_t>(contributing.size(), 0));
+  bits.levelDims.assign(1, macrocells);
+  auto isSet = [&](std::size_t c) { return (bits.words[c / 64] >> (c % 64) & 1) != 0; };
+  parallelFor(0, macrocells[2], [&](int cz) {
+    std::array<int, 3> from{}, to{};
+    for (int cy = 0; cy < macrocells[1]; ++cy)
+      for (int cx = 0; cx < macrocells[0]; ++cx) {
+        const std::size_t c =
+            std::size_t(cx) + std::size_t(macrocells[0]) * (cy + std::size_t(macrocells[1]) * cz);
+        if (!contributing[c]) continue;
+        const std::array<int, 3> cell{cx, cy, cz};
+        for (int a = 0; a < 3; ++a) {  // box-local cell coordinates
+          const int maxBase = std::max(n[a] - 2, 0);
+          from[a] = std::clamp((cell[a] << kMacrocellShift) - 1, 0, maxBase) - bits.lo[a];
+          to[a] = std::min((cell[a] << kMacrocellShift) + 7, maxBase) - bits.lo[a];
+        }
+        bool live = true;
+        for (int z = from[2]; z <= to[2] && live; ++z)
+          for (int y = from[1]; y <= to[1] && live; ++y) {
+            const std::size_t row =
+                std::size_t(bits.cells[0]) * (std::size_t(y) + std::size_t(bits.cells[1]) * z);
+            for (int x = from[0]; x <= to[0] && live; ++x) live = isSet(row + std::size_t(x));
+          }
+        bits.allLive[0][c] = live;
+      }
+  });
+  while (std::max({bits.levelDims.back()[0], bits.levelDims.back()[1], bits.levelDims.back()[2]}) >
+         1) {
+    const auto fine = bits.levelDims.back();
+    const std::array<int, 3> coarse{(fine[0] + 1) / 2, (fine[1] + 1) / 2, (fine[2] + 1) / 2};
+    const std::vector<std::uint8_t>& below = bits.allLive.back();
+    std::vector<std::uint8_t> level(std::size_t(coarse[0]) * coarse[1] * coarse[2], 1);
+    for (int z = 0; z < fine[2]; ++z)
+      for (int y = 0; y < fine[1]; ++y)
+        for (int x = 0; x < fine[0]; ++x) {
+          std::uint8_t& block = level[std::size_t(x / 2) +
+                                      std::size_t(coarse[0]) *
+                                          (std::size_t(y / 2) + std::size_t(coarse[1]) * (z / 2))];
+          block &= below[std::size_t(x) + std::size_t(fine[0]) * (y + std::size_t(fine[1]) * z)];
+        }
+    bits.allLive.push_back(std::move(level));
+    bits.levelDims.push_back(coarse);
+  }
+}
+
+}  // namespace
+
 const SampleBits& StepCache::sampleBits(int step, const std::vector<Covered>& objects) {
   std::lock_guard lock(mutex_);
   if (auto it = sampleBits_.find(step); it != sampleBits_.end()) return it->second;
@@ -383,15 +439,16 @@ const SampleBits& StepCache::sampleBits(int step, const std::vector<Covered>& ob
   // cell's low corner one voxel lower at most: the box of those cells over the contributing
   // macrocells.
   std::array<int, 3> lo{n[0], n[1], n[2]}, hi{-1, -1, -1};
+  std::vector<std::uint8_t> contributing(
+      std::size_t(macrocells[0]) * macrocells[1] * std::size_t(macrocells[2]), 0);
   for (int cz = 0; cz < macrocells[2]; ++cz)
     for (int cy = 0; cy < macrocells[1]; ++cy)
       for (int cx = 0; cx < macrocells[0]; ++cx) {
         const std::size_t c =
             std::size_t(cx) + std::size_t(macrocells[0]) * (cy + std::size_t(macrocells[1]) * cz);
-        const bool contributing =
-            std::any_of(objects.begin(), objects.end(),
-                        [&](const Covered& o) { return (*o.contributes)[c] != 0; });
-        if (!contributing) continue;
+        contributing[c] = std::any_of(objects.begin(), objects.end(),
+                                      [&](const Covered& o) { return (*o.contributes)[c] != 0; });
+        if (!contributing[c]) continue;
         const std::array<int, 3> cell{cx, cy, cz};
         for (int a = 0; a < 3; ++a) {
           const int maxBase = std::max(n[a] - 2, 0);
@@ -424,6 +481,7 @@ const SampleBits& StepCache::sampleBits(int step, const std::vector<Covered>& ob
     // out); more spans than a byte can name, the same.
     if (part.spans.empty() || part.spans.size() > 254) {
       std::fill(result.words.begin(), result.words.end(), ~std::uint64_t(0));
+      markAllLive(result, n, macrocells, contributing);
       return sampleBits_.emplace(step, std::move(result)).first->second;
     }
     // The kernel's float trilinear may round a few ulps past the values it interpolates (as
@@ -481,6 +539,7 @@ const SampleBits& StepCache::sampleBits(int step, const std::vector<Covered>& ob
     }
     flush();
   });
+  markAllLive(result, n, macrocells, contributing);
   return sampleBits_.emplace(step, std::move(result)).first->second;
 }
 

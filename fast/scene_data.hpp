@@ -68,6 +68,21 @@ struct CellBox {
 struct SampleBits {
   std::array<int, 3> lo{0, 0, 0}, cells{1, 1, 1};
   std::vector<std::uint64_t> words;
+  // Per level of blocks (as CellPyramid's: level 0 the macrocells, level L + 1 the 2x2x2 blocks
+  // of level L), per block: 1 when the bit of every cell that a sample whose nearest voxel lies
+  // in the block can use is set, so that a piece there needs no per-sample test. 0 where no
+  // covered object may contribute (those cells may lie outside the box).
+  std::vector<std::vector<std::uint8_t>> allLive;
+  std::vector<std::array<int, 3>> levelDims;  // per level, in blocks
+  // Whether the block of `level` around macrocell `cell` is all live (false past the levels).
+  bool blockAllLive(int level, const std::array<int, 3>& cell) const {
+    if (std::size_t(level) >= allLive.size()) return false;
+    const auto& d = levelDims[std::size_t(level)];
+    return allLive[std::size_t(level)]
+                  [std::size_t(cell[0] >> level) +
+                   std::size_t(d[0]) * (std::size_t(cell[1] >> level) +
+                                        std::size_t(d[1]) * std::size_t(cell[2] >> level))] != 0;
+  }
 };
 
 // Lazily computed, thread-safe per-step data.

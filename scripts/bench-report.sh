@@ -7,7 +7,8 @@
 #   BENCH_SKIP_RUN=1 scripts/bench-report.sh   # rewrite the report from the last results
 #
 # Environment: BUILD (build folder, default build-bench), BENCH_REPS (repetitions of the core
-# runs, default 3), BENCH_SWEEP_REPS (of the sweeps, default 1), BENCH_REF_REPS (of the run
+# runs, default 3), BENCH_SWEEP_REPS (of the sweeps, default 1), BENCH_DENSE_REPS (of the dense
+# frames and the roofline beside them, default 5), BENCH_REF_REPS (of the run
 # that interleaves the reference with the fast backend, default 3), BENCH_REF256=1 (also the
 # reference at 256^2),
 # BENCH_MIN_TIME (seconds per repetition of a core run, default 0.01: one frame), BENCH_LARGE=0
@@ -65,9 +66,10 @@ if [[ "${BENCH_SKIP_RUN:-0}" != 1 ]]; then
     --benchmark_min_time="$MIN_TIME" --benchmark_report_aggregates_only=true \
     --benchmark_enable_random_interleaving=true
   # The dense case classifies every lattice point (tens of millions per frame): one thread, as
-  # the roofline kernel, and one repetition.
-  run fast-dense "$real/mode:dvr/scheme:scene/size:512/view:scene/threads:1/opt:dense/" 1 \
-    --benchmark_min_time=0.01
+  # the roofline kernel, whose 64³ run shares the process, its repetitions interleaved at random
+  # with the dense frames', so the fraction compares the two at one phase of the machine.
+  run fast-dense "^roofline/volume:64/|$real/mode:dvr/scheme:scene/size:512/view:scene/threads:1/opt:dense/" \
+    "${BENCH_DENSE_REPS:-5}" --benchmark_min_time=0.01 --benchmark_enable_random_interleaving=true
   # What a second thread can gain on this machine at all: the same 1-thread DVR frames pinned to
   # CPU 0 alone, to CPU 1 alone, and in two processes on CPUs 0 and 1 at once (no shared state, so
   # their combined rate is what perfect threading could reach); rounds alternate the three so a

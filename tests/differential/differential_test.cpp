@@ -416,14 +416,29 @@ TEST(FastDifferential, LiveRegionClipChangesNoPixel) {
 // only voxel values where the transfer functions are 0 is not classified (StepCache::sampleBits,
 // liveSamples). Random scenes, proxies too, in every mode, from outside, in perspective and from
 // inside: the same pixels as without the test, the same rays terminated early, never more samples
-// classified, and fewer somewhere. Fails when a cell's bit ignores one of its eight voxels, or
-// when the skipped stretch does not keep its place for the termination test.
+// classified, fewer somewhere, and the same lattice points classified or skipped. Fails when a cell's bit ignores one of its eight voxels, or
+// when the skipped stretch does not keep its place for the termination test. Every other case
+// gives each object the DVR style and a ramp that is 0 below a random value, so that every seed
+// has cells to skip (random transfer functions alone left some seeds without one).
 TEST(FastDifferential, SampleSkippingChangesNoPixel) {
   const std::uint32_t seed = testSeed();
   std::mt19937 rng(seed + 31);
+  std::uniform_real_distribution<float> unit(0.0f, 1.0f);
   int fewerSomewhere = 0;
   for (int i = 0; i < 24; ++i) {
-    const auto scene = randomScene(rng, View(i % 3), /*withProxy=*/i % 4 == 3);
+    std::shared_ptr<const Scene> scene = randomScene(rng, View(i % 3), /*withProxy=*/i % 4 == 3);
+    if (i % 2 == 0) {
+      Scene zeroBelow = *scene;
+      for (Object& o : zeroBelow.objects) {
+        if (o.appearance.field < 0) continue;
+        o.appearance.style = LocalStyle::Dvr;
+        const float from = 0.2f + 0.4f * unit(rng);
+        o.appearance.transferFunction =
+            test::rampTf(from, from + 0.3f, glm::vec3(unit(rng), unit(rng), unit(rng)), 0.6f);
+      }
+      validateScene(zeroBelow);
+      scene = std::make_shared<const Scene>(std::move(zeroBelow));
+    }
     FrameRequest request;
     request.mode = CompositingMode(i % 6);
     request.threads = 1;
@@ -436,9 +451,17 @@ TEST(FastDifferential, SampleSkippingChangesNoPixel) {
     expectBitwiseEqual(skipped.image, classified.image, "sample skipping on vs off, " + what);
     EXPECT_EQ(skipped.stats.raysTerminatedEarly, classified.stats.raysTerminatedEarly) << what;
     EXPECT_LE(skipped.stats.samples, classified.stats.samples) << what;
-    EXPECT_EQ(skipped.stats.samples + skipped.stats.samplesSkipped,
-              classified.stats.samples + classified.stats.samplesSkipped)
-        << what;
+    // Every lattice point up to where the ray ends is either classified or skipped. Only VPImC
+    // can end a ray inside a run that adds nothing (opaque before the front depth, which the
+    // run then passes): that run counts whole, where classified its points would count up to
+    // the first one past the front depth.
+    const std::uint64_t pointsSkipping = skipped.stats.samples + skipped.stats.samplesSkipped;
+    const std::uint64_t pointsClassifying =
+        classified.stats.samples + classified.stats.samplesSkipped;
+    if (*request.mode == CompositingMode::Vpimc)
+      EXPECT_GE(pointsSkipping, pointsClassifying) << what;
+    else
+      EXPECT_EQ(pointsSkipping, pointsClassifying) << what;
     if (skipped.stats.samples < classified.stats.samples) ++fewerSomewhere;
   }
   EXPECT_GT(fewerSomewhere, 0) << "no case skipped a sample: the test never ran";

@@ -1,13 +1,20 @@
 // The fast backend's per-step data (fast/scene_data.hpp): a macrocell whose voxels all have one
 // owner is that owner's cell, not "mixed" (mixed cells are walked sample by sample, so a wrong
-// "mixed" costs time, not pixels, and no image test notices), in full and partial cells.
+// "mixed" costs time, not pixels, and no image test notices), in full and partial cells; a
+// block of macrocells marked all live in the sample bits holds no sample whose trilinear cell's
+// bit is clear (a wrong mark classifies samples of opacity 0: time, not pixels, again).
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <random>
 #include <vector>
 
 #include "fast/lattice_walk.hpp"
 #include "fast/scene_data.hpp"
 #include "support/scene_builder.hpp"
+#include "support/test_support.hpp"
 
 namespace idvr {
 namespace {
@@ -50,6 +57,77 @@ TEST(StepCache, CellOwnersNameTheOneOwnerOfUniformCells) {
       EXPECT_EQ(kept[row + 1], fast::kMixedCell);
       EXPECT_EQ(kept[row + 2], 1);
     }
+}
+
+TEST(StepCache, AllLiveBlocksHoldOnlySamplesOfLiveCells) {
+  // A tilted wave of values (period about 25 voxels) through partial macrocells, a transfer
+  // function that is 0 below 0.45: clear cells rise and fall along every axis, so the cells a
+  // block's samples use run into clear ones just past either face of some blocks.
+  Grid grid;
+  grid.dims = {37, 29, 21};
+  Volume field(grid, VoxelType::Float32);
+  for (int k = 0; k < 21; ++k)
+    for (int j = 0; j < 29; ++j)
+      for (int i = 0; i < 37; ++i)
+        field.setValueAt(field.index(i, j, k),
+                         float(0.5 + 0.5 * std::sin((i + 0.61 * j + 0.37 * k) / 4.0)));
+  test::SceneBuilder b;
+  b.setRest(b.addField("field", field), test::rampTf(0.45f, 0.9f, {1, 1, 1}, 0.8f));
+  b.orbit(0, 0);
+  const std::shared_ptr<const Scene> scene = b.build();
+  fast::StepCache cache(*scene);
+  const fast::FieldData data = fast::makeFieldData(scene->volumes[0].at(0));
+  const std::vector<std::uint8_t>& contributes = cache.contributes(0, 0, data);
+  const fast::SampleBits& bits = cache.sampleBits(0, {{0, &data, &contributes}});
+  ASSERT_FALSE(bits.allLive.empty());
+  const std::uint32_t seed = test::testSeed();
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  int marked = 0, unmarked = 0;
+  for (std::size_t level = 0; level < bits.allLive.size(); ++level) {
+    const auto& d = bits.levelDims[level];
+    for (int bz = 0; bz < d[2]; ++bz)
+      for (int by = 0; by < d[1]; ++by)
+        for (int bx = 0; bx < d[0]; ++bx) {
+          const std::array<int, 3> block{bx, by, bz};
+          const std::array<int, 3> cell{bx << level, by << level, bz << level};
+          if (!bits.blockAllLive(int(level), cell)) {
+            ++unmarked;
+            continue;
+          }
+          ++marked;
+          // Samples whose nearest voxel lies in the block: u in [v0 - 1/2, v1 + 1/2) per axis,
+          // its faces (where float rounding picks the lower cell) a third of the time.
+          for (int s = 0; s < 300; ++s) {
+            std::array<int, 3> corner{};
+            for (int a = 0; a < 3; ++a) {
+              const int n = grid.dims[a];
+              const int v0 = (block[a] << level) * 8;
+              const int v1 = std::min(((block[a] + 1) << level) * 8, n) - 1;
+              ASSERT_LE(v0, v1);
+              const double r = unit(rng);
+              double u = r < 0.15  ? v0 - 0.5
+                         : r < 0.3 ? std::nextafter(v1 + 0.5, 0.0)
+                                   : v0 - 0.5 + unit(rng) * (v1 - v0 + 1);
+              float f = std::min(std::max(float(u), 0.0f), float(n - 1));
+              corner[a] = int(std::min(std::floor(f), float(std::max(n - 2, 0))));
+              ASSERT_GE(corner[a], bits.lo[a]);
+              ASSERT_LT(corner[a], bits.lo[a] + bits.cells[a]);
+              corner[a] -= bits.lo[a];
+            }
+            const std::size_t c =
+                std::size_t(corner[0]) +
+                std::size_t(bits.cells[0]) *
+                    (std::size_t(corner[1]) + std::size_t(bits.cells[1]) * corner[2]);
+            ASSERT_TRUE((bits.words[c / 64] >> (c % 64)) & 1)
+                << "level " << level << " block (" << bx << ", " << by << ", " << bz
+                << ") is marked all live, but a sample there uses the clear cell at box offset ("
+                << corner[0] << ", " << corner[1] << ", " << corner[2] << "); seed " << seed;
+          }
+        }
+  }
+  EXPECT_GT(marked, 0) << "no block is all live: the shortcut never runs";
+  EXPECT_GT(unmarked, 0);
 }
 
 }  // namespace
