@@ -416,10 +416,11 @@ TEST(FastDifferential, LiveRegionClipChangesNoPixel) {
 // only voxel values where the transfer functions are 0 is not classified (StepCache::sampleBits,
 // liveSamples). Random scenes, proxies too, in every mode, from outside, in perspective and from
 // inside: the same pixels as without the test, the same rays terminated early, never more samples
-// classified, fewer somewhere, and the same lattice points classified or skipped. Fails when a cell's bit ignores one of its eight voxels, or
-// when the skipped stretch does not keep its place for the termination test. Every other case
-// gives each object the DVR style and a ramp that is 0 below a random value, so that every seed
-// has cells to skip (random transfer functions alone left some seeds without one).
+// classified, fewer somewhere, and the same lattice points classified or skipped. Fails when a
+// cell's bit ignores one of its eight voxels, when the skipped stretch does not keep its place
+// for the termination test, or when skipped points past the ray's end are counted. Every other
+// case gives each object the DVR style and a ramp that is 0 below a random value, so that every
+// seed has cells to skip (random transfer functions alone left some seeds without one).
 TEST(FastDifferential, SampleSkippingChangesNoPixel) {
   const std::uint32_t seed = testSeed();
   std::mt19937 rng(seed + 31);
