@@ -357,9 +357,6 @@ LiveQuery liveQuery(const Frame& f, const LatticeRay& r) {
   for (int a = 0; a < 3; ++a) {
     q.origin[a] = r.origin[a];
     q.direction[a] = r.direction[a];
-    const int n = f.walk.dims[a];
-    q.maxPosition[a] = double(float(n - 1));  // as the kernel's clamp (Trilinear)
-    q.maxBase[a] = double(std::max(n - 2, 0));
     q.lo[a] = double(bits.lo[a]);
     q.hi[a] = double(bits.lo[a] + bits.cells[a] - 1);
   }

@@ -84,7 +84,9 @@ std::uint64_t LiveSamplesImpl(const LiveQuery& q, long k0, int count) {
   const hn::RebindToUnsigned<decltype(d)> du;
   const hn::Rebind<float, decltype(d)> df;
   const int N = int(hn::Lanes(d));
-  const auto dt = hn::Set(d, q.dt), zero = hn::Zero(d);
+  const auto dt = hn::Set(d, q.dt);
+  // The box's first cell as an index offset: exact in double, as every integer below.
+  const double first = q.lo[0] + q.cells[0] * (q.lo[1] + q.cells[1] * q.lo[2]);
   std::uint64_t live = 0;
   for (int j = 0; j < count; j += N) {
     // k is an integer below 2^53: exact in double, as double(k) in the scalar renderer.
@@ -92,16 +94,14 @@ std::uint64_t LiveSamplesImpl(const LiveQuery& q, long k0, int count) {
     hn::Vec<decltype(d)> cell[3];
     for (int a = 0; a < 3; ++a) {
       // The position as phase A hands it to the kernel (rounded to float), then the kernel's
-      // clamp and low corner (Trilinear in kernels.cpp); all exact in double from there on.
+      // clamp and low corner (Trilinear in kernels.cpp), which inside the box are its faces.
       auto u = hn::Set(d, q.origin[a]) + t * hn::Set(d, q.direction[a]);
       u = hn::PromoteTo(d, hn::DemoteTo(df, u));
-      u = hn::Min(hn::Max(u, zero), hn::Set(d, q.maxPosition[a]));
-      cell[a] = hn::Min(hn::Floor(u), hn::Set(d, q.maxBase[a]));
-      cell[a] =
-          hn::Min(hn::Max(cell[a], hn::Set(d, q.lo[a])), hn::Set(d, q.hi[a])) - hn::Set(d, q.lo[a]);
+      cell[a] = hn::Min(hn::Max(hn::Floor(u), hn::Set(d, q.lo[a])), hn::Set(d, q.hi[a]));
     }
     const auto index =
-        cell[0] + hn::Set(d, q.cells[0]) * (cell[1] + hn::Set(d, q.cells[1]) * cell[2]);
+        (cell[0] + hn::Set(d, q.cells[0]) * (cell[1] + hn::Set(d, q.cells[1]) * cell[2])) -
+        hn::Set(d, first);
     const auto inRun = hn::RebindMask(di, hn::FirstN(d, std::size_t(count - j)));
     // Lanes past the run read word 0, which exists.
     const auto i = hn::IfThenElseZero(inRun, hn::ConvertTo(di, index));

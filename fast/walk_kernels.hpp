@@ -61,12 +61,14 @@ struct LiveQuery {
   double origin[3] = {0.0, 0.0, 0.0};  // the ray in index space
   double direction[3] = {0.0, 0.0, 0.0};
   double dt = 1.0;
-  double maxPosition[3] = {0.0, 0.0, 0.0};  // the kernel's clamp of a position: n - 1
-  double maxBase[3] = {0.0, 0.0, 0.0};      // and of a cell's low corner: max(n - 2, 0)
-  double lo[3] = {0.0, 0.0, 0.0};           // the box of cells the bits cover: lo .. hi
-  double hi[3] = {0.0, 0.0, 0.0};           //   (cells outside it are read at its faces)
-  double cells[2] = {0.0, 0.0};             // its cells along x and y
-  const std::uint64_t* bits = nullptr;      // bit i of word w: cell 64·w + i, x fastest
+  // The box of cells the bits cover, lo .. hi per axis (cells outside it are read at its faces),
+  // inside the grid's cells: 0 <= lo and hi <= max(n - 2, 0). The kernel clamps a position into
+  // [0, n - 1] and its low corner to at most n - 2; inside such a box both come down to clamping
+  // floor(u) into lo .. hi.
+  double lo[3] = {0.0, 0.0, 0.0};
+  double hi[3] = {0.0, 0.0, 0.0};
+  double cells[2] = {0.0, 0.0};         // the box's cells along x and y
+  const std::uint64_t* bits = nullptr;  // bit i of word w: cell 64·w + i, x fastest
 };
 
 // Bit j is set when lattice point k0 + j's trilinear cell's bit is, for j = 0 .. count - 1

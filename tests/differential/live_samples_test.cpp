@@ -69,8 +69,6 @@ void makeCase(std::mt19937& rng, Case& c) {
     c.cells[a] = hi - lo + 1;
     q.lo[a] = double(lo);
     q.hi[a] = double(hi);
-    q.maxPosition[a] = double(float(c.dims[a] - 1));
-    q.maxBase[a] = double(maxBase);
   }
   q.cells[0] = double(c.cells[0]);
   q.cells[1] = double(c.cells[1]);
@@ -119,7 +117,7 @@ TEST(LiveSamples, MatchesTheKernelsTrilinearCellRule) {
       for (int j = 0; j < c.count; ++j)
         for (int a = 0; a < 3; ++a) {
           const double u = c.query.origin[a] + double(c.k0 + j) * c.query.dt * c.query.direction[a];
-          if (u > 0.0 && u < c.query.maxPosition[a] && std::floor(u) != std::floor(float(u)))
+          if (u > 0.0 && u < double(c.dims[a] - 1) && std::floor(u) != std::floor(float(u)))
             ++roundedOnly;
         }
       if (got != expected) {
