@@ -371,10 +371,6 @@ void spanIds(const FieldView& v, int z, const std::vector<std::pair<float, float
   }
 }
 
-}  // namespace
-
-namespace {
-
 // SampleBits::allLive from the bits: a sample whose nearest voxel lies in macrocell c uses a
 // cell whose low corner is at most one voxel lower (8c - 1 .. 8c + 7 per axis, clamped as the
 // kernel clamps it), so a macrocell is all live when those cells' bits are all set; a block of
