@@ -148,6 +148,11 @@ Footprints traceFootprints(const Frame& f, const MapNeeds& needs) {
   // up to the next one. Pieces left out could only move last depths, which then come from the
   // reverse walk; with proxies and last depths to find there is none, so nothing is left out.
   const bool boundsUsable = fromBothEnds || !needs.depths;
+  // Coverage and last depths alone (MImP without AOVs, which ignores the lowest level): an
+  // object's last piece on the ray also says that the ray meets it, so the reverse walk alone
+  // finds both, and a ray that meets an object is walked once, from the far end to its last
+  // piece, instead of forward to its first piece and again from the far end.
+  const bool reverseOnly = fromBothEnds && bottomIgnored && needs.depths && !needs.front;
   const std::vector<std::vector<std::uint8_t>> masks =
       boundsUsable ? footprintMasks(f) : std::vector<std::vector<std::uint8_t>>();
   const int tilesX = (w + kTile - 1) / kTile, tilesY = (h + kTile - 1) / kTile;
@@ -195,6 +200,29 @@ Footprints traceFootprints(const Frame& f, const MapNeeds& needs) {
         }
         if (possibleCount == 0) continue;
         Piece piece;
+        if (reverseOnly) {
+          LatticeWalker back = walker.reverseOnSameRay(f.upperWalk);
+          for (int o = 0; o < n; ++o) lastFound[o] = possible[o] ? 0 : 1;
+          for (int remaining = possibleCount; remaining > 0;) {
+            // Where the objects not met yet can be: from `lowest` to `reach`.
+            long reach = lattice.first - 1, lowest = lattice.last + 1;
+            for (int o = 0; o < n; ++o)
+              if (!lastFound[o]) {
+                reach = std::max(reach, rangeEnd[o]);
+                lowest = std::min(lowest, rangeStart[o]);
+              }
+            if (back.position() < lowest) break;
+            back.skipTo(reach);
+            if (!back.next(piece)) break;
+            const int o = piece.owner;
+            if (lastFound[o]) continue;  // an ignored object's piece, or one met already
+            lastFound[o] = 1;
+            --remaining;
+            fp.coverage[o].at(x, y) = 1.0f;
+            fp.last[o].at(x, y) = float(back.ray().depth(piece.k1));
+          }
+          continue;
+        }
         std::size_t bottomSeen = 0;
         int seen = 0;
         bool upper = bottomIgnored, stoppedEarly = false, skipped = false;
