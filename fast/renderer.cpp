@@ -465,6 +465,9 @@ struct WalkState {
   std::uint64_t live = 0;
   // Points skipped since the last event, for the next one (Event::skipped).
   std::uint32_t pendingSkipped = 0;
+  // ruleThreshold of the last owner asked for: a ray's pieces mostly repeat their owner.
+  int thresholdOwner = -1;
+  double threshold = 0.0;
 };
 
 long emitEvents(const Frame& f, int x, int y, const LatticeWalker& walker, const Piece& piece,
@@ -481,7 +484,11 @@ long emitEvents(const Frame& f, int x, int y, const LatticeWalker& walker, const
   // Depth is monotone along the ray, so "before the threshold" holds on a prefix or a suffix of
   // the piece: binary search finds where it flips.
   long end = piece.k1;
-  const double threshold = ruleThreshold(f, x, y, o);
+  if (state.thresholdOwner != o) {
+    state.threshold = ruleThreshold(f, x, y, o);
+    state.thresholdOwner = o;
+  }
+  const double threshold = state.threshold;
   if (threshold > -kInf) {
     auto before = [&](long j) { return r.depth(j) < threshold; };
     const bool atStart = before(k);
