@@ -3,7 +3,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <limits>
+#include <vector>
 
 #include <tbb/parallel_for.h>
 
@@ -52,14 +54,18 @@ ImportanceMaps computeImportanceMaps(const Scene& scene, const ResolvedFrame& fr
     });
     for (Plane& level : m.level) level = Plane(w, h);
   }
-  for (int y = 0; y < h && needs.levels; ++y)
-    for (int x = 0; x < w; ++x) {
-      double sum = 0.0;
-      for (int o = 0; o < n; ++o) sum += scene.objects[o].importance * m.smoothed[o].at(x, y);
-      if (sum <= 0.0) continue;
-      for (int o = 0; o < n; ++o)
-        m.level[o].at(x, y) = float(scene.objects[o].importance * m.smoothed[o].at(x, y) / sum);
-    }
+  // The per-pixel loops below run by rows on the frame's threads: every pixel's arithmetic is
+  // the reference's, in its order, and the maximum of eMax is the same in any order.
+  if (needs.levels)
+    parallelFor(0, h, [&](int y) {
+      for (int x = 0; x < w; ++x) {
+        double sum = 0.0;
+        for (int o = 0; o < n; ++o) sum += scene.objects[o].importance * m.smoothed[o].at(x, y);
+        if (sum <= 0.0) continue;
+        for (int o = 0; o < n; ++o)
+          m.level[o].at(x, y) = float(scene.objects[o].importance * m.smoothed[o].at(x, y) / sum);
+      }
+    });
 
   const int levelCount = int(levels.size());
   const double inf = std::numeric_limits<double>::infinity();
@@ -79,33 +85,36 @@ ImportanceMaps computeImportanceMaps(const Scene& scene, const ResolvedFrame& fr
     Plane& cover = m.levelCoverage[l];
     Plane levelFirst(needs.front ? w : 0, needs.front ? h : 0, float(inf));
     Plane levelLast(needs.depths ? w : 0, needs.depths ? h : 0, float(-inf));
-    bool any = false;
-    for (int o = 0; o < n; ++o) {
-      if (levelOf[o] != l) continue;
-      for (int y = 0; y < h; ++y)
+    std::vector<std::uint8_t> rowAny(std::size_t(h), 0);
+    std::vector<double> rowMax(std::size_t(h), -inf);  // eMax of the row's covered pixels
+    parallelFor(0, h, [&](int y) {
+      for (int o = 0; o < n; ++o) {
+        if (levelOf[o] != l) continue;
         for (int x = 0; x < w; ++x) {
           if (fp.coverage[o].at(x, y) == 0.0f) continue;
-          any = true;
+          rowAny[std::size_t(y)] = 1;
           cover.at(x, y) = 1.0f;
           if (needs.front)
             levelFirst.at(x, y) = std::min(levelFirst.at(x, y), fp.first[o].at(x, y));
           if (needs.depths) levelLast.at(x, y) = std::max(levelLast.at(x, y), fp.last[o].at(x, y));
         }
-    }
-    if (!any) continue;
+      }
+      if (needs.depths)
+        for (int x = 0; x < w; ++x)
+          if (cover.at(x, y) != 0.0f)
+            rowMax[std::size_t(y)] = std::max(rowMax[std::size_t(y)], double(levelLast.at(x, y)));
+    });
+    if (std::find(rowAny.begin(), rowAny.end(), 1) == rowAny.end()) continue;
     m.topLevel = l;
     if (!needs.depths) continue;
-    double eMax = -inf;
-    for (int y = 0; y < h; ++y)
-      for (int x = 0; x < w; ++x)
-        if (cover.at(x, y) != 0.0f) eMax = std::max(eMax, double(levelLast.at(x, y)));
+    const double eMax = *std::max_element(rowMax.begin(), rowMax.end());
     m.maxLastDepth[l] = eMax;
     const Camera& cam = frame.camera;
     m.pixelSize[l] = cam.projection == Projection::Orthographic
                          ? cam.orthoHeight / h
                          : 2.0 * eMax * std::tan(glm::radians(cam.fovYDegrees) * 0.5) / h;
     if (needs.distance) m.distance[l] = chamferDistance(cover, cs.chamferMask);
-    for (int y = 0; y < h; ++y)
+    parallelFor(0, h, [&](int y) {
       for (int x = 0; x < w; ++x) {
         const bool inside = cover.at(x, y) != 0.0f;
         double cut;
@@ -117,6 +126,7 @@ ImportanceMaps computeImportanceMaps(const Scene& scene, const ResolvedFrame& fr
         if (needs.front)
           m.front[l].at(x, y) = float(inside ? std::min(cut, double(levelFirst.at(x, y))) : cut);
       }
+    });
   }
   if (m.topLevel < 0 && levelCount > 0) m.topLevel = 0;
   return m;

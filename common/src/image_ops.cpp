@@ -33,39 +33,33 @@ Plane chamferDistance(const Plane& inside, ChamferMask mask) {
     if (inside.values[i] != 0.0f) d.values[i] = 0.0f;
   const int width = d.width, height = d.height;
   // Each pixel takes the minimum over its neighbours of (their distance + weight); a minimum of
-  // the same candidates is the same in any order, so the border (where a neighbour may be
-  // missing) is tested per neighbour and the interior, `reach` pixels in, is not.
-  const int reach = mask == ChamferMask::ThreeFour ? 1 : 2;
-  std::vector<std::ptrdiff_t> offset;
-  for (const Step& s : forward) offset.push_back(std::ptrdiff_t(s.dy) * width + s.dx);
+  // the same candidates is the same in any order (no NaN: distances are 0 or +inf to start).
+  // So a row takes its candidates from the other rows first (final for this pass, a loop per
+  // neighbour that vectorises), then from its one neighbour in the same row, (-1, 0) mirrored
+  // by the pass, in a scan along the row.
+  float sameRowWeight = 0.0f;
+  for (const Step& s : forward)
+    if (s.dy == 0) sameRowWeight = s.weight;
   float* values = d.values.data();
   auto pass = [&](int sign, int y) {
     float* row = values + std::ptrdiff_t(y) * width;
-    const bool rowInterior = sign > 0 ? y >= reach : y < height - reach;
-    auto relaxChecked = [&](int x) {
-      float& here = row[x];
-      for (const Step& s : forward) {
-        const int nx = x + sign * s.dx, ny = y + sign * s.dy;
-        if (nx < 0 || ny < 0 || nx >= width || ny >= height) continue;
-        here = std::min(here, values[std::ptrdiff_t(ny) * width + nx] + s.weight);
-      }
-    };
-    auto relaxInterior = [&](int x) {
-      float here = row[x];
-      for (std::size_t k = 0; k < offset.size(); ++k)
-        here = std::min(here, row[x + sign * offset[k]] + forward[k].weight);
-      row[x] = here;
-    };
-    const int lo = rowInterior ? std::min(reach, width) : width;
-    const int hi = rowInterior ? std::max(lo, width - reach) : width;
+    for (const Step& s : forward) {
+      if (s.dy == 0) continue;
+      const int ny = y + sign * s.dy, dx = sign * s.dx;
+      if (ny < 0 || ny >= height) continue;
+      const float* other = values + std::ptrdiff_t(ny) * width;
+      const int lo = std::max(0, -dx), hi = std::min(width, width - dx);  // 0 <= x + dx < width
+      for (int x = lo; x < hi; ++x) row[x] = std::min(row[x], other[x + dx] + s.weight);
+    }
+    if (width == 0) return;
     if (sign > 0) {
-      for (int x = 0; x < lo; ++x) relaxChecked(x);
-      for (int x = lo; x < hi; ++x) relaxInterior(x);
-      for (int x = hi; x < width; ++x) relaxChecked(x);
+      float previous = row[0];
+      for (int x = 1; x < width; ++x)
+        row[x] = previous = std::min(row[x], previous + sameRowWeight);
     } else {
-      for (int x = width - 1; x >= hi; --x) relaxChecked(x);
-      for (int x = hi - 1; x >= lo; --x) relaxInterior(x);
-      for (int x = lo - 1; x >= 0; --x) relaxChecked(x);
+      float previous = row[width - 1];
+      for (int x = width - 2; x >= 0; --x)
+        row[x] = previous = std::min(row[x], previous + sameRowWeight);
     }
   };
   for (int y = 0; y < height; ++y) pass(+1, y);
