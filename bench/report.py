@@ -400,7 +400,18 @@ def main():
     dense_fracs = [d[0] / roof_dense for d in dense.values() if d[0] and roof_dense]
     ok_dense, _ = all_ok(dense_fracs, lambda x: x >= 0.5)
     ok_mem, _ = all_ok([m[0] <= m[2] for m in memory.values()], lambda x: x)
-    ok_thr, thr_vals = all_ok([v[2] for v in thread_ratio.values()], lambda x: x >= 1.8)
+    # A speed-up above the upper end of what the machine allows (two pinned 1-thread processes at
+    # once, against the slower CPU alone) cannot come from threading: its 1-thread repetitions
+    # caught a slow phase of the machine. Such a ratio is shown, not judged.
+    def thread_judged(scene, ratio):
+        bound = cpu_ceiling.get(scene, {}).get("upper")
+        return ratio is not None and (bound is None or ratio <= bound)
+
+    _, thr_vals = all_ok([v[2] for v in thread_ratio.values()], lambda x: x >= 1.8)
+    thr_judged = [v[2] for (sc, _m), v in thread_ratio.items() if thread_judged(sc, v[2])]
+    thr_unjudged = sum(1 for (sc, _m), v in thread_ratio.items()
+                       if v[2] is not None and not thread_judged(sc, v[2]))
+    ok_thr = all(x >= 1.8 for x in thr_judged) if thr_judged else None
 
     ref_cpu_vals = [v for v in ref_cpu.values() if v]
     mode_cpu_vals = [v for (sc, m), v in mode_cpu.items() if v and sc in REAL and m != "dvr"]
@@ -469,8 +480,10 @@ def main():
                         f"DVR frames at once against the faster CPU alone: **{span(ceilings, 2)}×**"
                         + (" (below the target: no threading could meet it on this run's CPUs)"
                            if max(ceilings) < 1.8 else ""))
-    w(f"* 1 → 2 threads: **{span(thr_vals, 2)}×** (target ≥ 1.8×: {verdict(ok_thr)})"
-      f"{ceiling_note}.")
+    unjudged_note = (f"; {thr_unjudged} of {thr_unjudged + len(thr_judged)} above what the "
+                     f"machine allows, not judged" if thr_unjudged else "")
+    w(f"* 1 → 2 threads: **{span(thr_vals, 2)}×** (target ≥ 1.8×: {verdict(ok_thr)}"
+      f"{unjudged_note}){ceiling_note}.")
     if fits:
         w(f"* Time against samples taken: straight-line fits with R² "
           f"**{span([f[2] for f in fits], 3)}** over {len(fits)} series (linear, taken as "
@@ -699,15 +712,19 @@ def main():
 
     w("## Threads (fast, 512², scene view)")
     w("")
-    w("Speed-up = 1-thread ms / 2-thread ms. Target: ≥ 1.8×. With other jobs on both cores a "
-      "second thread mostly waits for a core, so on this run these figures say little about "
-      "the backend's scaling; re-measure on a quiet machine.")
+    w("Speed-up = 1-thread ms / 2-thread ms. Target: ≥ 1.8×. A speed-up above the upper end of "
+      "what the machine allows (the table below: two pinned 1-thread processes at once, against "
+      "the slower CPU alone) cannot come from threading: its 1-thread repetitions caught a slow "
+      "phase of the machine, so it is shown and not judged.")
     w("")
     w("| scene | mode | 1 thread ms | 2 threads ms | speed-up | target |")
     w("|---|---|---:|---:|---:|---|")
     for (scene, mode), (t1, t2, ratio) in thread_ratio.items():
-        w(f"| {scene} | {mode} | {fmt(t1)} | {fmt(t2)} | {fmt(ratio, 2)}× | "
-          f"{verdict(None if ratio is None else ratio >= 1.8)} |")
+        if ratio is not None and not thread_judged(scene, ratio):
+            judged = f"not judged (above {fmt(cpu_ceiling[scene]['upper'], 2)}×)"
+        else:
+            judged = verdict(None if ratio is None else ratio >= 1.8)
+        w(f"| {scene} | {mode} | {fmt(t1)} | {fmt(t2)} | {fmt(ratio, 2)}× | {judged} |")
     w("")
     if cpu_ceiling:
         w("**What the machine allows.** The same 1-thread DVR frames (512², scene view), pinned "
