@@ -134,6 +134,7 @@ void runFrames(benchmark::State& state, const RunSpec& spec) {
     total.samples += result.stats.samples;
     total.samplesSkipped += result.stats.samplesSkipped;
     total.raysTerminatedEarly += result.stats.raysTerminatedEarly;
+    total.samplesAfterTermination += result.stats.samplesAfterTermination;
     benchmark::DoNotOptimize(result.image);
     ++frames;
   }
@@ -149,6 +150,7 @@ void runFrames(benchmark::State& state, const RunSpec& spec) {
   state.counters["samples"] = double(total.samples) / n;
   state.counters["samples_skipped"] = double(total.samplesSkipped) / n;
   state.counters["rays_terminated_early"] = double(total.raysTerminatedEarly) / n;
+  state.counters["samples_after_termination"] = double(total.samplesAfterTermination) / n;
   state.counters["peak_rss_MiB"] = peakRssMiB();
   state.counters["baseline_rss_MiB"] = gBaselineRssMiB;
   state.counters["raw_volume_MiB"] = double(rawVolumeBytes(*scene)) / (1024.0 * 1024.0);

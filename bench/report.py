@@ -789,10 +789,18 @@ def main():
     # ---- counters of the main runs ----------------------------------------------------------
     w("## Counters (fast, 512², scene view, 2 threads)")
     w("")
-    w("Per frame, from `RenderStats`.")
+    w("Per frame, from `RenderStats`: samples classified; lattice points skipped by empty-space "
+      "skipping; rays stopped by early termination, and the samples they never reached (each such "
+      "ray's lattice points inside the grid after the sample that stopped it; – where the run "
+      "predates the counter).")
     w("")
-    w("| scene | mode | ms | footprint ms | rays/s | samples/s | samples | skipped | terminated early |")
-    w("|---|---|---:|---:|---:|---:|---:|---:|---:|")
+    w("| scene | mode | ms | footprint ms | rays/s | samples/s | samples | skipped | terminated early "
+      "| skipped by termination |")
+    w("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|")
+    def after_termination(c):
+        after = c.get("samples_after_termination")
+        return "–" if after is None else f"{fmt(after / 1e6, 2)} M"
+
     for scene in REAL + ["spheres-256"]:
         for mode in MODES:
             run = r.find(FAST, scene=scene, backend="fast", mode=mode, scheme="scene",
@@ -803,7 +811,8 @@ def main():
             w(f"| {scene} | {mode} | {fmt(run['time_ms'])} | {fmt(c.get('footprint_ms'), 2)} | "
               f"{fmt(c.get('rays_per_s', 0) / 1e6)} M | {fmt(c.get('samples_per_s', 0) / 1e6)} M | "
               f"{fmt(c.get('samples', 0) / 1e6, 2)} M | {fmt(c.get('samples_skipped', 0) / 1e6, 2)} M | "
-              f"{fmt(c.get('rays_terminated_early', 0) / 1e3)} k |")
+              f"{fmt(c.get('rays_terminated_early', 0) / 1e3)} k | "
+              f"{after_termination(c)} |")
     w("")
 
     # ---- what bounds the missed targets ------------------------------------------------------

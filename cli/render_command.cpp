@@ -206,6 +206,7 @@ nlohmann::json statsJson(const PlannedFrame& frame, const RenderResult& result,
   j["samples"] = s.samples;
   j["samples_skipped"] = s.samplesSkipped;
   j["rays_terminated_early"] = s.raysTerminatedEarly;
+  j["samples_after_termination"] = s.samplesAfterTermination;
   return j;
 }
 

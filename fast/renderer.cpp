@@ -90,8 +90,11 @@ struct Event {
   int owner = -1;
   double level = 1.0;
   // kSamples: samples k, k+1, ..., k+count-1, in lanes lane.. of slot (slot < 0: none needed).
-  // kEmpty: k is the last of a run of samples that add nothing (its depth decides termination).
-  long k = 0;
+  // kEmpty: k is the last of a run of samples that add nothing (its depth decides termination),
+  // `first` its first: the run's samples from `first` on where the reference tests termination
+  // (every one, except that a `single` run is one drawn sample of a screen door or thinning).
+  long k = 0, first = 0;
+  bool single = false;
   int count = 1, lane = 0, slot = -1;
   // Lattice points before this event (since the one before it) or in it that skipping left
   // unclassified: counted when phase C reaches the event, so that points past the sample that
@@ -101,7 +104,7 @@ struct Event {
 
 // Counts of one worker's rays, summed after the frame (integer sums: any order gives the same).
 struct RayCounts {
-  std::uint64_t classified = 0, skipped = 0, terminated = 0;
+  std::uint64_t classified = 0, skipped = 0, terminated = 0, afterTermination = 0;
 };
 
 struct Scratch {
@@ -117,7 +120,19 @@ struct PixelResult {
   glm::dvec4 colour{0.0}, occluder{0.0};
   std::uint64_t classified = 0, skipped = 0;
   bool terminated = false;
+  std::uint64_t afterTermination = 0;  // the ray's samples after the one that ended it
 };
+
+// The first lattice index of from .. to whose depth is at least `depth` (depth grows along the
+// ray), or to + 1.
+long firstAtDepth(const LatticeRay& r, long from, long to, double depth) {
+  if (!(r.depth(to) >= depth)) return to + 1;
+  while (from < to) {
+    const long mid = from + (to - from) / 2;
+    (r.depth(mid) >= depth ? to : from) = mid + (r.depth(mid) >= depth ? 0 : 1);
+  }
+  return from;
+}
 
 double contourIntensity(const ContourSettings& settings, const glm::dvec3& gradient,
                         const glm::dvec3& viewDirection) {
@@ -220,6 +235,7 @@ class Compositor {
   }
 
   bool opaque() const { return result.colour.a >= f_.scene->render.earlyTermination; }
+  bool segmentPending() const { return count_ > 0; }
 
   PixelResult result;
 
@@ -535,9 +551,14 @@ long emitEvents(const Frame& f, int x, int y, const LatticeWalker& walker, const
   // A plain sample that adds nothing extends the previous such run: each would only end the
   // pending segment (a no-op after the first) and be tested for termination, which the run's
   // last depth decides identically (nothing is added in between, depth grows along the ray).
-  auto addNothing = [&](long last) {
+  // Samples first .. last add nothing: one event, or the continuation of the last one. Between
+  // two runs that one event joins there are only samples where the termination test fails (no
+  // event needed them: before VPImC's front depth, with no segment open), so the reference's
+  // test over the joined runs stops where it would over the samples from `first` on.
+  auto addNothing = [&](long first, long last, bool single = false) {
     state.segmentOpen = false;
-    if (!sc.events.empty() && sc.events.back().kind == Event::kEmpty) {
+    if (!single && !sc.events.empty() && sc.events.back().kind == Event::kEmpty &&
+        !sc.events.back().single) {
       sc.events.back().k = last;
       sc.events.back().skipped += state.pendingSkipped;
       state.pendingSkipped = 0;
@@ -547,13 +568,15 @@ long emitEvents(const Frame& f, int x, int y, const LatticeWalker& walker, const
     e.kind = Event::kEmpty;
     e.needs = 0;
     e.k = last;
+    e.first = first;
+    e.single = single;
     pushEvent(e);
   };
   if (proto.plain && (skipped || !proto.needs)) {
     if (skipped) state.pendingSkipped += std::uint32_t(end - k + 1);
     pendingCut = -1;  // consumed by the first sample, drawn or not; none needs the normal
     if (!perSampleDrawn) {
-      addNothing(end);
+      addNothing(k, end);
       return end + 1;
     }
     // Some of them are drawn (screen door, thinning). If no segment is open and the run ends
@@ -562,15 +585,25 @@ long emitEvents(const Frame& f, int x, int y, const LatticeWalker& walker, const
     if (!state.segmentOpen &&
         (state.occludingUntil == -kInf || r.depth(end) < state.occludingUntil))
       return end + 1;
-    // Only the last drawn one matters: search from the end.
+    // One of them is enough: the reference tests termination at drawn samples only, so the
+    // first one at or past the front depth is where it would stop the ray; without one, any
+    // drawn one ends the open segment.
     std::array<int, 3> ijk{};
-    for (long j = end; j >= k; --j) {
+    auto drawnAt = [&](long j) {
       walker.voxelOf(j, ijk);
-      if (drawn(f, o, ijk, walker.voxelIndex(ijk), rule.level)) {
-        addNothing(j);
+      return drawn(f, o, ijk, walker.voxelIndex(ijk), rule.level);
+    };
+    const long atDepth = firstAtDepth(r, k, end, state.occludingUntil);
+    for (long j = atDepth; j <= end; ++j)
+      if (drawnAt(j)) {
+        addNothing(j, j, true);
+        return end + 1;
+      }
+    for (long j = atDepth - 1; j >= k; --j)
+      if (drawnAt(j)) {
+        addNothing(j, j, true);
         break;
       }
-    }
     return end + 1;
   }
   int slotIndex = -1;
@@ -647,7 +680,7 @@ long emitEvents(const Frame& f, int x, int y, const LatticeWalker& walker, const
         const long to = std::min(from + length - 1, from + long(budget - work) - 1);
         if (from > next) {
           state.pendingSkipped += std::uint32_t(from - next);
-          addNothing(from - 1);
+          addNothing(next, from - 1);
         }
         pushRun(from, to);
         next = to + 1;
@@ -657,7 +690,7 @@ long emitEvents(const Frame& f, int x, int y, const LatticeWalker& walker, const
       const long runEnd = j + count - 1;
       if (runEnd >= next) {
         state.pendingSkipped += std::uint32_t(runEnd - next + 1);
-        addNothing(runEnd);
+        addNothing(next, runEnd);
       }
       j = runEnd + 1;
     }
@@ -801,8 +834,16 @@ PixelResult renderPixel(const Frame& f, int x, int y, const TileCrossings& cross
   std::size_t chunk = 16;
   Piece piece;
   long k = 0;
-  bool havePiece = false, ended = false;
+  bool havePiece = false, ended = false, clippedHere = false;
   std::uint64_t pastLiveRegion = 0;  // skipped as well, once the ray gets there
+  // The ray's samples after lattice index `at`: every index up to the slab's last, which has no
+  // nearest voxel when it lies on the grid box's far face (the reference has no sample there).
+  auto terminateAt = [&](long at) {
+    comp.result.terminated = true;
+    std::array<int, 3> ijk{};
+    const long unreached = lr.last - at - (walker.voxelOf(lr.last, ijk) ? 0 : 1);
+    comp.result.afterTermination = std::uint64_t(std::max(0L, unreached));
+  };
   while (!ended) {
     // Phase A: events up to a chunk of kernel work (nothing here depends on compositing).
     sc.events.clear();
@@ -816,7 +857,8 @@ PixelResult renderPixel(const Frame& f, int x, int y, const TileCrossings& cross
         }
         if (piece.k0 > clipEnd) {  // past the live region: the rest adds nothing
           pastLiveRegion = std::uint64_t(lr.last - piece.k0 + 1);
-          ended = true;
+          ended = clippedHere = havePiece = true;
+          k = piece.k0;
           break;
         }
         havePiece = true;
@@ -840,17 +882,35 @@ PixelResult renderPixel(const Frame& f, int x, int y, const TileCrossings& cross
       const int count = e.kind == Event::kSamples ? e.count : 1;
       if (e.kind == Event::kSamples && e.plain && slot && count > 1) {
         const long stop = comp.addPlainRun(e, *slot, lr, occludingUntil);
-        if (stop >= 0) return comp.result;
+        if (stop >= 0) {
+          terminateAt(stop);
+          return comp.result;
+        }
         continue;
       }
       for (int i = 0; i < count; ++i) {
         comp.add(e, slot, e.lane + i);
         if (comp.opaque() && lr.depth(e.k + i) >= occludingUntil) {
-          comp.result.terminated = true;
+          // A run that adds nothing stops where the reference's per-sample test would: its
+          // first tested sample at or past the front depth (the opacity does not change in it).
+          terminateAt(e.kind != Event::kEmpty || e.single
+                          ? e.k + i
+                          : firstAtDepth(lr, e.first, e.k, occludingUntil));
           comp.flush();
           return comp.result;
         }
       }
+    }
+    // Past the live region every sample adds nothing, but the first of them still ends an open
+    // segment and every one is tested for termination: where that could stop the ray (VPImC's
+    // rays opaque before the front depth, or a pending segment), the walk goes on unclipped, so
+    // that the ray stops, and counts, as the reference's does.
+    if (clippedHere && (comp.opaque() || comp.segmentPending()) &&
+        lr.depth(lr.last) >= occludingUntil) {
+      ended = clippedHere = false;
+      clipEnd = lr.last;
+      pastLiveRegion = 0;
+      continue;
     }
     chunk = nextChunk(chunk, work, transmittanceBefore, 1.0 - comp.result.colour.a,
                       f.scene->render.earlyTermination);
@@ -1102,6 +1162,7 @@ class FastRenderer final : public Renderer {
             sc.counts.classified += p.classified;
             sc.counts.skipped += p.skipped;
             sc.counts.terminated += p.terminated ? 1 : 0;
+            sc.counts.afterTermination += p.afterTermination;
             result.image.at(x, y) = glm::vec4(p.colour);
             if (vpimc) occluders[std::size_t(y) * w + x] = glm::vec4(p.occluder);
           }
@@ -1111,6 +1172,7 @@ class FastRenderer final : public Renderer {
       result.stats.samples += sc.counts.classified;
       result.stats.samplesSkipped += sc.counts.skipped;
       result.stats.raysTerminatedEarly += sc.counts.terminated;
+      result.stats.samplesAfterTermination += sc.counts.afterTermination;
     }
 
     const bool alphaAovs = vpimc && request.auxiliaryOutputs;

@@ -60,6 +60,7 @@ struct PixelResult {
   glm::dvec4 occluder{0.0};  // VPImC: the occluding part, composited on its own
   std::uint64_t classified = 0;
   bool terminated = false;
+  std::uint64_t afterTermination = 0;  // the ray's samples after the one that ended it
 };
 
 // The accumulators of one ray and the pending non-DVR segment of each.
@@ -166,6 +167,7 @@ class ReferenceRenderer final : public Renderer {
         result.image.at(x, y) = glm::vec4(colour);
         result.stats.samples += p.classified;
         result.stats.raysTerminatedEarly += p.terminated ? 1 : 0;
+        result.stats.samplesAfterTermination += p.afterTermination;
       }
     result.stats.backend = "reference";
     result.stats.rays = std::uint64_t(w) * h;
@@ -227,6 +229,7 @@ class ReferenceRenderer final : public Renderer {
       comp.add(s, s.owner, level, rule.occluding && c.frame.mode == CompositingMode::Vpimc, normal);
       if (comp.opaque() && s.depth >= occludingUntil) {
         comp.result.terminated = true;
+        comp.result.afterTermination = std::uint64_t(samples.data() + samples.size() - &s - 1);
         break;
       }
     }

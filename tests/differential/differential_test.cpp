@@ -102,6 +102,20 @@ void expectMatch(Backends& backends, const FrameRequest& request, const std::str
   const RenderResult ref = backends.reference->render(request);
   const RenderResult fast = backends.fast->render(request);
   ASSERT_EQ(fast.stats.backend, "fast");
+  // Early termination stops a ray at the sample where the reference's does, so both count the
+  // same rays and the same lattice points left unreached. The kernel classifies in float, so a
+  // ray whose opacity reaches the threshold within rounding may stop a sample apart: a few such
+  // rays in a thousand, a few samples each.
+  const long slack = std::max(1L, long(ref.image.pixels().size()) / 1000);
+  EXPECT_LE(std::labs(long(ref.stats.raysTerminatedEarly) - long(fast.stats.raysTerminatedEarly)),
+            slack)
+      << name << ": rays terminated early, reference " << ref.stats.raysTerminatedEarly << ", fast "
+      << fast.stats.raysTerminatedEarly;
+  EXPECT_LE(
+      std::labs(long(ref.stats.samplesAfterTermination) - long(fast.stats.samplesAfterTermination)),
+      4 * slack)
+      << name << ": lattice points after termination, reference "
+      << ref.stats.samplesAfterTermination << ", fast " << fast.stats.samplesAfterTermination;
   const ImageDifference d = compareImages(ref.image, fast.image, kMaxError);
   const bool ok = d.fractionAbove <= kMaxFractionAbove && d.rmse <= kMaxRmse;
   EXPECT_TRUE(ok) << name << ": " << describe(d);
@@ -466,6 +480,74 @@ TEST(FastDifferential, SampleSkippingChangesNoPixel) {
     if (skipped.stats.samples < classified.stats.samples) ++fewerSomewhere;
   }
   EXPECT_GT(fewerSomewhere, 0) << "no case skipped a sample: the test never ran";
+}
+
+// Early termination's counters, on scenes where the answer is known. A uniform slab of opacity
+// 1/2 per sample stops every ray at its fourth sample, the rest of its lattice points unreached.
+// Under VPImC a ray that is opaque in front of the focus goes on to the focus' front depth: here
+// the last cell that may add lies before it (the focus is invisible), so the fast backend's walk,
+// clipped to those cells, must still find where the reference stops.
+TEST(FastDifferential, EarlyTerminationCountsMatchTheReference) {
+  {
+    const int n = 16;
+    SceneBuilder b;
+    const int field = b.addField("slab", makeSlabPhantom(n, n, n, 0, n - 1));
+    b.setRest(field, test::constantTf(glm::vec3(1.0f), 0.5f));
+    b.orthographicAlongZ();
+    b.scene().render.sampleDistance = 1.0;
+    b.scene().render.opacityUnitDistance = 1.0;
+    Scene endless = *b.build();
+    endless.render.earlyTermination = 1.0;  // 1 - 2^-k < 1 for every ray here
+    Scene stopping = endless;
+    stopping.render.earlyTermination = 0.9;  // 1 - 2^-k first reaches 0.9 at k = 4
+    const auto whole = std::make_shared<const Scene>(endless);
+    const auto stopped = std::make_shared<const Scene>(stopping);
+    const std::uint64_t rays = std::uint64_t(n) * n;
+    const RenderResult all = reference::makeRenderer(whole)->render({});
+    ASSERT_EQ(all.stats.raysTerminatedEarly, 0u);
+    ASSERT_EQ(all.stats.samples % rays, 0u);
+    const std::uint64_t perRay = all.stats.samples / rays;
+    ASSERT_GT(perRay, 4u);
+    for (const RenderResult& r :
+         {reference::makeRenderer(stopped)->render({}), fast::makeRenderer(stopped)->render({})}) {
+      EXPECT_EQ(r.stats.raysTerminatedEarly, rays) << r.stats.backend;
+      EXPECT_EQ(r.stats.samples, rays * 4) << r.stats.backend;
+      EXPECT_EQ(r.stats.samplesAfterTermination, rays * (perRay - 4)) << r.stats.backend;
+    }
+    EXPECT_EQ(fast::makeRenderer(whole)->render({}).stats.samplesAfterTermination, 0u);
+  }
+  {
+    // Along z: the focus' front part (z 2..4, opaque), empty space, then an invisible object of
+    // lower importance filling whole macrocells (z 16..23), whose front depth VPImC waits for.
+    const int n = 24;
+    Volume field = makeSlabPhantom(n, n, n, 2, 4);
+    Volume labels(field.grid(), VoxelType::UInt8);
+    for (int z = 0; z < n; ++z)
+      for (int y = 0; y < n; ++y)
+        for (int x = 0; x < n; ++x)
+          labels.setValueAt(labels.index(x, y, z), z >= 2 && z <= 4 ? 1.0f : z >= 16 ? 2.0f : 0.0f);
+    SceneBuilder b;
+    const int f = b.addField("field", std::move(field));
+    const int l = b.addLabels("labels", std::move(labels));
+    b.addLabelObject("front", 10.0, l, {1}, f, test::constantTf(glm::vec3(1.0f, 0.5f, 0.2f), 0.9f));
+    b.addLabelObject("behind", 5.0, l, {2}, f, test::constantTf(glm::vec3(1.0f), 0.0f));
+    b.orthographicAlongZ();
+    const auto scene = b.build();
+    FrameRequest request;
+    request.mode = CompositingMode::Vpimc;
+    const RenderResult ref = reference::makeRenderer(scene)->render(request);
+    EXPECT_EQ(ref.stats.raysTerminatedEarly, std::uint64_t(n) * n);
+    EXPECT_GT(ref.stats.samplesAfterTermination, 0u);
+    fast::FastOptions unclipped;
+    unclipped.liveRegionClip = false;
+    for (const RenderResult& r : {fast::makeRenderer(scene)->render(request),
+                                  fast::makeRenderer(scene, unclipped)->render(request)}) {
+      EXPECT_EQ(r.stats.raysTerminatedEarly, ref.stats.raysTerminatedEarly);
+      EXPECT_EQ(r.stats.samplesAfterTermination, ref.stats.samplesAfterTermination);
+      expectBitwiseEqual(r.image, fast::makeRenderer(scene)->render(request).image, "clip");
+    }
+    expectMatch(scene, request, "termination_past_the_live_region");
+  }
 }
 
 TEST(FastDifferential, SkippingSkipsEmptySpace) {

@@ -33,6 +33,9 @@ struct RenderStats {
   std::uint64_t samples = 0;           // samples classified (transfer function evaluated)
   std::uint64_t samplesSkipped = 0;    // lattice points skipped by empty-space skipping
   std::uint64_t raysTerminatedEarly = 0;
+  // Samples that terminated rays never reached: each such ray's lattice points inside the grid
+  // after the sample that ended it.
+  std::uint64_t samplesAfterTermination = 0;
 };
 
 struct RenderResult {
