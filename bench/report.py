@@ -407,10 +407,9 @@ def main():
         bound = cpu_ceiling.get(scene, {}).get("upper")
         return ratio is not None and (bound is None or ratio <= bound)
 
-    _, thr_vals = all_ok([v[2] for v in thread_ratio.values()], lambda x: x >= 1.8)
+    thr_vals = [v[2] for v in thread_ratio.values() if v[2] is not None] or None
     thr_judged = [v[2] for (sc, _m), v in thread_ratio.items() if thread_judged(sc, v[2])]
-    thr_unjudged = sum(1 for (sc, _m), v in thread_ratio.items()
-                       if v[2] is not None and not thread_judged(sc, v[2]))
+    thr_unjudged = len(thr_vals or []) - len(thr_judged)
     ok_thr = all(x >= 1.8 for x in thr_judged) if thr_judged else None
 
     ref_cpu_vals = [v for v in ref_cpu.values() if v]

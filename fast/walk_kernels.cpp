@@ -81,13 +81,13 @@ int DrawnSamplesImpl(const DrawnQuery& q, long k0, int count, std::int64_t* draw
 std::uint64_t LiveSamplesImpl(const LiveQuery& q, long k0, int count) {
   const hn::ScalableTag<double> d;
   const hn::RebindToSigned<decltype(d)> di;
-  const hn::RebindToUnsigned<decltype(d)> du;
   const hn::Rebind<float, decltype(d)> df;
   const int N = int(hn::Lanes(d));
   const auto dt = hn::Set(d, q.dt);
   // The box's first cell as an index offset: exact in double, as every integer below.
   const double first = q.lo[0] + q.cells[0] * (q.lo[1] + q.cells[1] * q.lo[2]);
   std::uint64_t live = 0;
+  HWY_ALIGN std::int64_t cellIndex[64 + hn::MaxLanes(d)];
   for (int j = 0; j < count; j += N) {
     // k is an integer below 2^53: exact in double, as double(k) in the scalar renderer.
     const auto t = (hn::Set(d, double(k0 + j)) + hn::Iota(d, 0.0)) * dt;
@@ -102,17 +102,13 @@ std::uint64_t LiveSamplesImpl(const LiveQuery& q, long k0, int count) {
     const auto index =
         (cell[0] + hn::Set(d, q.cells[0]) * (cell[1] + hn::Set(d, q.cells[1]) * cell[2])) -
         hn::Set(d, first);
-    const auto inRun = hn::RebindMask(di, hn::FirstN(d, std::size_t(count - j)));
-    // Lanes past the run read word 0, which exists.
-    const auto i = hn::IfThenElseZero(inRun, hn::ConvertTo(di, index));
-    const auto word = hn::GatherIndex(du, q.bits, hn::ShiftRight<6>(i));
-    const auto bit = hn::And(word >> hn::BitCast(du, hn::And(i, hn::Set(di, 63))), hn::Set(du, 1));
-    const auto isLive = hn::And(inRun, hn::RebindMask(di, hn::Ne(bit, hn::Zero(du))));
-    // A bit mask, not a compressed list: Highway 1.0.3's 64-bit Compress copies a 2 KiB table
-    // to the stack on every call, and the masked compressing store is microcoded on AMD Zen.
-    std::uint8_t bits[8] = {0};
-    hn::StoreMaskBits(di, isLive, bits);
-    live |= std::uint64_t(bits[0]) << j;
+    hn::StoreU(hn::ConvertTo(di, index), di, cellIndex + j);
+  }
+  // The bits by scalar loads: a ray's consecutive points mostly share a word, which the loads
+  // find in L1, where a gather per vector cost more (docs/fast.md, "Performance").
+  for (int j = 0; j < count; ++j) {
+    const std::int64_t i = cellIndex[j];
+    live |= ((q.bits[i >> 6] >> (i & 63)) & 1u) << j;
   }
   return live;
 }
