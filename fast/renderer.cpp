@@ -548,13 +548,13 @@ long emitEvents(const Frame& f, int x, int y, const LatticeWalker& walker, const
   // and still counts for early termination, it is only not classified.
   const bool skipped = f.skipping && proto.needs && f.contributes[o] && proto.plain &&
                        !(*f.contributes[o])[piece.cell];
-  // A plain sample that adds nothing extends the previous such run: each would only end the
-  // pending segment (a no-op after the first) and be tested for termination, which the run's
-  // last depth decides identically (nothing is added in between, depth grows along the ray).
-  // Samples first .. last add nothing: one event, or the continuation of the last one. Between
-  // two runs that one event joins there are only samples where the termination test fails (no
-  // event needed them: before VPImC's front depth, with no segment open), so the reference's
-  // test over the joined runs stops where it would over the samples from `first` on.
+  // Plain samples first .. last that add nothing extend the previous such run: each would only
+  // end the pending segment (a no-op after the first) and be tested for termination, which the
+  // run's last depth decides identically (nothing is added in between, depth grows along the
+  // ray). Where the test stops the ray is the joined run's first sample at or past the front
+  // depth: between two runs that one event joins lie only samples where the test fails (no
+  // event needed them: no segment was open, and the ray was not opaque or they lay before
+  // VPImC's front depth).
   auto addNothing = [&](long first, long last, bool single = false) {
     state.segmentOpen = false;
     if (!single && !sc.events.empty() && sc.events.back().kind == Event::kEmpty &&
