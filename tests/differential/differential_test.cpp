@@ -490,18 +490,8 @@ TEST(FastDifferential, SampleSkippingChangesNoPixel) {
 TEST(FastDifferential, EarlyTerminationCountsMatchTheReference) {
   {
     const int n = 16;
-    SceneBuilder b;
-    const int field = b.addField("slab", makeSlabPhantom(n, n, n, 0, n - 1));
-    b.setRest(field, test::constantTf(glm::vec3(1.0f), 0.5f));
-    b.orthographicAlongZ();
-    b.scene().render.sampleDistance = 1.0;
-    b.scene().render.opacityUnitDistance = 1.0;
-    Scene endless = *b.build();
-    endless.render.earlyTermination = 1.0;  // 1 - 2^-k < 1 for every ray here
-    Scene stopping = endless;
-    stopping.render.earlyTermination = 0.9;  // 1 - 2^-k first reaches 0.9 at k = 4
-    const auto whole = std::make_shared<const Scene>(endless);
-    const auto stopped = std::make_shared<const Scene>(stopping);
+    const auto whole = test::uniformSlabScene(n, 0.5f, 1.0);    // 1 - 2^-k < 1 for every ray
+    const auto stopped = test::uniformSlabScene(n, 0.5f, 0.9);  // first reaches 0.9 at k = 4
     const std::uint64_t rays = std::uint64_t(n) * n;
     const RenderResult all = reference::makeRenderer(whole)->render({});
     ASSERT_EQ(all.stats.raysTerminatedEarly, 0u);

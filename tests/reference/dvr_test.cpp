@@ -58,19 +58,14 @@ TEST(ReferenceDvr, ConstantSlabFollowsBeerLambert) {
 
 TEST(ReferenceDvr, EarlyTerminationStopsAtThreshold) {
   const int n = 16;
-  SceneBuilder b;
-  const int field = b.addField("slab", makeSlabPhantom(n, n, n, 0, n - 1));
-  b.setRest(field, test::constantTf(glm::vec3(1.0f), 0.5f));
-  b.orthographicAlongZ();
-  b.scene().render.earlyTermination = 0.9;
-  b.scene().render.sampleDistance = 1.0;
-  b.scene().render.opacityUnitDistance = 1.0;
-  auto renderer = reference::makeRenderer(b.build());
+  auto renderer = reference::makeRenderer(test::uniformSlabScene(n, 0.5f, 0.9));
   const RenderResult r = renderer->render({});
   // 1 - 0.5^k first reaches 0.9 at k = 4: 0.9375.
   EXPECT_NEAR(r.image.at(4, 4).a, 0.9375, 1e-6);
   EXPECT_EQ(r.stats.raysTerminatedEarly, std::uint64_t(n) * n);
   EXPECT_EQ(r.stats.samples, std::uint64_t(n) * n * 4);
+  // One sample per voxel along z: each ray leaves n - 4 of them unreached.
+  EXPECT_EQ(r.stats.samplesAfterTermination, std::uint64_t(n) * n * (n - 4));
 }
 
 // A scene with one visible object, or with objects of equal importance, renders the same in

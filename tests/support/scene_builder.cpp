@@ -1,6 +1,7 @@
 #include "support/scene_builder.hpp"
 
 #include "idvr/frame.hpp"
+#include "idvr/phantom.hpp"
 #include "idvr/scene_io.hpp"
 
 namespace idvr::test {
@@ -114,6 +115,17 @@ TransferFunction rampTf(float lo, float hi, glm::vec3 colour, float alpha) {
 
 TransferFunction constantTf(glm::vec3 colour, float alpha) {
   return TransferFunction({{0.0f, glm::vec4(colour, alpha)}});
+}
+
+std::shared_ptr<const Scene> uniformSlabScene(int n, float alpha, double earlyTermination) {
+  SceneBuilder b;
+  const int field = b.addField("slab", makeSlabPhantom(n, n, n, 0, n - 1));
+  b.setRest(field, constantTf(glm::vec3(1.0f), alpha));
+  b.orthographicAlongZ();
+  b.scene().render.earlyTermination = earlyTermination;
+  b.scene().render.sampleDistance = 1.0;
+  b.scene().render.opacityUnitDistance = 1.0;
+  return b.build();
 }
 
 }  // namespace idvr::test

@@ -52,4 +52,9 @@ TransferFunction rampTf(float lo, float hi, glm::vec3 colour, float alpha);
 // Constant colour and opacity for every value.
 TransferFunction constantTf(glm::vec3 colour, float alpha);
 
+// An n^3 grid filled by one white rest of opacity `alpha` per sample (sample distance and
+// opacity unit distance 1), seen orthographically along z, one pixel per voxel column: every
+// ray composites 1 - (1 - alpha)^k after k samples.
+std::shared_ptr<const Scene> uniformSlabScene(int n, float alpha, double earlyTermination);
+
 }  // namespace idvr::test
