@@ -17,21 +17,21 @@
 namespace idvr {
 
 struct FrameRequest {
-  std::optional<Camera> camera;                // default: the scene's camera
-  std::optional<CompositingMode> mode;         // default: the scene's mode
-  std::optional<int> width, height;            // default: the scene's render settings
-  double time = 0.0;                           // picks the volume step and proxy transforms
-  bool auxiliaryOutputs = false;               // fill RenderResult::aovs
-  int threads = 0;                             // 0: all hardware threads
+  std::optional<Camera> camera;         // default: the scene's camera
+  std::optional<CompositingMode> mode;  // default: the scene's mode
+  std::optional<int> width, height;     // default: the scene's render settings
+  double time = 0.0;                    // picks the volume step and proxy transforms
+  bool auxiliaryOutputs = false;        // fill RenderResult::aovs
+  int threads = 0;                      // 0: all hardware threads
 };
 
 struct RenderStats {
   std::string backend;
-  double milliseconds = 0.0;       // the whole frame, all passes included
+  double milliseconds = 0.0;  // the whole frame, all passes included
   double footprintMilliseconds = 0.0;
   std::uint64_t rays = 0;
-  std::uint64_t samples = 0;           // samples classified (transfer function evaluated)
-  std::uint64_t samplesSkipped = 0;    // lattice points skipped by empty-space skipping
+  std::uint64_t samples = 0;         // samples classified (transfer function evaluated)
+  std::uint64_t samplesSkipped = 0;  // lattice points skipped by empty-space skipping
   std::uint64_t raysTerminatedEarly = 0;
   // Samples that terminated rays never reached: each such ray's lattice points inside the grid
   // after the sample that ended it.
