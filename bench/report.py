@@ -10,6 +10,7 @@ import re
 import shutil
 import statistics
 import subprocess
+import sys
 import tempfile
 
 MODES = ["dvr", "mimp-cylindrical", "mimp-conical", "aimc-image", "aimc-object", "vpimc"]
@@ -160,6 +161,7 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--results", required=True)
     ap.add_argument("--docs", required=True)
+    ap.add_argument("--readme", help="a README whose performance summary block to rewrite")
     args = ap.parse_args()
     r = Results(args.results)
     images = os.path.join(args.docs, "images")
@@ -445,6 +447,7 @@ def main():
         w("")
     w("## Headline")
     w("")
+    headline_start = len(L)
     w(f"* Fast vs reference at 512², per mode, engine and ct-head: **{span(ref_vals, 1)}×** "
       f"(target ≥ 50×: {verdict(ok_ref)}); by CPU time {span(ref_cpu_vals, 1)}×.")
     w(f"* Importance modes vs fast DVR (512², scene view): **{span(mode_vals, 2)}×** DVR's time "
@@ -490,6 +493,7 @@ def main():
     if fps_values:
         w(f"* ct-head turntable at 512², 2 threads: **{span(fps_values, 1)}** frames per second "
           f"over the six modes (aim ≥ 10: {verdict(ok_turntable)}).")
+    headline = L[headline_start:]
     w("")
 
     w("## Machine")
@@ -1093,7 +1097,7 @@ def main():
     w("## Re-running")
     w("")
     w("```sh\nsudo apt-get install -y python3-vtk9 xvfb gnuplot-nox   # peer and plots\n"
-      "scripts/bench-report.sh                  # build, run everything, rewrite this page\n"
+      "scripts/bench-report.sh                  # build, run everything, rewrite this page and the README summary\n"
       "BENCH_REPS=5 BENCH_LARGE=0 scripts/bench-report.sh   # more repetitions, no 512^3 phantom\n"
       "build-bench/bench/idvr_bench --benchmark_filter='scene:engine/backend:fast/mode:dvr/' "
       "--benchmark_repetitions=5 --benchmark_report_aggregates_only=true\n```")
@@ -1107,6 +1111,71 @@ def main():
     open(out + ".part", "w").write("\n".join(L))
     os.replace(out + ".part", out)
     print(f"wrote {out}")
+
+    if args.readme:
+        targets = [
+            ("≥ 50× the reference", [v[2] >= 50 for v in ref_ratio.values() if v[2]]),
+            ("importance modes ≤ 1.25× DVR",
+             [v[1] <= 1.25 for (s, m), v in mode_ratio.items() if s in REAL and m != "dvr" and v[1]]),
+            ("≥ 4× VTK", [v[2] >= 4 for v in vtk_ratio.values() if v[2]]),
+            ("dense case ≥ 50% of the roofline", [f >= 0.5 for f in dense_fracs]),
+            ("peak memory", [m[0] <= m[2] for m in memory.values()]),
+            ("1 → 2 threads ≥ 1.8×", [x >= 1.8 for x in thr_judged]),
+            ("time linear in samples", [f[2] >= 0.98 for f in fits]),
+            ("ct-head turntable ≥ 10 frames/s (the aim)", [f >= 10.0 for f in fps_values]),
+        ]
+        summary = [
+            "<!-- performance summary: bench/report.py --readme writes this block from the run "
+            "docs/performance.md shows; change the generator, not the block -->",
+            f"From the report run of {stamp:%H:%M} UTC, {stamp:%B} {stamp.day}, {stamp.year} "
+            f"(512², medians; every ratio is within that one run; every figure, the machine, the "
+            f"plots and a profile are in [docs/performance.md](docs/performance.md)):",
+            ""]
+        times = []
+        for scene in REAL:
+            ref, _, _ = ref_ratio.get((scene, "dvr"), (None, None, None))
+            peer = vtk_ratio.get(scene, (None, None, None))[0]
+            times.append(f"`{scene}` {fmt(fast(r, scene, 'dvr'), 0)} ms per frame (the reference "
+                         f"{fmt(ref, 0)} ms" + (f", VTK's fixed-point ray caster {fmt(peer, 0)} ms"
+                                               if peer else "") + ")")
+        summary.append("* Fast plain DVR on 2 threads: " + "; ".join(times) + ". The ratios below "
+                       "take the fast frames of the run interleaved with each peer's, so they need "
+                       "not equal these figures' quotients.")
+        summary += headline
+        met = [name for name, oks in targets if oks and all(oks)]
+        missed = [f"{name} ({sum(oks)} of {len(oks)} cases met)" if any(oks) else name
+                  for name, oks in targets if oks and not all(oks)]
+        summary.append("* Met: " + ("; ".join(met) or "none") + ". **Missed:** "
+                       + ("; ".join(missed) or "none") + ".")
+        profile = breakdown.get("ct-head-dvr") if breakdown else None
+        if profile:
+            share = profile["SIMD kernel (phase B)"] / 100.0
+            ref = ref_ratio.get(("ct-head", "dvr"), (None, None, None))[2]
+            peer = vtk_ratio.get("ct-head", (None, None, None))[2]
+            reach = ", ".join(x for x in (
+                f"{fmt(ref / share)}× the reference" if ref and share > 0 else None,
+                f"{fmt(peer / share, 2)}× VTK" if peer and share > 0 else None) if x)
+            summary.append(
+                f"* Where a ct-head DVR frame's time goes (1-thread perf profile, summed by part): "
+                f"the SIMD kernel {profile['SIMD kernel (phase B)']:.0f}%, the lattice walk "
+                f"{profile['lattice walk']:.0f}%, phases A and C "
+                f"{profile['phases A and C (events, lanes, compositing)']:.0f}%"
+                + (f"; a frame that paid for its kernel alone would reach {reach}" if reach else "")
+                + ".")
+        summary.append("<!-- end of performance summary -->")
+        try:
+            text = open(args.readme).read()
+        except OSError as e:
+            sys.exit(f"{args.readme}: cannot read the README ({e.strerror})")
+        begin = text.find("<!-- performance summary:")
+        end = text.find("<!-- end of performance summary -->")
+        if begin < 0 or end < begin:
+            sys.exit(f"{args.readme}: no performance summary block (from '<!-- performance "
+                     f"summary:' to '<!-- end of performance summary -->') to rewrite")
+        end += len("<!-- end of performance summary -->")
+        open(args.readme + ".part", "w").write(text[:begin] + "\n".join(summary) + text[end:])
+        os.replace(args.readme + ".part", args.readme)
+        print(f"wrote {args.readme}")
 
 
 if __name__ == "__main__":

@@ -169,4 +169,4 @@ fi
 
 # A run stopped part-way leaves its figures in $OUT.part; report from those if that is all.
 [[ -d "$OUT" ]] || OUT="$OUT.part"
-python3 "$ROOT/bench/report.py" --results "$OUT" --docs "$ROOT/docs"
+python3 "$ROOT/bench/report.py" --results "$OUT" --docs "$ROOT/docs" --readme "$ROOT/README.md"
