@@ -9,6 +9,9 @@
 // (FastOptions::liveRegionClip = false), for the same kind of A/B (docs/fast.md, "Live cells").
 // opt "no-sample-skip": fast backend without the per-trilinear-cell test inside contributing
 // macrocells (FastOptions::sampleSkipping = false), the A/B of docs/fast.md ("Sample skipping").
+// opt "kernel-twice": fast backend whose SIMD kernel runs twice on every batch
+// (FastOptions::kernelPasses = 2): the frame's extra time is what the kernel costs, which
+// docs/performance.md sets against the time each target leaves for a whole frame.
 #include <sys/resource.h>
 
 #include <benchmark/benchmark.h>
@@ -40,6 +43,7 @@ struct RunSpec {
   bool noHulls = false;
   bool noClip = false;
   bool noSampleSkip = false;
+  bool kernelTwice = false;
 
   std::string name() const {
     return "render/scene:" + scene + "/backend:" + backend + "/mode:" + compositingModeName(mode) +
@@ -50,6 +54,7 @@ struct RunSpec {
             : noHulls      ? "no-hulls"
             : noClip       ? "no-clip"
             : noSampleSkip ? "no-sample-skip"
+            : kernelTwice  ? "kernel-twice"
                            : "default");
   }
 };
@@ -94,6 +99,7 @@ void runFrames(benchmark::State& state, const RunSpec& spec) {
       options.embreeRegionHulls = !spec.noHulls;
       options.liveRegionClip = !spec.noClip;
       options.sampleSkipping = !spec.noSampleSkip;
+      options.kernelPasses = spec.kernelTwice ? 2 : 1;
       renderer = fast::makeRenderer(scene, options);
     }
   } catch (const std::exception& e) {
@@ -191,6 +197,10 @@ void registerAll() {
       RunSpec noSampleSkip{scene, "fast", mode, "scene", 512, -1, 1};
       noSampleSkip.noSampleSkip = true;
       add(noSampleSkip);
+      // The kernel run twice per batch, 2 threads: what the kernel costs (docs/performance.md).
+      RunSpec kernelTwice{scene, "fast", mode, "scene", 512, -1, 2};
+      kernelTwice.kernelTwice = true;
+      add(kernelTwice);
       // Five fixed viewpoints.
       for (int az : kAzimuths) add({scene, "fast", mode, "scene", 512, az, 2});
     }

@@ -819,6 +819,7 @@ def main():
     w("")
 
     # ---- what bounds the missed targets ------------------------------------------------------
+    kernel_rows, kernel_over = [], []  # the kernel's own cost (below), also for the README
     def counters(scene, mode):
         run = r.find(FAST, scene=scene, backend="fast", mode=mode, scheme="scene", size=512,
                      view="scene", threads=2, opt="default")
@@ -890,6 +891,55 @@ def main():
                 ref = ref_ratio[(scene, "dvr")][0]
                 w(f"| {scene} | {kind} | {per16} | {fmt(gather_ms)} | "
                   f"{fmt(v / 4.0 if v else None)} | {fmt(ref / 50.0 if ref else None)} |")
+            w("")
+        # The kernel's cost: frames whose kernel calls each run twice, interleaved with the
+        # default frames in the core run. As a share of the frame, so that it carries over to the
+        # frames of the reference's and the peer's runs, which the targets compare.
+        for scene in REAL:
+            for mode in MODES:
+                once, twice = fast(r, scene, mode), fast(r, scene, mode, opt="kernel-twice")
+                if not once or not twice:
+                    continue
+                share = max(0.0, (twice - once) / once)
+                ref, f_ref, _ = ref_ratio[(scene, mode)]
+                ref_budget = ref / 50.0 if ref else None
+                ref_kernel = share * f_ref if f_ref else None
+                v, f_peer, _ = vtk_ratio[scene] if mode == "dvr" else (None, None, None)
+                vtk_budget = v / 4.0 if v else None
+                vtk_kernel = share * f_peer if f_peer else None
+                kernel_rows.append((scene, mode, once, twice, share, ref_budget, ref_kernel,
+                                    vtk_budget, vtk_kernel))
+                if ref_budget and ref_kernel and ref_kernel > ref_budget:
+                    kernel_over.append(f"{scene} {mode} against 50× the reference")
+                if vtk_budget and vtk_kernel and vtk_kernel > vtk_budget:
+                    kernel_over.append(f"{scene} {mode} against 4× VTK")
+        if kernel_rows:
+            w("**The kernel's own cost.** The core run also renders every frame of the table "
+              "below with each call of the SIMD kernel made twice (`opt:kernel-twice`, "
+              "`FastOptions::kernelPasses = 2`; the image is the same), its repetitions "
+              "interleaved with the default frames'. The extra time is what the kernel costs: "
+              "the repeated call finds its inputs and voxels in the caches, so the first call "
+              "costs at least as much. As a share of the frame it carries over to the frames of "
+              "the reference's run and of the peer's rounds, against the time each target leaves "
+              "for the whole frame (reference / 50, VTK / 4). Where the kernel's part alone is "
+              "over that time, the target cannot be met without a cheaper kernel, whatever the "
+              "walk, phases A and C and the footprint pass cost.")
+            w("")
+            w("| scene | mode | fast ms | with the kernel twice | kernel share | 50× reference "
+              "leaves ms | the kernel there ms | 4× VTK leaves ms | the kernel there ms |")
+            w("|---|---|---:|---:|---:|---:|---:|---:|---:|")
+            for (scene, mode, once, twice, share, ref_budget, ref_kernel, vtk_budget,
+                 vtk_kernel) in kernel_rows:
+                def flag(kernel, budget):
+                    if kernel is None:
+                        return "–"
+                    return fmt(kernel) + (" (over)" if budget and kernel > budget else "")
+                w(f"| {scene} | {mode} | {fmt(once)} | {fmt(twice)} | {100 * share:.0f}% | "
+                  f"{fmt(ref_budget)} | {flag(ref_kernel, ref_budget)} | "
+                  f"{fmt(vtk_budget) if vtk_budget else '–'} | {flag(vtk_kernel, vtk_budget)} |")
+            w("")
+            w("The kernel alone takes more than the target leaves: "
+              + ("; ".join(kernel_over) if kernel_over else "in no case of this run") + ".")
             w("")
         w("**The samples of the modes.** An importance mode shows what DVR hides, so it "
           "composites samples behind the point where DVR's rays terminate, and it runs a "
@@ -1162,6 +1212,13 @@ def main():
                 f"{profile['phases A and C (events, lanes, compositing)']:.0f}%"
                 + (f"; a frame that paid for its kernel alone would reach {reach}" if reach else "")
                 + ".")
+        if kernel_rows:
+            summary.append(
+                "* The SIMD kernel alone (frames with each kernel call made twice) takes "
+                + span([100 * row[4] for row in kernel_rows], 0) + "% of a frame; it takes more "
+                "than the target leaves for the whole frame "
+                + ("for " + "; ".join(kernel_over) if kernel_over else "in no case")
+                + " (docs/performance.md, \"The kernel's own cost\").")
         summary.append("<!-- end of performance summary -->")
         try:
             text = open(args.readme).read()

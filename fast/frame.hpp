@@ -69,7 +69,8 @@ struct Frame {
   std::vector<std::uint8_t> sampleSkippable;
   const ImportanceMaps* maps = nullptr;
   bool skipping = true;
-  LiveRegion live;  // the render pass's clip (live_region.hpp)
+  int kernelPasses = 1;  // FastOptions::kernelPasses
+  LiveRegion live;       // the render pass's clip (live_region.hpp)
 
   const Object& object(int o) const { return scene->objects[o]; }
 };

@@ -457,7 +457,7 @@ void runKernels(const Frame& f, Scratch& sc) {
       io.tf[c] = slot.tf[c].data();
       io.premultiplied[c] = slot.pre[c].data();
     }
-    classifyBatch(p, io, padded);
+    for (int pass = 0; pass < f.kernelPasses; ++pass) classifyBatch(p, io, padded);
     // Colours the kernel did not write are zero, as the styles expect of samples that need
     // only the value. Gradients it did not write are never read: an event whose samples need
     // the gradient has put kNeedGradient into its slot's needs.
@@ -959,6 +959,7 @@ class FastRenderer final : public Renderer {
     f.grid = scene.grid();
     f.worldToIndex = f.grid.worldToIndex();
     f.skipping = options_.emptySpaceSkipping;
+    f.kernelPasses = options_.kernelPasses;
     const int n = int(scene.objects.size()), w = f.frame.width, h = f.frame.height;
     f.priority.resize(n);
     for (int o = 0; o < n; ++o) f.priority[o] = o;
@@ -1288,6 +1289,9 @@ std::unique_ptr<Renderer> makeRenderer(std::shared_ptr<const Scene> scene) {
 std::unique_ptr<Renderer> makeRenderer(std::shared_ptr<const Scene> scene,
                                        const FastOptions& options) {
   if (!scene) throw RenderError("makeRenderer: no scene");
+  if (options.kernelPasses < 1 || options.kernelPasses > 4)
+    throw RenderError("FastOptions::kernelPasses must be between 1 and 4, not " +
+                      std::to_string(options.kernelPasses));
   return std::make_unique<FastRenderer>(std::move(scene), options);
 }
 

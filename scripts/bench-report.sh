@@ -62,7 +62,8 @@ if [[ "${BENCH_SKIP_RUN:-0}" != 1 ]]; then
   # Random interleaving spreads each benchmark's repetitions over the whole run, so a drift of
   # the machine's speed (30-45% within minutes on these VMs) lands on every mode and thread
   # count alike instead of on whichever ran during it: the ratios below come from these runs.
-  run fast-core "$real/mode:[^/]*/scheme:scene/size:512/view:scene/threads:[12]/opt:default/" "$REPS" \
+  # The kernel-twice frames (every kernel call made twice) price the kernel in the same run.
+  run fast-core "$real/mode:[^/]*/scheme:scene/size:512/view:scene/threads:[12]/opt:(default|kernel-twice)/" "$REPS" \
     --benchmark_min_time="$MIN_TIME" --benchmark_report_aggregates_only=true \
     --benchmark_enable_random_interleaving=true
   # The dense case classifies every lattice point (tens of millions per frame): one thread, as

@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <random>
 #include <sstream>
@@ -385,6 +386,47 @@ TEST(FastDifferential, SkippingAndThreadCountChangeNoPixel) {
     request.threads = 2;
     const RenderResult two = fast::makeRenderer(scene)->render(request);
     expectBitwiseEqual(skipped.image, two.image, "1 vs 2 threads, case " + std::to_string(i));
+  }
+}
+
+// The benchmarks measure the kernel's cost as the extra time of frames that run every kernel call
+// twice (FastOptions::kernelPasses): a repeated call must leave every output as the first left it,
+// which fails if the kernel ever reads what it writes (an accumulating output, say). Out-of-range
+// pass counts are refused.
+TEST(FastDifferential, RepeatedKernelPassesChangeNoPixel) {
+  const std::uint32_t seed = testSeed();
+  std::mt19937 rng(seed + 53);
+  for (int i = 0; i < 6; ++i) {
+    const auto scene = randomScene(rng, View(i % 3), /*withProxy=*/i % 3 == 2);
+    FrameRequest request;
+    request.mode = CompositingMode(i);
+    request.threads = 1;
+    request.auxiliaryOutputs = true;  // the footprint pass's planes, and VPImC's
+    fast::FastOptions twice;
+    twice.kernelPasses = 2;
+    const RenderResult once = fast::makeRenderer(scene)->render(request);
+    const RenderResult repeated = fast::makeRenderer(scene, twice)->render(request);
+    const std::string what = "case " + std::to_string(i) + ", " +
+                             compositingModeName(*request.mode) + ", seed " + std::to_string(seed);
+    expectBitwiseEqual(once.image, repeated.image, "one kernel pass vs two, " + what);
+    ASSERT_EQ(once.aovs.size(), repeated.aovs.size()) << what;
+    for (std::size_t a = 0; a < once.aovs.size(); ++a) {
+      EXPECT_EQ(once.aovs[a].name, repeated.aovs[a].name) << what;
+      ASSERT_EQ(once.aovs[a].values.size(), repeated.aovs[a].values.size()) << what;
+      // Bit for bit: depth planes hold infinities, and NaN where nothing was met.
+      EXPECT_EQ(std::memcmp(once.aovs[a].values.data(), repeated.aovs[a].values.data(),
+                            once.aovs[a].values.size() * sizeof(float)),
+                0)
+          << once.aovs[a].name << ", " << what;
+    }
+    EXPECT_EQ(once.stats.samples, repeated.stats.samples) << what;
+    EXPECT_EQ(once.stats.raysTerminatedEarly, repeated.stats.raysTerminatedEarly) << what;
+  }
+  const auto scene = randomScene(rng, View(0));
+  for (int passes : {0, -1, 5}) {
+    fast::FastOptions bad;
+    bad.kernelPasses = passes;
+    EXPECT_THROW(fast::makeRenderer(scene, bad), RenderError) << passes;
   }
 }
 
