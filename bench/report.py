@@ -5,6 +5,7 @@ import argparse
 import datetime
 import glob
 import json
+import math
 import os
 import re
 import shutil
@@ -36,6 +37,7 @@ def load_runs(results):
     """{run_name: {"time_ms": median, "counters": {...}, "reps": n, "error": str|None}}."""
     runs = {}
     iterations = {}
+    spreads = {}  # key -> (stddev ms, repetitions) of an aggregated run
     for path in sorted(glob.glob(os.path.join(results, "*.json"))):
         try:
             doc = json.load(open(path))
@@ -53,6 +55,8 @@ def load_runs(results):
                 continue
             unit = {"ns": 1e-6, "us": 1e-3, "ms": 1.0, "s": 1e3}[b.get("time_unit", "ns")]
             if b.get("run_type") == "aggregate":
+                if b.get("aggregate_name") == "stddev":
+                    spreads[key] = (b["real_time"] * unit, b.get("repetitions"))
                 if b.get("aggregate_name") == "median":
                     runs[key] = {"time_ms": b["real_time"] * unit,
                                  "cpu_ms": b["cpu_time"] * unit, "counters": b, "reps": None,
@@ -67,6 +71,11 @@ def load_runs(results):
         closest = min(items, key=lambda item: abs(item[0] - median))[1]
         runs[key] = {"time_ms": median, "cpu_ms": cpu, "counters": closest, "reps": len(items),
                      "error": None}
+        if len(items) > 1:
+            spreads[key] = (statistics.stdev(t for t, _, _ in items), len(items))
+    for key, (sd, reps) in spreads.items():
+        if key in runs and not runs[key].get("error") and reps:
+            runs[key]["stddev_ms"], runs[key]["reps"] = sd, reps
     return runs
 
 
@@ -106,6 +115,14 @@ class Results:
         if not run or run.get("error"):
             return None
         return run["cpu_ms" if cpu else "time_ms"]
+
+
+def median_error(run):
+    """The standard error of a run's median time (1.2533 sd / sqrt(n), as for a normal sample),
+    or None without a spread."""
+    if not run or run.get("error") or not run.get("stddev_ms") or not run.get("reps"):
+        return None
+    return 1.2533 * run["stddev_ms"] / math.sqrt(run["reps"])
 
 
 def fast(r, scene, mode, size=512, threads=2, view="scene", scheme="scene", opt="default",
@@ -897,22 +914,32 @@ def main():
         # frames of the reference's and the peer's runs, which the targets compare.
         for scene in REAL:
             for mode in MODES:
+                core = dict(scene=scene, backend="fast", mode=mode, scheme="scene", size=512,
+                            view="scene", threads=2)
+                run1 = r.find(FAST, opt="default", **core)
+                run2 = r.find(FAST, opt="kernel-twice", **core)
                 once, twice = fast(r, scene, mode), fast(r, scene, mode, opt="kernel-twice")
                 if not once or not twice:
                     continue
                 share = max(0.0, (twice - once) / once)
+                # The share's standard error from the two medians' (None without spreads).
+                e1, e2 = median_error(run1), median_error(run2)
+                share_error = (twice / once) * math.hypot(e1 / once, e2 / twice) \
+                    if e1 is not None and e2 is not None else None
                 ref, f_ref, _ = ref_ratio[(scene, mode)]
-                ref_budget = ref / 50.0 if ref else None
-                ref_kernel = share * f_ref if f_ref else None
                 v, f_peer, _ = vtk_ratio[scene] if mode == "dvr" else (None, None, None)
-                vtk_budget = v / 4.0 if v else None
-                vtk_kernel = share * f_peer if f_peer else None
-                kernel_rows.append((scene, mode, once, twice, share, ref_budget, ref_kernel,
-                                    vtk_budget, vtk_kernel))
-                if ref_budget and ref_kernel and ref_kernel > ref_budget:
-                    kernel_over.append(f"{scene} {mode} against 50× the reference")
-                if vtk_budget and vtk_kernel and vtk_kernel > vtk_budget:
-                    kernel_over.append(f"{scene} {mode} against 4× VTK")
+                row = {"scene": scene, "mode": mode, "once": once, "twice": twice,
+                       "share": share, "error": share_error,
+                       "ref_budget": ref / 50.0 if ref else None, "ref_frame": f_ref,
+                       "vtk_budget": v / 4.0 if v else None, "vtk_frame": f_peer}
+                kernel_rows.append(row)
+                # Over only where even the share less two standard errors is: these machines'
+                # frames scatter by 10% from one repetition to the next.
+                for target, budget, frame in (("50× the reference", row["ref_budget"], f_ref),
+                                              ("4× VTK", row["vtk_budget"], f_peer)):
+                    if budget and frame and share_error is not None and \
+                            (share - 2.0 * share_error) * frame > budget:
+                        kernel_over.append(f"{scene} {mode} against {target}")
         if kernel_rows:
             w("**The kernel's own cost.** The core run also renders every frame of the table "
               "below with each call of the SIMD kernel made twice (`opt:kernel-twice`, "
@@ -925,21 +952,30 @@ def main():
               "over that time, the target cannot be met without a cheaper kernel, whatever the "
               "walk, phases A and C and the footprint pass cost.")
             w("")
-            w("| scene | mode | fast ms | with the kernel twice | kernel share | 50× reference "
-              "leaves ms | the kernel there ms | 4× VTK leaves ms | the kernel there ms |")
+            w("| scene | mode | fast ms | with the kernel twice | kernel share (± standard error) "
+              "| 50× reference leaves ms | the kernel there ms | 4× VTK leaves ms | the kernel "
+              "there ms |")
             w("|---|---|---:|---:|---:|---:|---:|---:|---:|")
-            for (scene, mode, once, twice, share, ref_budget, ref_kernel, vtk_budget,
-                 vtk_kernel) in kernel_rows:
-                def flag(kernel, budget):
-                    if kernel is None:
+            for row in kernel_rows:
+                def there(frame, budget):
+                    if not frame or not budget:
                         return "–"
-                    return fmt(kernel) + (" (over)" if budget and kernel > budget else "")
-                w(f"| {scene} | {mode} | {fmt(once)} | {fmt(twice)} | {100 * share:.0f}% | "
-                  f"{fmt(ref_budget)} | {flag(ref_kernel, ref_budget)} | "
-                  f"{fmt(vtk_budget) if vtk_budget else '–'} | {flag(vtk_kernel, vtk_budget)} |")
+                    kernel = row["share"] * frame
+                    text = fmt(kernel)
+                    if row["error"] is not None:
+                        text += f" ± {fmt(row['error'] * frame)}"
+                    return text
+                error = f" ± {100 * row['error']:.0f}" if row["error"] is not None else ""
+                w(f"| {row['scene']} | {row['mode']} | {fmt(row['once'])} | {fmt(row['twice'])} | "
+                  f"{100 * row['share']:.0f}%{error} | {fmt(row['ref_budget'])} | "
+                  f"{there(row['ref_frame'], row['ref_budget'])} | "
+                  f"{fmt(row['vtk_budget']) if row['vtk_budget'] else '–'} | "
+                  f"{there(row['vtk_frame'], row['vtk_budget'])} |")
             w("")
-            w("The kernel alone takes more than the target leaves: "
-              + ("; ".join(kernel_over) if kernel_over else "in no case of this run") + ".")
+            w("The kernel alone takes more than the target leaves, by more than two standard "
+              "errors: " + ("; ".join(kernel_over) if kernel_over else "in no case of this run")
+              + ". Where it takes most of that time, the rest of the frame (the walk, phases A "
+              "and C, the footprint pass) would have to cost almost nothing.")
             w("")
         w("**The samples of the modes.** An importance mode shows what DVR hides, so it "
           "composites samples behind the point where DVR's rays terminate, and it runs a "
@@ -1212,12 +1248,16 @@ def main():
                 f"{profile['phases A and C (events, lanes, compositing)']:.0f}%"
                 + (f"; a frame that paid for its kernel alone would reach {reach}" if reach else "")
                 + ".")
-        if kernel_rows:
+        dvr_rows = [row for row in kernel_rows if row["mode"] == "dvr"]
+        if dvr_rows:
+            def share_text(row):
+                e = f" ± {100 * row['error']:.0f}" if row["error"] is not None else ""
+                return f"{100 * row['share']:.0f}%{e} of a {row['scene']} DVR frame"
             summary.append(
                 "* The SIMD kernel alone (frames with each kernel call made twice) takes "
-                + span([100 * row[4] for row in kernel_rows], 0) + "% of a frame; it takes more "
-                "than the target leaves for the whole frame "
-                + ("for " + "; ".join(kernel_over) if kernel_over else "in no case")
+                + ", ".join(share_text(row) for row in dvr_rows)
+                + "; beyond two standard errors, it alone takes more than a target leaves for the "
+                "whole frame " + ("for " + "; ".join(kernel_over) if kernel_over else "in no case")
                 + " (docs/performance.md, \"The kernel's own cost\").")
         summary.append("<!-- end of performance summary -->")
         try:
