@@ -916,11 +916,12 @@ def main():
             for mode in MODES:
                 core = dict(scene=scene, backend="fast", mode=mode, scheme="scene", size=512,
                             view="scene", threads=2)
-                run1 = r.find(FAST, opt="default", **core)
-                run2 = r.find(FAST, opt="kernel-twice", **core)
-                once, twice = fast(r, scene, mode), fast(r, scene, mode, opt="kernel-twice")
-                if not once or not twice:
+                # Both from the kernel run, whose repetitions interleave the two.
+                run1 = r.find(["fast-kernel"], opt="default", **core)
+                run2 = r.find(["fast-kernel"], opt="kernel-twice", **core)
+                if not run1 or not run2 or run1.get("error") or run2.get("error"):
                     continue
+                once, twice = run1["time_ms"], run2["time_ms"]
                 share = max(0.0, (twice - once) / once)
                 # The share's standard error from the two medians' (None without spreads).
                 e1, e2 = median_error(run1), median_error(run2)
@@ -941,10 +942,11 @@ def main():
                             (share - 2.0 * share_error) * frame > budget:
                         kernel_over.append(f"{scene} {mode} against {target}")
         if kernel_rows:
-            w("**The kernel's own cost.** The core run also renders every frame of the table "
-              "below with each call of the SIMD kernel made twice (`opt:kernel-twice`, "
-              "`FastOptions::kernelPasses = 2`; the image is the same), its repetitions "
-              "interleaved with the default frames'. The extra time is what the kernel costs: "
+            w("**The kernel's own cost.** A run of its own renders every frame of the table "
+              "below as it is and with each call of the SIMD kernel made twice (`opt:kernel-twice`, "
+              "`FastOptions::kernelPasses = 2`; the image is the same), the repetitions of the two "
+              "interleaved at random, each of several frames (the fast ms column is this run's). "
+              "The extra time is what the kernel costs: "
               "the repeated call finds its inputs and voxels in the caches, so the first call "
               "costs at least as much. As a share of the frame it carries over to the frames of "
               "the reference's run and of the peer's rounds, against the time each target leaves "
@@ -1251,8 +1253,8 @@ def main():
         dvr_rows = [row for row in kernel_rows if row["mode"] == "dvr"]
         if dvr_rows:
             def share_text(row):
-                e = f" ± {100 * row['error']:.0f}" if row["error"] is not None else ""
-                return f"{100 * row['share']:.0f}%{e} of a {row['scene']} DVR frame"
+                e = f" (± {100 * row['error']:.0f} points)" if row["error"] is not None else ""
+                return f"{100 * row['share']:.0f}%{e} of {row['scene']}'s DVR frame"
             summary.append(
                 "* The SIMD kernel alone (frames with each kernel call made twice) takes "
                 + ", ".join(share_text(row) for row in dvr_rows)

@@ -457,7 +457,8 @@ void runKernels(const Frame& f, Scratch& sc) {
       io.tf[c] = slot.tf[c].data();
       io.premultiplied[c] = slot.pre[c].data();
     }
-    for (int pass = 0; pass < f.kernelPasses; ++pass) classifyBatch(p, io, padded);
+    classifyBatch(p, io, padded);
+    for (int pass = 1; pass < f.kernelPasses; ++pass) classifyBatch(p, io, padded);  // to price it
     // Colours the kernel did not write are zero, as the styles expect of samples that need
     // only the value. Gradients it did not write are never read: an event whose samples need
     // the gradient has put kNeedGradient into its slot's needs.
