@@ -7,6 +7,7 @@ import glob
 import json
 import math
 import os
+import random
 import re
 import shutil
 import statistics
@@ -34,7 +35,8 @@ def parse_name(run_name):
 
 
 def load_runs(results):
-    """{run_name: {"time_ms": median, "counters": {...}, "reps": n, "error": str|None}}."""
+    """{run_name: {"time_ms": median, "counters": {...}, "reps": n, "error": str|None}}, and
+    where the file holds each repetition: "frames" (real ms), "cpu_frames" and "entries"."""
     runs = {}
     iterations = {}
     spreads = {}  # key -> (stddev ms, repetitions) of an aggregated run
@@ -64,13 +66,20 @@ def load_runs(results):
             else:
                 iterations.setdefault(key, []).append((b["real_time"] * unit, b, unit))
     for key, items in iterations.items():
-        if key in runs:
+        if key in runs and runs[key].get("error"):
+            continue
+        if key in runs:  # an aggregated run that kept its repetitions in the file as well
+            runs[key]["frames"] = [t for t, _, _ in items]
+            runs[key]["cpu_frames"] = [b["cpu_time"] * u for _, b, u in items]
+            runs[key]["entries"] = [b for _, b, _ in items]
             continue
         median = statistics.median(t for t, _, _ in items)
         cpu = statistics.median(b["cpu_time"] * u for _, b, u in items)
         closest = min(items, key=lambda item: abs(item[0] - median))[1]
         runs[key] = {"time_ms": median, "cpu_ms": cpu, "counters": closest, "reps": len(items),
-                     "error": None}
+                     "error": None, "frames": [t for t, _, _ in items],
+                     "cpu_frames": [b["cpu_time"] * u for _, b, u in items],
+                     "entries": [b for _, b, _ in items]}
         if len(items) > 1:
             spreads[key] = (statistics.stdev(t for t, _, _ in items), len(items))
     for key, (sd, reps) in spreads.items():
@@ -123,6 +132,89 @@ def median_error(run):
     if not run or run.get("error") or not run.get("stddev_ms") or not run.get("reps"):
         return None
     return 1.2533 * run["stddev_ms"] / math.sqrt(run["reps"])
+
+
+BOOTSTRAP_ROUNDS = 2000
+
+
+def spread(run, cpu=False):
+    """What a run says about its median's uncertainty: its repetitions' times where the file
+    holds them, else (median, standard error of the median), else None."""
+    if not run or run.get("error"):
+        return None
+    frames = run.get("cpu_frames" if cpu else "frames")
+    if frames and len(frames) > 1:
+        return list(frames)
+    se = None if cpu else median_error(run)
+    return (run["time_ms"], se) if se else None
+
+
+def ratio_interval(num, den, key):
+    """The 95% interval of median(num) / median(den), each side a spread(): a percentile
+    bootstrap of the two sides' repetitions, resampled independently (the runs interleave their
+    repetitions at random, so neither side's repetition i belongs with the other's), or, where a
+    side has only its median and standard error, a normal interval of the ratio's logarithm.
+    Seeded by `key`, so the same results give the same page. None without a spread."""
+    if num is None or den is None:
+        return None
+    if isinstance(num, list) and isinstance(den, list):
+        rng = random.Random(key)
+        ratios = sorted(
+            statistics.median(rng.choices(num, k=len(num))) /
+            statistics.median(rng.choices(den, k=len(den))) for _ in range(BOOTSTRAP_ROUNDS))
+        return ratios[int(0.025 * BOOTSTRAP_ROUNDS)], ratios[int(0.975 * BOOTSTRAP_ROUNDS) - 1]
+
+    def log_moments(side):
+        if isinstance(side, list):
+            m = statistics.median(side)
+            return m, 1.2533 * statistics.stdev(side) / math.sqrt(len(side)) / m
+        return side[0], side[1] / side[0]
+    (a, ra), (b, rb) = log_moments(num), log_moments(den)
+    half = 1.96 * math.hypot(ra, rb)
+    return a / b * math.exp(-half), a / b * math.exp(half)
+
+
+def judge(value, interval, ok):
+    """"met", "missed" or "undecided": met when the whole 95% interval meets the target, missed
+    when none of it does, undecided when it straddles the threshold (the run's own noise could
+    give either verdict). Without an interval the median decides. None without a value."""
+    if value is None:
+        return None
+    if interval is None:
+        return "met" if ok(value) else "missed"
+    lo, hi = (ok(x) for x in interval)
+    return "met" if lo and hi else ("missed" if not lo and not hi else "undecided")
+
+
+def case_verdict(state):
+    return {None: "n/a", "met": "met", "missed": "**missed**",
+            "undecided": "undecided"}[state]
+
+
+def target_state(states):
+    """A target over its cases: met when every case is met, missed when any case is, else
+    undecided; None without cases."""
+    states = [s for s in states if s]
+    if not states:
+        return None
+    if all(s == "met" for s in states):
+        return "met"
+    return "missed" if "missed" in states else "undecided"
+
+
+def target_counts(states):
+    """"12 cases: 2 met, 3 undecided, 7 missed" (the states that occur)."""
+    states = [s for s in states if s]
+    if not states:
+        return ""
+    parts = [f"{states.count(s)} {s}" for s in ("met", "undecided", "missed") if states.count(s)]
+    return f"{len(states)} case{'s' if len(states) > 1 else ''}: " + ", ".join(parts)
+
+
+def fmt_interval(interval, digits=1, suffix="×"):
+    if interval is None:
+        return "n/a"
+    return f"{fmt(interval[0], digits)}–{fmt(interval[1], digits)}{suffix}"
 
 
 def fast(r, scene, mode, size=512, threads=2, view="scene", scheme="scene", opt="default",
@@ -223,6 +315,7 @@ def main():
             if frames:
                 vtk[scene]["median_ms"] = statistics.median(frames)
                 vtk[scene]["frame_count"] = len(frames)
+                vtk[scene]["frames"] = frames
             if cpu_frames:
                 vtk[scene]["median_cpu_ms"] = statistics.median(cpu_frames)
         real_ms, cpu_ms = [], []
@@ -231,7 +324,8 @@ def main():
                 real_ms.append(real)
                 cpu_ms.append(cpu)
         if real_ms:
-            peer_fast[scene] = (statistics.median(real_ms), statistics.median(cpu_ms), len(real_ms))
+            peer_fast[scene] = (statistics.median(real_ms), statistics.median(cpu_ms), len(real_ms),
+                                real_ms)
 
     # ---- figures ------------------------------------------------------------------------
     ref_ratio, ref_cpu, mode_cpu, vtk_cpu = {}, {}, {}, {}
@@ -279,6 +373,36 @@ def main():
         f_c = peer_fast[scene][1] if scene in peer_fast else fast(r, scene, "dvr", cpu=True)
         vtk_cpu[scene] = (v_c, f_c, v_c / f_c if v_c and f_c else None)
 
+    # 95% intervals of the target ratios, from the spread of each side's repetitions in the run
+    # the ratio comes from (ratio_interval).
+    def fast_run(scene, mode, threads=2, files=None):
+        want = dict(scene=scene, backend="fast", mode=mode, scheme="scene", size=512,
+                    view="scene", threads=threads, opt="default")
+        return r.find(files or FAST, **want)
+
+    ref_interval, mode_interval, thread_interval, vtk_interval = {}, {}, {}, {}
+    for scene in REAL:
+        for mode in MODES:
+            ref_run = r.find(["reference"], scene=scene, backend="reference", mode=mode,
+                             size=512, view="scene", threads=2)
+            same = fast_run(scene, mode, files=["reference"])
+            f_run = same if same and not same.get("error") else fast_run(scene, mode)
+            ref_interval[(scene, mode)] = ratio_interval(spread(ref_run), spread(f_run),
+                                                         f"reference/{scene}/{mode}")
+            thread_interval[(scene, mode)] = ratio_interval(
+                spread(fast_run(scene, mode, threads=1)), spread(fast_run(scene, mode)),
+                f"threads/{scene}/{mode}")
+    for scene in REAL + ["spheres-256"]:
+        for mode in MODES:
+            if mode != "dvr":
+                mode_interval[(scene, mode)] = ratio_interval(
+                    spread(fast_run(scene, mode)), spread(fast_run(scene, "dvr")),
+                    f"mode/{scene}/{mode}")
+    for scene in REAL:
+        if vtk.get(scene, {}).get("frames") and peer_fast.get(scene):
+            vtk_interval[scene] = ratio_interval(vtk[scene]["frames"], peer_fast[scene][3],
+                                                 f"vtk/{scene}")
+
     # The pinned 1-thread DVR frames (scripts/bench-report.sh, "cpu pair"): per scene, every
     # frame's ms alone on CPU 0, alone on CPU 1, and on each CPU while the other ran too.
     pinned = {}
@@ -325,7 +449,7 @@ def main():
         if run and not run.get("error") and run["counters"].get("ns_per_gather"):
             gather_ns[bits] = (run["counters"]["ns_per_gather"] * 1e9,  # stored in seconds
                                run["counters"].get("lanes"))
-    dense = {}
+    dense, dense_interval = {}, {}
     for scene in REAL:
         run = r.find(FAST, scene=scene, backend="fast", mode="dvr", scheme="scene", size=512,
                      view="scene", threads=1, opt="dense")
@@ -336,6 +460,14 @@ def main():
             cpu_s = run["cpu_ms"] / 1000.0
             rate = c.get("samples", 0.0) / cpu_s if cpu_s > 0 else None
             dense[scene] = (rate, c.get("samples"), run["time_ms"])
+            # Its interval against the interleaved roofline's repetitions (both per CPU second).
+            roof_run = r.find(["fast-dense"], family="roofline", volume=64)
+            roof_reps = [b.get("samples_per_s") for b in (roof_run or {}).get("entries", [])]
+            dense_reps = [c.get("samples", 0.0) / (t / 1000.0)
+                          for t in run.get("cpu_frames", []) if t > 0]
+            if roof_dense_beside and len(dense_reps) > 1 and len(roof_reps) > 1 and \
+                    all(roof_reps):
+                dense_interval[scene] = ratio_interval(dense_reps, roof_reps, f"dense/{scene}")
     memory = {}
     memory_by_mode = {}  # scene -> mode -> the process's high-water mark after that mode's run
     for scene in ["engine", "ct-head", "spheres-256"]:
@@ -431,6 +563,28 @@ def main():
     thr_unjudged = len(thr_vals or []) - len(thr_judged)
     ok_thr = all(x >= 1.8 for x in thr_judged) if thr_judged else None
 
+    # Each case judged with its 95% interval (judge): met, missed, or undecided where the run's
+    # own noise straddles the threshold; a target is met when all its cases are.
+    ref_state = {k: judge(v[2], ref_interval.get(k), lambda x: x >= 50)
+                 for k, v in ref_ratio.items()}
+    mode_state = {k: judge(v[1], mode_interval.get(k), lambda x: x <= 1.25)
+                  for k, v in mode_ratio.items() if k[1] != "dvr"}
+    vtk_state = {k: judge(v[2], vtk_interval.get(k), lambda x: x >= 4)
+                 for k, v in vtk_ratio.items()}
+    dense_state = {k: judge(d[0] / roof_dense if d[0] and roof_dense else None,
+                            dense_interval.get(k), lambda x: x >= 0.5) for k, d in dense.items()}
+    thread_state = {k: judge(v[2], thread_interval.get(k), lambda x: x >= 1.8)
+                    for k, v in thread_ratio.items() if thread_judged(k[0], v[2])}
+    st_ref = target_state(ref_state.values())
+    st_mode = target_state(v for (sc, _m), v in mode_state.items() if sc in REAL)
+    st_vtk = target_state(vtk_state.values())
+    st_dense = target_state(dense_state.values())
+    st_thr = target_state(thread_state.values())
+
+    def headline_verdict(state, states):
+        counts = target_counts([s for s in states if s]) if state != "met" else ""
+        return case_verdict(state) + (f", {counts}" if counts else "")
+
     ref_cpu_vals = [v for v in ref_cpu.values() if v]
     mode_cpu_vals = [v for (sc, m), v in mode_cpu.items() if v and sc in REAL and m != "dvr"]
     vtk_cpu_vals = [v[2] for v in vtk_cpu.values() if v[2]]
@@ -452,6 +606,20 @@ def main():
       "frame first (counter `first_frame_ms`): its first frame of a scene builds the per-step "
       "caches (owner volume, macrocell bits), which later frames reuse.")
     w("")
+    w(f"**How a target is judged.** Each case's ratio comes with a 95% interval from the spread "
+      f"of its own repetitions in the run the ratio comes from: a percentile bootstrap of the "
+      f"ratio of the two medians ({BOOTSTRAP_ROUNDS} resamples, each side's repetitions "
+      f"resampled on their own, seeded by the case's name so that the same results give the "
+      f"same page), or, where a run kept only its median and standard deviation, a normal "
+      f"interval of the ratio's logarithm (the median's standard error taken as 1.2533 sd/√n). "
+      f"A case is met when the whole interval meets the target, missed when none of it does, "
+      f"and undecided when the interval straddles the threshold: this run's own noise could "
+      f"then give either verdict. A target is met when all its cases are, missed when any is "
+      f"missed, undecided otherwise. The interval covers the noise within one run (whose "
+      f"repetitions interleave at random), not a change of the machine's speed between runs, "
+      f"which on these VMs has moved the same ratio by a third; with few repetitions "
+      f"(`BENCH_REPS`) the intervals are wide.")
+    w("")
     if loaded == "1":
         w(f"> **Measured on a loaded machine.** Other jobs (compilers, test suites) shared the two "
           f"cores during this run: load average {' '.join(load_start[:3]) or 'n/a'} at the start, "
@@ -466,13 +634,13 @@ def main():
     w("")
     headline_start = len(L)
     w(f"* Fast vs reference at 512², per mode, engine and ct-head: **{span(ref_vals, 1)}×** "
-      f"(target ≥ 50×: {verdict(ok_ref)}); by CPU time {span(ref_cpu_vals, 1)}×.")
+      f"(target ≥ 50×: {headline_verdict(st_ref, ref_state.values())}); by CPU time {span(ref_cpu_vals, 1)}×.")
     w(f"* Importance modes vs fast DVR (512², scene view): **{span(mode_vals, 2)}×** DVR's time "
-      f"(target ≤ 1.25×: {verdict(ok_mode)}); by CPU time {span(mode_cpu_vals, 2)}×.")
+      f"(target ≤ 1.25×: {headline_verdict(st_mode, [v for (sc, _m), v in mode_state.items() if sc in REAL])}); by CPU time {span(mode_cpu_vals, 2)}×.")
     if vtk_vals:
         w(f"* Fast DVR vs VTK {vtk.get('engine', vtk.get('ct-head', {})).get('vtk', '9')} "
           f"vtkFixedPointVolumeRayCastMapper (512², 2 threads): VTK time / fast time = "
-          f"**{span(vtk_vals, 2)}×** (above 1: fast is faster; target ≥ 4×: {verdict(ok_vtk)}); "
+          f"**{span(vtk_vals, 2)}×** (above 1: fast is faster; target ≥ 4×: {headline_verdict(st_vtk, vtk_state.values())}); "
           f"by CPU time {span(vtk_cpu_vals, 2)}×. The two images look alike (same view, "
           f"same transfer function and lighting; the check is under \"Fast DVR vs VTK\"): " + ", ".join(
               f"{scene} " + {True: "yes", False: "**no**", None: "not checked"}[
@@ -481,7 +649,7 @@ def main():
     else:
         w("* Fast DVR vs VTK: not measured (python3-vtk9 or xvfb missing).")
     w(f"* Dense case vs Highway roofline: **{span([100 * f for f in dense_fracs], 0)}%** "
-      f"(target ≥ 50%: {verdict(ok_dense)}).")
+      f"(target ≥ 50%: {headline_verdict(st_dense, dense_state.values())}).")
     if memory:
         w("* Peak memory vs 1.5 × raw volume + 64 MiB: " + ", ".join(
             f"{s} {fmt(m[0], 0)} MiB of {fmt(m[2], 0)} allowed"
@@ -501,7 +669,7 @@ def main():
                            if max(ceilings) < 1.8 else ""))
     unjudged_note = (f"; {thr_unjudged} of {thr_unjudged + len(thr_judged)} above what the "
                      f"machine allows, not judged" if thr_unjudged else "")
-    w(f"* 1 → 2 threads: **{span(thr_vals, 2)}×** (target ≥ 1.8×: {verdict(ok_thr)}"
+    w(f"* 1 → 2 threads: **{span(thr_vals, 2)}×** (target ≥ 1.8×: {headline_verdict(st_thr, thread_state.values())}"
       f"{unjudged_note}){ceiling_note}.")
     if fits:
         w(f"* Time against samples taken: straight-line fits with R² "
@@ -530,11 +698,12 @@ def main():
       "from the core runs' figures in the other tables). Target: ≥ 50× for every mode on both "
       "scenes.")
     w("")
-    w("| scene | mode | reference ms | fast ms | ratio | target | ratio of CPU time |")
-    w("|---|---|---:|---:|---:|---|---:|")
+    w("| scene | mode | reference ms | fast ms | ratio | 95% interval | target | ratio of CPU time |")
+    w("|---|---|---:|---:|---:|---:|---|---:|")
     for (scene, mode), (ref, f, ratio) in ref_ratio.items():
         w(f"| {scene} | {mode} | {fmt(ref, 0)} | {fmt(f)} | {fmt(ratio)}× | "
-          f"{verdict(None if ratio is None else ratio >= 50)} | {fmt(ref_cpu[(scene, mode)])}× |")
+          f"{fmt_interval(ref_interval.get((scene, mode)))} | "
+          f"{case_verdict(ref_state[(scene, mode)])} | {fmt(ref_cpu[(scene, mode)])}× |")
     w("")
 
     w("## Importance modes vs DVR (fast backend, 512², 2 threads)")
@@ -542,12 +711,16 @@ def main():
     w("Time of each mode over fast DVR's time on the same scene and view. Target: ≤ 1.25×. The "
       "last column is the worst ratio over the five fixed azimuths (0, 72, 144, 216, 288°).")
     w("")
-    w("| scene | mode | fast ms | / DVR (scene view) | CPU time / DVR's | worst / DVR over 5 views |")
-    w("|---|---|---:|---:|---:|---:|")
+    w("| scene | mode | fast ms | / DVR (scene view) | 95% interval | target | CPU time / DVR's | "
+      "worst / DVR over 5 views |")
+    w("|---|---|---:|---:|---:|---|---:|---:|")
     for (scene, mode), (f, ratio) in mode_ratio.items():
         worst = view_ratio.get((scene, mode), (None, None))[1]
-        w(f"| {scene} | {mode} | {fmt(f)} | {fmt(ratio, 2)}× | {fmt(mode_cpu[(scene, mode)], 2)}× | "
-          f"{fmt(worst, 2)}{'×' if worst else ''} |")
+        dvr_row = mode == "dvr"
+        w(f"| {scene} | {mode} | {fmt(f)} | {fmt(ratio, 2)}× | "
+          f"{'' if dvr_row else fmt_interval(mode_interval.get((scene, mode)), 2)} | "
+          f"{'' if dvr_row else case_verdict(mode_state.get((scene, mode)))} | "
+          f"{fmt(mode_cpu[(scene, mode)], 2)}× | {fmt(worst, 2)}{'×' if worst else ''} |")
     w("")
 
     w("## Viewpoints (fast, 512², 2 threads, ms)")
@@ -591,12 +764,14 @@ def main():
                      for s in REAL if s in vtk and s in peer_fast) + "."
          if peer_fast else ""))
     w("")
-    w("| scene | VTK median ms | fast DVR ms | VTK / fast | target | VTK CPU ms | fast CPU ms | CPU ratio |")
-    w("|---|---:|---:|---:|---|---:|---:|---:|")
+    w("| scene | VTK median ms | fast DVR ms | VTK / fast | 95% interval | target | VTK CPU ms | "
+      "fast CPU ms | CPU ratio |")
+    w("|---|---:|---:|---:|---:|---|---:|---:|---:|")
     for scene, (v, f, ratio) in vtk_ratio.items():
         vc, fc, rc = vtk_cpu[scene]
         w(f"| {scene} | {fmt(v)} | {fmt(f)} | {fmt(ratio)}× | "
-          f"{verdict(None if ratio is None else ratio >= 4)} | {fmt(vc)} | {fmt(fc)} | {fmt(rc)}× |")
+          f"{fmt_interval(vtk_interval.get(scene), 2)} | {case_verdict(vtk_state[scene])} | "
+          f"{fmt(vc)} | {fmt(fc)} | {fmt(rc)}× |")
     w("")
     w("**Do the two images look alike?** The times compare like work only if both programs "
       "render the same view of the same volume. The peer compares its last frame with "
@@ -692,7 +867,11 @@ def main():
         w(f"| fast dense DVR, {scene} ({fmt(samples / 1e6 if samples else None)} M samples, "
           f"{fmt(ms)} ms wall) | {fmt(rate / 1e6 if rate else None)} M = "
           f"{fmt(100 * frac if frac else None, 0)}% of the {best_name} "
-          f"({fmt(100 * frac_big if frac_big else None, 0)}% of the 256³ one) |")
+          f"({fmt(100 * frac_big if frac_big else None, 0)}% of the 256³ one)"
+          + (f"; 95% interval {fmt_interval(tuple(100 * x for x in dense_interval[scene]), 0, '%')}"
+             if dense_interval.get(scene) else "")
+          + (f": {case_verdict(dense_state.get(scene))}" if dense_state.get(scene) else "")
+          + " |")
     w("")
 
     w("## Peak memory")
@@ -737,14 +916,15 @@ def main():
       "the slower CPU alone) cannot come from threading: its 1-thread repetitions caught a slow "
       "phase of the machine, so it is shown and not judged.")
     w("")
-    w("| scene | mode | 1 thread ms | 2 threads ms | speed-up | target |")
-    w("|---|---|---:|---:|---:|---|")
+    w("| scene | mode | 1 thread ms | 2 threads ms | speed-up | 95% interval | target |")
+    w("|---|---|---:|---:|---:|---:|---|")
     for (scene, mode), (t1, t2, ratio) in thread_ratio.items():
         if ratio is not None and not thread_judged(scene, ratio):
             judged = f"not judged (above {fmt(cpu_ceiling[scene]['upper'], 2)}×)"
         else:
-            judged = verdict(None if ratio is None else ratio >= 1.8)
-        w(f"| {scene} | {mode} | {fmt(t1)} | {fmt(t2)} | {fmt(ratio, 2)}× | {judged} |")
+            judged = case_verdict(thread_state.get((scene, mode)))
+        w(f"| {scene} | {mode} | {fmt(t1)} | {fmt(t2)} | {fmt(ratio, 2)}× | "
+          f"{fmt_interval(thread_interval.get((scene, mode)), 2)} | {judged} |")
     w("")
     if cpu_ceiling:
         w("**What the machine allows.** The same 1-thread DVR frames (512², scene view), pinned "
@@ -1201,16 +1381,18 @@ def main():
     print(f"wrote {out}")
 
     if args.readme:
+        def states(oks):
+            return ["met" if ok else "missed" for ok in oks]
         targets = [
-            ("≥ 50× the reference", [v[2] >= 50 for v in ref_ratio.values() if v[2]]),
+            ("≥ 50× the reference", list(ref_state.values())),
             ("importance modes ≤ 1.25× DVR",
-             [v[1] <= 1.25 for (s, m), v in mode_ratio.items() if s in REAL and m != "dvr" and v[1]]),
-            ("≥ 4× VTK", [v[2] >= 4 for v in vtk_ratio.values() if v[2]]),
-            ("dense case ≥ 50% of the roofline", [f >= 0.5 for f in dense_fracs]),
-            ("peak memory", [m[0] <= m[2] for m in memory.values()]),
-            ("1 → 2 threads ≥ 1.8×", [x >= 1.8 for x in thr_judged]),
-            ("time linear in samples", [f[2] >= 0.98 for f in fits]),
-            ("ct-head turntable ≥ 10 frames/s (the aim)", [f >= 10.0 for f in fps_values]),
+             [v for (sc, _m), v in mode_state.items() if sc in REAL]),
+            ("≥ 4× VTK", list(vtk_state.values())),
+            ("dense case ≥ 50% of the roofline", list(dense_state.values())),
+            ("peak memory", states(m[0] <= m[2] for m in memory.values())),
+            ("1 → 2 threads ≥ 1.8×", list(thread_state.values())),
+            ("time linear in samples", states(f[2] >= 0.98 for f in fits)),
+            ("ct-head turntable ≥ 10 frames/s (the aim)", states(f >= 10.0 for f in fps_values)),
         ]
         summary = [
             "<!-- performance summary: bench/report.py --readme writes this block from the run "
@@ -1230,11 +1412,18 @@ def main():
                        "take the fast frames of the run interleaved with each peer's, so they need "
                        "not equal these figures' quotients.")
         summary += headline
-        met = [name for name, oks in targets if oks and all(oks)]
-        missed = [f"{name} ({sum(oks)} of {len(oks)} cases met)" if any(oks) else name
-                  for name, oks in targets if oks and not all(oks)]
+        def named(name, cases):
+            counts = target_counts(cases)
+            return f"{name} ({counts})" if counts else name
+        met = [name for name, cases in targets if target_state(cases) == "met"]
+        missed = [named(name, cases) for name, cases in targets
+                  if target_state(cases) == "missed"]
+        undecided = [named(name, cases) for name, cases in targets
+                     if target_state(cases) == "undecided"]
         summary.append("* Met: " + ("; ".join(met) or "none") + ". **Missed:** "
-                       + ("; ".join(missed) or "none") + ".")
+                       + ("; ".join(missed) or "none") + "."
+                       + (" Undecided (the run's own noise straddles the threshold): "
+                          + "; ".join(undecided) + "." if undecided else ""))
         profile = breakdown.get("ct-head-dvr") if breakdown else None
         if profile:
             share = profile["SIMD kernel (phase B)"] / 100.0

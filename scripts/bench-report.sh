@@ -62,14 +62,16 @@ if [[ "${BENCH_SKIP_RUN:-0}" != 1 ]]; then
   # Random interleaving spreads each benchmark's repetitions over the whole run, so a drift of
   # the machine's speed (30-45% within minutes on these VMs) lands on every mode and thread
   # count alike instead of on whichever ran during it: the ratios below come from these runs.
+  # Their files keep every repetition (display_aggregates_only shows only the medians): the
+  # report's 95% intervals of the target ratios resample them.
   run fast-core "$real/mode:[^/]*/scheme:scene/size:512/view:scene/threads:[12]/opt:default/" "$REPS" \
-    --benchmark_min_time="$MIN_TIME" --benchmark_report_aggregates_only=true \
+    --benchmark_min_time="$MIN_TIME" --benchmark_display_aggregates_only=true \
     --benchmark_enable_random_interleaving=true
   # What the kernel costs: the same frames with every kernel call made twice (kernel-twice),
   # their repetitions interleaved with the default frames' in a run of their own, several frames
   # per repetition (one frame scatters by 10% on these VMs, and the share is a difference).
   run fast-kernel "$real/mode:[^/]*/scheme:scene/size:512/view:scene/threads:2/opt:(default|kernel-twice)/" \
-    "${BENCH_KERNEL_REPS:-9}" --benchmark_min_time=0.3 --benchmark_report_aggregates_only=true \
+    "${BENCH_KERNEL_REPS:-9}" --benchmark_min_time=0.3 --benchmark_display_aggregates_only=true \
     --benchmark_enable_random_interleaving=true
   # The dense case classifies every lattice point (tens of millions per frame): one thread, as
   # the roofline kernel, whose 64³ run shares the process, its repetitions interleaved at random
@@ -134,7 +136,7 @@ if [[ "${BENCH_SKIP_RUN:-0}" != 1 ]]; then
   # Fast against the reference: both backends in one run, their repetitions interleaved at
   # random, so the ratios do not depend on how fast the machine was while one of them ran.
   run reference "$real_both/mode:[^/]*/scheme:scene/size:512/view:scene/threads:2/opt:default/" \
-    "${BENCH_REF_REPS:-3}" --benchmark_report_aggregates_only=true \
+    "${BENCH_REF_REPS:-3}" --benchmark_display_aggregates_only=true \
     --benchmark_enable_random_interleaving=true
   if [[ "${BENCH_REF256:-0}" == 1 ]]; then run reference-256 'backend:reference/.*/size:256/' 1; fi
   # Sweeps last: a run cut short still has the figures the targets need.

@@ -54,6 +54,15 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/cli/cli_tests.sh AND TARGET idvr AND TARGE
   set_tests_properties(cli PROPERTIES LABELS cli)
 endif()
 
+# bench/report.py's verdicts (the 95% intervals of the target ratios), with Python's unittest.
+find_package(Python3 COMPONENTS Interpreter)
+if(Python3_Interpreter_FOUND)
+  add_test(NAME bench_report
+           COMMAND ${Python3_EXECUTABLE} -m unittest ${CMAKE_CURRENT_SOURCE_DIR}/bench/report_test.py
+           WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  set_tests_properties(bench_report PROPERTIES LABELS bench ENVIRONMENT PYTHONDONTWRITEBYTECODE=1)
+endif()
+
 if(IDVR_FUZZ)
   add_subdirectory(fuzz)
 endif()

@@ -1,0 +1,162 @@
+"""Tests of bench/report.py's verdicts: the 95% intervals of the target ratios and how a case
+and a target are judged with them. Run by CTest (label bench) as
+python3 -m unittest tests/bench/report_test.py, from the source folder."""
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import unittest
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(os.path.dirname(HERE))
+sys.path.insert(0, os.path.join(ROOT, "bench"))
+import report  # noqa: E402
+
+
+def entry(name, real_ms, run_type="iteration", aggregate=None, reps=None):
+    b = {"name": name, "run_name": name, "run_type": run_type, "real_time": real_ms,
+         "cpu_time": 2 * real_ms, "time_unit": "ms", "samples": 1e6}
+    if aggregate:
+        b["aggregate_name"] = aggregate
+        b["repetitions"] = reps
+    return b
+
+
+def fast_name(mode, threads):
+    return (f"render/scene:engine/backend:fast/mode:{mode}/scheme:scene/size:512/view:scene/"
+            f"threads:{threads}/opt:default/process_time/real_time")
+
+
+class RatioInterval(unittest.TestCase):
+    def test_constant_repetitions_give_the_exact_ratio(self):
+        self.assertEqual(report.ratio_interval([10.0] * 5, [4.0] * 5, "k"), (2.5, 2.5))
+
+    def test_same_key_same_interval_and_the_median_ratio_inside(self):
+        num = [180, 200, 190, 230, 185, 210, 195]
+        den = [100, 104, 98, 120, 101, 99, 103]
+        a = report.ratio_interval(num, den, "case")
+        self.assertEqual(a, report.ratio_interval(num, den, "case"))
+        point = 195 / 101
+        self.assertLess(a[0], point)
+        self.assertGreater(a[1], point)
+
+    def test_more_spread_gives_a_wider_interval(self):
+        den = [100.0, 101, 99, 100, 102, 98, 100]
+        tight = report.ratio_interval([200.0, 201, 199, 200, 202, 198, 200], den, "k")
+        loose = report.ratio_interval([150.0, 250, 180, 200, 230, 170, 210], den, "k")
+        self.assertLess(tight[1] - tight[0], loose[1] - loose[0])
+
+    def test_sides_are_resampled_independently(self):
+        # Paired resampling (one index for both sides) would keep every ratio at 2 here.
+        num = [100.0, 200, 300, 400, 500]
+        den = [50.0, 100, 150, 200, 250]
+        lo, hi = report.ratio_interval(num, den, "k")
+        self.assertLess(lo, 1.5)
+        self.assertGreater(hi, 3.0)
+
+    def test_median_and_standard_error_give_a_log_normal_interval(self):
+        lo, hi = report.ratio_interval((200.0, 10.0), (100.0, 5.0), "k")
+        half = 1.96 * (0.05 ** 2 + 0.05 ** 2) ** 0.5
+        self.assertAlmostEqual(lo, 2.0 * 2.718281828459045 ** -half, places=9)
+        self.assertAlmostEqual(hi, 2.0 * 2.718281828459045 ** half, places=9)
+
+    def test_no_spread_no_interval(self):
+        self.assertIsNone(report.ratio_interval(None, [1.0, 2.0], "k"))
+        self.assertIsNone(report.spread({"time_ms": 5.0, "error": None, "reps": 1}))
+
+
+class Judge(unittest.TestCase):
+    at_least = staticmethod(lambda x: x >= 1.8)
+    at_most = staticmethod(lambda x: x <= 1.25)
+
+    def test_cases(self):
+        self.assertEqual(report.judge(1.9, (1.85, 2.0), self.at_least), "met")
+        self.assertEqual(report.judge(1.7, (1.6, 1.79), self.at_least), "missed")
+        self.assertEqual(report.judge(1.85, (1.7, 1.95), self.at_least), "undecided")
+        self.assertEqual(report.judge(1.75, (1.7, 1.95), self.at_least), "undecided")
+        self.assertEqual(report.judge(1.1, (1.0, 1.2), self.at_most), "met")
+        self.assertEqual(report.judge(1.3, (1.26, 1.4), self.at_most), "missed")
+        self.assertEqual(report.judge(1.2, (1.1, 1.3), self.at_most), "undecided")
+
+    def test_without_an_interval_the_median_decides(self):
+        self.assertEqual(report.judge(1.9, None, self.at_least), "met")
+        self.assertEqual(report.judge(1.7, None, self.at_least), "missed")
+        self.assertIsNone(report.judge(None, (1.0, 2.0), self.at_least))
+
+    def test_targets(self):
+        self.assertEqual(report.target_state(["met", "met"]), "met")
+        self.assertEqual(report.target_state(["met", "undecided", "missed"]), "missed")
+        self.assertEqual(report.target_state(["met", "undecided", None]), "undecided")
+        self.assertIsNone(report.target_state([None]))
+        self.assertEqual(report.target_counts(["met", "missed", "missed"]),
+                         "3 cases: 1 met, 2 missed")
+
+
+class LoadRuns(unittest.TestCase):
+    def test_repetitions_beside_aggregates_are_kept(self):
+        with tempfile.TemporaryDirectory() as d:
+            name = fast_name("dvr", 2)
+            doc = {"benchmarks": [entry(name, t) for t in (10.0, 12.0, 11.0)] + [
+                entry(name, 11.0, "aggregate", "median", 3),
+                entry(name, 1.0, "aggregate", "stddev", 3)]}
+            json.dump(doc, open(os.path.join(d, "fast-core.json"), "w"))
+            run = report.Results(d).find(["fast-core"], mode="dvr", threads=2)
+            self.assertEqual(run["time_ms"], 11.0)
+            self.assertEqual(run["frames"], [10.0, 12.0, 11.0])
+            self.assertEqual(report.spread(run), [10.0, 12.0, 11.0])
+
+    def test_aggregates_only_give_the_median_and_its_error(self):
+        with tempfile.TemporaryDirectory() as d:
+            name = fast_name("dvr", 2)
+            doc = {"benchmarks": [entry(name, 11.0, "aggregate", "median", 4),
+                                  entry(name, 2.0, "aggregate", "stddev", 4)]}
+            json.dump(doc, open(os.path.join(d, "fast-core.json"), "w"))
+            run = report.Results(d).find(["fast-core"], mode="dvr", threads=2)
+            self.assertNotIn("frames", run)
+            median, se = report.spread(run)
+            self.assertEqual(median, 11.0)
+            self.assertAlmostEqual(se, 1.2533 * 2.0 / 2.0)
+
+
+class WholeReport(unittest.TestCase):
+    """The thread target of a synthetic run, end to end: the verdict in the table and the
+    README block follows the interval, not the median alone."""
+
+    def render(self, one_thread, two_threads):
+        d = tempfile.mkdtemp()
+        open(os.path.join(d, "lscpu.txt"), "w").write("Model name: test\nCPU(s): 2\n")
+        frames = []
+        for mode in ("dvr", "mimp-cylindrical"):
+            for threads, times in ((1, one_thread), (2, two_threads)):
+                frames += [entry(fast_name(mode, threads), t) for t in times]
+        json.dump({"benchmarks": frames}, open(os.path.join(d, "fast-core.json"), "w"))
+        docs = os.path.join(d, "docs")
+        os.makedirs(docs)
+        readme = os.path.join(d, "README.md")
+        open(readme, "w").write("x\n<!-- performance summary: -->\nold\n"
+                                "<!-- end of performance summary -->\ny\n")
+        subprocess.run([sys.executable, os.path.join(ROOT, "bench", "report.py"), "--results", d,
+                        "--docs", docs, "--readme", readme], check=True, capture_output=True)
+        page = open(os.path.join(docs, "performance.md")).read()
+        section = page.split("## Threads", 1)[1].split("\n## ", 1)[0]
+        thread_row = [line for line in section.splitlines() if line.startswith("| engine | dvr |")]
+        return page, thread_row, open(readme).read()
+
+    def test_a_speed_up_whose_interval_straddles_the_target_is_undecided(self):
+        page, row, readme = self.render([180, 200, 190, 170, 210, 185, 195],
+                                        [100, 104, 98, 120, 92, 110, 101])
+        self.assertTrue(row and row[0].endswith("| undecided |"), row)
+        self.assertIn("1 → 2 threads ≥ 1.8× (2 cases: 2 undecided)", readme)
+        self.assertIn("Undecided (the run's own noise straddles the threshold)", readme)
+
+    def test_a_clear_speed_up_is_met_and_a_clear_shortfall_missed(self):
+        _, row, readme = self.render([200, 201, 199, 200, 202], [100, 101, 99, 100, 100])
+        self.assertTrue(row and row[0].endswith("| met |"), row)
+        _, row, readme = self.render([150, 151, 149, 150, 152], [100, 101, 99, 100, 100])
+        self.assertTrue(row and row[0].endswith("| **missed** |"), row)
+        self.assertIn("**Missed:** 1 → 2 threads ≥ 1.8× (2 cases: 2 missed)", readme)
+
+
+if __name__ == "__main__":
+    unittest.main()
