@@ -67,6 +67,10 @@ struct Frame {
   // cover it.
   const SampleBits* sampleBits = nullptr;
   std::vector<std::uint8_t> sampleSkippable;
+  // Per object whose samples can form non-DVR segments (a local style other than DVR, or the
+  // style scheme's blend) and whose transfer function has opacity 0 at 0: the blocks of its field
+  // where every sample reads only +0 voxels (StepCache::zeroBlocks); null otherwise.
+  std::vector<const ZeroBlocks*> zeroBlocks;
   const ImportanceMaps* maps = nullptr;
   bool skipping = true;
   int kernelPasses = 1;  // FastOptions::kernelPasses

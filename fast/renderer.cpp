@@ -95,6 +95,9 @@ struct Event {
   // (every one, except that a `single` run is one drawn sample of a screen door or thinning).
   long k = 0, first = 0;
   bool single = false;
+  // kSamples of a non-DVR segment that read only +0 voxels (Frame::zeroBlocks): not classified,
+  // no slot; each still counts in its segment (x-ray's mean) and gives MIP the value 0.
+  bool zero = false;
   int count = 1, lane = 0, slot = -1;
   // Lattice points before this event (since the one before it) or in it that skipping left
   // unclassified: counted when phase C reaches the event, so that points past the sample that
@@ -134,10 +137,15 @@ long firstAtDepth(const LatticeRay& r, long from, long to, double depth) {
   return from;
 }
 
-double contourIntensity(const ContourSettings& settings, const glm::dvec3& gradient,
-                        const glm::dvec3& viewDirection) {
+// max(current, I) for the contour intensity I = g(|∇f|)·(1 − |n·v|)^k of a sample (the
+// reference's contourIntensity, the same arithmetic), without the power where it cannot raise
+// `current` (current >= 0): the power of a base in [0, 1] is at most 1, and for k >= 1 at most the
+// base (the exact value is, and pow's error of less than an ulp cannot round past a float it
+// lies below), and rounded products keep that order; so the result is always the same double.
+double raiseContour(double current, const ContourSettings& settings, const glm::dvec3& gradient,
+                    const glm::dvec3& viewDirection) {
   const double magnitude = glm::length(gradient);
-  if (magnitude <= 0.0) return 0.0;
+  if (magnitude <= 0.0) return current;
   double window;
   if (settings.gradientHigh <= settings.gradientLow)
     window = magnitude >= settings.gradientHigh ? 1.0 : 0.0;
@@ -145,8 +153,11 @@ double contourIntensity(const ContourSettings& settings, const glm::dvec3& gradi
     window = std::clamp(
         (magnitude - settings.gradientLow) / double(settings.gradientHigh - settings.gradientLow),
         0.0, 1.0);
+  if (window <= current) return current;
   const double facing = std::abs(glm::dot(gradient / magnitude, viewDirection));
-  return window * std::pow(1.0 - facing, double(settings.sharpness));
+  const double base = 1.0 - facing;
+  if (base >= 0.0 && settings.sharpness >= 1.0f && window * base <= current) return current;
+  return std::max(current, window * std::pow(base, double(settings.sharpness)));
 }
 
 glm::dvec4 modulate(const glm::dvec4& rgba, double level, bool saturation) {
@@ -187,6 +198,12 @@ class Compositor {
       seg_ = Segment{};
     }
     ++count_;
+    if (e.zero) {  // what classifying it would add to each reduction: +0, and MIP's value 0
+      ++zeros_;
+      ++result.skipped;
+      seg_.maxValue = std::max(seg_.maxValue, 0.0f);
+      return;
+    }
     if (!(e.needs & kNeedValue)) return;  // no field: every style gives zero
     over(seg_.dvr, glm::dvec4(r->pre[0][i], r->pre[1][i], r->pre[2][i], r->pre[3][i]));
     seg_.maxValue = std::max(seg_.maxValue, r->value[i]);
@@ -194,10 +211,9 @@ class Compositor {
     seg_.weighted += glm::dvec3(r->tf[0][i], r->tf[1][i], r->tf[2][i]) * a;
     seg_.alphaSum += a;
     if (e.needs & kNeedGradient)
-      seg_.contour = std::max(
-          seg_.contour, contourIntensity(obj.appearance.contour,
-                                         glm::dvec3(r->grad[0][i], r->grad[1][i], r->grad[2][i]),
-                                         ray_.direction));
+      seg_.contour =
+          raiseContour(seg_.contour, obj.appearance.contour,
+                       glm::dvec3(r->grad[0][i], r->grad[1][i], r->grad[2][i]), ray_.direction);
   }
 
   // A run of plain-DVR samples (lanes e.lane.. of slot r, samples e.k..): add(e, r, i) for
@@ -232,6 +248,7 @@ class Compositor {
     }
     over(target(occluding_), seg);
     count_ = 0;
+    zeros_ = 0;
   }
 
   bool opaque() const { return result.colour.a >= f_.scene->render.earlyTermination; }
@@ -254,10 +271,10 @@ class Compositor {
     const bool visible = hasField && !look.transferFunction.empty();
     const double n = double(count_);
     switch (s) {
-      case LocalStyle::Dvr: result.classified += count_; return seg_.dvr;
+      case LocalStyle::Dvr: result.classified += count_ - zeros_; return seg_.dvr;
       case LocalStyle::Mip: {
         if (!visible) return glm::dvec4(0.0);
-        result.classified += count_;
+        result.classified += count_ - zeros_;
         glm::dvec4 rgba(look.transferFunction.evaluate(seg_.maxValue));
         if (obj.sparseness.scheme == SparsenessScheme::Opacity)
           rgba = modulate(rgba, level, obj.sparseness.saturation);
@@ -265,11 +282,11 @@ class Compositor {
       }
       case LocalStyle::Xray:
         if (!visible) return glm::dvec4(0.0);
-        result.classified += count_;
+        result.classified += count_ - zeros_;
         return glm::dvec4(seg_.weighted / n, seg_.alphaSum / n);
       case LocalStyle::Contour: {
         if (!hasField) return glm::dvec4(0.0);
-        result.classified += count_;
+        result.classified += count_ - zeros_;
         const bool scaled = obj.sparseness.scheme == SparsenessScheme::Opacity;
         const double alpha = std::clamp(seg_.contour * (scaled ? level : 1.0), 0.0, 1.0);
         return glm::dvec4(glm::dvec3(look.contour.colour) * alpha, alpha);
@@ -284,6 +301,7 @@ class Compositor {
   const Ray& ray_;
   Segment seg_;
   std::size_t count_ = 0;
+  std::size_t zeros_ = 0;  // of count_, the samples that were not classified (Event::zero)
   int object_ = -1;
   double level_ = 1.0;
   bool occluding_ = false;
@@ -605,6 +623,27 @@ long emitEvents(const Frame& f, int x, int y, const LatticeWalker& walker, const
         addNothing(j, j, true);
         break;
       }
+    return end + 1;
+  }
+  // Samples of a non-DVR segment in a block where they read only +0 voxels: what the kernel
+  // would give them is known exactly (ZeroBlocks), so they only join their segment. Not under a
+  // screen door or thinning, whose drawn samples alone belong to a segment.
+  if (!proto.plain && proto.needs && !perSampleDrawn && f.zeroBlocks[o] &&
+      f.zeroBlocks[o]->blockZero(piece.blockLevel, piece.cellCoordinate)) {
+    pendingCut = -1;  // consumed by the first sample; its normal would shade opacity 0
+    state.segmentOpen = true;
+    const int count = int(end - k + 1);
+    Event* previous = sc.events.empty() ? nullptr : &sc.events.back();
+    if (previous && previous->zero && previous->k + previous->count == k && previous->owner == o &&
+        previous->level == proto.level && previous->occluding == proto.occluding) {
+      previous->count += count;
+    } else {
+      Event e = proto;
+      e.k = k;
+      e.count = count;
+      e.zero = true;
+      pushEvent(e);
+    }
     return end + 1;
   }
   int slotIndex = -1;
@@ -1065,6 +1104,24 @@ class FastRenderer final : public Renderer {
       }
       if (!covered.empty()) f.sampleBits = &cache_.sampleBits(varying ? f.frame.step : 0, covered);
     }
+
+    // Non-DVR segments cannot skip by opacity (MIP, x-ray and contour read more than it), but a
+    // sample that reads only +0 voxels has value, gradient and opacity exactly 0.
+    f.zeroBlocks.assign(n, nullptr);
+    if (f.skipping && options_.sampleSkipping)
+      for (int o = 0; o < n; ++o) {
+        const Object& obj = scene.objects[o];
+        if (!f.field[o] || (obj.appearance.style == LocalStyle::Dvr &&
+                            obj.sparseness.scheme != SparsenessScheme::Style))
+          continue;
+        const FieldView& v = f.field[o]->view;
+        if (v.dims[0] != f.walk.dims[0] || v.dims[1] != f.walk.dims[1] ||
+            v.dims[2] != f.walk.dims[2] || !opacityZeroAtZero(obj.appearance.transferFunction))
+          continue;
+        const int volume = obj.appearance.field;
+        f.zeroBlocks[o] =
+            &cache_.zeroBlocks(volume, fields_[volume].size() > 1 ? f.frame.step : 0, *f.field[o]);
+      }
 
     // Blocks of agreeing macrocells are crossed in one step. A proxy can own part of a block of
     // one voxel owner, so with proxies the walk goes cell by cell.

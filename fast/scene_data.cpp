@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <type_traits>
 
@@ -371,6 +372,57 @@ void spanIds(const FieldView& v, int z, const std::vector<std::pair<float, float
   }
 }
 
+// Levels of 2x2x2 blocks above `levels[0]` (per macrocell) up to one block: a block is 1 when
+// all its blocks one level down are.
+void addCoarserLevels(std::vector<std::vector<std::uint8_t>>& levels,
+                      std::vector<std::array<int, 3>>& levelDims) {
+  while (std::max({levelDims.back()[0], levelDims.back()[1], levelDims.back()[2]}) > 1) {
+    const auto fine = levelDims.back();
+    const std::array<int, 3> coarse{(fine[0] + 1) / 2, (fine[1] + 1) / 2, (fine[2] + 1) / 2};
+    const std::vector<std::uint8_t>& below = levels.back();
+    std::vector<std::uint8_t> level(std::size_t(coarse[0]) * coarse[1] * coarse[2], 1);
+    for (int z = 0; z < fine[2]; ++z)
+      for (int y = 0; y < fine[1]; ++y)
+        for (int x = 0; x < fine[0]; ++x) {
+          std::uint8_t& block = level[std::size_t(x / 2) +
+                                      std::size_t(coarse[0]) *
+                                          (std::size_t(y / 2) + std::size_t(coarse[1]) * (z / 2))];
+          block &= below[std::size_t(x) + std::size_t(fine[0]) * (y + std::size_t(fine[1]) * z)];
+        }
+    levels.push_back(std::move(level));
+    levelDims.push_back(coarse);
+  }
+}
+
+// Whether every voxel of the box lo .. hi (inclusive) is exactly +0: its bits are all zero
+// (a float -0 is not, as the kernel's arithmetic would carry its sign).
+template <typename T>
+bool allPositiveZero(const FieldView& v, const std::array<int, 3>& lo,
+                     const std::array<int, 3>& hi) {
+  const T* voxels = reinterpret_cast<const T*>(v.bytes);
+  const std::size_t nx = std::size_t(v.dims[0]), ny = std::size_t(v.dims[1]);
+  for (int z = lo[2]; z <= hi[2]; ++z)
+    for (int y = lo[1]; y <= hi[1]; ++y) {
+      const T* row = voxels + nx * (std::size_t(y) + ny * std::size_t(z));
+      for (int x = lo[0]; x <= hi[0]; ++x) {
+        const T zero{};
+        if (std::memcmp(&row[x], &zero, sizeof(T)) != 0) return false;
+      }
+    }
+  return true;
+}
+
+bool allPositiveZero(const FieldView& v, const std::array<int, 3>& lo,
+                     const std::array<int, 3>& hi) {
+  switch (v.type) {
+    case FieldView::kUInt8: return allPositiveZero<std::uint8_t>(v, lo, hi);
+    case FieldView::kInt16: return allPositiveZero<std::int16_t>(v, lo, hi);
+    case FieldView::kUInt16: return allPositiveZero<std::uint16_t>(v, lo, hi);
+    case FieldView::kFloat32: return allPositiveZero<float>(v, lo, hi);
+  }
+  return false;
+}
+
 // SampleBits::allLive from the bits: a sample whose nearest voxel lies in macrocell c uses a
 // cell whose low corner is at most one voxel lower (8c - 1 .. 8c + 7 per axis, clamped as the
 // kernel clamps it), so a macrocell is all live when those cells' bits are all set; a block of
@@ -404,26 +456,47 @@ void markAllLive(SampleBits& bits, const std::array<int, 3>& n,
         bits.allLive[0][c] = live;
       }
   });
-  while (std::max({bits.levelDims.back()[0], bits.levelDims.back()[1], bits.levelDims.back()[2]}) >
-         1) {
-    const auto fine = bits.levelDims.back();
-    const std::array<int, 3> coarse{(fine[0] + 1) / 2, (fine[1] + 1) / 2, (fine[2] + 1) / 2};
-    const std::vector<std::uint8_t>& below = bits.allLive.back();
-    std::vector<std::uint8_t> level(std::size_t(coarse[0]) * coarse[1] * coarse[2], 1);
-    for (int z = 0; z < fine[2]; ++z)
-      for (int y = 0; y < fine[1]; ++y)
-        for (int x = 0; x < fine[0]; ++x) {
-          std::uint8_t& block = level[std::size_t(x / 2) +
-                                      std::size_t(coarse[0]) *
-                                          (std::size_t(y / 2) + std::size_t(coarse[1]) * (z / 2))];
-          block &= below[std::size_t(x) + std::size_t(fine[0]) * (y + std::size_t(fine[1]) * z)];
-        }
-    bits.allLive.push_back(std::move(level));
-    bits.levelDims.push_back(coarse);
-  }
+  addCoarserLevels(bits.allLive, bits.levelDims);
 }
 
 }  // namespace
+
+bool opacityZeroAtZero(const TransferFunction& tf) {
+  if (tf.points().empty()) return true;
+  for (const auto& [lo, hi] : zeroOpacitySpans(tf))
+    if (lo <= 0.0f && 0.0f <= hi) return true;
+  return false;
+}
+
+const ZeroBlocks& StepCache::zeroBlocks(int volume, int step, const FieldData& field) {
+  std::lock_guard lock(mutex_);
+  const auto key = std::make_pair(volume, step);
+  if (auto it = zeroBlocks_.find(key); it != zeroBlocks_.end()) return it->second;
+  ZeroBlocks result;
+  const std::array<int, 3> cells = field.cells;
+  const auto& n = field.view.dims;
+  result.levels.assign(1, std::vector<std::uint8_t>(std::size_t(cells[0]) * cells[1] * cells[2]));
+  result.levelDims.assign(1, cells);
+  // A sample whose nearest voxel lies in macrocell c has its trilinear low corner in
+  // 8c - 1 .. 8c + 7 (as SampleBits'), and its central differences read one voxel beyond the
+  // corners on either side.
+  parallelFor(0, cells[2], [&](int cz) {
+    for (int cy = 0; cy < cells[1]; ++cy)
+      for (int cx = 0; cx < cells[0]; ++cx) {
+        const std::array<int, 3> cell{cx, cy, cz};
+        std::array<int, 3> lo{}, hi{};
+        for (int a = 0; a < 3; ++a) {
+          lo[a] = std::max((cell[a] << kMacrocellShift) - 2, 0);
+          hi[a] = std::min((cell[a] << kMacrocellShift) + 9, n[a] - 1);
+        }
+        result.levels[0]
+                     [std::size_t(cx) + std::size_t(cells[0]) * (cy + std::size_t(cells[1]) * cz)] =
+            allPositiveZero(field.view, lo, hi) ? 1 : 0;
+      }
+  });
+  addCoarserLevels(result.levels, result.levelDims);
+  return zeroBlocks_.emplace(key, std::move(result)).first->second;
+}
 
 const SampleBits& StepCache::sampleBits(int step, const std::vector<Covered>& objects) {
   std::lock_guard lock(mutex_);

@@ -85,6 +85,30 @@ struct SampleBits {
   }
 };
 
+// Per macrocell, and per block of each coarser level (as SampleBits::allLive's levels): 1 when
+// every voxel that a sample whose nearest voxel lies there can read, the gradient's stencil
+// included (8c - 2 .. 8c + 9 per axis, clamped to the grid), is exactly +0. The kernel's value
+// and gradient of such a sample are then +0 exactly, whatever its lerp weights
+// (+0 * t + +0 * (1 - t) = +0), so a sample of a transfer function of opacity 0 at 0 adds
+// exactly nothing to any local style but the segment's sample count and MIP's largest value.
+struct ZeroBlocks {
+  std::vector<std::vector<std::uint8_t>> levels;
+  std::vector<std::array<int, 3>> levelDims;  // per level, in blocks
+  bool blockZero(int level, const std::array<int, 3>& cell) const {
+    if (std::size_t(level) >= levels.size()) return false;
+    const auto& d = levelDims[std::size_t(level)];
+    return levels[std::size_t(level)]
+                 [std::size_t(cell[0] >> level) +
+                  std::size_t(d[0]) * (std::size_t(cell[1] >> level) +
+                                       std::size_t(d[1]) * std::size_t(cell[2] >> level))] != 0;
+  }
+};
+
+// Whether the transfer function's opacity is exactly 0 at the value 0 in the kernel's
+// evaluation: 0 lies in a span of zero-opacity control points (or past an end point of opacity
+// 0), or the function has no points.
+bool opacityZeroAtZero(const TransferFunction& tf);
+
 // Lazily computed, thread-safe per-step data.
 class StepCache {
  public:
@@ -111,6 +135,8 @@ class StepCache {
     const std::vector<std::uint8_t>* contributes;
   };
   const SampleBits& sampleBits(int step, const std::vector<Covered>& objects);
+  // The zero blocks of a field (scene volume `volume`) at a step, computed on the first call.
+  const ZeroBlocks& zeroBlocks(int volume, int step, const FieldData& field);
   // The reference's thinning order for the object at the step (reproduced in sparseness.cpp).
   const std::vector<double>& thinning(int object, int step, const std::vector<int>& priority);
 
@@ -124,6 +150,7 @@ class StepCache {
   std::map<std::pair<int, int>, std::vector<std::uint8_t>> contributes_;
   std::map<std::pair<int, int>, std::vector<double>> thinning_;
   std::map<int, SampleBits> sampleBits_;
+  std::map<std::pair<int, int>, ZeroBlocks> zeroBlocks_;
 };
 
 }  // namespace idvr::fast

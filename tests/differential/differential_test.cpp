@@ -524,6 +524,90 @@ TEST(FastDifferential, SampleSkippingChangesNoPixel) {
   EXPECT_GT(fewerSomewhere, 0) << "no case skipped a sample: the test never ran";
 }
 
+// A sample of a non-DVR segment (a MIP, x-ray or contour style, or the style scheme's blend) that
+// reads only +0 voxels, of a transfer function of opacity 0 at 0, is not classified
+// (StepCache::zeroBlocks): it only joins its segment. Random scenes whose field is zeroed on one
+// side of a plane, where a macrocell's neighbourhood just ends or just begins (the first voxel
+// beyond it, 8c + 9 or 8c - 2, is the plane's first nonzero one), and in every other case below
+// a random value too; every object in a non-DVR style or the style scheme, in every mode, from
+// outside, in perspective and from inside: the same pixels as when every sample is classified,
+// the same rays terminated early, fewer samples classified somewhere and never more. A third of
+// the objects get a transfer function of opacity > 0 at 0, whose samples must still be
+// classified. Fails when a zero sample does not count in its segment (x-ray's mean), when the
+// transfer function at 0 is not checked, when the neighbourhood ends a voxel short on either
+// side, or when a small nonzero voxel passes for zero.
+TEST(FastDifferential, ZeroSamplesOfNonDvrSegmentsChangeNoPixel) {
+  const std::uint32_t seed = testSeed();
+  std::mt19937 rng(seed + 47);
+  std::uniform_real_distribution<float> unit(0.0f, 1.0f);
+  const LocalStyle styles[] = {LocalStyle::Mip, LocalStyle::Xray, LocalStyle::Contour};
+  // Zero where the axis coordinate is <= 8 or <= 16 (the next voxel is 8c + 9 of cell 0 or 1),
+  // or >= 7 or >= 15 (the voxel before is 8c - 2 of cell 1 or 2).
+  const struct {
+    bool zeroBelow;
+    int bound;
+  } planes[] = {{true, 8}, {true, 16}, {false, 7}, {false, 15}};
+  int fewerSomewhere = 0;
+  for (int i = 0; i < 32; ++i) {
+    Scene scene = *randomScene(rng, View(i % 3), /*withProxy=*/i % 4 == 3);
+    const auto plane = planes[i % 4];
+    const int axis = int(unit(rng) * 2.99f);
+    const float below = i % 2 ? 0.05f + 0.3f * unit(rng) : 0.0f;
+    for (VolumeSeries& set : scene.volumes) {
+      if (set.name != "field") continue;
+      for (auto& step : set.steps) {
+        auto zeroed = std::make_shared<Volume>(*step);
+        const auto& n = zeroed->dims();
+        for (int z = 0; z < n[2]; ++z)
+          for (int y = 0; y < n[1]; ++y)
+            for (int x = 0; x < n[0]; ++x) {
+              const int q = std::array<int, 3>{x, y, z}[axis];
+              const std::size_t v = zeroed->index(x, y, z);
+              if ((plane.zeroBelow ? q <= plane.bound : q >= plane.bound) ||
+                  zeroed->valueAt(v) < below)
+                zeroed->setValueAt(v, 0.0f);
+              else if (zeroed->valueAt(v) == 0.0f)
+                zeroed->setValueAt(v, 0.01f);  // nonzero, small: the plane's side stays live
+            }
+        step = zeroed;
+      }
+    }
+    for (Object& o : scene.objects) {
+      if (o.appearance.field < 0) continue;
+      const glm::vec3 colour(unit(rng), unit(rng), unit(rng));
+      const float from = 0.005f + 0.3f * unit(rng);
+      o.appearance.transferFunction = unit(rng) < 0.33f
+                                          ? test::constantTf(colour, 0.05f + 0.3f * unit(rng))
+                                          : test::rampTf(from, from + 0.3f, colour, 0.6f);
+      if (unit(rng) < 0.6f) {
+        o.appearance.style = styles[int(unit(rng) * 2.99f)];
+      } else {
+        o.appearance.style = LocalStyle::Dvr;
+        o.sparseness.scheme = SparsenessScheme::Style;
+      }
+      o.sparseness.sparseStyle = styles[int(unit(rng) * 2.99f)];
+      o.appearance.contour.gradientLow = 0.0f;
+    }
+    validateScene(scene);
+    const auto shared = std::make_shared<const Scene>(std::move(scene));
+    FrameRequest request;
+    request.mode = CompositingMode(i % 6);
+    request.threads = 1;
+    fast::FastOptions classifyAll;
+    classifyAll.sampleSkipping = false;
+    const RenderResult skipping = fast::makeRenderer(shared)->render(request);
+    const RenderResult classified = fast::makeRenderer(shared, classifyAll)->render(request);
+    const std::string what = "case " + std::to_string(i) + ", " +
+                             compositingModeName(*request.mode) + ", seed " + std::to_string(seed);
+    expectBitwiseEqual(skipping.image, classified.image, "zero samples skipped or not, " + what);
+    EXPECT_EQ(skipping.stats.raysTerminatedEarly, classified.stats.raysTerminatedEarly) << what;
+    EXPECT_LE(skipping.stats.samples, classified.stats.samples) << what;
+    EXPECT_GE(skipping.stats.samplesSkipped, classified.stats.samplesSkipped) << what;
+    if (skipping.stats.samples < classified.stats.samples) ++fewerSomewhere;
+  }
+  EXPECT_GT(fewerSomewhere, 8) << "few cases skipped a zero sample: the test hardly ran";
+}
+
 // Early termination's counters, on scenes where the answer is known. A uniform slab of opacity
 // 1/2 per sample stops every ray at its fourth sample, the rest of its lattice points unreached.
 // Under VPImC a ray that is opaque in front of the focus goes on to the focus' front depth: here

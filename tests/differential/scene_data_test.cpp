@@ -130,5 +130,84 @@ TEST(StepCache, AllLiveBlocksHoldOnlySamplesOfLiveCells) {
   EXPECT_GT(unmarked, 0);
 }
 
+TEST(StepCache, ZeroBlocksHoldOnlySamplesThatReadZeros) {
+  // A zero field with a few nonzero voxels (in float also a -0 and a denormal-sized value, in the
+  // integer types a 1 or a -1) through partial macrocells: a block marked zero at any level holds
+  // no sample that reads a voxel whose bits are not those of +0. The voxels a sample reads are
+  // those of its central differences: x0 - 1 .. x0 + 2 per axis around the kernel's low corner
+  // (float position, clamped, floored, at most n - 2), clamped to the grid.
+  const std::uint32_t seed = test::testSeed();
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  for (VoxelType type : {VoxelType::Float32, VoxelType::UInt8, VoxelType::Int16}) {
+    Grid grid;
+    grid.dims = {37, 29, 21};
+    Volume field(grid, type);
+    const float odd[] = {
+        1.0f, type == VoxelType::Float32 ? -0.0f : 1.0f,
+        type == VoxelType::Float32 ? 1e-30f : (type == VoxelType::Int16 ? -1.0f : 2.0f)};
+    for (int i = 0; i < 12; ++i)
+      field.setValueAt(field.index(int(unit(rng) * 37), int(unit(rng) * 29), int(unit(rng) * 21)),
+                       odd[i % 3]);
+    test::SceneBuilder b;
+    b.setRest(b.addField("field", field), test::rampTf(0.5f, 0.9f, {1, 1, 1}, 0.8f));
+    b.orbit(0, 0);
+    const std::shared_ptr<const Scene> scene = b.build();
+    fast::StepCache cache(*scene);
+    const Volume& volume = scene->volumes[0].at(0);
+    const fast::FieldData data = fast::makeFieldData(volume);
+    const fast::ZeroBlocks& zero = cache.zeroBlocks(0, 0, data);
+    ASSERT_EQ(&zero, &cache.zeroBlocks(0, 0, data)) << "computed once per field and step";
+    auto positiveZero = [&](int x, int y, int z) {
+      const std::size_t v = volume.index(x, y, z);
+      if (type != VoxelType::Float32) return volume.valueAt(v) == 0.0f;
+      const float value = volume.valueAt(v);
+      return value == 0.0f && !std::signbit(value);
+    };
+    int marked = 0, unmarked = 0;
+    for (std::size_t level = 0; level < zero.levels.size(); ++level) {
+      const auto& d = zero.levelDims[level];
+      for (int bz = 0; bz < d[2]; ++bz)
+        for (int by = 0; by < d[1]; ++by)
+          for (int bx = 0; bx < d[0]; ++bx) {
+            const std::array<int, 3> block{bx, by, bz};
+            const std::array<int, 3> cell{bx << level, by << level, bz << level};
+            if (!zero.blockZero(int(level), cell)) {
+              ++unmarked;
+              continue;
+            }
+            ++marked;
+            // Samples whose nearest voxel lies in the block, on its faces a third of the time.
+            for (int s = 0; s < 200; ++s) {
+              std::array<int, 3> lo{}, hi{};
+              for (int a = 0; a < 3; ++a) {
+                const int n = grid.dims[a];
+                const int v0 = (block[a] << level) * 8;
+                const int v1 = std::min(((block[a] + 1) << level) * 8, n) - 1;
+                ASSERT_LE(v0, v1);
+                const double r = unit(rng);
+                const double u = r < 0.15  ? v0 - 0.5
+                                 : r < 0.3 ? std::nextafter(v1 + 0.5, 0.0)
+                                           : v0 - 0.5 + unit(rng) * (v1 - v0 + 1);
+                const float f = std::min(std::max(float(u), 0.0f), float(n - 1));
+                const int corner = int(std::min(std::floor(f), float(std::max(n - 2, 0))));
+                lo[a] = std::max(corner - 1, 0);
+                hi[a] = std::min(corner + 2, n - 1);
+              }
+              for (int z = lo[2]; z <= hi[2]; ++z)
+                for (int y = lo[1]; y <= hi[1]; ++y)
+                  for (int x = lo[0]; x <= hi[0]; ++x)
+                    ASSERT_TRUE(positiveZero(x, y, z))
+                        << "level " << level << " block (" << bx << ", " << by << ", " << bz
+                        << ") is marked zero, but a sample there reads voxel (" << x << ", " << y
+                        << ", " << z << "), which is not +0; seed " << seed;
+            }
+          }
+    }
+    EXPECT_GT(marked, 0) << "no block is zero: the test never runs";
+    EXPECT_GT(unmarked, 0);
+  }
+}
+
 }  // namespace
 }  // namespace idvr
