@@ -105,6 +105,13 @@ struct Event {
   std::uint32_t skipped = 0;
 };
 
+// Whether samples from lattice index k on, of the object and level of `proto`, continue event
+// `previous` (its kind, slot and lanes aside): the same segment, the next index.
+bool continuesEvent(const Event& previous, long k, const Event& proto) {
+  return previous.k + previous.count == k && previous.owner == proto.owner &&
+         previous.level == proto.level && previous.occluding == proto.occluding;
+}
+
 // Counts of one worker's rays, summed after the frame (integer sums: any order gives the same).
 struct RayCounts {
   std::uint64_t classified = 0, skipped = 0, terminated = 0, afterTermination = 0;
@@ -629,13 +636,12 @@ long emitEvents(const Frame& f, int x, int y, const LatticeWalker& walker, const
   // would give them is known exactly (ZeroBlocks), so they only join their segment. Not under a
   // screen door or thinning, whose drawn samples alone belong to a segment.
   if (!proto.plain && proto.needs && !perSampleDrawn && f.zeroBlocks[o] &&
-      f.zeroBlocks[o]->blockZero(piece.blockLevel, piece.cellCoordinate)) {
+      f.zeroBlocks[o]->marked(piece.blockLevel, piece.cellCoordinate)) {
     pendingCut = -1;  // consumed by the first sample; its normal would shade opacity 0
     state.segmentOpen = true;
     const int count = int(end - k + 1);
     Event* previous = sc.events.empty() ? nullptr : &sc.events.back();
-    if (previous && previous->zero && previous->k + previous->count == k && previous->owner == o &&
-        previous->level == proto.level && previous->occluding == proto.occluding) {
+    if (previous && previous->zero && continuesEvent(*previous, k, proto)) {
       previous->count += count;
     } else {
       Event e = proto;
@@ -678,9 +684,7 @@ long emitEvents(const Frame& f, int x, int y, const LatticeWalker& walker, const
     state.segmentOpen = !proto.plain;
     Event* previous = sc.events.empty() ? nullptr : &sc.events.back();
     if (previous && previous->kind == Event::kSamples && previous->slot == slotIndex &&
-        previous->k + previous->count == from && previous->lane + previous->count == first &&
-        previous->owner == o && previous->level == proto.level &&
-        previous->occluding == proto.occluding) {
+        previous->lane + previous->count == first && continuesEvent(*previous, from, proto)) {
       previous->count += count;
     } else {
       Event e = proto;
@@ -758,9 +762,7 @@ long emitEvents(const Frame& f, int x, int y, const LatticeWalker& walker, const
     }
     ++work;
     if (previous && previous->kind == Event::kSamples && previous->slot == slotIndex &&
-        previous->k + previous->count == q && previous->lane + previous->count == lane &&
-        previous->owner == o && previous->level == proto.level &&
-        previous->occluding == proto.occluding) {
+        previous->lane + previous->count == lane && continuesEvent(*previous, q, proto)) {
       ++previous->count;
       return;
     }

@@ -372,28 +372,6 @@ void spanIds(const FieldView& v, int z, const std::vector<std::pair<float, float
   }
 }
 
-// Levels of 2x2x2 blocks above `levels[0]` (per macrocell) up to one block: a block is 1 when
-// all its blocks one level down are.
-void addCoarserLevels(std::vector<std::vector<std::uint8_t>>& levels,
-                      std::vector<std::array<int, 3>>& levelDims) {
-  while (std::max({levelDims.back()[0], levelDims.back()[1], levelDims.back()[2]}) > 1) {
-    const auto fine = levelDims.back();
-    const std::array<int, 3> coarse{(fine[0] + 1) / 2, (fine[1] + 1) / 2, (fine[2] + 1) / 2};
-    const std::vector<std::uint8_t>& below = levels.back();
-    std::vector<std::uint8_t> level(std::size_t(coarse[0]) * coarse[1] * coarse[2], 1);
-    for (int z = 0; z < fine[2]; ++z)
-      for (int y = 0; y < fine[1]; ++y)
-        for (int x = 0; x < fine[0]; ++x) {
-          std::uint8_t& block = level[std::size_t(x / 2) +
-                                      std::size_t(coarse[0]) *
-                                          (std::size_t(y / 2) + std::size_t(coarse[1]) * (z / 2))];
-          block &= below[std::size_t(x) + std::size_t(fine[0]) * (y + std::size_t(fine[1]) * z)];
-        }
-    levels.push_back(std::move(level));
-    levelDims.push_back(coarse);
-  }
-}
-
 // Whether every voxel of the box lo .. hi (inclusive) is exactly +0: its bits are all zero
 // (a float -0 is not, as the kernel's arithmetic would carry its sign).
 template <typename T>
@@ -430,8 +408,8 @@ bool allPositiveZero(const FieldView& v, const std::array<int, 3>& lo,
 void markAllLive(SampleBits& bits, const std::array<int, 3>& n,
                  const std::array<int, 3>& macrocells,
                  const std::vector<std::uint8_t>& contributing) {
-  bits.allLive.assign(1, std::vector<std::uint8_t>(contributing.size(), 0));
-  bits.levelDims.assign(1, macrocells);
+  bits.allLive.levels.assign(1, std::vector<std::uint8_t>(contributing.size(), 0));
+  bits.allLive.levelDims.assign(1, macrocells);
   auto isSet = [&](std::size_t c) { return (bits.words[c / 64] >> (c % 64) & 1) != 0; };
   parallelFor(0, macrocells[2], [&](int cz) {
     std::array<int, 3> from{}, to{};
@@ -453,13 +431,32 @@ void markAllLive(SampleBits& bits, const std::array<int, 3>& n,
                 std::size_t(bits.cells[0]) * (std::size_t(y) + std::size_t(bits.cells[1]) * z);
             for (int x = from[0]; x <= to[0] && live; ++x) live = isSet(row + std::size_t(x));
           }
-        bits.allLive[0][c] = live;
+        bits.allLive.levels[0][c] = live;
       }
   });
-  addCoarserLevels(bits.allLive, bits.levelDims);
+  bits.allLive.addCoarserLevels();
 }
 
 }  // namespace
+
+void BlockMarks::addCoarserLevels() {
+  while (std::max({levelDims.back()[0], levelDims.back()[1], levelDims.back()[2]}) > 1) {
+    const auto fine = levelDims.back();
+    const std::array<int, 3> coarse{(fine[0] + 1) / 2, (fine[1] + 1) / 2, (fine[2] + 1) / 2};
+    const std::vector<std::uint8_t>& below = levels.back();
+    std::vector<std::uint8_t> level(std::size_t(coarse[0]) * coarse[1] * coarse[2], 1);
+    for (int z = 0; z < fine[2]; ++z)
+      for (int y = 0; y < fine[1]; ++y)
+        for (int x = 0; x < fine[0]; ++x) {
+          std::uint8_t& block = level[std::size_t(x / 2) +
+                                      std::size_t(coarse[0]) *
+                                          (std::size_t(y / 2) + std::size_t(coarse[1]) * (z / 2))];
+          block &= below[std::size_t(x) + std::size_t(fine[0]) * (y + std::size_t(fine[1]) * z)];
+        }
+    levels.push_back(std::move(level));
+    levelDims.push_back(coarse);
+  }
+}
 
 bool opacityZeroAtZero(const TransferFunction& tf) {
   if (tf.points().empty()) return true;
@@ -494,7 +491,7 @@ const ZeroBlocks& StepCache::zeroBlocks(int volume, int step, const FieldData& f
             allPositiveZero(field.view, lo, hi) ? 1 : 0;
       }
   });
-  addCoarserLevels(result.levels, result.levelDims);
+  result.addCoarserLevels();
   return zeroBlocks_.emplace(key, std::move(result)).first->second;
 }
 

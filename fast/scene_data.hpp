@@ -59,6 +59,25 @@ struct CellBox {
   std::vector<std::uint32_t> cells;  // the macrocells where it owns voxels, ascending
 };
 
+// One byte per block of macrocells at every level (as CellPyramid's: level 0 the macrocells,
+// level L + 1 the 2x2x2 blocks of level L, up to one block): whether the block is marked.
+struct BlockMarks {
+  std::vector<std::vector<std::uint8_t>> levels;
+  std::vector<std::array<int, 3>> levelDims;  // per level, in blocks
+  // Whether the block of `level` around macrocell `cell` is marked (false past the levels).
+  bool marked(int level, const std::array<int, 3>& cell) const {
+    if (std::size_t(level) >= levels.size()) return false;
+    const auto& d = levelDims[std::size_t(level)];
+    return levels[std::size_t(level)]
+                 [std::size_t(cell[0] >> level) +
+                  std::size_t(d[0]) * (std::size_t(cell[1] >> level) +
+                                       std::size_t(d[1]) * std::size_t(cell[2] >> level))] != 0;
+  }
+  // The levels above levels[0] (which the caller fills, per macrocell): a block is marked when
+  // all its blocks one level down are.
+  void addCoarserLevels();
+};
+
 // One bit per trilinear cell (named by its low corner voxel, 0 .. max(n - 2, 0) per axis, as
 // the kernel picks it) of the box `lo` .. lo + cells - 1 that holds the cells of every sample in
 // a macrocell where a covered object may contribute (the only samples ever tested), x fastest:
@@ -68,41 +87,22 @@ struct CellBox {
 struct SampleBits {
   std::array<int, 3> lo{0, 0, 0}, cells{1, 1, 1};
   std::vector<std::uint64_t> words;
-  // Per level of blocks (as CellPyramid's: level 0 the macrocells, level L + 1 the 2x2x2 blocks
-  // of level L), per block: 1 when the bit of every cell that a sample whose nearest voxel lies
-  // in the block can use is set, so that a piece there needs no per-sample test. 0 where no
+  // Per block: marked when the bit of every cell that a sample whose nearest voxel lies in the
+  // block can use is set, so that a piece there needs no per-sample test. Unmarked where no
   // covered object may contribute (those cells may lie outside the box).
-  std::vector<std::vector<std::uint8_t>> allLive;
-  std::vector<std::array<int, 3>> levelDims;  // per level, in blocks
-  // Whether the block of `level` around macrocell `cell` is all live (false past the levels).
+  BlockMarks allLive;
   bool blockAllLive(int level, const std::array<int, 3>& cell) const {
-    if (std::size_t(level) >= allLive.size()) return false;
-    const auto& d = levelDims[std::size_t(level)];
-    return allLive[std::size_t(level)]
-                  [std::size_t(cell[0] >> level) +
-                   std::size_t(d[0]) * (std::size_t(cell[1] >> level) +
-                                        std::size_t(d[1]) * std::size_t(cell[2] >> level))] != 0;
+    return allLive.marked(level, cell);
   }
 };
 
-// Per macrocell, and per block of each coarser level (as SampleBits::allLive's levels): 1 when
-// every voxel that a sample whose nearest voxel lies there can read, the gradient's stencil
-// included (8c - 2 .. 8c + 9 per axis, clamped to the grid), is exactly +0. The kernel's value
-// and gradient of such a sample are then +0 exactly, whatever its lerp weights
-// (+0 * t + +0 * (1 - t) = +0), so a sample of a transfer function of opacity 0 at 0 adds
-// exactly nothing to any local style but the segment's sample count and MIP's largest value.
-struct ZeroBlocks {
-  std::vector<std::vector<std::uint8_t>> levels;
-  std::vector<std::array<int, 3>> levelDims;  // per level, in blocks
-  bool blockZero(int level, const std::array<int, 3>& cell) const {
-    if (std::size_t(level) >= levels.size()) return false;
-    const auto& d = levelDims[std::size_t(level)];
-    return levels[std::size_t(level)]
-                 [std::size_t(cell[0] >> level) +
-                  std::size_t(d[0]) * (std::size_t(cell[1] >> level) +
-                                       std::size_t(d[1]) * std::size_t(cell[2] >> level))] != 0;
-  }
-};
+// Marked per macrocell when every voxel that a sample whose nearest voxel lies there can read,
+// the gradient's stencil included (8c - 2 .. 8c + 9 per axis, clamped to the grid), is exactly
+// +0, and per coarser block when its eight are. The kernel's value and gradient of such a sample
+// are then +0 exactly, whatever its lerp weights (+0 * t + +0 * (1 - t) = +0), so a sample of a
+// transfer function of opacity 0 at 0 adds exactly nothing to any local style but the segment's
+// sample count and MIP's largest value.
+using ZeroBlocks = BlockMarks;
 
 // Whether the transfer function's opacity is exactly 0 at the value 0 in the kernel's
 // evaluation: 0 lies in a span of zero-opacity control points (or past an end point of opacity

@@ -14,6 +14,7 @@
 #include <filesystem>
 #include <random>
 #include <sstream>
+#include <utility>
 
 #include "idvr/error.hpp"
 #include "idvr/fast/renderer.hpp"
@@ -468,6 +469,22 @@ TEST(FastDifferential, LiveRegionClipChangesNoPixel) {
   EXPECT_GT(clippedSomewhere, 0) << "no case left out a no-owner point: the clip never ran";
 }
 
+// The frame with sample skipping (the default) and with every sample classified
+// (FastOptions::sampleSkipping = false): the same pixels bit for bit, the same rays terminated
+// early, and never more samples classified with skipping.
+std::pair<RenderResult, RenderResult> renderWithAndWithoutSampleSkipping(
+    const std::shared_ptr<const Scene>& scene, const FrameRequest& request,
+    const std::string& what) {
+  fast::FastOptions classifyAll;
+  classifyAll.sampleSkipping = false;
+  RenderResult skipping = fast::makeRenderer(scene)->render(request);
+  RenderResult classified = fast::makeRenderer(scene, classifyAll)->render(request);
+  expectBitwiseEqual(skipping.image, classified.image, "sample skipping on vs off, " + what);
+  EXPECT_EQ(skipping.stats.raysTerminatedEarly, classified.stats.raysTerminatedEarly) << what;
+  EXPECT_LE(skipping.stats.samples, classified.stats.samples) << what;
+  return {std::move(skipping), std::move(classified)};
+}
+
 // Inside a macrocell that may contribute, a plain-DVR sample whose trilinear cell interpolates
 // only voxel values where the transfer functions are 0 is not classified (StepCache::sampleBits,
 // liveSamples). Random scenes, proxies too, in every mode, from outside, in perspective and from
@@ -499,15 +516,9 @@ TEST(FastDifferential, SampleSkippingChangesNoPixel) {
     FrameRequest request;
     request.mode = CompositingMode(i % 6);
     request.threads = 1;
-    fast::FastOptions noSampleSkip;
-    noSampleSkip.sampleSkipping = false;
-    const RenderResult skipped = fast::makeRenderer(scene)->render(request);
-    const RenderResult classified = fast::makeRenderer(scene, noSampleSkip)->render(request);
     const std::string what = "case " + std::to_string(i) + ", " +
                              compositingModeName(*request.mode) + ", seed " + std::to_string(seed);
-    expectBitwiseEqual(skipped.image, classified.image, "sample skipping on vs off, " + what);
-    EXPECT_EQ(skipped.stats.raysTerminatedEarly, classified.stats.raysTerminatedEarly) << what;
-    EXPECT_LE(skipped.stats.samples, classified.stats.samples) << what;
+    const auto [skipped, classified] = renderWithAndWithoutSampleSkipping(scene, request, what);
     // Every lattice point up to where the ray ends is either classified or skipped. Only VPImC
     // can end a ray inside a run that adds nothing (opaque before the front depth, which the
     // run then passes): that run counts whole, where classified its points would count up to
@@ -593,15 +604,9 @@ TEST(FastDifferential, ZeroSamplesOfNonDvrSegmentsChangeNoPixel) {
     FrameRequest request;
     request.mode = CompositingMode(i % 6);
     request.threads = 1;
-    fast::FastOptions classifyAll;
-    classifyAll.sampleSkipping = false;
-    const RenderResult skipping = fast::makeRenderer(shared)->render(request);
-    const RenderResult classified = fast::makeRenderer(shared, classifyAll)->render(request);
     const std::string what = "case " + std::to_string(i) + ", " +
                              compositingModeName(*request.mode) + ", seed " + std::to_string(seed);
-    expectBitwiseEqual(skipping.image, classified.image, "zero samples skipped or not, " + what);
-    EXPECT_EQ(skipping.stats.raysTerminatedEarly, classified.stats.raysTerminatedEarly) << what;
-    EXPECT_LE(skipping.stats.samples, classified.stats.samples) << what;
+    const auto [skipping, classified] = renderWithAndWithoutSampleSkipping(shared, request, what);
     EXPECT_GE(skipping.stats.samplesSkipped, classified.stats.samplesSkipped) << what;
     if (skipping.stats.samples < classified.stats.samples) ++fewerSomewhere;
   }

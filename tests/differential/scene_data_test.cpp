@@ -19,6 +19,22 @@
 namespace idvr {
 namespace {
 
+// The trilinear low corner that the kernel picks (the position rounded to float, clamped,
+// floored, at most n - 2) for a random sample whose nearest voxel lies in block `block` of
+// `level` along an axis of n voxels: u in [v0 - 1/2, v1 + 1/2), on the block's faces (where the
+// float rounding picks the lower cell) a third of the time.
+int randomCornerInBlock(std::mt19937& rng, int n, int level, int block) {
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  const int v0 = (block << level) * 8;
+  const int v1 = std::min(((block + 1) << level) * 8, n) - 1;
+  const double r = unit(rng);
+  const double u = r < 0.15  ? v0 - 0.5
+                   : r < 0.3 ? std::nextafter(v1 + 0.5, 0.0)
+                             : v0 - 0.5 + unit(rng) * (v1 - v0 + 1);
+  const float f = std::min(std::max(float(u), 0.0f), float(n - 1));
+  return int(std::min(std::floor(f), float(std::max(n - 2, 0))));
+}
+
 TEST(StepCache, CellOwnersNameTheOneOwnerOfUniformCells) {
   // 3 x 2 x 2 macrocells, the last column of cells partial (4 voxels wide): x < 8 is label 1,
   // 8 <= x < 16 is label 1 where y < 4 and nothing (the rest) elsewhere, x >= 16 the rest.
@@ -79,13 +95,12 @@ TEST(StepCache, AllLiveBlocksHoldOnlySamplesOfLiveCells) {
   const fast::FieldData data = fast::makeFieldData(scene->volumes[0].at(0));
   const std::vector<std::uint8_t>& contributes = cache.contributes(0, 0, data);
   const fast::SampleBits& bits = cache.sampleBits(0, {{0, &data, &contributes}});
-  ASSERT_FALSE(bits.allLive.empty());
+  ASSERT_FALSE(bits.allLive.levels.empty());
   const std::uint32_t seed = test::testSeed();
   std::mt19937 rng(seed);
-  std::uniform_real_distribution<double> unit(0.0, 1.0);
   int marked = 0, unmarked = 0;
-  for (std::size_t level = 0; level < bits.allLive.size(); ++level) {
-    const auto& d = bits.levelDims[level];
+  for (std::size_t level = 0; level < bits.allLive.levels.size(); ++level) {
+    const auto& d = bits.allLive.levelDims[level];
     for (int bz = 0; bz < d[2]; ++bz)
       for (int by = 0; by < d[1]; ++by)
         for (int bx = 0; bx < d[0]; ++bx) {
@@ -101,16 +116,7 @@ TEST(StepCache, AllLiveBlocksHoldOnlySamplesOfLiveCells) {
           for (int s = 0; s < 300; ++s) {
             std::array<int, 3> corner{};
             for (int a = 0; a < 3; ++a) {
-              const int n = grid.dims[a];
-              const int v0 = (block[a] << level) * 8;
-              const int v1 = std::min(((block[a] + 1) << level) * 8, n) - 1;
-              ASSERT_LE(v0, v1);
-              const double r = unit(rng);
-              double u = r < 0.15  ? v0 - 0.5
-                         : r < 0.3 ? std::nextafter(v1 + 0.5, 0.0)
-                                   : v0 - 0.5 + unit(rng) * (v1 - v0 + 1);
-              float f = std::min(std::max(float(u), 0.0f), float(n - 1));
-              corner[a] = int(std::min(std::floor(f), float(std::max(n - 2, 0))));
+              corner[a] = randomCornerInBlock(rng, grid.dims[a], int(level), block[a]);
               ASSERT_GE(corner[a], bits.lo[a]);
               ASSERT_LT(corner[a], bits.lo[a] + bits.cells[a]);
               corner[a] -= bits.lo[a];
@@ -172,7 +178,7 @@ TEST(StepCache, ZeroBlocksHoldOnlySamplesThatReadZeros) {
           for (int bx = 0; bx < d[0]; ++bx) {
             const std::array<int, 3> block{bx, by, bz};
             const std::array<int, 3> cell{bx << level, by << level, bz << level};
-            if (!zero.blockZero(int(level), cell)) {
+            if (!zero.marked(int(level), cell)) {
               ++unmarked;
               continue;
             }
@@ -181,18 +187,9 @@ TEST(StepCache, ZeroBlocksHoldOnlySamplesThatReadZeros) {
             for (int s = 0; s < 200; ++s) {
               std::array<int, 3> lo{}, hi{};
               for (int a = 0; a < 3; ++a) {
-                const int n = grid.dims[a];
-                const int v0 = (block[a] << level) * 8;
-                const int v1 = std::min(((block[a] + 1) << level) * 8, n) - 1;
-                ASSERT_LE(v0, v1);
-                const double r = unit(rng);
-                const double u = r < 0.15  ? v0 - 0.5
-                                 : r < 0.3 ? std::nextafter(v1 + 0.5, 0.0)
-                                           : v0 - 0.5 + unit(rng) * (v1 - v0 + 1);
-                const float f = std::min(std::max(float(u), 0.0f), float(n - 1));
-                const int corner = int(std::min(std::floor(f), float(std::max(n - 2, 0))));
+                const int corner = randomCornerInBlock(rng, grid.dims[a], int(level), block[a]);
                 lo[a] = std::max(corner - 1, 0);
-                hi[a] = std::min(corner + 2, n - 1);
+                hi[a] = std::min(corner + 2, grid.dims[a] - 1);
               }
               for (int z = lo[2]; z <= hi[2]; ++z)
                 for (int y = lo[1]; y <= hi[1]; ++y)
