@@ -1414,7 +1414,9 @@ def main():
         summary += headline
         def named(name, cases):
             counts = target_counts(cases)
-            return f"{name} ({counts})" if counts else name
+            if not counts:
+                return name
+            return f"{name[:-1]}; {counts})" if name.endswith(")") else f"{name} ({counts})"
         met = [name for name, cases in targets if target_state(cases) == "met"]
         missed = [named(name, cases) for name, cases in targets
                   if target_state(cases) == "missed"]
