@@ -252,6 +252,54 @@ def gnuplot(script, data_files, out_png):
     return True
 
 
+def bash_times_children(text):
+    """CPU seconds (user + system) of the finished children in the output of bash's `times`
+    (its second line, e.g. "1m2.500s 0m0.250s"), or None."""
+    lines = text.split("\n")
+    if len(lines) < 2:
+        return None
+    seconds = 0.0
+    fields = lines[1].split()
+    if len(fields) != 2:
+        return None
+    for field in fields:
+        m = re.fullmatch(r"(\d+)m([\d.]+)s", field)
+        if not m:
+            return None
+        seconds += 60 * int(m.group(1)) + float(m.group(2))
+    return seconds
+
+
+def other_processes(cpustat_start, cpustat_end, children_start, children_end, clk_tck, cpus):
+    """What the machine did besides the run, from /proc/stat's cpu line at its start and end
+    and the CPU time of the script's children (bash's `times`) at both: {"wall_s", "busy_s",
+    "ours_s", "others_s", "others_cpus" (others_s / wall_s: CPUs kept busy by other jobs on
+    average), "steal_s"}, or None where a file is missing or malformed."""
+    try:
+        a = [int(x) for x in cpustat_start.split()[1:9]]
+        b = [int(x) for x in cpustat_end.split()[1:9]]
+        tick = float(clk_tck)
+    except (ValueError, IndexError):
+        return None
+    ours_start, ours_end = bash_times_children(children_start), bash_times_children(children_end)
+    if len(a) < 8 or len(b) < 8 or ours_start is None or ours_end is None or not cpus:
+        return None
+    d = [y - x for x, y in zip(a, b)]  # user nice system idle iowait irq softirq steal
+    wall = sum(d) / tick / cpus
+    if wall <= 0:
+        return None
+    busy = (d[0] + d[1] + d[2] + d[5] + d[6]) / tick
+    ours = ours_end - ours_start
+    others = max(0.0, busy - ours)
+    return {"wall_s": wall, "busy_s": busy, "ours_s": ours, "others_s": others,
+            "others_cpus": others / wall, "steal_s": d[7] / tick}
+
+
+# A run counts as loaded when other jobs kept this much of a CPU busy on average. The kernel's
+# own threads and the tick accounting's rounding stay well under it on an idle machine.
+LOADED_OTHER_CPUS = 0.1
+
+
 def images_alike(like):
     """The peer's likeness figures (vtk_peer.py --like): True when the two images look alike
     (coverage overlap >= 0.95, luminance correlation >= 0.85 and at least 0.3 above the
@@ -287,9 +335,16 @@ def main():
     simd = [f for f in ("sse4_2", "avx2", "avx512f", "fma") if flags and f in flags.group(1).split()]
     load_start = read("loadavg-start").split()
     load_end = read("loadavg-end").split()
+    others = other_processes(read("cpustat-start"), read("cpustat-end"),
+                             read("children-cpu-start"), read("children-cpu-end"),
+                             read("clk-tck").strip(), int(cpus.group(1)) if cpus else 0)
+    quiet_wait = read("quiet-wait").split()
     loaded = os.environ.get("BENCH_LOADED")
     if loaded is None:
-        loaded = "1" if load_start and float(load_start[0]) > 1.5 else "0"
+        if others:
+            loaded = "1" if others["others_cpus"] > LOADED_OTHER_CPUS else "0"
+        else:  # runs before December 16 kept only the load average (taken after the build)
+            loaded = "1" if load_start and float(load_start[0]) > 1.5 else "0"
     stamp = datetime.datetime.fromtimestamp(
         os.path.getmtime(os.path.join(args.results, "lscpu.txt")), datetime.timezone.utc)
 
@@ -621,9 +676,15 @@ def main():
       f"(`BENCH_REPS`) the intervals are wide.")
     w("")
     if loaded == "1":
+        if others:
+            shared = (f"other processes took {others['others_s']:.0f} CPU-seconds during the "
+                      f"{others['wall_s'] / 60:.0f}-minute run, {others['others_cpus']:.2f} of a "
+                      f"CPU on average")
+        else:
+            shared = (f"load average {' '.join(load_start[:3]) or 'n/a'} at the start, "
+                      f"{' '.join(load_end[:3]) or 'n/a'} at the end")
         w(f"> **Measured on a loaded machine.** Other jobs (compilers, test suites) shared the two "
-          f"cores during this run: load average {' '.join(load_start[:3]) or 'n/a'} at the start, "
-          f"{' '.join(load_end[:3]) or 'n/a'} at the end. Absolute times are pessimistic and "
+          f"cores during this run: {shared}. Absolute times are pessimistic and "
           f"noisy; ratios of runs taken close together are more trustworthy than absolute "
           f"figures, and thread scaling is understated. CPU-time columns (all threads of the "
           f"process) are given beside wall-time ratios because they do not count waiting for a "
@@ -689,6 +750,16 @@ def main():
         w(f"* Highway target chosen at run time: {next(iter(roof.values()))[1] or 'n/a'}.")
     w(f"* Run started {stamp:%Y-%m-%d %H:%M} UTC; load average at start "
       f"{' '.join(load_start[:3]) or 'n/a'}, at end {' '.join(load_end[:3]) or 'n/a'}.")
+    if others:
+        waited = (f" The run began after {quiet_wait[0]} s of waiting for both CPUs to be busy "
+                  f"less than a tenth of 5 s" if quiet_wait else "")
+        if quiet_wait and len(quiet_wait) == 3 and int(quiet_wait[1]) * 10 >= int(quiet_wait[2]):
+            waited += " (they never were: it began at the wait's limit)"
+        w(f"* Other processes: {others['others_s']:.1f} CPU-seconds during the "
+          f"{others['wall_s'] / 60:.1f}-minute run ({others['others_cpus']:.3f} of a CPU on "
+          f"average; the run's own processes took {others['ours_s']:.0f} CPU-seconds, the "
+          f"hypervisor {others['steal_s']:.1f} s of steal). The machine counts as loaded above "
+          f"{LOADED_OTHER_CPUS} of a CPU.{waited + '.' if waited else ''}")
     w("")
 
     w("## Fast vs reference, per mode (512², scene view, 2 threads)")

@@ -15,8 +15,10 @@
 # (skip the 512^3 phantom), VTK_FRAMES (frames per peer round, default 5), VTK_ROUNDS (rounds of
 # the peer alternating with the fast backend's DVR frames, default 3), BENCH_PAIR_ROUNDS (rounds
 # of the pinned CPU 0 / CPU 1 / both runs, default 3), BENCH_PAIR_REPS (frames per pinned run,
-# default 5), IDVR_DATA (data folder, default ../shared/data), BENCH_LOADED=1 (label the report
-# as measured on a loaded machine; default: decided from the load average at the start).
+# default 5), IDVR_DATA (data folder, default ../shared/data), BENCH_QUIET_WAIT (seconds to wait
+# at most, after the build, for a quiet machine; default 300), BENCH_LOADED=1 or 0 (label the
+# report as measured on a loaded machine or not; default: decided from the CPU time that other
+# processes took during the run).
 # Needs: cmake, ninja, python3, taskset (util-linux) for the pinned runs; for the peer
 # python3-vtk9 and xvfb; for plots gnuplot-nox (apt-get install -y python3-vtk9 xvfb
 # gnuplot-nox). The peer runs under /usr/bin/python3, where Debian installs the vtk module.
@@ -43,7 +45,28 @@ if [[ "${BENCH_SKIP_RUN:-0}" != 1 ]]; then
     "${tests_flag[@]}" >/dev/null
   ninja -C "$BUILD" -j2 idvr_bench idvr
   rm -rf "$OUT.part" && mkdir -p "$OUT.part"
+  # The build just ran on both cores, and other jobs may still: wait (at most BENCH_QUIET_WAIT
+  # seconds, default 300) until the CPUs are busy less than a tenth of 5 s, so that the run
+  # starts on a quiet machine. /proc/stat's cpu line: user nice system idle iowait irq softirq
+  # steal.
+  quiet_limit="${BENCH_QUIET_WAIT:-300}"
+  waited=0
+  while :; do
+    read -r -a before </proc/stat
+    sleep 5
+    read -r -a after </proc/stat
+    busy=$(((after[1] + after[2] + after[3] + after[6] + after[7]) -
+      (before[1] + before[2] + before[3] + before[6] + before[7])))
+    total=$((busy + (after[4] + after[5] + after[8]) - (before[4] + before[5] + before[8])))
+    waited=$((waited + 5))
+    ((busy * 10 < total || waited >= quiet_limit)) && break
+  done
+  echo "$waited $busy $total" >"$OUT.part/quiet-wait"
+  echo "== waited ${waited} s for a quiet machine (busy $busy of $total ticks in the last 5 s)" >&2
   cat /proc/loadavg >"$OUT.part/loadavg-start"
+  head -1 /proc/stat >"$OUT.part/cpustat-start"
+  getconf CLK_TCK >"$OUT.part/clk-tck"
+  times >"$OUT.part/children-cpu-start"
   lscpu >"$OUT.part/lscpu.txt"
   run() {  # name filter reps extra-args...
     local name="$1" filter="$2" reps="$3"
@@ -172,6 +195,10 @@ if [[ "${BENCH_SKIP_RUN:-0}" != 1 ]]; then
     done
   fi
   cat /proc/loadavg >"$OUT.part/loadavg-end"
+  head -1 /proc/stat >"$OUT.part/cpustat-end"
+  # The CPU time of this script's finished children (every run above): with the machine's busy
+  # time between the two cpustat files, what other jobs took meanwhile.
+  times >"$OUT.part/children-cpu-end"
   rm -rf "$OUT" && mv "$OUT.part" "$OUT"
 fi
 

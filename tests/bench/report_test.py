@@ -119,13 +119,50 @@ class LoadRuns(unittest.TestCase):
             self.assertAlmostEqual(se, 1.2533 * 2.0 / 2.0)
 
 
+class OtherProcesses(unittest.TestCase):
+    """Whether a run shared the machine: the CPU time /proc/stat counts beyond the run's own."""
+
+    START = "cpu  1000 0 200 5000 10 0 5 0 0 0\n"
+    CHILDREN_START = "0m0.010s 0m0.002s\n0m30.000s 0m2.000s\n"
+
+    def test_bash_times_gives_the_childrens_user_and_system_seconds(self):
+        self.assertAlmostEqual(report.bash_times_children(self.CHILDREN_START), 32.0)
+        self.assertAlmostEqual(report.bash_times_children("0m0s 0m0s\n1m2.5s 0m0.25s\n"), 62.75)
+        self.assertIsNone(report.bash_times_children("0m0.010s 0m0.002s\n"))
+        self.assertIsNone(report.bash_times_children("0m0.010s 0m0.002s\n1h 2m\n"))
+
+    def test_busy_time_beyond_the_runs_own_is_the_others(self):
+        # 600 s of wall time on 2 CPUs at 100 ticks/s: 120000 ticks, 90000 of them busy
+        # (user, nice, system, irq, softirq), 1000 stolen; the run's children took 840 s.
+        end = "cpu  80000 1000 9200 33000 1010 500 505 1000 0 0\n"
+        children_end = "0m0.020s 0m0.004s\n13m30.000s 1m2.000s\n"
+        o = report.other_processes(self.START, end, self.CHILDREN_START, children_end, "100", 2)
+        self.assertAlmostEqual(o["wall_s"], 600.0)
+        self.assertAlmostEqual(o["busy_s"], 900.0)
+        self.assertAlmostEqual(o["ours_s"], 840.0)
+        self.assertAlmostEqual(o["others_s"], 60.0)
+        self.assertAlmostEqual(o["others_cpus"], 0.1)
+        self.assertAlmostEqual(o["steal_s"], 10.0)
+
+    def test_missing_or_malformed_files_give_nothing(self):
+        end = "cpu  80000 1000 9200 33000 1010 500 505 1000 0 0\n"
+        self.assertIsNone(report.other_processes("", end, self.CHILDREN_START,
+                                                 self.CHILDREN_START, "100", 2))
+        self.assertIsNone(report.other_processes(self.START, end, self.CHILDREN_START, "",
+                                                 "100", 2))
+        self.assertIsNone(report.other_processes(self.START, end, self.CHILDREN_START,
+                                                 self.CHILDREN_START, "x", 2))
+
+
 class WholeReport(unittest.TestCase):
     """The thread target of a synthetic run, end to end: the verdict in the table and the
     README block follows the interval, not the median alone."""
 
-    def render(self, one_thread, two_threads):
+    def render(self, one_thread, two_threads, files=None):
         d = tempfile.mkdtemp()
         open(os.path.join(d, "lscpu.txt"), "w").write("Model name: test\nCPU(s): 2\n")
+        for name, text in (files or {}).items():
+            open(os.path.join(d, name), "w").write(text)
         frames = []
         for mode in ("dvr", "mimp-cylindrical"):
             for threads, times in ((1, one_thread), (2, two_threads)):
@@ -156,6 +193,31 @@ class WholeReport(unittest.TestCase):
         _, row, readme = self.render([150, 151, 149, 150, 152], [100, 101, 99, 100, 100])
         self.assertTrue(row and row[0].endswith("| **missed** |"), row)
         self.assertIn("**Missed:** 1 → 2 threads ≥ 1.8× (2 cases: 2 missed)", readme)
+
+    def test_a_run_is_labelled_loaded_by_the_cpu_time_other_processes_took(self):
+        # The load average at the start (just after the build) says loaded; the CPU time says
+        # which it was. 600 s on 2 CPUs: the run took 1000 s, the others 20 or 200.
+        def files(others_ticks):
+            return {"loadavg-start": "1.9 1.2 0.8 1/100 1\n",
+                    "cpustat-start": "cpu  0 0 0 0 0 0 0 0 0 0\n",
+                    "cpustat-end": f"cpu  {100000 + others_ticks} 0 0 {20000 - others_ticks} "
+                                   f"0 0 0 0 0 0\n",
+                    "children-cpu-start": "0m0s 0m0s\n0m0s 0m0s\n",
+                    "children-cpu-end": "0m0s 0m0s\n16m40s 0m0s\n",
+                    "clk-tck": "100\n", "quiet-wait": "15 3 1000\n"}
+        times = ([200, 201, 199], [100, 101, 99])
+        page, _, _ = self.render(*times, files=files(2000))
+        self.assertNotIn("Measured on a loaded machine", page)
+        self.assertIn("* Other processes: 20.0 CPU-seconds during the 10.0-minute run (0.033 of "
+                      "a CPU on average; the run's own processes took 1000 CPU-seconds", page)
+        self.assertIn("after 15 s of waiting", page)
+        page, _, _ = self.render(*times, files=files(20000))
+        self.assertIn("> **Measured on a loaded machine.** Other jobs (compilers, test suites) "
+                      "shared the two cores during this run: other processes took 200 "
+                      "CPU-seconds during the 10-minute run, 0.33 of a CPU on average.", page)
+        without = {k: v for k, v in files(0).items() if k == "loadavg-start"}
+        page, _, _ = self.render(*times, files=without)
+        self.assertIn("Measured on a loaded machine", page)  # the old rule, from the load average
 
 
 if __name__ == "__main__":
