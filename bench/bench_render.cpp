@@ -16,6 +16,7 @@
 
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <map>
 #include <set>
@@ -167,6 +168,66 @@ constexpr CompositingMode kModes[] = {
     CompositingMode::AimcImage, CompositingMode::AimcObject,      CompositingMode::Vpimc};
 constexpr int kAzimuths[] = {0, 72, 144, 216, 288};
 
+// 1 → 2 threads as paired frames: the speed of each vCPU of these VMs moves by up to half over
+// tens of seconds, so 1-thread and 2-thread frames taken minutes apart (the core runs) can
+// disagree by that much. Here each repetition renders kPairs pairs of one 1-thread and one
+// 2-thread frame, back to back, in alternating order, after one untimed frame of each; its
+// counters are the medians over its pairs of the two times and of their ratio (speed_up).
+// The time Google Benchmark reports is the pairs' total; docs/performance.md reads the counters.
+constexpr int kPairs = 3;
+
+void runThreadPairs(benchmark::State& state, const RunSpec& spec) {
+  std::unique_ptr<Renderer> renderer;
+  try {
+    renderer = fast::makeRenderer(variantScene(spec));
+  } catch (const std::exception& e) {
+    state.SkipWithError((std::string("scene unavailable: ") + e.what()).c_str());
+    return;
+  }
+  FrameRequest request;
+  request.mode = spec.mode;
+  request.width = request.height = spec.size;
+  auto frameMs = [&](int threads) {
+    request.threads = threads;
+    return renderer->render(request).stats.milliseconds;
+  };
+  std::vector<double> one, two, ratio;
+  try {
+    frameMs(1);
+    frameMs(2);
+    for (auto _ : state) {
+      double total = 0.0;
+      for (int p = 0; p < kPairs; ++p) {
+        double t1, t2;
+        if (p % 2 == 0) {
+          t1 = frameMs(1);
+          t2 = frameMs(2);
+        } else {
+          t2 = frameMs(2);
+          t1 = frameMs(1);
+        }
+        one.push_back(t1);
+        two.push_back(t2);
+        ratio.push_back(t1 / t2);
+        total += t1 + t2;
+      }
+      state.SetIterationTime(total / 1000.0);
+    }
+  } catch (const std::exception& e) {
+    state.SkipWithError((std::string("render failed: ") + e.what()).c_str());
+    return;
+  }
+  auto median = [](std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    const std::size_t n = v.size();
+    return n == 0 ? 0.0 : n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+  };
+  state.counters["ms_1_thread"] = median(one);
+  state.counters["ms_2_threads"] = median(two);
+  state.counters["speed_up"] = median(ratio);
+  state.counters["pairs"] = double(ratio.size());
+}
+
 void registerAll() {
   gBaselineRssMiB = peakRssMiB();
   std::vector<RunSpec> specs;
@@ -222,6 +283,19 @@ void registerAll() {
     add({scene, "fast", CompositingMode::Dvr, "scene", 512, -1, 2, true});
     if (n <= 128) add({scene, "reference", CompositingMode::Dvr, "scene", 256, -1, 2});
   }
+
+  for (const char* scene : realScenes)
+    for (CompositingMode mode : kModes) {
+      const RunSpec spec{scene, "fast", mode, "scene", 512, -1, 0};
+      const std::string name = std::string("threads/scene:") + scene +
+                               "/backend:fast/mode:" + compositingModeName(mode) +
+                               "/scheme:scene/size:512/view:scene";
+      benchmark::RegisterBenchmark(name.c_str(),
+                                   [spec](benchmark::State& state) { runThreadPairs(state, spec); })
+          ->Unit(benchmark::kMillisecond)
+          ->UseManualTime()
+          ->Iterations(1);
+    }
 
   std::set<std::string> seen;
   for (const RunSpec& spec : specs) {

@@ -174,6 +174,38 @@ def ratio_interval(num, den, key):
     return a / b * math.exp(-half), a / b * math.exp(half)
 
 
+def median_interval(values, key):
+    """The 95% interval of median(values): a percentile bootstrap (BOOTSTRAP_ROUNDS resamples,
+    seeded by `key`). None with fewer than two values."""
+    if not values or len(values) < 2:
+        return None
+    rng = random.Random(key)
+    medians = sorted(statistics.median(rng.choices(values, k=len(values)))
+                     for _ in range(BOOTSTRAP_ROUNDS))
+    return medians[int(0.025 * BOOTSTRAP_ROUNDS)], medians[int(0.975 * BOOTSTRAP_ROUNDS) - 1]
+
+
+def thread_pairs_of(r):
+    """The paired 1 → 2 thread runs (the bench's threads/ family, file thread-pairs): per (scene,
+    mode), each repetition's median speed-up over its pairs of frames, and the medians over the
+    repetitions of the speed-up and of each side's time."""
+    out = {}
+    for (file_key, name), run in r.runs.items():
+        keys = parse_name(name)
+        if file_key != "thread-pairs" or keys.get("family") != "threads" or run.get("error"):
+            continue
+        entries = run.get("entries") or [run["counters"]]
+        ups = [e["speed_up"] for e in entries if e.get("speed_up")]
+        if not ups:
+            continue
+        out[(keys.get("scene"), keys.get("mode"))] = {
+            "speed_ups": ups, "speed_up": statistics.median(ups),
+            "t1": statistics.median(e["ms_1_thread"] for e in entries if e.get("speed_up")),
+            "t2": statistics.median(e["ms_2_threads"] for e in entries if e.get("speed_up")),
+            "pairs": sum(int(e.get("pairs", 0)) for e in entries if e.get("speed_up"))}
+    return out
+
+
 def judge(value, interval, ok):
     """"met", "missed" or "undecided": met when the whole 95% interval meets the target, missed
     when none of it does, undecided when it straddles the threshold (the run's own noise could
@@ -418,6 +450,13 @@ def main():
         for mode in MODES:
             t1, t2 = fast(r, scene, mode, threads=1), fast(r, scene, mode, threads=2)
             thread_ratio[(scene, mode)] = (t1, t2, t1 / t2 if t1 and t2 else None)
+    # Where the run has them, the paired frames decide (thread_pairs_of): the core runs' 1- and
+    # 2-thread frames of a case lie minutes apart, across changes of the vCPUs' speed.
+    thread_pairs = thread_pairs_of(r)
+    thread_core = dict(thread_ratio)
+    for key, p in thread_pairs.items():
+        if key in thread_ratio:
+            thread_ratio[key] = (p["t1"], p["t2"], p["speed_up"])
     vtk_ratio = {}
     for scene in REAL:
         # The fast frames between the peer's rounds where the run has them, else the core runs'.
@@ -444,9 +483,13 @@ def main():
             f_run = same if same and not same.get("error") else fast_run(scene, mode)
             ref_interval[(scene, mode)] = ratio_interval(spread(ref_run), spread(f_run),
                                                          f"reference/{scene}/{mode}")
-            thread_interval[(scene, mode)] = ratio_interval(
-                spread(fast_run(scene, mode, threads=1)), spread(fast_run(scene, mode)),
-                f"threads/{scene}/{mode}")
+            if (scene, mode) in thread_pairs:
+                thread_interval[(scene, mode)] = median_interval(
+                    thread_pairs[(scene, mode)]["speed_ups"], f"threads/{scene}/{mode}")
+            else:
+                thread_interval[(scene, mode)] = ratio_interval(
+                    spread(fast_run(scene, mode, threads=1)), spread(fast_run(scene, mode)),
+                    f"threads/{scene}/{mode}")
     for scene in REAL + ["spheres-256"]:
         for mode in MODES:
             if mode != "dvr":
@@ -730,7 +773,8 @@ def main():
                            if max(ceilings) < 1.8 else ""))
     unjudged_note = (f"; {thr_unjudged} of {thr_unjudged + len(thr_judged)} above what the "
                      f"machine allows, not judged" if thr_unjudged else "")
-    w(f"* 1 → 2 threads: **{span(thr_vals, 2)}×** (target ≥ 1.8×: {headline_verdict(st_thr, thread_state.values())}"
+    paired_note = " in paired frames" if thread_pairs else ""
+    w(f"* 1 → 2 threads{paired_note}: **{span(thr_vals, 2)}×** (target ≥ 1.8×: {headline_verdict(st_thr, thread_state.values())}"
       f"{unjudged_note}){ceiling_note}.")
     if fits:
         w(f"* Time against samples taken: straight-line fits with R² "
@@ -987,15 +1031,35 @@ def main():
       "the slower CPU alone) cannot come from threading: its 1-thread repetitions caught a slow "
       "phase of the machine, so it is shown and not judged.")
     w("")
-    w("| scene | mode | 1 thread ms | 2 threads ms | speed-up | 95% interval | target |")
-    w("|---|---|---:|---:|---:|---:|---|")
+    if thread_pairs:
+        reps = sorted({len(p["speed_ups"]) for p in thread_pairs.values()})
+        pairs = sorted({p["pairs"] for p in thread_pairs.values()})
+        w(f"**Paired frames.** Each vCPU's speed moves by up to half over tens of seconds on these "
+          f"VMs, and the core runs' 1- and 2-thread repetitions of a case lie minutes apart: "
+          f"in the core run of 07:00 UTC on December 16, ct-head DVR's 1-thread repetitions came "
+          f"out at either 410 or 620 ms, "
+          f"and a speed-up over such medians says more about the machine's phases than about "
+          f"the threading. So the speed-ups judged here come from a run of their own "
+          f"(`idvr_bench --benchmark_filter='^threads/'`): each repetition renders, after one "
+          f"untimed frame of each, three pairs of one 1-thread and one 2-thread frame back to "
+          f"back in alternating order, and keeps the median of its three ratios; the speed-up "
+          f"is the median over {'/'.join(map(str, reps))} repetitions "
+          f"({'/'.join(map(str, pairs))} pairs per case), its interval a bootstrap of that "
+          f"median, and the ms columns the medians of each side. The last column is the core "
+          f"runs' speed-up (medians of randomly interleaved repetitions), shown and not judged.")
+        w("")
+    w("| scene | mode | 1 thread ms | 2 threads ms | speed-up | 95% interval | target | "
+      "core runs' speed-up |")
+    w("|---|---|---:|---:|---:|---:|---|---:|")
     for (scene, mode), (t1, t2, ratio) in thread_ratio.items():
         if ratio is not None and not thread_judged(scene, ratio):
             judged = f"not judged (above {fmt(cpu_ceiling[scene]['upper'], 2)}×)"
         else:
             judged = case_verdict(thread_state.get((scene, mode)))
+        core = thread_core.get((scene, mode), (None, None, None))[2]
         w(f"| {scene} | {mode} | {fmt(t1)} | {fmt(t2)} | {fmt(ratio, 2)}× | "
-          f"{fmt_interval(thread_interval.get((scene, mode)), 2)} | {judged} |")
+          f"{fmt_interval(thread_interval.get((scene, mode)), 2)} | {judged} | "
+          f"{fmt(core, 2) + '×' if core else 'n/a'} |")
     w("")
     if cpu_ceiling:
         w("**What the machine allows.** The same 1-thread DVR frames (512², scene view), pinned "
@@ -1442,7 +1506,8 @@ def main():
       "--benchmark_repetitions=5 --benchmark_report_aggregates_only=true\n```")
     w("")
     w("Benchmark names are `render/scene:S/backend:B/mode:M/scheme:X/size:PX/view:AZ/threads:T/"
-      "opt:O` and `roofline/volume:N`, so any subset can be selected by regular expression. "
+      "opt:O`, `threads/scene:S/backend:fast/mode:M/scheme:scene/size:512/view:scene` (the "
+      "paired 1- and 2-thread frames) and `roofline/volume:N`, so any subset can be selected by regular expression. "
       "Scenes `engine` and `ct-head` need the data folder (`IDVR_DATA`, default "
       "`../shared/data`); without it those runs report an error and the rest still run.")
     w("")

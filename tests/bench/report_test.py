@@ -23,6 +23,11 @@ def entry(name, real_ms, run_type="iteration", aggregate=None, reps=None):
     return b
 
 
+def verdict_cell(row):
+    """The target column of a row of the threads table."""
+    return [c.strip() for c in row.strip("|").split("|")][6]
+
+
 def fast_name(mode, threads):
     return (f"render/scene:engine/backend:fast/mode:{mode}/scheme:scene/size:512/view:scene/"
             f"threads:{threads}/opt:default/process_time/real_time")
@@ -183,15 +188,15 @@ class WholeReport(unittest.TestCase):
     def test_a_speed_up_whose_interval_straddles_the_target_is_undecided(self):
         page, row, readme = self.render([180, 200, 190, 170, 210, 185, 195],
                                         [100, 104, 98, 120, 92, 110, 101])
-        self.assertTrue(row and row[0].endswith("| undecided |"), row)
+        self.assertTrue(row and verdict_cell(row[0]) == "undecided", row)
         self.assertIn("1 → 2 threads ≥ 1.8× (2 cases: 2 undecided)", readme)
         self.assertIn("Undecided (the run's own noise straddles the threshold)", readme)
 
     def test_a_clear_speed_up_is_met_and_a_clear_shortfall_missed(self):
         _, row, readme = self.render([200, 201, 199, 200, 202], [100, 101, 99, 100, 100])
-        self.assertTrue(row and row[0].endswith("| met |"), row)
+        self.assertTrue(row and verdict_cell(row[0]) == "met", row)
         _, row, readme = self.render([150, 151, 149, 150, 152], [100, 101, 99, 100, 100])
-        self.assertTrue(row and row[0].endswith("| **missed** |"), row)
+        self.assertTrue(row and verdict_cell(row[0]) == "**missed**", row)
         self.assertIn("**Missed:** 1 → 2 threads ≥ 1.8× (2 cases: 2 missed)", readme)
 
     def test_a_run_is_labelled_loaded_by_the_cpu_time_other_processes_took(self):
@@ -218,6 +223,30 @@ class WholeReport(unittest.TestCase):
         without = {k: v for k, v in files(0).items() if k == "loadavg-start"}
         page, _, _ = self.render(*times, files=without)
         self.assertIn("Measured on a loaded machine", page)  # the old rule, from the load average
+
+    def test_paired_frames_decide_the_thread_target(self):
+        # The core runs say 2.0× (their 1-thread frames minutes from the 2-thread ones); the
+        # paired frames say what the threading gave, and decide.
+        def pairs(ups):
+            name = ("threads/scene:engine/backend:fast/mode:dvr/scheme:scene/size:512/"
+                    "view:scene/iterations:1/manual_time")
+            runs = [dict(entry(name, 3 * 150.0 * (1 + 1 / u)), ms_1_thread=150.0 * u,
+                         ms_2_threads=150.0, speed_up=u, pairs=3) for u in ups]
+            return {"thread-pairs.json": json.dumps({"benchmarks": runs})}
+        times = ([200, 201, 199, 200, 202], [100, 101, 99, 100, 100])
+        page, row, readme = self.render(*times, files=pairs([1.62, 1.60, 1.63, 1.61, 1.62]))
+        cells = [c.strip() for c in row[0].strip("|").split("|")]
+        self.assertEqual(cells[2:], ["243", "150", "1.62×", "1.60–1.63×", "**missed**", "2.00×"])
+        # mimp-cylindrical has no paired run here: its core runs' 2.00× stands.
+        self.assertIn("* 1 → 2 threads in paired frames: **1.62–2.00×** (target ≥ 1.8×: "
+                      "**missed**, 2 cases: 1 met, 1 missed)", page)
+        self.assertIn("median over 5 repetitions (15 pairs per case)", page)
+        _, row, _ = self.render(*times, files=pairs([1.95, 1.97, 1.96, 1.94, 1.98]))
+        self.assertEqual(verdict_cell(row[0]), "met")
+        # Without the paired run the core runs decide, as before.
+        _, row, _ = self.render(*times)
+        cells = [c.strip() for c in row[0].strip("|").split("|")]
+        self.assertEqual(cells[4], "2.00×")
 
 
 if __name__ == "__main__":
