@@ -12,6 +12,7 @@
 // opt "kernel-twice": fast backend whose SIMD kernel runs twice on every batch
 // (FastOptions::kernelPasses = 2): the frame's extra time is what the kernel costs, which
 // docs/performance.md sets against the time each target leaves for a whole frame.
+#include <sched.h>
 #include <sys/resource.h>
 
 #include <benchmark/benchmark.h>
@@ -168,15 +169,27 @@ constexpr CompositingMode kModes[] = {
     CompositingMode::AimcImage, CompositingMode::AimcObject,      CompositingMode::Vpimc};
 constexpr int kAzimuths[] = {0, 72, 144, 216, 288};
 
-// 1 → 2 threads as paired frames: the speed of each vCPU of these VMs moves by up to half over
-// tens of seconds, so 1-thread and 2-thread frames taken minutes apart (the core runs) can
-// disagree by that much. Here each repetition renders kPairs pairs of one 1-thread and one
-// 2-thread frame, back to back, in alternating order, after one untimed frame of each; its
-// counters are the medians over its pairs of the two times and of their ratio (speed_up).
-// The time Google Benchmark reports is the pairs' total; docs/performance.md reads the counters.
-constexpr int kPairs = 3;
+// 1 → 2 threads measured at one moment. The two vCPUs of these VMs can run at different speeds
+// for minutes (one half again as slow as the other), and each one's speed moves over tens of
+// seconds, so 1- and 2-thread frames taken minutes apart (the core runs) can disagree by that
+// much, and a 1-thread frame's time depends on which CPU the scheduler put it on. Here each
+// repetition renders, after one untimed frame of each kind, kRounds rounds of three frames
+// back to back, their order rotating: 1 thread pinned to CPU 0, 1 thread pinned to CPU 1, and
+// 2 threads unpinned. Per round: speed_up = the faster CPU's 1-thread time / the 2-thread time
+// (the target's hardest reading), allowed = 1 + t_fast / t_slow (what two CPUs of those speeds
+// allow against the faster), and capacity = (1 / (1/t_0 + 1/t_1)) / t_2 (1: the two threads
+// got all that the two CPUs gave alone). The counters are medians over the rounds; the time
+// Google Benchmark reports is the rounds' total. Needs two CPUs to pin to, else it reports an
+// error.
+constexpr int kRounds = 3;
 
 void runThreadPairs(benchmark::State& state, const RunSpec& spec) {
+  cpu_set_t original;
+  if (sched_getaffinity(0, sizeof original, &original) != 0 || !CPU_ISSET(0, &original) ||
+      !CPU_ISSET(1, &original)) {
+    state.SkipWithError("needs CPUs 0 and 1 to pin the 1-thread frames to");
+    return;
+  }
   std::unique_ptr<Renderer> renderer;
   try {
     renderer = fast::makeRenderer(variantScene(spec));
@@ -187,33 +200,45 @@ void runThreadPairs(benchmark::State& state, const RunSpec& spec) {
   FrameRequest request;
   request.mode = spec.mode;
   request.width = request.height = spec.size;
-  auto frameMs = [&](int threads) {
-    request.threads = threads;
-    return renderer->render(request).stats.milliseconds;
+  // kind 0, 1: one thread on that CPU (the calling thread renders a 1-thread frame: the task
+  // arena has no worker); kind 2: two threads, the calling thread free again.
+  auto frameMs = [&](int kind) {
+    if (kind < 2) {
+      cpu_set_t one;
+      CPU_ZERO(&one);
+      CPU_SET(kind, &one);
+      sched_setaffinity(0, sizeof one, &one);
+    }
+    request.threads = kind < 2 ? 1 : 2;
+    const double ms = renderer->render(request).stats.milliseconds;
+    sched_setaffinity(0, sizeof original, &original);
+    return ms;
   };
-  std::vector<double> one, two, ratio;
+  std::vector<double> cpu0, cpu1, two, speedUp, allowed, capacity;
   try {
-    frameMs(1);
-    frameMs(2);
+    for (int kind = 0; kind < 3; ++kind) frameMs(kind);
+    int rotation = 0;
     for (auto _ : state) {
       double total = 0.0;
-      for (int p = 0; p < kPairs; ++p) {
-        double t1, t2;
-        if (p % 2 == 0) {
-          t1 = frameMs(1);
-          t2 = frameMs(2);
-        } else {
-          t2 = frameMs(2);
-          t1 = frameMs(1);
+      for (int r = 0; r < kRounds; ++r, ++rotation) {
+        double t[3];
+        for (int i = 0; i < 3; ++i) {
+          const int kind = (rotation + i) % 3;
+          t[kind] = frameMs(kind);
+          total += t[kind];
         }
-        one.push_back(t1);
-        two.push_back(t2);
-        ratio.push_back(t1 / t2);
-        total += t1 + t2;
+        const double fast = std::min(t[0], t[1]), slow = std::max(t[0], t[1]);
+        cpu0.push_back(t[0]);
+        cpu1.push_back(t[1]);
+        two.push_back(t[2]);
+        speedUp.push_back(fast / t[2]);
+        allowed.push_back(1.0 + fast / slow);
+        capacity.push_back(1.0 / (1.0 / t[0] + 1.0 / t[1]) / t[2]);
       }
       state.SetIterationTime(total / 1000.0);
     }
   } catch (const std::exception& e) {
+    sched_setaffinity(0, sizeof original, &original);
     state.SkipWithError((std::string("render failed: ") + e.what()).c_str());
     return;
   }
@@ -222,10 +247,13 @@ void runThreadPairs(benchmark::State& state, const RunSpec& spec) {
     const std::size_t n = v.size();
     return n == 0 ? 0.0 : n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
   };
-  state.counters["ms_1_thread"] = median(one);
+  state.counters["ms_1_thread_cpu0"] = median(cpu0);
+  state.counters["ms_1_thread_cpu1"] = median(cpu1);
   state.counters["ms_2_threads"] = median(two);
-  state.counters["speed_up"] = median(ratio);
-  state.counters["pairs"] = double(ratio.size());
+  state.counters["speed_up"] = median(speedUp);
+  state.counters["allowed"] = median(allowed);
+  state.counters["capacity"] = median(capacity);
+  state.counters["rounds"] = double(speedUp.size());
 }
 
 void registerAll() {

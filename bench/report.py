@@ -186,23 +186,27 @@ def median_interval(values, key):
 
 
 def thread_pairs_of(r):
-    """The paired 1 → 2 thread runs (the bench's threads/ family, file thread-pairs): per (scene,
-    mode), each repetition's median speed-up over its pairs of frames, and the medians over the
-    repetitions of the speed-up and of each side's time."""
+    """The 1 → 2 thread runs measured at one moment (the bench's threads/ family, file
+    thread-pairs): per (scene, mode), each repetition's speed-up (the faster CPU's pinned
+    1-thread time over the 2-thread time, a median over its rounds), and the medians over the
+    repetitions of the speed-up, of what the two CPUs allowed, of the share of their capacity,
+    and of the times."""
     out = {}
     for (file_key, name), run in r.runs.items():
         keys = parse_name(name)
         if file_key != "thread-pairs" or keys.get("family") != "threads" or run.get("error"):
             continue
-        entries = run.get("entries") or [run["counters"]]
-        ups = [e["speed_up"] for e in entries if e.get("speed_up")]
-        if not ups:
+        entries = [e for e in (run.get("entries") or [run["counters"]]) if e.get("speed_up")]
+        if not entries:
             continue
+        med = lambda f: statistics.median(f(e) for e in entries)  # noqa: E731
         out[(keys.get("scene"), keys.get("mode"))] = {
-            "speed_ups": ups, "speed_up": statistics.median(ups),
-            "t1": statistics.median(e["ms_1_thread"] for e in entries if e.get("speed_up")),
-            "t2": statistics.median(e["ms_2_threads"] for e in entries if e.get("speed_up")),
-            "pairs": sum(int(e.get("pairs", 0)) for e in entries if e.get("speed_up"))}
+            "speed_ups": [e["speed_up"] for e in entries], "speed_up": med(lambda e: e["speed_up"]),
+            "allowed": med(lambda e: e["allowed"]), "capacity": med(lambda e: e["capacity"]),
+            "cpu0": med(lambda e: e["ms_1_thread_cpu0"]), "cpu1": med(lambda e: e["ms_1_thread_cpu1"]),
+            "t1": med(lambda e: min(e["ms_1_thread_cpu0"], e["ms_1_thread_cpu1"])),
+            "t2": med(lambda e: e["ms_2_threads"]),
+            "rounds": sum(int(e.get("rounds", 0)) for e in entries)}
     return out
 
 
@@ -652,12 +656,14 @@ def main():
     # A speed-up above the upper end of what the machine allows (two pinned 1-thread processes at
     # once, against the slower CPU alone) cannot come from threading: its 1-thread repetitions
     # caught a slow phase of the machine. Such a ratio is shown, not judged.
-    def thread_judged(scene, ratio):
+    def thread_judged(scene, ratio, mode=None):
+        if (scene, mode) in thread_pairs:  # pinned at one moment: against the faster CPU
+            return ratio is not None
         bound = cpu_ceiling.get(scene, {}).get("upper")
         return ratio is not None and (bound is None or ratio <= bound)
 
     thr_vals = [v[2] for v in thread_ratio.values() if v[2] is not None] or None
-    thr_judged = [v[2] for (sc, _m), v in thread_ratio.items() if thread_judged(sc, v[2])]
+    thr_judged = [v[2] for (sc, m), v in thread_ratio.items() if thread_judged(sc, v[2], m)]
     thr_unjudged = len(thr_vals or []) - len(thr_judged)
     ok_thr = all(x >= 1.8 for x in thr_judged) if thr_judged else None
 
@@ -672,7 +678,7 @@ def main():
     dense_state = {k: judge(d[0] / roof_dense if d[0] and roof_dense else None,
                             dense_interval.get(k), lambda x: x >= 0.5) for k, d in dense.items()}
     thread_state = {k: judge(v[2], thread_interval.get(k), lambda x: x >= 1.8)
-                    for k, v in thread_ratio.items() if thread_judged(k[0], v[2])}
+                    for k, v in thread_ratio.items() if thread_judged(k[0], v[2], k[1])}
     st_ref = target_state(ref_state.values())
     st_mode = target_state(v for (sc, _m), v in mode_state.items() if sc in REAL)
     st_vtk = target_state(vtk_state.values())
@@ -773,9 +779,17 @@ def main():
                            if max(ceilings) < 1.8 else ""))
     unjudged_note = (f"; {thr_unjudged} of {thr_unjudged + len(thr_judged)} above what the "
                      f"machine allows, not judged" if thr_unjudged else "")
-    paired_note = " in paired frames" if thread_pairs else ""
+    paired_note = " (pinned, at one moment)" if thread_pairs else ""
+    if thread_pairs:
+        ps = thread_pairs.values()
+        capacity_note = (f"; the two CPUs' speeds allowed at most "
+                         f"{span([p['allowed'] for p in ps], 2)}× against the faster, and the "
+                         f"2-thread frames got {span([100 * p['capacity'] for p in ps], 0)}% of "
+                         f"the two CPUs' capacity")
+    else:
+        capacity_note = ""
     w(f"* 1 → 2 threads{paired_note}: **{span(thr_vals, 2)}×** (target ≥ 1.8×: {headline_verdict(st_thr, thread_state.values())}"
-      f"{unjudged_note}){ceiling_note}.")
+      f"{unjudged_note}){capacity_note if thread_pairs else ceiling_note}.")
     if fits:
         w(f"* Time against samples taken: straight-line fits with R² "
           f"**{span([f[2] for f in fits], 3)}** over {len(fits)} series (linear, taken as "
@@ -1033,32 +1047,45 @@ def main():
     w("")
     if thread_pairs:
         reps = sorted({len(p["speed_ups"]) for p in thread_pairs.values()})
-        pairs = sorted({p["pairs"] for p in thread_pairs.values()})
-        w(f"**Paired frames.** Each vCPU's speed moves by up to half over tens of seconds on these "
-          f"VMs, and the core runs' 1- and 2-thread repetitions of a case lie minutes apart: "
-          f"in the core run of 07:00 UTC on December 16, ct-head DVR's 1-thread repetitions came "
-          f"out at either 410 or 620 ms, "
-          f"and a speed-up over such medians says more about the machine's phases than about "
-          f"the threading. So the speed-ups judged here come from a run of their own "
-          f"(`idvr_bench --benchmark_filter='^threads/'`): each repetition renders, after one "
-          f"untimed frame of each, three pairs of one 1-thread and one 2-thread frame back to "
-          f"back in alternating order, and keeps the median of its three ratios; the speed-up "
-          f"is the median over {'/'.join(map(str, reps))} repetitions "
-          f"({'/'.join(map(str, pairs))} pairs per case), its interval a bootstrap of that "
-          f"median, and the ms columns the medians of each side. The last column is the core "
-          f"runs' speed-up (medians of randomly interleaved repetitions), shown and not judged.")
+        rounds = sorted({p["rounds"] for p in thread_pairs.values()})
+        w(f"**Measured at one moment.** The two vCPUs of these VMs can run at different speeds "
+          f"for minutes, one half again as slow as the other, and each one's speed moves over "
+          f"tens of seconds: in the core run of 07:00 UTC on December 16, ct-head DVR's 1-thread "
+          f"repetitions came out at either 410 or 620 ms, depending on when they ran and on "
+          f"which CPU the scheduler put them. So the speed-ups judged here come from a run of "
+          f"their own (`idvr_bench --benchmark_filter='^threads/'`): after one untimed frame of "
+          f"each kind, rounds of three frames back to back, in rotating order: 1 thread pinned "
+          f"to CPU 0, 1 thread pinned to CPU 1, 2 threads. Per round, the speed-up is the "
+          f"faster CPU's 1-thread time over the 2-thread time (the target's hardest reading); "
+          f"two CPUs of those speeds allow at most 1 + t_fast / t_slow against the faster; and "
+          f"the share of capacity is 1 / (1/t_0 + 1/t_1) over the 2-thread time (100%: the two "
+          f"threads got all that the two CPUs gave alone). Each repetition keeps the medians "
+          f"over its rounds; the columns are medians over {'/'.join(map(str, reps))} "
+          f"repetitions ({'/'.join(map(str, rounds))} rounds per case), the interval a "
+          f"bootstrap of the speed-up's median. The last column is the core runs' speed-up "
+          f"(medians of randomly interleaved, unpinned repetitions), shown and not judged.")
         w("")
-    w("| scene | mode | 1 thread ms | 2 threads ms | speed-up | 95% interval | target | "
-      "core runs' speed-up |")
-    w("|---|---|---:|---:|---:|---:|---|---:|")
+        w("| scene | mode | 1 thread ms (faster CPU) | 2 threads ms | speed-up | 95% interval | "
+          "target | 1 thread on CPU 0 / CPU 1 ms | the CPUs allow at most | of capacity | "
+          "core runs' speed-up |")
+        w("|---|---|---:|---:|---:|---:|---|---:|---:|---:|---:|")
+    else:
+        w("| scene | mode | 1 thread ms | 2 threads ms | speed-up | 95% interval | target | "
+          "core runs' speed-up |")
+        w("|---|---|---:|---:|---:|---:|---|---:|")
     for (scene, mode), (t1, t2, ratio) in thread_ratio.items():
-        if ratio is not None and not thread_judged(scene, ratio):
+        if ratio is not None and not thread_judged(scene, ratio, mode):
             judged = f"not judged (above {fmt(cpu_ceiling[scene]['upper'], 2)}×)"
         else:
             judged = case_verdict(thread_state.get((scene, mode)))
         core = thread_core.get((scene, mode), (None, None, None))[2]
+        p = thread_pairs.get((scene, mode))
+        pinned_cells = ""
+        if thread_pairs:
+            pinned_cells = (f"{fmt(p['cpu0'])} / {fmt(p['cpu1'])} | {fmt(p['allowed'], 2)}× | "
+                            f"{100 * p['capacity']:.0f}% | " if p else "n/a | n/a | n/a | ")
         w(f"| {scene} | {mode} | {fmt(t1)} | {fmt(t2)} | {fmt(ratio, 2)}× | "
-          f"{fmt_interval(thread_interval.get((scene, mode)), 2)} | {judged} | "
+          f"{fmt_interval(thread_interval.get((scene, mode)), 2)} | {judged} | {pinned_cells}"
           f"{fmt(core, 2) + '×' if core else 'n/a'} |")
     w("")
     if cpu_ceiling:
@@ -1507,7 +1534,7 @@ def main():
     w("")
     w("Benchmark names are `render/scene:S/backend:B/mode:M/scheme:X/size:PX/view:AZ/threads:T/"
       "opt:O`, `threads/scene:S/backend:fast/mode:M/scheme:scene/size:512/view:scene` (the "
-      "paired 1- and 2-thread frames) and `roofline/volume:N`, so any subset can be selected by regular expression. "
+      "1-thread frames pinned to each CPU and the 2-thread frames, in rounds) and `roofline/volume:N`, so any subset can be selected by regular expression. "
       "Scenes `engine` and `ct-head` need the data folder (`IDVR_DATA`, default "
       "`../shared/data`); without it those runs report an error and the rest still run.")
     w("")

@@ -14,7 +14,7 @@
 # BENCH_MIN_TIME (seconds per repetition of a core run, default 0.01: one frame), BENCH_LARGE=0
 # (skip the 512^3 phantom), VTK_FRAMES (frames per peer round, default 5), VTK_ROUNDS (rounds of
 # the peer alternating with the fast backend's DVR frames, default 3), BENCH_THREAD_REPS (of the
-# paired 1- and 2-thread frames, default 5), BENCH_PAIR_ROUNDS (rounds
+# rounds of pinned 1-thread and 2-thread frames, default 5), BENCH_PAIR_ROUNDS (rounds
 # of the pinned CPU 0 / CPU 1 / both runs, default 3), BENCH_PAIR_REPS (frames per pinned run,
 # default 5), IDVR_DATA (data folder, default ../shared/data), BENCH_QUIET_WAIT (seconds to wait
 # at most, after the build, for a quiet machine; default 300), BENCH_LOADED=1 or 0 (label the
@@ -91,10 +91,10 @@ if [[ "${BENCH_SKIP_RUN:-0}" != 1 ]]; then
   run fast-core "$real/mode:[^/]*/scheme:scene/size:512/view:scene/threads:[12]/opt:default/" "$REPS" \
     --benchmark_min_time="$MIN_TIME" --benchmark_display_aggregates_only=true \
     --benchmark_enable_random_interleaving=true
-  # 1 -> 2 threads in pairs of frames back to back (the bench's threads/ family; each vCPU's
-  # speed moves by up to half within tens of seconds, which frames minutes apart would catch):
-  # BENCH_THREAD_REPS repetitions of three pairs per case, in order (no interleaving: the pairs
-  # themselves are the comparison).
+  # 1 -> 2 threads at one moment (the bench's threads/ family): rounds of a 1-thread frame pinned
+  # to CPU 0, one pinned to CPU 1 and a 2-thread frame, back to back, because the two vCPUs can
+  # differ in speed for minutes and each one's speed moves within tens of seconds.
+  # BENCH_THREAD_REPS repetitions of three rounds per case, in order.
   run thread-pairs '^threads/' "${BENCH_THREAD_REPS:-5}" --benchmark_display_aggregates_only=true
   # What the kernel costs: the same frames with every kernel call made twice (kernel-twice),
   # their repetitions interleaved with the default frames' in a run of their own, several frames

@@ -224,29 +224,41 @@ class WholeReport(unittest.TestCase):
         page, _, _ = self.render(*times, files=without)
         self.assertIn("Measured on a loaded machine", page)  # the old rule, from the load average
 
-    def test_paired_frames_decide_the_thread_target(self):
-        # The core runs say 2.0× (their 1-thread frames minutes from the 2-thread ones); the
-        # paired frames say what the threading gave, and decide.
-        def pairs(ups):
+    def test_frames_pinned_at_one_moment_decide_the_thread_target(self):
+        # The core runs say 2.0× (their 1-thread frames minutes from the 2-thread ones, on
+        # either CPU); the rounds of pinned frames say what the threading gave, and decide.
+        def rounds(cpu0, cpu1, two):
             name = ("threads/scene:engine/backend:fast/mode:dvr/scheme:scene/size:512/"
                     "view:scene/iterations:1/manual_time")
-            runs = [dict(entry(name, 3 * 150.0 * (1 + 1 / u)), ms_1_thread=150.0 * u,
-                         ms_2_threads=150.0, speed_up=u, pairs=3) for u in ups]
+            runs = []
+            for a, b, t in zip(cpu0, cpu1, two):
+                fast, slow = min(a, b), max(a, b)
+                runs.append(dict(entry(name, 3 * (a + b + t)), ms_1_thread_cpu0=a,
+                                 ms_1_thread_cpu1=b, ms_2_threads=t, speed_up=fast / t,
+                                 allowed=1 + fast / slow, capacity=1 / (1 / a + 1 / b) / t,
+                                 rounds=3))
             return {"thread-pairs.json": json.dumps({"benchmarks": runs})}
         times = ([200, 201, 199, 200, 202], [100, 101, 99, 100, 100])
-        page, row, readme = self.render(*times, files=pairs([1.62, 1.60, 1.63, 1.61, 1.62]))
+        # CPU 0 half again as slow as CPU 1: at most 1.67× against CPU 1; 2-thread frames at
+        # 125 ms get 96% of the 120 ms the two allow.
+        page, row, readme = self.render(*times, files=rounds(
+            [300, 303, 297, 300, 301], [200, 202, 198, 200, 199], [125, 126, 124, 125, 125]))
         cells = [c.strip() for c in row[0].strip("|").split("|")]
-        self.assertEqual(cells[2:], ["243", "150", "1.62×", "1.60–1.63×", "**missed**", "2.00×"])
-        # mimp-cylindrical has no paired run here: its core runs' 2.00× stands.
-        self.assertIn("* 1 → 2 threads in paired frames: **1.62–2.00×** (target ≥ 1.8×: "
-                      "**missed**, 2 cases: 1 met, 1 missed)", page)
-        self.assertIn("median over 5 repetitions (15 pairs per case)", page)
-        _, row, _ = self.render(*times, files=pairs([1.95, 1.97, 1.96, 1.94, 1.98]))
+        self.assertEqual(cells[2:], ["200", "125", "1.60×", "1.59–1.60×", "**missed**",
+                                     "300 / 200", "1.67×", "96%", "2.00×"])
+        self.assertIn("* 1 → 2 threads (pinned, at one moment): **1.60–2.00×** (target ≥ 1.8×: "
+                      "**missed**, 2 cases: 1 met, 1 missed); the two CPUs' speeds allowed at "
+                      "most 1.67× against the faster, and the 2-thread frames got 96% of the two "
+                      "CPUs' capacity.", page)
+        self.assertIn("medians over 5 repetitions (15 rounds per case)", page)
+        _, row, _ = self.render(*times, files=rounds(
+            [200, 202, 198, 200, 201], [201, 200, 199, 203, 200], [104, 103, 105, 104, 104]))
         self.assertEqual(verdict_cell(row[0]), "met")
-        # Without the paired run the core runs decide, as before.
+        # Without that run the core runs decide, as before.
         _, row, _ = self.render(*times)
         cells = [c.strip() for c in row[0].strip("|").split("|")]
         self.assertEqual(cells[4], "2.00×")
+        self.assertEqual(len(cells), 8)
 
 
 if __name__ == "__main__":
