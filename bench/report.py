@@ -1095,9 +1095,12 @@ def main():
           "processes share nothing (no tiles, no renderer caches, no synchronisation), so their "
           "combined rate 1/t_both,0 + 1/t_both,1 over one CPU's rate alone is the most that any "
           "threading of this work can gain on these two CPUs. The two CPUs of these VMs are not "
-          "always equally fast, and which is the slower changes from run to run; the 1-thread "
-          "frames above ran on whichever CPU the scheduler chose. Against the faster CPU alone "
-          "the combined rate is the ceiling of the speed-up; against the slower, its upper end.")
+          "always equally fast, and which is the slower changes from run to run"
+          + ("; the core runs' 1-thread frames (the last column above) ran on whichever CPU the "
+             "scheduler chose, at other moments than these. " if thread_pairs else
+             "; the 1-thread frames above ran on whichever CPU the scheduler chose. ")
+          + "Against the faster CPU alone the combined rate is the ceiling of the speed-up; "
+          "against the slower, its upper end.")
         w("")
         w("| scene | CPU 0 alone ms | CPU 1 alone ms | CPU 0 with CPU 1 busy ms | CPU 1 with CPU 0 "
           "busy ms | ceiling (vs faster CPU) | upper end (vs slower) | renderer's DVR speed-up |")
