@@ -12,6 +12,8 @@
 // opt "kernel-twice": fast backend whose SIMD kernel runs twice on every batch
 // (FastOptions::kernelPasses = 2): the frame's extra time is what the kernel costs, which
 // docs/performance.md sets against the time each target leaves for a whole frame.
+// Besides: threads/scene:<s>/backend:fast/mode:<m>/scheme:scene/size:512/view:scene, rounds of a
+// 1-thread frame pinned to each CPU and a 2-thread frame (runThreadRounds), and the roofline.
 #include <sched.h>
 #include <sys/resource.h>
 
@@ -21,6 +23,7 @@
 #include <cstdio>
 #include <map>
 #include <set>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -183,7 +186,7 @@ constexpr int kAzimuths[] = {0, 72, 144, 216, 288};
 // error.
 constexpr int kRounds = 3;
 
-void runThreadPairs(benchmark::State& state, const RunSpec& spec) {
+void runThreadRounds(benchmark::State& state, const RunSpec& spec) {
   cpu_set_t original;
   if (sched_getaffinity(0, sizeof original, &original) != 0 || !CPU_ISSET(0, &original) ||
       !CPU_ISSET(1, &original)) {
@@ -207,7 +210,8 @@ void runThreadPairs(benchmark::State& state, const RunSpec& spec) {
       cpu_set_t one;
       CPU_ZERO(&one);
       CPU_SET(kind, &one);
-      sched_setaffinity(0, sizeof one, &one);
+      if (sched_setaffinity(0, sizeof one, &one) != 0)
+        throw std::runtime_error("cannot pin the 1-thread frame to CPU " + std::to_string(kind));
     }
     request.threads = kind < 2 ? 1 : 2;
     const double ms = renderer->render(request).stats.milliseconds;
@@ -318,8 +322,8 @@ void registerAll() {
       const std::string name = std::string("threads/scene:") + scene +
                                "/backend:fast/mode:" + compositingModeName(mode) +
                                "/scheme:scene/size:512/view:scene";
-      benchmark::RegisterBenchmark(name.c_str(),
-                                   [spec](benchmark::State& state) { runThreadPairs(state, spec); })
+      benchmark::RegisterBenchmark(
+          name.c_str(), [spec](benchmark::State& state) { runThreadRounds(state, spec); })
           ->Unit(benchmark::kMillisecond)
           ->UseManualTime()
           ->Iterations(1);

@@ -185,16 +185,16 @@ def median_interval(values, key):
     return medians[int(0.025 * BOOTSTRAP_ROUNDS)], medians[int(0.975 * BOOTSTRAP_ROUNDS) - 1]
 
 
-def thread_pairs_of(r):
+def thread_rounds_of(r):
     """The 1 → 2 thread runs measured at one moment (the bench's threads/ family, file
-    thread-pairs): per (scene, mode), each repetition's speed-up (the faster CPU's pinned
+    thread-rounds): per (scene, mode), each repetition's speed-up (the faster CPU's pinned
     1-thread time over the 2-thread time, a median over its rounds), and the medians over the
     repetitions of the speed-up, of what the two CPUs allowed, of the share of their capacity,
     and of the times."""
     out = {}
     for (file_key, name), run in r.runs.items():
         keys = parse_name(name)
-        if file_key != "thread-pairs" or keys.get("family") != "threads" or run.get("error"):
+        if file_key != "thread-rounds" or keys.get("family") != "threads" or run.get("error"):
             continue
         entries = [e for e in (run.get("entries") or [run["counters"]]) if e.get("speed_up")]
         if not entries:
@@ -454,11 +454,11 @@ def main():
         for mode in MODES:
             t1, t2 = fast(r, scene, mode, threads=1), fast(r, scene, mode, threads=2)
             thread_ratio[(scene, mode)] = (t1, t2, t1 / t2 if t1 and t2 else None)
-    # Where the run has them, the paired frames decide (thread_pairs_of): the core runs' 1- and
+    # Where the run has them, the pinned rounds decide (thread_rounds_of): the core runs' 1- and
     # 2-thread frames of a case lie minutes apart, across changes of the vCPUs' speed.
-    thread_pairs = thread_pairs_of(r)
+    thread_rounds = thread_rounds_of(r)
     thread_core = dict(thread_ratio)
-    for key, p in thread_pairs.items():
+    for key, p in thread_rounds.items():
         if key in thread_ratio:
             thread_ratio[key] = (p["t1"], p["t2"], p["speed_up"])
     vtk_ratio = {}
@@ -487,9 +487,9 @@ def main():
             f_run = same if same and not same.get("error") else fast_run(scene, mode)
             ref_interval[(scene, mode)] = ratio_interval(spread(ref_run), spread(f_run),
                                                          f"reference/{scene}/{mode}")
-            if (scene, mode) in thread_pairs:
+            if (scene, mode) in thread_rounds:
                 thread_interval[(scene, mode)] = median_interval(
-                    thread_pairs[(scene, mode)]["speed_ups"], f"threads/{scene}/{mode}")
+                    thread_rounds[(scene, mode)]["speed_ups"], f"threads/{scene}/{mode}")
             else:
                 thread_interval[(scene, mode)] = ratio_interval(
                     spread(fast_run(scene, mode, threads=1)), spread(fast_run(scene, mode)),
@@ -657,7 +657,7 @@ def main():
     # once, against the slower CPU alone) cannot come from threading: its 1-thread repetitions
     # caught a slow phase of the machine. Such a ratio is shown, not judged.
     def thread_judged(scene, ratio, mode=None):
-        if (scene, mode) in thread_pairs:  # pinned at one moment: against the faster CPU
+        if (scene, mode) in thread_rounds:  # pinned at one moment: against the faster CPU
             return ratio is not None
         bound = cpu_ceiling.get(scene, {}).get("upper")
         return ratio is not None and (bound is None or ratio <= bound)
@@ -779,17 +779,17 @@ def main():
                            if max(ceilings) < 1.8 else ""))
     unjudged_note = (f"; {thr_unjudged} of {thr_unjudged + len(thr_judged)} above what the "
                      f"machine allows, not judged" if thr_unjudged else "")
-    paired_note = " (pinned, at one moment)" if thread_pairs else ""
-    if thread_pairs:
-        ps = thread_pairs.values()
+    pinned_note = " (pinned, at one moment)" if thread_rounds else ""
+    if thread_rounds:
+        ps = thread_rounds.values()
         capacity_note = (f"; the two CPUs' speeds allowed at most "
                          f"{span([p['allowed'] for p in ps], 2)}× against the faster, and the "
                          f"2-thread frames got {span([100 * p['capacity'] for p in ps], 0)}% of "
                          f"the two CPUs' capacity")
     else:
         capacity_note = ""
-    w(f"* 1 → 2 threads{paired_note}: **{span(thr_vals, 2)}×** (target ≥ 1.8×: {headline_verdict(st_thr, thread_state.values())}"
-      f"{unjudged_note}){capacity_note if thread_pairs else ceiling_note}.")
+    w(f"* 1 → 2 threads{pinned_note}: **{span(thr_vals, 2)}×** (target ≥ 1.8×: {headline_verdict(st_thr, thread_state.values())}"
+      f"{unjudged_note}){capacity_note if thread_rounds else ceiling_note}.")
     if fits:
         w(f"* Time against samples taken: straight-line fits with R² "
           f"**{span([f[2] for f in fits], 3)}** over {len(fits)} series (linear, taken as "
@@ -1045,9 +1045,9 @@ def main():
       "the slower CPU alone) cannot come from threading: its 1-thread repetitions caught a slow "
       "phase of the machine, so it is shown and not judged.")
     w("")
-    if thread_pairs:
-        reps = sorted({len(p["speed_ups"]) for p in thread_pairs.values()})
-        rounds = sorted({p["rounds"] for p in thread_pairs.values()})
+    if thread_rounds:
+        reps = sorted({len(p["speed_ups"]) for p in thread_rounds.values()})
+        rounds = sorted({p["rounds"] for p in thread_rounds.values()})
         w(f"**Measured at one moment.** The two vCPUs of these VMs can run at different speeds "
           f"for minutes, one half again as slow as the other, and each one's speed moves over "
           f"tens of seconds: in the core run of 07:00 UTC on December 16, ct-head DVR's 1-thread "
@@ -1079,9 +1079,9 @@ def main():
         else:
             judged = case_verdict(thread_state.get((scene, mode)))
         core = thread_core.get((scene, mode), (None, None, None))[2]
-        p = thread_pairs.get((scene, mode))
+        p = thread_rounds.get((scene, mode))
         pinned_cells = ""
-        if thread_pairs:
+        if thread_rounds:
             pinned_cells = (f"{fmt(p['cpu0'])} / {fmt(p['cpu1'])} | {fmt(p['allowed'], 2)}× | "
                             f"{100 * p['capacity']:.0f}% | " if p else "n/a | n/a | n/a | ")
         w(f"| {scene} | {mode} | {fmt(t1)} | {fmt(t2)} | {fmt(ratio, 2)}× | "
@@ -1097,7 +1097,7 @@ def main():
           "threading of this work can gain on these two CPUs. The two CPUs of these VMs are not "
           "always equally fast, and which is the slower changes from run to run"
           + ("; the core runs' 1-thread frames (the last column above) ran on whichever CPU the "
-             "scheduler chose, at other moments than these. " if thread_pairs else
+             "scheduler chose, at other moments than these. " if thread_rounds else
              "; the 1-thread frames above ran on whichever CPU the scheduler chose. ")
           + "Against the faster CPU alone the combined rate is the ceiling of the speed-up; "
           "against the slower, its upper end.")

@@ -95,7 +95,7 @@ if [[ "${BENCH_SKIP_RUN:-0}" != 1 ]]; then
   # to CPU 0, one pinned to CPU 1 and a 2-thread frame, back to back, because the two vCPUs can
   # differ in speed for minutes and each one's speed moves within tens of seconds.
   # BENCH_THREAD_REPS repetitions of three rounds per case, in order.
-  run thread-pairs '^threads/' "${BENCH_THREAD_REPS:-5}" --benchmark_display_aggregates_only=true
+  run thread-rounds '^threads/' "${BENCH_THREAD_REPS:-5}" --benchmark_display_aggregates_only=true
   # What the kernel costs: the same frames with every kernel call made twice (kernel-twice),
   # their repetitions interleaved with the default frames' in a run of their own, several frames
   # per repetition (one frame scatters by 10% on these VMs, and the share is a difference).

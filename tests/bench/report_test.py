@@ -237,7 +237,7 @@ class WholeReport(unittest.TestCase):
                                  ms_1_thread_cpu1=b, ms_2_threads=t, speed_up=fast / t,
                                  allowed=1 + fast / slow, capacity=1 / (1 / a + 1 / b) / t,
                                  rounds=3))
-            return {"thread-pairs.json": json.dumps({"benchmarks": runs})}
+            return {"thread-rounds.json": json.dumps({"benchmarks": runs})}
         times = ([200, 201, 199, 200, 202], [100, 101, 99, 100, 100])
         # CPU 0 half again as slow as CPU 1: at most 1.67× against CPU 1; 2-thread frames at
         # 125 ms get 96% of the 120 ms the two allow.
