@@ -91,9 +91,10 @@ std::shared_ptr<const Scene> variantScene(const RunSpec& spec) {
   return std::make_shared<const Scene>(std::move(scene));
 }
 
-void runFrames(benchmark::State& state, const RunSpec& spec) {
-  std::shared_ptr<const Scene> scene;
-  std::unique_ptr<Renderer> renderer;
+// The scene, renderer and frame request a run asks for; false, with the run skipped and the
+// reason given, when the scene cannot be loaded.
+bool setUpRun(benchmark::State& state, const RunSpec& spec, std::shared_ptr<const Scene>& scene,
+              std::unique_ptr<Renderer>& renderer, FrameRequest& request) {
   try {
     scene = variantScene(spec);
     if (spec.backend == "reference") {
@@ -109,13 +110,20 @@ void runFrames(benchmark::State& state, const RunSpec& spec) {
     }
   } catch (const std::exception& e) {
     state.SkipWithError((std::string("scene unavailable: ") + e.what()).c_str());
-    return;
+    return false;
   }
-  FrameRequest request;
   request.mode = spec.mode;
   request.width = request.height = spec.size;
   request.threads = spec.threads;
   if (spec.azimuth >= 0) request.camera = cameraAtAzimuth(*scene, spec.azimuth);
+  return true;
+}
+
+void runFrames(benchmark::State& state, const RunSpec& spec) {
+  std::shared_ptr<const Scene> scene;
+  std::unique_ptr<Renderer> renderer;
+  FrameRequest request;
+  if (!setUpRun(state, spec, scene, renderer, request)) return;
 
   // One untimed frame first: a renderer builds its per-scene and per-time-step caches (owner
   // volumes, macrocell bits, thinning ranks) on its first frame, and is meant to be reused
@@ -193,16 +201,10 @@ void runThreadRounds(benchmark::State& state, const RunSpec& spec) {
     state.SkipWithError("needs CPUs 0 and 1 to pin the 1-thread frames to");
     return;
   }
+  std::shared_ptr<const Scene> scene;
   std::unique_ptr<Renderer> renderer;
-  try {
-    renderer = fast::makeRenderer(variantScene(spec));
-  } catch (const std::exception& e) {
-    state.SkipWithError((std::string("scene unavailable: ") + e.what()).c_str());
-    return;
-  }
   FrameRequest request;
-  request.mode = spec.mode;
-  request.width = request.height = spec.size;
+  if (!setUpRun(state, spec, scene, renderer, request)) return;
   // kind 0, 1: one thread on that CPU (the calling thread renders a 1-thread frame: the task
   // arena has no worker); kind 2: two threads, the calling thread free again.
   auto frameMs = [&](int kind) {
