@@ -655,7 +655,8 @@ def main():
     ok_mem, _ = all_ok([m[0] <= m[2] for m in memory.values()], lambda x: x)
     # A speed-up above the upper end of what the machine allows (two pinned 1-thread processes at
     # once, against the slower CPU alone) cannot come from threading: its 1-thread repetitions
-    # caught a slow phase of the machine. Such a ratio is shown, not judged.
+    # caught a slow phase of the machine. Such a ratio is shown, not judged. The pinned rounds'
+    # speed-ups are against the faster CPU at the same moment, so the rule is not theirs.
     def thread_judged(scene, ratio, mode=None):
         if (scene, mode) in thread_rounds:  # pinned at one moment: against the faster CPU
             return ratio is not None
@@ -665,7 +666,6 @@ def main():
     thr_vals = [v[2] for v in thread_ratio.values() if v[2] is not None] or None
     thr_judged = [v[2] for (sc, m), v in thread_ratio.items() if thread_judged(sc, v[2], m)]
     thr_unjudged = len(thr_vals or []) - len(thr_judged)
-    ok_thr = all(x >= 1.8 for x in thr_judged) if thr_judged else None
 
     # Each case judged with its 95% interval (judge): met, missed, or undecided where the run's
     # own noise straddles the threshold; a target is met when all its cases are.
@@ -1040,10 +1040,12 @@ def main():
 
     w("## Threads (fast, 512², scene view)")
     w("")
-    w("Speed-up = 1-thread ms / 2-thread ms. Target: ≥ 1.8×. A speed-up above the upper end of "
-      "what the machine allows (the table below: two pinned 1-thread processes at once, against "
-      "the slower CPU alone) cannot come from threading: its 1-thread repetitions caught a slow "
-      "phase of the machine, so it is shown and not judged.")
+    w("Speed-up = 1-thread ms / 2-thread ms. Target: ≥ 1.8×. "
+      + ("Where a case has no pinned rounds (below), a" if thread_rounds else "A")
+      + " speed-up above the upper end of what the machine allows (the table below: two pinned "
+      "1-thread processes at once, against the slower CPU alone) cannot come from threading: "
+      "its 1-thread repetitions caught a slow phase of the machine, so it is shown and not "
+      "judged.")
     w("")
     if thread_rounds:
         reps = sorted({len(p["speed_ups"]) for p in thread_rounds.values()})
