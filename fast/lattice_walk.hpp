@@ -148,6 +148,15 @@ class LatticeWalker {
     cellStart_ = k_ + 1;
   }
 
+  // Goes on from lattice index k, behind the current index or ahead of it. Only for forward
+  // walks without proxies (no crossing state to wind back); the block exits are found again from
+  // k, so the pieces from k on are the ones a walk that reached k would give.
+  void restartAt(long k) {
+    k_ = k;
+    cellEnd_ = k_ - 1;
+    cellStart_ = k_ + 1;
+  }
+
   const std::array<int, 3>& dims() const { return ctx().dims; }
   // The owner of lattice point k as the owner volume has it (-1: none, or outside the grid),
   // without moving the walk. Only for contexts without proxies, whose owners are the volume's.

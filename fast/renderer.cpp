@@ -806,6 +806,27 @@ long emitEvents(const Frame& f, int x, int y, const LatticeWalker& walker, const
   return j;
 }
 
+// From a piece of a bottom-level object inside the cut zone (the ray's lattice indices before
+// `zoneEnd`, where every bottom-level sample is cut), the walk goes on over the upper grid, where
+// the bottom level owns nothing, until the next sample of the focus level or the zone's end, and
+// then on the frame's grid from there. Returns where it goes on. Every sample it passes is cut or
+// has no owner: in the full walk they give cut events only, which end the pending segment and
+// leave the cut level for the next sample's countersink normal, what the caller's one cut event
+// does (docs/fast.md, "Cut zones").
+long walkPastCutZoneGap(const Frame& f, LatticeWalker& walker, long zoneEnd) {
+  walker.switchContext(f.upperWalk);
+  long resume = zoneEnd;
+  Piece p;
+  while (walker.next(p) && p.k0 < zoneEnd)
+    if (f.levelOf[p.owner] != 0) {
+      resume = p.k0;
+      break;
+    }
+  walker.switchContext(f.walk);
+  walker.restartAt(resume);
+  return resume;
+}
+
 void setRayLights(const Frame& f, const Ray& ray, RayLights& out) {
   const glm::dvec3 v = -ray.direction;
   const auto& lights = f.scene->lights;
@@ -873,6 +894,13 @@ PixelResult renderPixel(const Frame& f, int x, int y, const TileCrossings& cross
   if (f.frame.mode == CompositingMode::Vpimc && f.maps)
     for (int l = 1; l < int(f.levels.size()); ++l)
       occludingUntil = std::max(occludingUntil, double(f.maps->front[l].at(x, y)));
+  // The cut zone: the lattice indices before the first at the cut depth, where every sample of
+  // the bottom level is cut (the focus level's cut is the only one above it).
+  long cutZoneEnd = lr.first;
+  if (f.cutZoneWalk) {
+    const double cut = ruleThreshold(f, x, y, f.bottomObjects.front());
+    if (cut > -kInf) cutZoneEnd = firstAtDepth(lr, lr.first, lr.last, cut);
+  }
   std::size_t chunk = 16;
   Piece piece;
   long k = 0;
@@ -902,6 +930,18 @@ PixelResult renderPixel(const Frame& f, int x, int y, const TileCrossings& cross
           ended = clippedHere = havePiece = true;
           k = piece.k0;
           break;
+        }
+        if (piece.k0 < cutZoneEnd && f.levelOf[piece.owner] == 0) {
+          walkPastCutZoneGap(f, walker, cutZoneEnd);
+          Event cut;
+          cut.kind = Event::kCut;
+          cut.skipped = state.pendingSkipped;
+          state.pendingSkipped = 0;
+          sc.events.push_back(cut);
+          state.segmentOpen = false;
+          state.pendingCut = 1;  // the focus level's cut, as the last cut sample's rule says
+          havePiece = false;
+          continue;
         }
         havePiece = true;
         k = piece.k0;
@@ -1154,6 +1194,9 @@ class FastRenderer final : public Renderer {
           buildCellPyramid(f.walk.cells, f.upperWalk.cellOwners,
                            std::vector<const std::vector<std::uint8_t>*>(n, nullptr), true);
       f.upperWalk.pyramid = &f.upperPyramid;
+      f.cutZoneWalk = options_.cutZoneWalk && f.levels.size() == 2 &&
+                      (f.frame.mode == CompositingMode::MimpCylindrical ||
+                       f.frame.mode == CompositingMode::MimpConical);
     }
     if (f.frame.mode != CompositingMode::Dvr || request.auxiliaryOutputs) {  // the footprint pass
       const std::vector<CellBox>& boxes = cache_.ownerBoxes(f.frame.step, f.priority);

@@ -469,6 +469,40 @@ TEST(FastDifferential, LiveRegionClipChangesNoPixel) {
   EXPECT_GT(clippedSomewhere, 0) << "no case left out a no-owner point: the clip never ran";
 }
 
+// MImP with two importance levels walks the stretch of a ray where every context sample is cut
+// over the grid where the context owns nothing (FastOptions::cutZoneWalk, docs/fast.md,
+// "Cut zones"): the same pixels bit for bit as the full walk, the same samples classified, the
+// same rays terminated early. Random styles (MIP, x-ray and contour segments, which a cut
+// ends), shading, transfer functions, from outside, in perspective and from inside. Fails when
+// the walk passes over a focus sample in the zone, when the next sample does not get the cut
+// level for its countersink normal, or when the cut does not end a pending segment.
+TEST(FastDifferential, CutZoneWalkChangesNoPixel) {
+  const std::uint32_t seed = testSeed();
+  std::mt19937 rng(seed + 37);
+  std::uniform_real_distribution<float> unit(0.0f, 1.0f);
+  for (int i = 0; i < 24; ++i) {
+    Scene scene = *randomScene(rng, View(i % 3), /*withProxy=*/false);
+    // Two levels: the tumour, and half of the time the organ, above the rest.
+    const bool organFocus = unit(rng) < 0.5f;
+    for (Object& o : scene.objects)
+      o.importance = o.name == "tumour" || (o.name == "organ" && organFocus) ? 4.0 : 1.0;
+    validateScene(scene);
+    const auto shared = std::make_shared<const Scene>(std::move(scene));
+    FrameRequest request;
+    request.mode = i % 2 == 0 ? CompositingMode::MimpConical : CompositingMode::MimpCylindrical;
+    request.threads = 1;
+    fast::FastOptions fullWalk;
+    fullWalk.cutZoneWalk = false;
+    const RenderResult zones = fast::makeRenderer(shared)->render(request);
+    const RenderResult walked = fast::makeRenderer(shared, fullWalk)->render(request);
+    const std::string what = "case " + std::to_string(i) + ", " +
+                             compositingModeName(*request.mode) + ", seed " + std::to_string(seed);
+    expectBitwiseEqual(zones.image, walked.image, "cut-zone walk on vs off, " + what);
+    EXPECT_EQ(zones.stats.samples, walked.stats.samples) << what;
+    EXPECT_EQ(zones.stats.raysTerminatedEarly, walked.stats.raysTerminatedEarly) << what;
+  }
+}
+
 // The frame with sample skipping (the default) and with every sample classified
 // (FastOptions::sampleSkipping = false): the same pixels bit for bit, the same rays terminated
 // early, and never more samples classified with skipping.
