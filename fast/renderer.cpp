@@ -932,14 +932,20 @@ PixelResult renderPixel(const Frame& f, int x, int y, const TileCrossings& cross
           break;
         }
         if (piece.k0 < cutZoneEnd && f.levelOf[piece.owner] == 0) {
-          walkPastCutZoneGap(f, walker, cutZoneEnd);
+          const long resume = walkPastCutZoneGap(f, walker, cutZoneEnd);
           Event cut;
           cut.kind = Event::kCut;
           cut.skipped = state.pendingSkipped;
           state.pendingSkipped = 0;
           sc.events.push_back(cut);
           state.segmentOpen = false;
-          state.pendingCut = 1;  // the focus level's cut, as the last cut sample's rule says
+          // The level that cuts the stretch's last sample (only the slab clip's margin at the
+          // ray's far end lies outside the grid; piece.k0 is inside).
+          long last = resume - 1;
+          std::array<int, 3> ijk{};
+          while (last > piece.k0 && !walker.voxelOf(last, ijk)) --last;
+          state.pendingCut =
+              f.levels.size() == 2 ? 1 : sampleRule(f, x, y, piece.owner, lr.depth(last)).cutBy;
           havePiece = false;
           continue;
         }
@@ -1194,7 +1200,14 @@ class FastRenderer final : public Renderer {
           buildCellPyramid(f.walk.cells, f.upperWalk.cellOwners,
                            std::vector<const std::vector<std::uint8_t>*>(n, nullptr), true);
       f.upperWalk.pyramid = &f.upperPyramid;
-      f.cutZoneWalk = options_.cutZoneWalk && f.levels.size() == 2 &&
+      // Where a cut stretch ends, the next sample's countersink refers to the last cut
+      // sample's level: with two levels always the focus's; with more, the level that cuts the
+      // stretch's last sample, which is a bottom-level sample when every voxel has an owner
+      // (a rest object takes what no other does).
+      const bool everyVoxelOwned =
+          std::any_of(scene.objects.begin(), scene.objects.end(),
+                      [](const Object& object) { return object.isRest(); });
+      f.cutZoneWalk = options_.cutZoneWalk && (f.levels.size() == 2 || everyVoxelOwned) &&
                       (f.frame.mode == CompositingMode::MimpCylindrical ||
                        f.frame.mode == CompositingMode::MimpConical);
     }

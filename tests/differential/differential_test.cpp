@@ -469,23 +469,29 @@ TEST(FastDifferential, LiveRegionClipChangesNoPixel) {
   EXPECT_GT(clippedSomewhere, 0) << "no case left out a no-owner point: the clip never ran";
 }
 
-// MImP with two importance levels walks the stretch of a ray where every context sample is cut
-// over the grid where the context owns nothing (FastOptions::cutZoneWalk, docs/fast.md,
-// "Cut zones"): the same pixels bit for bit as the full walk, the same samples classified, the
-// same rays terminated early. Random styles (MIP, x-ray and contour segments, which a cut
-// ends), shading, transfer functions, from outside, in perspective and from inside. Fails when
-// the walk passes over a focus sample in the zone, when the next sample does not get the cut
-// level for its countersink normal, or when the cut does not end a pending segment.
+// MImP walks the stretch of a ray where every sample of the bottom importance level is cut over
+// the grid where that level owns nothing (FastOptions::cutZoneWalk, docs/fast.md, "Cut zones"):
+// the same pixels bit for bit as the full walk, the same samples classified, the same rays
+// terminated early. Two or three levels; random styles (MIP, x-ray and contour segments, which a
+// cut ends), shading, transfer functions; from outside, in perspective and from inside. Fails
+// when the walk passes over a sample of a level above the bottom one, when the next sample does
+// not get the right cut level for its countersink normal (with three levels, the level that cuts
+// the stretch's last sample), or when the cut does not end a pending segment.
 TEST(FastDifferential, CutZoneWalkChangesNoPixel) {
   const std::uint32_t seed = testSeed();
   std::mt19937 rng(seed + 37);
   std::uniform_real_distribution<float> unit(0.0f, 1.0f);
-  for (int i = 0; i < 24; ++i) {
+  for (int i = 0; i < 36; ++i) {
     Scene scene = *randomScene(rng, View(i % 3), /*withProxy=*/false);
-    // Two levels: the tumour, and half of the time the organ, above the rest.
-    const bool organFocus = unit(rng) < 0.5f;
+    // Two levels (the tumour, and half of the time the organ, above the rest), or three (the
+    // tumour above the organ above the rest).
+    const float levels = unit(rng);
     for (Object& o : scene.objects)
-      o.importance = o.name == "tumour" || (o.name == "organ" && organFocus) ? 4.0 : 1.0;
+      o.importance = o.name == "tumour"  ? 9.0
+                     : o.name == "organ" ? (levels < 0.33f   ? 9.0
+                                            : levels < 0.67f ? 1.0
+                                                             : 4.0)
+                                         : 1.0;
     validateScene(scene);
     const auto shared = std::make_shared<const Scene>(std::move(scene));
     FrameRequest request;
