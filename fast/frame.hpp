@@ -49,9 +49,9 @@ struct Frame {
   std::vector<int> bottomObjects;
   WalkContext upperWalk;
   CellPyramid upperPyramid;
-  // MImP with two importance levels, upper walk usable: where a ray's samples of the bottom level
-  // are all cut, the render pass walks the upper grid to the next focus piece (docs/fast.md,
-  // "Cut zones").
+  // MImP with the upper walk usable (and two levels, or a rest object): where a ray's samples of
+  // the bottom level are all cut, the render pass walks the upper grid to the next piece of a
+  // level above (docs/fast.md, "Cut zones").
   bool cutZoneWalk = false;
   // Per object, for the footprint pass: the index-space box that holds every sample it can own
   // (its cells' voxels, grown by half a voxel), or unbounded (proxies); absent: owns no voxel.

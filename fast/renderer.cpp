@@ -808,7 +808,7 @@ long emitEvents(const Frame& f, int x, int y, const LatticeWalker& walker, const
 
 // From a piece of a bottom-level object inside the cut zone (the ray's lattice indices before
 // `zoneEnd`, where every bottom-level sample is cut), the walk goes on over the upper grid, where
-// the bottom level owns nothing, until the next sample of the focus level or the zone's end, and
+// the bottom level owns nothing, until the next sample of a level above it or the zone's end, and
 // then on the frame's grid from there. Returns where it goes on. Every sample it passes is cut or
 // has no owner: in the full walk they give cut events only, which end the pending segment and
 // leave the cut level for the next sample's countersink normal, what the caller's one cut event
@@ -894,8 +894,8 @@ PixelResult renderPixel(const Frame& f, int x, int y, const TileCrossings& cross
   if (f.frame.mode == CompositingMode::Vpimc && f.maps)
     for (int l = 1; l < int(f.levels.size()); ++l)
       occludingUntil = std::max(occludingUntil, double(f.maps->front[l].at(x, y)));
-  // The cut zone: the lattice indices before the first at the cut depth, where every sample of
-  // the bottom level is cut (the focus level's cut is the only one above it).
+  // The cut zone: the lattice indices before the first at the deepest cut above the bottom
+  // level, where every sample of the bottom level is cut.
   long cutZoneEnd = lr.first;
   if (f.cutZoneWalk) {
     const double cut = ruleThreshold(f, x, y, f.bottomObjects.front());
