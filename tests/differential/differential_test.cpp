@@ -446,7 +446,22 @@ TEST(FastDifferential, LiveRegionClipChangesNoPixel) {
   // a countersink normal across the stretch the clip would leave out.
   for (int i = 0; i < 36; ++i) {
     if (i == 18) rng.seed(seed + 29);
-    const auto scene = randomScene(rng, View(i % 3), /*withProxy=*/false);
+    std::shared_ptr<const Scene> scene = randomScene(rng, View(i % 3), /*withProxy=*/false);
+    if (i % 6 == 0) {
+      // A plain-DVR rest without a field adds nothing anywhere (live_region.cpp, mayAdd), so the
+      // cells it owns alone are dead whatever else the seed drew: every seed has cases where the
+      // clip leaves points out.
+      Scene fieldless = *scene;
+      for (Object& o : fieldless.objects)
+        if (o.isRest()) {
+          o.appearance.field = -1;
+          o.appearance.transferFunction = TransferFunction();
+          o.appearance.style = LocalStyle::Dvr;
+          o.sparseness.scheme = SparsenessScheme::Opacity;
+        }
+      validateScene(fieldless);
+      scene = std::make_shared<const Scene>(std::move(fieldless));
+    }
     FrameRequest request;
     request.mode = i < 18 ? CompositingMode(i % 6) : CompositingMode::MimpConical;
     request.threads = 1;
