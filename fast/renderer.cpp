@@ -227,8 +227,12 @@ class Compositor {
   // each, with the termination test after each. Returns the sample index at which the ray
   // terminated (result.terminated set), or -1.
   long addPlainRun(const Event& e, const Slot& r, const LatticeRay& ray, double occludingUntil) {
+    if (e.occluding) {
+      addOccludingRun(e, r);
+      return -1;  // an occluding sample lies before the front depth: it never ends the ray
+    }
     flush();
-    glm::dvec4& acc = target(e.occluding);
+    glm::dvec4& acc = result.colour;
     const double threshold = f_.scene->render.earlyTermination;
     for (int i = 0; i < e.count; ++i) {
       const int lane = e.lane + i;
@@ -240,6 +244,21 @@ class Compositor {
       }
     }
     return -1;
+  }
+
+  // VPImC: a run of plain-DVR samples of the occluding part, up to the one that brings the
+  // part's opacity to the termination threshold; the part takes no more samples after it.
+  void addOccludingRun(const Event& e, const Slot& r) {
+    const double threshold = f_.scene->render.earlyTermination;
+    if (result.occluder.a >= threshold) return;
+    flush();
+    glm::dvec4& acc = result.occluder;
+    for (int i = 0; i < e.count; ++i) {
+      const int lane = e.lane + i;
+      ++result.classified;
+      over(acc, glm::dvec4(r.pre[0][lane], r.pre[1][lane], r.pre[2][lane], r.pre[3][lane]));
+      if (acc.a >= threshold) return;
+    }
   }
 
   void flush() {
@@ -259,6 +278,8 @@ class Compositor {
   }
 
   bool opaque() const { return result.colour.a >= f_.scene->render.earlyTermination; }
+  // VPImC: the occluding part takes no more samples once its own opacity reaches the threshold.
+  bool occluderOpaque() const { return result.occluder.a >= f_.scene->render.earlyTermination; }
   bool segmentPending() const { return count_ > 0; }
 
   PixelResult result;
@@ -510,6 +531,9 @@ struct WalkState {
   // ruleThreshold of the last owner asked for: a ray's pieces mostly repeat their owner.
   int thresholdOwner = -1;
   double threshold = 0.0;
+  // VPImC: the occluding part reached the termination threshold in an earlier chunk, so its
+  // later samples are not drawn and need no events.
+  bool occluderDone = false;
 };
 
 long emitEvents(const Frame& f, int x, int y, const LatticeWalker& walker, const Piece& piece,
@@ -544,6 +568,7 @@ long emitEvents(const Frame& f, int x, int y, const LatticeWalker& walker, const
     }
   }
   const Rule rule = sampleRule(f, x, y, o, r.depth(k));
+  if (state.occluderDone && rule.occluding && mode == CompositingMode::Vpimc) return end + 1;
   if (rule.skip) {
     // Consecutive cut samples only end the pending segment; the last one's level is the cut
     // that the next sample's countersink normal refers to.
@@ -583,8 +608,9 @@ long emitEvents(const Frame& f, int x, int y, const LatticeWalker& walker, const
   // VPImC's front depth).
   auto addNothing = [&](long first, long last, bool single = false) {
     state.segmentOpen = false;
+    // Not across the occluding part's end: its samples stop counting once it has terminated.
     if (!single && !sc.events.empty() && sc.events.back().kind == Event::kEmpty &&
-        !sc.events.back().single) {
+        !sc.events.back().single && sc.events.back().occluding == proto.occluding) {
       sc.events.back().k = last;
       sc.events.back().skipped += state.pendingSkipped;
       state.pendingSkipped = 0;
@@ -977,6 +1003,7 @@ PixelResult renderPixel(const Frame& f, int x, int y, const TileCrossings& cross
         continue;
       }
       for (int i = 0; i < count; ++i) {
+        if (e.occluding && comp.occluderOpaque()) break;  // the occluding part has terminated
         comp.add(e, slot, e.lane + i);
         if (comp.opaque() && lr.depth(e.k + i) >= occludingUntil) {
           // A run that adds nothing stops where the reference's per-sample test would: its
@@ -1000,6 +1027,7 @@ PixelResult renderPixel(const Frame& f, int x, int y, const TileCrossings& cross
       pastLiveRegion = 0;
       continue;
     }
+    state.occluderDone = comp.occluderOpaque();
     chunk = nextChunk(chunk, work, transmittanceBefore, 1.0 - comp.result.colour.a,
                       f.scene->render.earlyTermination);
   }

@@ -110,6 +110,8 @@ class RayCompositor {
   }
 
   bool opaque() const { return result.colour.a >= c_.scene->render.earlyTermination; }
+  // VPImC: the occluding part takes no more samples once its own opacity reaches the threshold.
+  bool occluderOpaque() const { return result.occluder.a >= c_.scene->render.earlyTermination; }
 
   PixelResult result;
 
@@ -219,6 +221,8 @@ class ReferenceRenderer final : public Renderer {
           c.levelOf[s.owner] < pendingCut)
         normal = countersinkNormal(c, maps, pendingCut, x, y);
       pendingCut = -1;
+      const bool occluding = rule.occluding && c.frame.mode == CompositingMode::Vpimc;
+      if (occluding && comp.occluderOpaque()) continue;  // the occluding part has terminated
       if (!drawn(c, s, rule.level)) continue;
       // Screen-door and thinning draw the kept voxels densely; the others apply S themselves.
       const SparsenessScheme scheme = c.object(s.owner).sparseness.scheme;
@@ -226,7 +230,7 @@ class ReferenceRenderer final : public Renderer {
           (scheme == SparsenessScheme::ScreenDoor || scheme == SparsenessScheme::Thinning)
               ? 1.0
               : rule.level;
-      comp.add(s, s.owner, level, rule.occluding && c.frame.mode == CompositingMode::Vpimc, normal);
+      comp.add(s, s.owner, level, occluding, normal);
       if (comp.opaque() && s.depth >= occludingUntil) {
         comp.result.terminated = true;
         comp.result.afterTermination = std::uint64_t(samples.data() + samples.size() - &s - 1);

@@ -140,12 +140,15 @@ void expectMatch(Backends& backends, const FrameRequest& request, const std::str
       ASSERT_EQ(ref.aovs.size(), result->aovs.size()) << name;
       for (std::size_t i = 0; i < ref.aovs.size(); ++i) {
         EXPECT_EQ(ref.aovs[i].name, result->aovs[i].name);
-        if (ref.aovs[i].name.rfind("vpimc.", 0) == 0) continue;  // rendered opacities: tolerance
+        // Rendered opacities (VPImC's occluding part before and after Eq. 3) differ by rounding:
+        // the images' per-channel error bound; every other channel is exact.
+        const bool rendered = ref.aovs[i].name.rfind("vpimc.", 0) == 0;
         std::size_t differ = 0;
-        for (std::size_t p = 0; p < ref.aovs[i].values.size(); ++p)
-          if (ref.aovs[i].values[p] != result->aovs[i].values[p] &&
-              !(std::isnan(ref.aovs[i].values[p]) && std::isnan(result->aovs[i].values[p])))
-            ++differ;
+        for (std::size_t p = 0; p < ref.aovs[i].values.size(); ++p) {
+          const float a = ref.aovs[i].values[p], b = result->aovs[i].values[p];
+          if (std::isnan(a) && std::isnan(b)) continue;
+          if (rendered ? !(std::abs(a - b) <= kMaxError) : a != b) ++differ;
+        }
         EXPECT_LE(differ, allowed) << name << ": channel " << ref.aovs[i].name
                                    << (allowed ? " (Embree)" : " (brute force)");
       }
@@ -248,6 +251,27 @@ TEST(FastDifferential, EveryModeEverySparsenessScheme) {
                     std::string(compositingModeName(mode)) + "_scheme" +
                         std::to_string(int(scheme)) + "_" + viewName(view));
       }
+}
+
+// VPImC's occluding part stops at the termination threshold (docs/model.md 6) in both backends:
+// a context of opacity 0.5 per unit in front of a focus slab, threshold 0.9, so the part stops
+// after seven of its 60-odd samples; images and AOVs (vpimc.alpha_before among them) compared.
+TEST(FastDifferential, VisibilityPreservingOccluderStopsAtTheThreshold) {
+  SceneBuilder b;
+  const int field = b.addField("field", makeSlabPhantom(8, 8, 40, 30, 34));
+  b.addRangeObject("focus", 10.0, field, 0.9f, 1.1f,
+                   test::constantTf(glm::vec3(1.0f, 0.8f, 0.2f), 0.8f));
+  b.setRest(field, test::constantTf(glm::vec3(0.5f), 0.5f));
+  b.orthographicAlongZ();
+  b.scene().render.sampleDistance = 0.5;
+  b.scene().render.earlyTermination = 0.9;
+  for (const int threads : {1, 2}) {
+    FrameRequest request;
+    request.mode = CompositingMode::Vpimc;
+    request.auxiliaryOutputs = true;
+    request.threads = threads;
+    expectMatch(b.build(), request, "vpimc_occluder_threshold_threads" + std::to_string(threads));
+  }
 }
 
 // The kernel's special cases against the reference: the opacity correction's square-root forms
