@@ -257,20 +257,13 @@ TEST(FastDifferential, EveryModeEverySparsenessScheme) {
 // a context of opacity 0.5 per unit in front of a focus slab, threshold 0.9, so the part stops
 // after seven of its 60-odd samples; images and AOVs (vpimc.alpha_before among them) compared.
 TEST(FastDifferential, VisibilityPreservingOccluderStopsAtTheThreshold) {
-  SceneBuilder b;
-  const int field = b.addField("field", makeSlabPhantom(8, 8, 40, 30, 34));
-  b.addRangeObject("focus", 10.0, field, 0.9f, 1.1f,
-                   test::constantTf(glm::vec3(1.0f, 0.8f, 0.2f), 0.8f));
-  b.setRest(field, test::constantTf(glm::vec3(0.5f), 0.5f));
-  b.orthographicAlongZ();
-  b.scene().render.sampleDistance = 0.5;
-  b.scene().render.earlyTermination = 0.9;
+  const auto scene = test::contextBeforeFocusSlabScene();
   for (const int threads : {1, 2}) {
     FrameRequest request;
     request.mode = CompositingMode::Vpimc;
     request.auxiliaryOutputs = true;
     request.threads = threads;
-    expectMatch(b.build(), request, "vpimc_occluder_threshold_threads" + std::to_string(threads));
+    expectMatch(scene, request, "vpimc_occluder_threshold_threads" + std::to_string(threads));
   }
 }
 

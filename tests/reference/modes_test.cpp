@@ -261,15 +261,7 @@ TEST(ReferenceModes, VisibilityPreservingKeepsAverageOccluderOpacity) {
 // samples bring the occluding part to 0.875, the seventh to 1 - 0.5^3.5 = 0.912, past the
 // threshold 0.9, and there it stays. Fails when the part goes on taking samples (then 1 - 2^-30).
 TEST(ReferenceModes, VisibilityPreservingOccluderStopsAtTheThreshold) {
-  SceneBuilder b;
-  const int field = b.addField("field", makeSlabPhantom(8, 8, 40, 30, 34));
-  b.addRangeObject("focus", 10.0, field, 0.9f, 1.1f,
-                   test::constantTf(glm::vec3(1.0f, 0.8f, 0.2f), 0.8f));
-  b.setRest(field, test::constantTf(glm::vec3(0.5f), 0.5f));
-  b.orthographicAlongZ();
-  b.scene().render.sampleDistance = 0.5;
-  b.scene().render.earlyTermination = 0.9;
-  const RenderResult r = renderMode(b.build(), CompositingMode::Vpimc);
+  const RenderResult r = renderMode(test::contextBeforeFocusSlabScene(), CompositingMode::Vpimc);
   const Channel& before = channel(r, "vpimc.alpha_before");
   ASSERT_EQ(before.values.size(), 64u);
   for (std::size_t i = 0; i < before.values.size(); ++i)

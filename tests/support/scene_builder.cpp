@@ -117,6 +117,18 @@ TransferFunction constantTf(glm::vec3 colour, float alpha) {
   return TransferFunction({{0.0f, glm::vec4(colour, alpha)}});
 }
 
+std::shared_ptr<const Scene> contextBeforeFocusSlabScene() {
+  SceneBuilder b;
+  const int field = b.addField("field", makeSlabPhantom(8, 8, 40, 30, 34));
+  b.addRangeObject("focus", 10.0, field, 0.9f, 1.1f, constantTf(glm::vec3(1.0f, 0.8f, 0.2f), 0.8f));
+  b.setRest(field, constantTf(glm::vec3(0.5f), 0.5f));
+  b.orthographicAlongZ();
+  b.scene().render.sampleDistance = 0.5;
+  b.scene().render.opacityUnitDistance = 1.0;
+  b.scene().render.earlyTermination = 0.9;
+  return b.build();
+}
+
 std::shared_ptr<const Scene> uniformSlabScene(int n, float alpha, double earlyTermination) {
   SceneBuilder b;
   const int field = b.addField("slab", makeSlabPhantom(n, n, n, 0, n - 1));

@@ -57,4 +57,10 @@ TransferFunction constantTf(glm::vec3 colour, float alpha);
 // ray composites 1 - (1 - alpha)^k after k samples.
 std::shared_ptr<const Scene> uniformSlabScene(int n, float alpha, double earlyTermination);
 
+// A focus (importance 10, value range 0.9..1.1) filling z 30..34 of an 8 x 8 x 40 slab phantom,
+// the rest a context of opacity 0.5 per unit everywhere, seen orthographically along z at
+// Δt = 1/2 with early termination at 0.9: the context in front of the focus is about 60 samples
+// deep, and VPImC's occluding part reaches the threshold at its seventh, 1 - 0.5^3.5.
+std::shared_ptr<const Scene> contextBeforeFocusSlabScene();
+
 }  // namespace idvr::test
