@@ -249,9 +249,9 @@ class Compositor {
   // VPImC: a run of plain-DVR samples of the occluding part, up to the one that brings the
   // part's opacity to the termination threshold; the part takes no more samples after it.
   void addOccludingRun(const Event& e, const Slot& r) {
-    const double threshold = f_.scene->render.earlyTermination;
-    if (result.occluder.a >= threshold) return;
+    if (occluderOpaque()) return;
     flush();
+    const double threshold = f_.scene->render.earlyTermination;
     glm::dvec4& acc = result.occluder;
     for (int i = 0; i < e.count; ++i) {
       const int lane = e.lane + i;
@@ -536,14 +536,16 @@ struct WalkState {
   bool occluderDone = false;
 };
 
+// Appends event e, which carries the points skipped since the last one.
+void pushEvent(WalkState& state, Scratch& sc, Event e) {
+  e.skipped = state.pendingSkipped;
+  state.pendingSkipped = 0;
+  sc.events.push_back(e);
+}
+
 long emitEvents(const Frame& f, int x, int y, const LatticeWalker& walker, const Piece& piece,
                 long k, std::size_t budget, WalkState& state, Scratch& sc, std::size_t& work) {
   int& pendingCut = state.pendingCut;
-  auto pushEvent = [&](Event e) {
-    e.skipped = state.pendingSkipped;
-    state.pendingSkipped = 0;
-    sc.events.push_back(e);
-  };
   const LatticeRay& r = walker.ray();
   const int o = piece.owner;
   const CompositingMode mode = f.frame.mode;
@@ -574,7 +576,7 @@ long emitEvents(const Frame& f, int x, int y, const LatticeWalker& walker, const
     // that the next sample's countersink normal refers to.
     Event e;
     e.kind = Event::kCut;
-    pushEvent(e);
+    pushEvent(state, sc, e);
     state.segmentOpen = false;
     pendingCut = sampleRule(f, x, y, o, r.depth(end)).cutBy;
     return end + 1;
@@ -622,7 +624,7 @@ long emitEvents(const Frame& f, int x, int y, const LatticeWalker& walker, const
     e.k = last;
     e.first = first;
     e.single = single;
-    pushEvent(e);
+    pushEvent(state, sc, e);
   };
   if (proto.plain && (skipped || !proto.needs)) {
     if (skipped) state.pendingSkipped += std::uint32_t(end - k + 1);
@@ -674,7 +676,7 @@ long emitEvents(const Frame& f, int x, int y, const LatticeWalker& walker, const
       e.k = k;
       e.count = count;
       e.zero = true;
-      pushEvent(e);
+      pushEvent(state, sc, e);
     }
     return end + 1;
   }
@@ -718,7 +720,7 @@ long emitEvents(const Frame& f, int x, int y, const LatticeWalker& walker, const
       e.slot = slotIndex;
       e.lane = first;
       e.count = count;
-      pushEvent(e);
+      pushEvent(state, sc, e);
     }
   };
   const bool bulk = slot && !perSampleDrawn && pendingCut < 0 && j <= end && work < budget;
@@ -778,7 +780,7 @@ long emitEvents(const Frame& f, int x, int y, const LatticeWalker& walker, const
     if (!slot) {
       Event e = proto;
       e.k = q;
-      pushEvent(e);
+      pushEvent(state, sc, e);
       return;
     }
     const int lane = slot->push(r.position(q), kernelLevel);
@@ -796,7 +798,7 @@ long emitEvents(const Frame& f, int x, int y, const LatticeWalker& walker, const
     e.k = q;
     e.slot = slotIndex;
     e.lane = lane;
-    pushEvent(e);
+    pushEvent(state, sc, e);
   };
   // The first sample looked at consumes a pending cut, drawn or not; only a drawn one takes
   // its countersink normal.
@@ -961,17 +963,14 @@ PixelResult renderPixel(const Frame& f, int x, int y, const TileCrossings& cross
           const long resume = walkPastCutZoneGap(f, walker, cutZoneEnd);
           Event cut;
           cut.kind = Event::kCut;
-          cut.skipped = state.pendingSkipped;
-          state.pendingSkipped = 0;
-          sc.events.push_back(cut);
+          pushEvent(state, sc, cut);
           state.segmentOpen = false;
           // The level that cuts the stretch's last sample (only the slab clip's margin at the
           // ray's far end lies outside the grid; piece.k0 is inside).
           long last = resume - 1;
           std::array<int, 3> ijk{};
           while (last > piece.k0 && !walker.voxelOf(last, ijk)) --last;
-          state.pendingCut =
-              f.levels.size() == 2 ? 1 : sampleRule(f, x, y, piece.owner, lr.depth(last)).cutBy;
+          state.pendingCut = sampleRule(f, x, y, piece.owner, lr.depth(last)).cutBy;
           havePiece = false;
           continue;
         }
