@@ -205,9 +205,7 @@ void LatticeWalker::advanceProxies() {
   }
 }
 
-int LatticeWalker::resolve(std::uint16_t ownerOfVoxel) const {
-  const int owner = ownerOfVoxel == kNoOwner ? -1 : int(ownerOfVoxel);
-  if (ctx().proxies.empty()) return owner;
+int LatticeWalker::resolveWithProxies(int owner) const {
   const int ownerRank = owner < 0 ? ctx().objectCount : ctx().rankOf[owner];
   for (std::size_t p = 0; p < ctx().proxies.size(); ++p) {
     const int proxy = ctx().proxies[p];

@@ -196,7 +196,14 @@ class LatticeWalker {
   // once (instead of cellChange, then ownerAt point by point).
   void enterMixedCell(int dir);
   void advanceProxies();
-  int resolve(std::uint16_t voxelOwner) const;
+  // The owner of a sample whose voxel's owner is `voxelOwner` (kNoOwner: none), proxies
+  // considered. Inline for the common case without proxies: it runs once per point of a mixed
+  // cell.
+  int resolve(std::uint16_t voxelOwner) const {
+    const int owner = voxelOwner == 0xffff ? -1 : int(voxelOwner);  // kNoOwner
+    return flips_.empty() ? owner : resolveWithProxies(owner);
+  }
+  int resolveWithProxies(int owner) const;
 
   const WalkContext* contextPtr_;
   const WalkContext& ctx() const { return *contextPtr_; }
