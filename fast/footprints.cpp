@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <cmath>
 #include <limits>
 
@@ -111,6 +112,97 @@ class TileHulls {
   std::vector<std::uint8_t> haveRay_;
 };
 
+// A last depth left to the search for the greatest one: object o's on the pixel's ray, at lattice
+// index `from` or before it, so at depth `bound` or less (the float it rounds to).
+struct PendingLast {
+  long from = 0;
+  float bound = 0.0f;
+  std::uint32_t pixel = 0;
+};
+
+// Conical cuts read an upper level's last depths only through their greatest value (Eq. 1's
+// e_max). The forward walks left the last depths of the rays they stopped early unknown but
+// bounded (`pending`, per tile and object); fp.last holds what they found, the depth of a piece
+// of the object on that ray, so never more than the ray's last depth. Per level above the lowest,
+// starting from the greatest depth found, the pending rays are walked back from their far ends
+// in the order of their bounds, highest first, a batch at a time, and only while a bound exceeds
+// the greatest depth found so far: a ray whose bound does not cannot raise it. A walk back stops
+// at the object's last piece, or once it is behind that depth. The greatest depth is then the one
+// every ray's walk back would give; the other rays keep the depth their forward walk found.
+void searchGreatestLastDepths(const Frame& f, const WalkContext& backContext,
+                              const std::vector<std::vector<std::vector<PendingLast>>>& pending,
+                              Footprints& fp) {
+  const int w = f.frame.width, h = f.frame.height, n = int(f.scene->objects.size());
+  const int levels = int(f.levels.size());
+  constexpr float kNone = -std::numeric_limits<float>::infinity();
+  struct Candidate {
+    float bound;
+    std::uint32_t pixel;
+    int object;
+    long from;
+  };
+  // Highest bound first; ties in pixel and object order, so the batches do not depend on the
+  // order the tiles ran in.
+  auto lower = [](const Candidate& a, const Candidate& b) {
+    if (a.bound != b.bound) return a.bound < b.bound;
+    if (a.pixel != b.pixel) return a.pixel > b.pixel;
+    return a.object > b.object;
+  };
+  constexpr std::size_t kBatch = 64;
+  for (int l = 1; l < levels; ++l) {
+    std::vector<float> rowMax(std::size_t(h), kNone);
+    parallelFor(0, h, [&](int y) {
+      for (int o = 0; o < n; ++o) {
+        if (f.levelOf[o] != l || fp.last[o].values.empty()) continue;
+        for (int x = 0; x < w; ++x)
+          if (fp.coverage[o].at(x, y) != 0.0f)
+            rowMax[std::size_t(y)] = std::max(rowMax[std::size_t(y)], fp.last[o].at(x, y));
+      }
+    });
+    float greatest = *std::max_element(rowMax.begin(), rowMax.end());
+    std::vector<Candidate> heap;
+    for (const auto& tile : pending)
+      for (int o = 0; o < n; ++o) {
+        if (f.levelOf[o] != l || tile[std::size_t(o)].empty()) continue;
+        for (const PendingLast& p : tile[std::size_t(o)])
+          if (p.bound > greatest) heap.push_back({p.bound, p.pixel, o, p.from});
+      }
+    std::make_heap(heap.begin(), heap.end(), lower);
+    std::vector<Candidate> batch;
+    std::vector<float> found;
+    for (;;) {
+      batch.clear();
+      while (!heap.empty() && batch.size() < kBatch && heap.front().bound > greatest) {
+        std::pop_heap(heap.begin(), heap.end(), lower);
+        batch.push_back(heap.back());
+        heap.pop_back();
+      }
+      if (batch.empty()) break;
+      found.assign(batch.size(), kNone);
+      const float atLeast = greatest;
+      parallelFor(0, int(batch.size()), [&](int i) {
+        const Candidate& c = batch[std::size_t(i)];
+        const int x = int(c.pixel % std::uint32_t(w)), y = int(c.pixel / std::uint32_t(w));
+        LatticeWalker back(backContext, f.rays(x, y), /*reverse=*/true);
+        back.skipTo(c.from);
+        Piece piece;
+        // Every piece still to come ends at the walk's position or before it.
+        while (float(back.ray().depth(back.position())) > atLeast && back.next(piece))
+          if (piece.owner == c.object) {
+            found[std::size_t(i)] = float(back.ray().depth(piece.k1));
+            break;
+          }
+      });
+      for (std::size_t i = 0; i < batch.size(); ++i) {
+        if (found[i] == kNone) continue;
+        const Candidate& c = batch[i];
+        fp.last[std::size_t(c.object)].values[c.pixel] = found[i];
+        greatest = std::max(greatest, found[i]);
+      }
+    }
+  }
+}
+
 }  // namespace
 
 Footprints traceFootprints(const Frame& f, const MapNeeds& needs) {
@@ -153,11 +245,23 @@ Footprints traceFootprints(const Frame& f, const MapNeeds& needs) {
   // finds both, and a ray that meets an object is walked once, from the far end to its last
   // piece, instead of forward to its first piece and again from the far end.
   const bool reverseOnly = fromBothEnds && bottomIgnored && needs.depths && !needs.front;
+  // Without per-pixel last depths, the walks back from the far end that the forward walks leave
+  // (every one but the reverse-only walk's) become a search for the greatest last depth of each
+  // level, after the tiles (searchGreatestLastDepths).
+  const bool greatestOnly = needs.depths && !needs.lastDepths && !reverseOnly;
   const std::vector<std::vector<std::uint8_t>> masks =
       boundsUsable ? footprintMasks(f) : std::vector<std::vector<std::uint8_t>>();
   const int tilesX = (w + kTile - 1) / kTile, tilesY = (h + kTile - 1) / kTile;
+  // Per tile and object, the last depths left to the search (greatestOnly).
+  std::vector<std::vector<std::vector<PendingLast>>> pending(
+      greatestOnly ? std::size_t(tilesX) * tilesY : 0);
+  // Per level, the greatest depth the tiles' forward walks found so far on their rays left to
+  // the search (a lower bound of the level's greatest last depth, which any tile may raise).
+  std::vector<std::atomic<float>> greatestFound(f.levels.size());
+  for (std::atomic<float>& g : greatestFound) g.store(-std::numeric_limits<float>::infinity());
   parallelFor(0, tilesX * tilesY, [&](int tile) {
     const int x0 = (tile % tilesX) * kTile, y0 = (tile / tilesX) * kTile;
+    if (greatestOnly) pending[std::size_t(tile)].resize(std::size_t(n));
     std::vector<std::uint8_t> lastFound(std::size_t(n), 0), possible(std::size_t(n), 0),
         seenHere(std::size_t(n), 0);
     std::vector<long> rangeStart(std::size_t(n), 0), rangeEnd(std::size_t(n), -1);
@@ -305,6 +409,26 @@ Footprints traceFootprints(const Frame& f, const MapNeeds& needs) {
           from = std::max(from, possible[o] ? rangeEnd[o] : lattice.last);
         }
         if (lastsNeeded == 0) continue;
+        if (greatestOnly) {
+          for (int o = 0; o < n; ++o) {
+            // The lowest level's last depths are never read (only its coverage).
+            if (lastFound[o] || f.levelOf[o] == 0) continue;
+            // The depth the forward walk found is one of the object's on this ray, so no more
+            // than the level's greatest last depth: a ray whose bound is no higher than it
+            // cannot raise that, whichever tile it is in.
+            std::atomic<float>& greatest = greatestFound[std::size_t(f.levelOf[o])];
+            const float here = fp.last[o].at(x, y);
+            float seen = greatest.load(std::memory_order_relaxed);
+            while (here > seen && !greatest.compare_exchange_weak(seen, here)) {
+            }
+            const long bound = possible[o] ? rangeEnd[o] : lattice.last;
+            const float boundDepth = float(lattice.depth(bound));
+            if (boundDepth > std::max(here, seen))
+              pending[std::size_t(tile)][std::size_t(o)].push_back(
+                  {bound, boundDepth, std::uint32_t(pixel)});
+          }
+          continue;
+        }
         LatticeWalker back = walker.reverseOnSameRay(backContext);
         for (int found = 0; found < lastsNeeded;) {
           if (boundsUsable) {
@@ -322,6 +446,7 @@ Footprints traceFootprints(const Frame& f, const MapNeeds& needs) {
         }
       }
   });
+  if (greatestOnly) searchGreatestLastDepths(f, backContext, pending, fp);
   return fp;
 }
 

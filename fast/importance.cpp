@@ -15,7 +15,7 @@ namespace idvr::fast {
 // distance map: front implies distance and depths, distance implies depths.
 MapNeeds withImplied(MapNeeds needs) {
   needs.distance = needs.distance || needs.front;
-  needs.depths = needs.depths || needs.distance;
+  needs.depths = needs.depths || needs.distance || needs.lastDepths;
   return needs;
 }
 
@@ -24,11 +24,12 @@ MapNeeds mapNeeds(CompositingMode mode, bool auxiliaryOutputs) {
   if (auxiliaryOutputs) return needs;
   switch (mode) {
     case CompositingMode::Dvr: break;  // no maps without AOVs
-    case CompositingMode::AimcImage: needs = {true, false, false, false}; break;
-    case CompositingMode::MimpCylindrical: needs = {false, true, false, false}; break;
-    case CompositingMode::MimpConical: needs = {false, true, true, false}; break;
+    case CompositingMode::AimcImage: needs = {true, false, false, false, false}; break;
+    case CompositingMode::MimpCylindrical: needs = {false, true, false, false, true}; break;
+    // Conical cuts read the last depths only through e_max.
+    case CompositingMode::MimpConical: needs = {false, true, true, false, false}; break;
     case CompositingMode::AimcObject:
-    case CompositingMode::Vpimc: break;  // all
+    case CompositingMode::Vpimc: needs.lastDepths = false; break;  // all maps, conical cuts
   }
   return withImplied(needs);
 }

@@ -31,9 +31,13 @@ struct MapNeeds {
   bool depths = true;    // last depths and cut depths (MImP, AImC object space, VPImC)
   bool distance = true;  // chamfer distance of each level (conical cuts, front depths)
   bool front = true;     // first depths and front depths (AImC object space, VPImC)
+  // Every pixel's last depths (cylindrical cuts, AOVs). Without it only their greatest value per
+  // level (Eq. 1's e_max) is read, and the footprint pass searches for that alone.
+  bool lastDepths = true;
 };
-// The needs of a frame, closed under front => distance => depths (the footprint pass and the
-// maps are both given this result, so the depths it traces are the ones the maps read).
+// The needs of a frame, closed under front => distance => depths and lastDepths => depths (the
+// footprint pass and the maps are both given this result, so the depths it traces are the ones
+// the maps read).
 MapNeeds mapNeeds(CompositingMode mode, bool auxiliaryOutputs);
 // `needs` with what its maps are computed from added: front and distance imply depths, front
 // implies distance.

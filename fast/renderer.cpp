@@ -1289,7 +1289,8 @@ class FastRenderer final : public Renderer {
     arena.execute([&] {
       if (needMaps) {
         const auto footprintStart = std::chrono::steady_clock::now();
-        const MapNeeds needs = mapNeeds(f.frame.mode, request.auxiliaryOutputs);
+        MapNeeds needs = mapNeeds(f.frame.mode, request.auxiliaryOutputs);
+        if (!options_.greatestLastDepthSearch && needs.depths) needs.lastDepths = true;
         maps = computeImportanceMaps(scene, f.frame, f.levels, f.levelOf, traceFootprints(f, needs),
                                      needs);
         footprintMs = msSince(footprintStart);

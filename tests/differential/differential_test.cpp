@@ -541,6 +541,46 @@ TEST(FastDifferential, CutZoneWalkChangesNoPixel) {
   }
 }
 
+// Conical cuts read an upper level's last depths only through their greatest value (Eq. 1's
+// e_max): the footprint pass searches for that value alone instead of walking every pixel's ray
+// back from its far end (FastOptions::greatestLastDepthSearch, docs/fast.md, "The greatest last
+// depth"). Against the per-pixel walks: the same pixels bit for bit, the same samples
+// classified, the same rays terminated early, in AImC object space, VPImC and conical MImP; two
+// or three levels; from outside, in perspective and from inside; a proxy in every fourth scene
+// (where no ray is walked back). Fails when the search leaves out a ray whose last depth is the
+// greatest, walks back from too near an index, stops its batches too early or takes the depth of
+// another object's piece.
+TEST(FastDifferential, GreatestLastDepthSearchChangesNoPixel) {
+  const std::uint32_t seed = testSeed();
+  std::mt19937 rng(seed + 41);
+  std::uniform_real_distribution<float> unit(0.0f, 1.0f);
+  const CompositingMode modes[] = {CompositingMode::AimcObject, CompositingMode::Vpimc,
+                                   CompositingMode::MimpConical};
+  for (int i = 0; i < 36; ++i) {
+    Scene scene = *randomScene(rng, View(i % 3), /*withProxy=*/i % 4 == 3);
+    // Two levels (the tumour, and half of the time the organ, above the rest), or three.
+    const float levels = unit(rng);
+    for (Object& o : scene.objects)
+      if (o.name == "tumour" || o.name == "organ")
+        o.importance = o.name == "tumour" ? 9.0 : levels < 0.33f ? 9.0 : levels < 0.67f ? 1.0 : 4.0;
+    validateScene(scene);
+    const auto shared = std::make_shared<const Scene>(std::move(scene));
+    FrameRequest request;
+    request.mode = modes[i % 3];
+    request.threads = 1 + i % 2;
+    fast::FastOptions everyPixel;
+    everyPixel.greatestLastDepthSearch = false;
+    const RenderResult searched = fast::makeRenderer(shared)->render(request);
+    const RenderResult walked = fast::makeRenderer(shared, everyPixel)->render(request);
+    const std::string what = "case " + std::to_string(i) + ", " +
+                             compositingModeName(*request.mode) + ", seed " + std::to_string(seed);
+    expectBitwiseEqual(searched.image, walked.image,
+                       "greatest last depth search vs every pixel, " + what);
+    EXPECT_EQ(searched.stats.samples, walked.stats.samples) << what;
+    EXPECT_EQ(searched.stats.raysTerminatedEarly, walked.stats.raysTerminatedEarly) << what;
+  }
+}
+
 // The frame with sample skipping (the default) and with every sample classified
 // (FastOptions::sampleSkipping = false): the same pixels bit for bit, the same rays terminated
 // early, and never more samples classified with skipping.
@@ -919,6 +959,56 @@ TEST(FastDifferential, ExampleScenesOnRealData) {
                                  compositingModeName(mode);
         // From inside, a view may face only transparent tissue.
         expectMatch(backends, request, name, /*requireContent=*/camera != 2);
+      }
+    }
+  }
+  if (compared == 0) GTEST_SKIP() << "no example scene's volumes are on this machine";
+}
+
+// The greatest last depth search (GreatestLastDepthSearchChangesNoPixel) where it has most rays
+// to leave out: the example scenes on their real volumes, without AOVs (which need every pixel's
+// last depth), 128² so that the search runs several batches, the scene's camera and an
+// orthographic one. Fails when the search stops after its first batch.
+TEST(FastDifferential, GreatestLastDepthSearchOnRealData) {
+  namespace fs = std::filesystem;
+  if (!fs::is_directory(dataDir())) GTEST_SKIP() << "no data folder " << dataDir();
+  SceneLoadOptions options;
+  options.dataDir = dataDir();
+  int compared = 0;
+  for (const char* name : {"ct-head", "engine", "brats", "abdomen-ct"}) {
+    const fs::path path = fs::path(IDVR_SOURCE_DIR) / "examples" / (std::string(name) + ".json");
+    std::shared_ptr<const Scene> scene;
+    try {
+      scene = std::make_shared<const Scene>(loadScene(path, options));
+    } catch (const InputError& e) {
+      if (std::string(e.what()).find("no such file") == std::string::npos) throw;
+      std::printf("skipping %s: %s\n", name, e.what());
+      continue;
+    }
+    ++compared;
+    fast::FastOptions everyPixel;
+    everyPixel.greatestLastDepthSearch = false;
+    const auto searching = fast::makeRenderer(scene);
+    const auto walking = fast::makeRenderer(scene, everyPixel);
+    for (int camera = 0; camera < 2; ++camera) {
+      FrameRequest request;
+      request.width = 128;
+      request.height = 128;
+      if (camera == 1) {
+        Scene placed = *scene;
+        setView(placed, View::Orthographic, 128);
+        request.camera = placed.camera;
+      }
+      for (CompositingMode mode :
+           {CompositingMode::AimcObject, CompositingMode::Vpimc, CompositingMode::MimpConical}) {
+        request.mode = mode;
+        const std::string what = std::string(name) + ", camera " + std::to_string(camera) + ", " +
+                                 compositingModeName(mode);
+        const RenderResult searched = searching->render(request);
+        const RenderResult walked = walking->render(request);
+        expectBitwiseEqual(searched.image, walked.image,
+                           "greatest last depth search vs every pixel, " + what);
+        EXPECT_EQ(searched.stats.samples, walked.stats.samples) << what;
       }
     }
   }

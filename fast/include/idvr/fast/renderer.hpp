@@ -19,6 +19,9 @@ struct FastOptions {
   bool liveRegionClip = true;      // render walks clipped to the cells that may add (skipping on)
   bool sampleSkipping = true;      // trilinear-cell test inside contributing cells (skipping on)
   bool cutZoneWalk = true;         // MImP: cut stretches walked over the focus's cells only
+  // Conical cuts (AImC object space, VPImC) read the last depths only through their greatest
+  // value per level: the footprint pass searches for that value instead of every pixel's.
+  bool greatestLastDepthSearch = true;
   // How many times each call of the SIMD kernel runs on its batch, 1 to 4. A repeated call
   // reads the same inputs and writes the same outputs, so the image does not change; the
   // frame's extra time with 2 is what the kernel costs (its second pass finds its voxels in the
