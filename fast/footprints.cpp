@@ -141,8 +141,8 @@ void searchGreatestLastDepths(const Frame& f, const WalkContext& backContext,
     int object;
     long from;
   };
-  // Highest bound first; ties in pixel and object order, so the batches do not depend on the
-  // order the tiles ran in.
+  // Highest bound first, ties by pixel and object. Which rays the tiles kept depends on the
+  // order they ran in (their shared maximum); the greatest depth found does not.
   auto lower = [](const Candidate& a, const Candidate& b) {
     if (a.bound != b.bound) return a.bound < b.bound;
     if (a.pixel != b.pixel) return a.pixel > b.pixel;
