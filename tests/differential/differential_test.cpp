@@ -501,6 +501,33 @@ TEST(FastDifferential, LiveRegionClipChangesNoPixel) {
   EXPECT_GT(clippedSomewhere, 0) << "no case left out a no-owner point: the clip never ran";
 }
 
+// randomScene with two importance levels above the rest's or three: the tumour at 9, the organ
+// at 9 or 1 (two levels: both, or the tumour alone, above the rest) or at 4 (three levels),
+// every other object at 1.
+std::shared_ptr<const Scene> randomLevelledScene(std::mt19937& rng, View view, bool withProxy) {
+  Scene scene = *randomScene(rng, view, withProxy);
+  const float levels = std::uniform_real_distribution<float>(0.0f, 1.0f)(rng);
+  for (Object& o : scene.objects)
+    o.importance = o.name == "tumour"  ? 9.0
+                   : o.name == "organ" ? (levels < 0.33f   ? 9.0
+                                          : levels < 0.67f ? 1.0
+                                                           : 4.0)
+                                       : 1.0;
+  validateScene(scene);
+  return std::make_shared<const Scene>(std::move(scene));
+}
+
+// The frame with the default options and with `other`: the same pixels bit for bit, the same
+// samples classified, the same rays terminated early.
+void expectSameFrame(const std::shared_ptr<const Scene>& scene, const FrameRequest& request,
+                     const fast::FastOptions& other, const std::string& what) {
+  const RenderResult byDefault = fast::makeRenderer(scene)->render(request);
+  const RenderResult changed = fast::makeRenderer(scene, other)->render(request);
+  expectBitwiseEqual(byDefault.image, changed.image, what);
+  EXPECT_EQ(byDefault.stats.samples, changed.stats.samples) << what;
+  EXPECT_EQ(byDefault.stats.raysTerminatedEarly, changed.stats.raysTerminatedEarly) << what;
+}
+
 // MImP walks the stretch of a ray where every sample of the bottom importance level is cut over
 // the grid where that level owns nothing (FastOptions::cutZoneWalk, docs/fast.md, "Cut zones"):
 // the same pixels bit for bit as the full walk, the same samples classified, the same rays
@@ -512,32 +539,16 @@ TEST(FastDifferential, LiveRegionClipChangesNoPixel) {
 TEST(FastDifferential, CutZoneWalkChangesNoPixel) {
   const std::uint32_t seed = testSeed();
   std::mt19937 rng(seed + 37);
-  std::uniform_real_distribution<float> unit(0.0f, 1.0f);
+  fast::FastOptions fullWalk;
+  fullWalk.cutZoneWalk = false;
   for (int i = 0; i < 36; ++i) {
-    Scene scene = *randomScene(rng, View(i % 3), /*withProxy=*/false);
-    // Two levels (the tumour, and half of the time the organ, above the rest), or three (the
-    // tumour above the organ above the rest).
-    const float levels = unit(rng);
-    for (Object& o : scene.objects)
-      o.importance = o.name == "tumour"  ? 9.0
-                     : o.name == "organ" ? (levels < 0.33f   ? 9.0
-                                            : levels < 0.67f ? 1.0
-                                                             : 4.0)
-                                         : 1.0;
-    validateScene(scene);
-    const auto shared = std::make_shared<const Scene>(std::move(scene));
+    const auto scene = randomLevelledScene(rng, View(i % 3), /*withProxy=*/false);
     FrameRequest request;
     request.mode = i % 2 == 0 ? CompositingMode::MimpConical : CompositingMode::MimpCylindrical;
     request.threads = 1;
-    fast::FastOptions fullWalk;
-    fullWalk.cutZoneWalk = false;
-    const RenderResult zones = fast::makeRenderer(shared)->render(request);
-    const RenderResult walked = fast::makeRenderer(shared, fullWalk)->render(request);
-    const std::string what = "case " + std::to_string(i) + ", " +
-                             compositingModeName(*request.mode) + ", seed " + std::to_string(seed);
-    expectBitwiseEqual(zones.image, walked.image, "cut-zone walk on vs off, " + what);
-    EXPECT_EQ(zones.stats.samples, walked.stats.samples) << what;
-    EXPECT_EQ(zones.stats.raysTerminatedEarly, walked.stats.raysTerminatedEarly) << what;
+    expectSameFrame(scene, request, fullWalk,
+                    "cut-zone walk on vs off, case " + std::to_string(i) + ", " +
+                        compositingModeName(*request.mode) + ", seed " + std::to_string(seed));
   }
 }
 
@@ -553,31 +564,18 @@ TEST(FastDifferential, CutZoneWalkChangesNoPixel) {
 TEST(FastDifferential, GreatestLastDepthSearchChangesNoPixel) {
   const std::uint32_t seed = testSeed();
   std::mt19937 rng(seed + 41);
-  std::uniform_real_distribution<float> unit(0.0f, 1.0f);
   const CompositingMode modes[] = {CompositingMode::AimcObject, CompositingMode::Vpimc,
                                    CompositingMode::MimpConical};
+  fast::FastOptions everyPixel;
+  everyPixel.greatestLastDepthSearch = false;
   for (int i = 0; i < 36; ++i) {
-    Scene scene = *randomScene(rng, View(i % 3), /*withProxy=*/i % 4 == 3);
-    // Two levels (the tumour, and half of the time the organ, above the rest), or three.
-    const float levels = unit(rng);
-    for (Object& o : scene.objects)
-      if (o.name == "tumour" || o.name == "organ")
-        o.importance = o.name == "tumour" ? 9.0 : levels < 0.33f ? 9.0 : levels < 0.67f ? 1.0 : 4.0;
-    validateScene(scene);
-    const auto shared = std::make_shared<const Scene>(std::move(scene));
+    const auto scene = randomLevelledScene(rng, View(i % 3), /*withProxy=*/i % 4 == 3);
     FrameRequest request;
     request.mode = modes[i % 3];
     request.threads = 1 + i % 2;
-    fast::FastOptions everyPixel;
-    everyPixel.greatestLastDepthSearch = false;
-    const RenderResult searched = fast::makeRenderer(shared)->render(request);
-    const RenderResult walked = fast::makeRenderer(shared, everyPixel)->render(request);
-    const std::string what = "case " + std::to_string(i) + ", " +
-                             compositingModeName(*request.mode) + ", seed " + std::to_string(seed);
-    expectBitwiseEqual(searched.image, walked.image,
-                       "greatest last depth search vs every pixel, " + what);
-    EXPECT_EQ(searched.stats.samples, walked.stats.samples) << what;
-    EXPECT_EQ(searched.stats.raysTerminatedEarly, walked.stats.raysTerminatedEarly) << what;
+    expectSameFrame(scene, request, everyPixel,
+                    "greatest last depth search vs every pixel, case " + std::to_string(i) + ", " +
+                        compositingModeName(*request.mode) + ", seed " + std::to_string(seed));
   }
 }
 
