@@ -7,6 +7,7 @@
 #include <limits>
 
 #include "cell_projection.hpp"
+#include "idvr/image_ops.hpp"
 #include "idvr/parallel.hpp"
 
 namespace idvr::fast {
@@ -37,8 +38,9 @@ std::vector<std::vector<std::uint8_t>> footprintMasks(const Frame& f) {
 class TileHulls {
  public:
   template <typename Ignored>
+  // inPass: per pixel of the frame, 1 where the current pass walks it (null: every pixel).
   TileHulls(const Frame& f, int x0, int y0, const std::vector<std::vector<std::uint8_t>>& masks,
-            const Ignored& ignored)
+            const Ignored& ignored, const std::uint8_t* inPass)
       : x0_(x0), y0_(y0), hullOf_(f.hulls ? &f.hulls->hullOf() : nullptr) {
     // Without masks (the bounds are not usable) the walk takes no bounds at all.
     if (!hullOf_ || masks.empty()) {
@@ -63,7 +65,7 @@ class TileHulls {
           for (int x = bx; x < std::min(w, bx + kBlock); ++x) {
             const std::size_t pixel = std::size_t(y) * w + x;
             bool wanted = false;
-            for (int o = 0; o < n && !wanted; ++o)
+            for (int o = 0; o < n && !wanted && (!inPass || inPass[pixel]); ++o)
               wanted = (*hullOf_)[o] >= 0 && !ignored(o) && (masks[o].empty() || masks[o][pixel]);
             rays[lanes] = f.rays(x, y);
             tileRays_[std::size_t((y - y0) * kTile + (x - x0))] = rays[lanes];
@@ -259,193 +261,245 @@ Footprints traceFootprints(const Frame& f, const MapNeeds& needs) {
   // the search (a lower bound of the level's greatest last depth, which any tile may raise).
   std::vector<std::atomic<float>> greatestFound(f.levels.size());
   for (std::atomic<float>& g : greatestFound) g.store(-std::numeric_limits<float>::infinity());
-  parallelFor(0, tilesX * tilesY, [&](int tile) {
-    const int x0 = (tile % tilesX) * kTile, y0 = (tile / tilesX) * kTile;
-    if (greatestOnly) pending[std::size_t(tile)].resize(std::size_t(n));
-    std::vector<std::uint8_t> lastFound(std::size_t(n), 0), possible(std::size_t(n), 0),
-        seenHere(std::size_t(n), 0);
-    std::vector<long> rangeStart(std::size_t(n), 0), rangeEnd(std::size_t(n), -1);
-    const TileCrossings crossings(f, x0, y0);
-    const TileHulls hulls(f, x0, y0, masks, ignored);
-    for (int y = y0; y < std::min(h, y0 + kTile); ++y)
-      for (int x = x0; x < std::min(w, x0 + kTile); ++x) {
-        // A pixel outside the mask of every object looked for needs no walk at all.
-        const std::size_t pixel = std::size_t(y) * w + x;
-        bool anyMay = false;
-        for (int o = 0; o < n && !anyMay; ++o)
-          anyMay = !ignored(o) &&
-                   (!boundsUsable || f.extent[o] == Frame::Extent::Unbounded ||
-                    (f.extent[o] == Frame::Extent::Box && (masks[o].empty() || masks[o][pixel])));
-        if (!anyMay) continue;
-        const Ray ray = hulls.ray(f, x, y);
-        LatticeWalker walker(bottomIgnored ? f.upperWalk : f.footprintWalk, ray, false,
-                             crossings.at(x, y));
-        if (walker.empty()) continue;
-        const LatticeRay& lattice = walker.ray();
-        int possibleCount = 0;
-        for (int o = 0; o < n; ++o) {
-          long k0 = lattice.first, k1 = lattice.last;
-          bool may = true;
-          if (ignored(o))
-            may = false;
-          else if (!boundsUsable || f.extent[o] == Frame::Extent::Unbounded)
-            may = true;
-          else if (f.extent[o] == Frame::Extent::Absent)
-            may = false;
-          else
-            may = (masks[o].empty() || masks[o][pixel]) &&
-                  latticeRangeInBox(lattice, f.boxLo[o], f.boxHi[o], k0, k1) &&
-                  hulls.narrow(x, y, o, lattice, k0, k1);
-          possible[o] = may ? 1 : 0;
-          rangeStart[o] = k0;
-          rangeEnd[o] = k1;
-          possibleCount += may ? 1 : 0;
-          seenHere[o] = 0;
-        }
-        if (possibleCount == 0) continue;
-        Piece piece;
-        if (reverseOnly) {
-          LatticeWalker back = walker.reverseOnSameRay(f.upperWalk);
-          for (int o = 0; o < n; ++o) lastFound[o] = possible[o] ? 0 : 1;
-          for (int remaining = possibleCount; remaining > 0;) {
-            // Where the objects not met yet can be: from `lowest` to `reach`.
-            long reach = lattice.first - 1, lowest = lattice.last + 1;
-            for (int o = 0; o < n; ++o)
-              if (!lastFound[o]) {
-                reach = std::max(reach, rangeEnd[o]);
-                lowest = std::min(lowest, rangeStart[o]);
-              }
-            if (back.position() < lowest) break;
-            back.skipTo(reach);
-            if (!back.next(piece)) break;
-            const int o = piece.owner;
-            if (lastFound[o]) continue;  // an ignored object's piece, or one met already
-            lastFound[o] = 1;
-            --remaining;
-            fp.coverage[o].at(x, y) = 1.0f;
-            fp.last[o].at(x, y) = float(back.ray().depth(piece.k1));
+  // Which objects may own a sample on a pixel's ray: none outside its box's mask.
+  auto mayBeAt = [&](int o, std::size_t pixel) {
+    return !ignored(o) &&
+           (!boundsUsable || f.extent[o] == Frame::Extent::Unbounded ||
+            (f.extent[o] == Frame::Extent::Box && (masks[o].empty() || masks[o][pixel])));
+  };
+  // Per pixel, 1 where the current pass walks it; empty: every pixel, in one pass.
+  std::vector<std::uint8_t> inPass;
+  auto tracePass = [&] {
+    const std::uint8_t* const passPixels = inPass.empty() ? nullptr : inPass.data();
+    parallelFor(0, tilesX * tilesY, [&](int tile) {
+      const int x0 = (tile % tilesX) * kTile, y0 = (tile / tilesX) * kTile;
+      if (greatestOnly && pending[std::size_t(tile)].empty())
+        pending[std::size_t(tile)].resize(std::size_t(n));
+      std::vector<std::uint8_t> lastFound(std::size_t(n), 0), possible(std::size_t(n), 0),
+          seenHere(std::size_t(n), 0);
+      std::vector<long> rangeStart(std::size_t(n), 0), rangeEnd(std::size_t(n), -1);
+      const TileCrossings crossings(f, x0, y0);
+      const TileHulls hulls(f, x0, y0, masks, ignored, passPixels);
+      for (int y = y0; y < std::min(h, y0 + kTile); ++y)
+        for (int x = x0; x < std::min(w, x0 + kTile); ++x) {
+          // A pixel outside the mask of every object looked for needs no walk at all.
+          const std::size_t pixel = std::size_t(y) * w + x;
+          if (passPixels && !passPixels[pixel]) continue;
+          bool anyMay = false;
+          for (int o = 0; o < n && !anyMay; ++o) anyMay = mayBeAt(o, pixel);
+          if (!anyMay) continue;
+          const Ray ray = hulls.ray(f, x, y);
+          LatticeWalker walker(bottomIgnored ? f.upperWalk : f.footprintWalk, ray, false,
+                               crossings.at(x, y));
+          if (walker.empty()) continue;
+          const LatticeRay& lattice = walker.ray();
+          int possibleCount = 0;
+          for (int o = 0; o < n; ++o) {
+            long k0 = lattice.first, k1 = lattice.last;
+            bool may = true;
+            if (ignored(o))
+              may = false;
+            else if (!boundsUsable || f.extent[o] == Frame::Extent::Unbounded)
+              may = true;
+            else if (f.extent[o] == Frame::Extent::Absent)
+              may = false;
+            else
+              may = (masks[o].empty() || masks[o][pixel]) &&
+                    latticeRangeInBox(lattice, f.boxLo[o], f.boxHi[o], k0, k1) &&
+                    hulls.narrow(x, y, o, lattice, k0, k1);
+            possible[o] = may ? 1 : 0;
+            rangeStart[o] = k0;
+            rangeEnd[o] = k1;
+            possibleCount += may ? 1 : 0;
+            seenHere[o] = 0;
           }
-          continue;
-        }
-        std::size_t bottomSeen = 0;
-        int seen = 0;
-        bool upper = bottomIgnored, stoppedEarly = false, skipped = false;
-        // Where the objects not met yet can be: from `nextStart` to `lastEnd`.
-        long nextStart = 0, lastEnd = -1;
-        auto boundsOfUnseen = [&] {
-          nextStart = lattice.last + 1;
-          lastEnd = lattice.first - 1;
-          for (int o = 0; o < n; ++o)
-            if (possible[o] && !seenHere[o]) {
-              nextStart = std::min(nextStart, rangeStart[o]);
-              lastEnd = std::max(lastEnd, rangeEnd[o]);
+          if (possibleCount == 0) continue;
+          Piece piece;
+          if (reverseOnly) {
+            LatticeWalker back = walker.reverseOnSameRay(f.upperWalk);
+            for (int o = 0; o < n; ++o) lastFound[o] = possible[o] ? 0 : 1;
+            for (int remaining = possibleCount; remaining > 0;) {
+              // Where the objects not met yet can be: from `lowest` to `reach`.
+              long reach = lattice.first - 1, lowest = lattice.last + 1;
+              for (int o = 0; o < n; ++o)
+                if (!lastFound[o]) {
+                  reach = std::max(reach, rangeEnd[o]);
+                  lowest = std::min(lowest, rangeStart[o]);
+                }
+              if (back.position() < lowest) break;
+              back.skipTo(reach);
+              if (!back.next(piece)) break;
+              const int o = piece.owner;
+              if (lastFound[o]) continue;  // an ignored object's piece, or one met already
+              lastFound[o] = 1;
+              --remaining;
+              fp.coverage[o].at(x, y) = 1.0f;
+              fp.last[o].at(x, y) = float(back.ray().depth(piece.k1));
             }
-        };
-        boundsOfUnseen();
-        // An object of the lowest level whose coverage is all that is asked of it (no depths)
-        // is met by the first lattice point when it owns it (typically the rest, in the air
-        // around the data): then the walk need not start at the grid's entry for it, and goes
-        // straight to where the others may be. Without proxies the owner volume decides.
-        if (fromBothEnds && !bottomIgnored) {
-          const int o = walker.volumeOwnerAt(lattice.first);
-          if (o >= 0 && f.levelOf[o] == 0 && !keepFirst[o] && !keepLast[o]) {
-            seenHere[o] = 1;
-            fp.coverage[o].at(x, y) = 1.0f;
-            ++seen;
-            ++bottomSeen;
-            if (possible[o]) boundsOfUnseen();
-            if (f.upperWalkUsable && bottomSeen == f.bottomObjects.size()) {
+            continue;
+          }
+          std::size_t bottomSeen = 0;
+          int seen = 0;
+          bool upper = bottomIgnored, stoppedEarly = false, skipped = false;
+          // Where the objects not met yet can be: from `nextStart` to `lastEnd`.
+          long nextStart = 0, lastEnd = -1;
+          auto boundsOfUnseen = [&] {
+            nextStart = lattice.last + 1;
+            lastEnd = lattice.first - 1;
+            for (int o = 0; o < n; ++o)
+              if (possible[o] && !seenHere[o]) {
+                nextStart = std::min(nextStart, rangeStart[o]);
+                lastEnd = std::max(lastEnd, rangeEnd[o]);
+              }
+          };
+          boundsOfUnseen();
+          // An object of the lowest level whose coverage is all that is asked of it (no depths)
+          // is met by the first lattice point when it owns it (typically the rest, in the air
+          // around the data): then the walk need not start at the grid's entry for it, and goes
+          // straight to where the others may be. Without proxies the owner volume decides.
+          if (fromBothEnds && !bottomIgnored) {
+            const int o = walker.volumeOwnerAt(lattice.first);
+            if (o >= 0 && f.levelOf[o] == 0 && !keepFirst[o] && !keepLast[o]) {
+              seenHere[o] = 1;
+              fp.coverage[o].at(x, y) = 1.0f;
+              ++seen;
+              ++bottomSeen;
+              if (possible[o]) boundsOfUnseen();
+              if (f.upperWalkUsable && bottomSeen == f.bottomObjects.size()) {
+                walker.switchContext(f.upperWalk);
+                upper = true;
+              }
+            }
+          }
+          // Pieces come in ray order: an object's first sample opens its first piece, its last
+          // sample closes its last one.
+          for (;;) {
+            if (boundsUsable) {
+              if (walker.position() > lastEnd) {
+                stoppedEarly = walker.position() <= lattice.last;
+                break;
+              }
+              if (nextStart > walker.position()) {
+                walker.skipTo(nextStart);
+                skipped = true;
+              }
+            }
+            if (!walker.next(piece)) break;
+            const int o = piece.owner;
+            // The grid where they own nothing still has their voxels in mixed cells.
+            if (ignored(o)) continue;
+            if (!seenHere[o]) {
+              seenHere[o] = 1;
+              fp.coverage[o].at(x, y) = 1.0f;
+              if (keepFirst[o]) fp.first[o].at(x, y) = float(lattice.depth(piece.k0));
+              ++seen;
+              if (f.levelOf[o] == 0) ++bottomSeen;
+              if (possible[o]) boundsOfUnseen();
+            }
+            if (keepLast[o]) fp.last[o].at(x, y) = float(lattice.depth(piece.k1));
+            if (stopWhenAllSeen && seen == n) {
+              stoppedEarly = true;
+              break;
+            }
+            if (f.upperWalkUsable && !upper && bottomSeen == f.bottomObjects.size()) {
               walker.switchContext(f.upperWalk);
               upper = true;
             }
           }
-        }
-        // Pieces come in ray order: an object's first sample opens its first piece, its last
-        // sample closes its last one.
-        for (;;) {
-          if (boundsUsable) {
-            if (walker.position() > lastEnd) {
-              stoppedEarly = walker.position() <= lattice.last;
-              break;
-            }
-            if (nextStart > walker.position()) {
-              walker.skipTo(nextStart);
-              skipped = true;
-            }
-          }
-          if (!walker.next(piece)) break;
-          const int o = piece.owner;
-          // The grid where they own nothing still has their voxels in mixed cells.
-          if (ignored(o)) continue;
-          if (!seenHere[o]) {
-            seenHere[o] = 1;
-            fp.coverage[o].at(x, y) = 1.0f;
-            if (keepFirst[o]) fp.first[o].at(x, y) = float(lattice.depth(piece.k0));
-            ++seen;
-            if (f.levelOf[o] == 0) ++bottomSeen;
-            if (possible[o]) boundsOfUnseen();
-          }
-          if (keepLast[o]) fp.last[o].at(x, y) = float(lattice.depth(piece.k1));
-          if (stopWhenAllSeen && seen == n) {
-            stoppedEarly = true;
-            break;
-          }
-          if (f.upperWalkUsable && !upper && bottomSeen == f.bottomObjects.size()) {
-            walker.switchContext(f.upperWalk);
-            upper = true;
-          }
-        }
-        if (!needs.depths || !(stoppedEarly || skipped)) continue;
-        // The last depths the forward walk may have missed, from the far end (no proxies here:
-        // boundsUsable or stopWhenAllSeen). Objects of the lowest level need none when the
-        // upper walk is usable.
-        int lastsNeeded = 0;
-        long from = lattice.first - 1;
-        for (int o = 0; o < n; ++o) {
-          lastFound[o] = 1;
-          if (!seenHere[o] || !keepLast[o]) continue;
-          lastFound[o] = 0;
-          ++lastsNeeded;
-          from = std::max(from, possible[o] ? rangeEnd[o] : lattice.last);
-        }
-        if (lastsNeeded == 0) continue;
-        if (greatestOnly) {
+          if (!needs.depths || !(stoppedEarly || skipped)) continue;
+          // The last depths the forward walk may have missed, from the far end (no proxies here:
+          // boundsUsable or stopWhenAllSeen). Objects of the lowest level need none when the
+          // upper walk is usable.
+          int lastsNeeded = 0;
+          long from = lattice.first - 1;
           for (int o = 0; o < n; ++o) {
-            // The lowest level's last depths are never read (only its coverage).
-            if (lastFound[o] || f.levelOf[o] == 0) continue;
-            // The depth the forward walk found is one of the object's on this ray, so no more
-            // than the level's greatest last depth: a ray whose bound is no higher than it
-            // cannot raise that, whichever tile it is in.
-            std::atomic<float>& greatest = greatestFound[std::size_t(f.levelOf[o])];
-            const float here = fp.last[o].at(x, y);
-            float seen = greatest.load(std::memory_order_relaxed);
-            while (here > seen && !greatest.compare_exchange_weak(seen, here)) {
+            lastFound[o] = 1;
+            if (!seenHere[o] || !keepLast[o]) continue;
+            lastFound[o] = 0;
+            ++lastsNeeded;
+            from = std::max(from, possible[o] ? rangeEnd[o] : lattice.last);
+          }
+          if (lastsNeeded == 0) continue;
+          if (greatestOnly) {
+            for (int o = 0; o < n; ++o) {
+              // The lowest level's last depths are never read (only its coverage).
+              if (lastFound[o] || f.levelOf[o] == 0) continue;
+              // The depth the forward walk found is one of the object's on this ray, so no more
+              // than the level's greatest last depth: a ray whose bound is no higher than it
+              // cannot raise that, whichever tile it is in.
+              std::atomic<float>& greatest = greatestFound[std::size_t(f.levelOf[o])];
+              const float here = fp.last[o].at(x, y);
+              float seen = greatest.load(std::memory_order_relaxed);
+              while (here > seen && !greatest.compare_exchange_weak(seen, here)) {
+              }
+              const long bound = possible[o] ? rangeEnd[o] : lattice.last;
+              const float boundDepth = float(lattice.depth(bound));
+              if (boundDepth > std::max(here, seen))
+                pending[std::size_t(tile)][std::size_t(o)].push_back(
+                    {bound, boundDepth, std::uint32_t(pixel)});
             }
-            const long bound = possible[o] ? rangeEnd[o] : lattice.last;
-            const float boundDepth = float(lattice.depth(bound));
-            if (boundDepth > std::max(here, seen))
-              pending[std::size_t(tile)][std::size_t(o)].push_back(
-                  {bound, boundDepth, std::uint32_t(pixel)});
+            continue;
           }
-          continue;
-        }
-        LatticeWalker back = walker.reverseOnSameRay(backContext);
-        for (int found = 0; found < lastsNeeded;) {
-          if (boundsUsable) {
-            long reach = lattice.first - 1;
-            for (int o = 0; o < n; ++o)
-              if (!lastFound[o]) reach = std::max(reach, possible[o] ? rangeEnd[o] : lattice.last);
-            back.skipTo(std::min(reach, from));
+          LatticeWalker back = walker.reverseOnSameRay(backContext);
+          for (int found = 0; found < lastsNeeded;) {
+            if (boundsUsable) {
+              long reach = lattice.first - 1;
+              for (int o = 0; o < n; ++o)
+                if (!lastFound[o])
+                  reach = std::max(reach, possible[o] ? rangeEnd[o] : lattice.last);
+              back.skipTo(std::min(reach, from));
+            }
+            if (!back.next(piece)) break;
+            const int o = piece.owner;
+            if (lastFound[o]) continue;
+            lastFound[o] = 1;
+            ++found;
+            fp.last[o].at(x, y) = float(back.ray().depth(piece.k1));
           }
-          if (!back.next(piece)) break;
-          const int o = piece.owner;
-          if (lastFound[o]) continue;
-          lastFound[o] = 1;
-          ++found;
-          fp.last[o].at(x, y) = float(back.ray().depth(piece.k1));
         }
+    });
+  };
+  // AImC image space reads the coverage only through its dilation by a disc of radius r (Eq. 2,
+  // docs/model.md 8.4). The even pixels of even rows go first; a pixel is then left unwalked
+  // when, for every object that may be on its ray, every such pixel within r + 1.5 of it is
+  // covered: every pixel p within r of it then has a covered one within √2 ≤ r, so p's dilated
+  // value is 1 whatever the pixel's own coverage, which is set to 1 (docs/fast.md, "Settled
+  // coverage").
+  const double dilation = f.scene->compositing.footprintDilationPixels;
+  const bool settleInteriors = f.settleCoverage && needs.levels && !needs.depths && !needs.front &&
+                               !needs.lastDepths && dilation >= 1.5;
+  if (!settleInteriors) {
+    tracePass();
+  } else {
+    auto onLattice = [](int x, int y) { return x % 2 == 0 && y % 2 == 0; };
+    inPass.assign(std::size_t(w) * h, 0);
+    for (int y = 0; y < h; y += 2)
+      for (int x = 0; x < w; x += 2) inPass[std::size_t(y) * w + x] = 1;
+    tracePass();
+    // Per object: the pixels within r + 1.5 of a lattice pixel it does not cover.
+    std::vector<Plane> open(static_cast<std::size_t>(n));
+    parallelFor(0, n, [&](int o) {
+      if (ignored(o)) return;
+      Plane uncovered(w, h, 0.0f);
+      for (int y = 0; y < h; y += 2)
+        for (int x = 0; x < w; x += 2)
+          if (fp.coverage[o].at(x, y) == 0.0f) uncovered.at(x, y) = 1.0f;
+      open[std::size_t(o)] = dilate(uncovered, dilation + 1.5);
+    });
+    parallelFor(0, h, [&](int y) {
+      for (int x = 0; x < w; ++x) {
+        const std::size_t pixel = std::size_t(y) * w + x;
+        bool settled = !onLattice(x, y);
+        for (int o = 0; o < n && settled; ++o)
+          settled = !mayBeAt(o, pixel) || open[std::size_t(o)].at(x, y) == 0.0f;
+        inPass[pixel] = !onLattice(x, y) && !settled;
+        if (!settled) continue;
+        for (int o = 0; o < n; ++o)
+          if (mayBeAt(o, pixel)) fp.coverage[o].at(x, y) = 1.0f;
       }
-  });
+    });
+    tracePass();
+  }
   if (greatestOnly) searchGreatestLastDepths(f, backContext, pending, fp);
   return fp;
 }

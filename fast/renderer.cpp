@@ -1075,6 +1075,7 @@ class FastRenderer final : public Renderer {
     f.worldToIndex = f.grid.worldToIndex();
     f.skipping = options_.emptySpaceSkipping;
     f.kernelPasses = options_.kernelPasses;
+    f.settleCoverage = options_.settleCoverage;
     const int n = int(scene.objects.size()), w = f.frame.width, h = f.frame.height;
     f.priority.resize(n);
     for (int o = 0; o < n; ++o) f.priority[o] = o;

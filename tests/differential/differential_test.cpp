@@ -579,6 +579,33 @@ TEST(FastDifferential, GreatestLastDepthSearchChangesNoPixel) {
   }
 }
 
+// AImC image space reads the footprints only through their dilation: the footprint pass walks
+// the even pixels of even rows first and leaves out the others whose dilated coverage those
+// settle (FastOptions::settleCoverage, docs/fast.md, "Settled coverage"). Against walking every
+// pixel: the same pixels bit for bit, the same samples classified, the same rays terminated
+// early; random scenes, two or three levels, three views, proxies in every fourth, dilation
+// radii from 1 (too small to settle anything) to 9 and random smoothing.
+TEST(FastDifferential, SettledCoverageChangesNoPixel) {
+  const std::uint32_t seed = testSeed();
+  std::mt19937 rng(seed + 43);
+  const double dilations[] = {1.0, 1.5, 2.3, 4.0, 6.0, 9.0};
+  fast::FastOptions unsettled;
+  unsettled.settleCoverage = false;
+  for (int i = 0; i < 36; ++i) {
+    Scene scene = *randomLevelledScene(rng, View(i % 3), /*withProxy=*/i % 4 == 3);
+    scene.compositing.footprintDilationPixels = dilations[i % 6];
+    scene.compositing.footprintSmoothingPixels =
+        double(std::uniform_int_distribution<int>(0, 4)(rng));
+    validateScene(scene);
+    FrameRequest request;
+    request.mode = CompositingMode::AimcImage;
+    request.threads = 1 + i % 2;
+    expectSameFrame(std::make_shared<const Scene>(std::move(scene)), request, unsettled,
+                    "settled coverage vs every pixel, case " + std::to_string(i) + ", dilation " +
+                        std::to_string(dilations[i % 6]) + ", seed " + std::to_string(seed));
+  }
+}
+
 // The frame with sample skipping (the default) and with every sample classified
 // (FastOptions::sampleSkipping = false): the same pixels bit for bit, the same rays terminated
 // early, and never more samples classified with skipping.
@@ -963,15 +990,21 @@ TEST(FastDifferential, ExampleScenesOnRealData) {
   if (compared == 0) GTEST_SKIP() << "no example scene's volumes are on this machine";
 }
 
-// The greatest last depth search (GreatestLastDepthSearchChangesNoPixel) where it has most rays
-// to leave out: the example scenes on their real volumes, without AOVs (which need every pixel's
-// last depth), 128² so that the search runs several batches, the scene's camera and an
-// orthographic one. Fails when the search stops after its first batch.
-TEST(FastDifferential, GreatestLastDepthSearchOnRealData) {
+// The footprint pass's two shortcuts where they leave out most rays: the example scenes on their
+// real volumes, without AOVs (which read every footprint), 128², the scene's camera and an
+// orthographic one. The greatest last depth search (GreatestLastDepthSearchChangesNoPixel) in
+// AImC object space, VPImC and conical MImP, where it runs several batches (fails when the
+// search stops after its first one); settled coverage (SettledCoverageChangesNoPixel) in AImC
+// image space, where whole footprint interiors are left out.
+TEST(FastDifferential, FootprintShortcutsOnRealData) {
   namespace fs = std::filesystem;
   if (!fs::is_directory(dataDir())) GTEST_SKIP() << "no data folder " << dataDir();
   SceneLoadOptions options;
   options.dataDir = dataDir();
+  fast::FastOptions everyPixel;
+  everyPixel.greatestLastDepthSearch = false;
+  fast::FastOptions unsettled;
+  unsettled.settleCoverage = false;
   int compared = 0;
   for (const char* name : {"ct-head", "engine", "brats", "abdomen-ct"}) {
     const fs::path path = fs::path(IDVR_SOURCE_DIR) / "examples" / (std::string(name) + ".json");
@@ -984,10 +1017,9 @@ TEST(FastDifferential, GreatestLastDepthSearchOnRealData) {
       continue;
     }
     ++compared;
-    fast::FastOptions everyPixel;
-    everyPixel.greatestLastDepthSearch = false;
-    const auto searching = fast::makeRenderer(scene);
+    const auto byDefault = fast::makeRenderer(scene);
     const auto walking = fast::makeRenderer(scene, everyPixel);
+    const auto walkingAll = fast::makeRenderer(scene, unsettled);
     for (int camera = 0; camera < 2; ++camera) {
       FrameRequest request;
       request.width = 128;
@@ -997,16 +1029,18 @@ TEST(FastDifferential, GreatestLastDepthSearchOnRealData) {
         setView(placed, View::Orthographic, 128);
         request.camera = placed.camera;
       }
-      for (CompositingMode mode :
-           {CompositingMode::AimcObject, CompositingMode::Vpimc, CompositingMode::MimpConical}) {
+      for (CompositingMode mode : {CompositingMode::AimcObject, CompositingMode::Vpimc,
+                                   CompositingMode::MimpConical, CompositingMode::AimcImage}) {
         request.mode = mode;
-        const std::string what = std::string(name) + ", camera " + std::to_string(camera) + ", " +
-                                 compositingModeName(mode);
-        const RenderResult searched = searching->render(request);
-        const RenderResult walked = walking->render(request);
-        expectBitwiseEqual(searched.image, walked.image,
-                           "greatest last depth search vs every pixel, " + what);
-        EXPECT_EQ(searched.stats.samples, walked.stats.samples) << what;
+        const bool settling = mode == CompositingMode::AimcImage;
+        const std::string what =
+            std::string(settling ? "settled coverage vs every pixel, "
+                                 : "greatest last depth search vs every pixel, ") +
+            name + ", camera " + std::to_string(camera) + ", " + compositingModeName(mode);
+        const RenderResult shortcut = byDefault->render(request);
+        const RenderResult walked = (settling ? walkingAll : walking)->render(request);
+        expectBitwiseEqual(shortcut.image, walked.image, what);
+        EXPECT_EQ(shortcut.stats.samples, walked.stats.samples) << what;
       }
     }
   }

@@ -22,6 +22,10 @@ struct FastOptions {
   // Conical cuts (AImC object space, VPImC) read the last depths only through their greatest
   // value per level: the footprint pass searches for that value instead of every pixel's.
   bool greatestLastDepthSearch = true;
+  // AImC image space reads the footprints only through their dilation: the footprint pass walks
+  // every other pixel of every other row first, and then only the pixels whose dilated coverage
+  // those do not settle.
+  bool settleCoverage = true;
   // How many times each call of the SIMD kernel runs on its batch, 1 to 4. A repeated call
   // reads the same inputs and writes the same outputs, so the image does not change; the
   // frame's extra time with 2 is what the kernel costs (its second pass finds its voxels in the
