@@ -37,8 +37,8 @@ std::vector<std::vector<std::uint8_t>> footprintMasks(const Frame& f) {
 // coherent 16-wide packets, for the pixels where the mask of some hulled object looked for holds.
 class TileHulls {
  public:
-  template <typename Ignored>
   // inPass: per pixel of the frame, 1 where the current pass walks it (null: every pixel).
+  template <typename Ignored>
   TileHulls(const Frame& f, int x0, int y0, const std::vector<std::vector<std::uint8_t>>& masks,
             const Ignored& ignored, const std::uint8_t* inPass)
       : x0_(x0), y0_(y0), hullOf_(f.hulls ? &f.hulls->hullOf() : nullptr) {

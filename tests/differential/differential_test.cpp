@@ -12,6 +12,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
+#include <functional>
 #include <random>
 #include <sstream>
 #include <utility>
@@ -528,6 +529,26 @@ void expectSameFrame(const std::shared_ptr<const Scene>& scene, const FrameReque
   EXPECT_EQ(byDefault.stats.raysTerminatedEarly, changed.stats.raysTerminatedEarly) << what;
 }
 
+// Per case of 36 random levelled scenes (the three views in turn, a proxy in every fourth where
+// `proxies`), `setUp` adjusts the scene and the request, and the frame with the default options
+// must be the one with `other` (expectSameFrame).
+void expectSameFramesOnLevelledScenes(
+    std::uint32_t seedOffset, bool proxies, const fast::FastOptions& other,
+    const std::string& label,
+    const std::function<void(int, std::mt19937&, Scene&, FrameRequest&)>& setUp) {
+  const std::uint32_t seed = testSeed();
+  std::mt19937 rng(seed + seedOffset);
+  for (int i = 0; i < 36; ++i) {
+    Scene scene = *randomLevelledScene(rng, View(i % 3), /*withProxy=*/proxies && i % 4 == 3);
+    FrameRequest request;
+    setUp(i, rng, scene, request);
+    validateScene(scene);
+    expectSameFrame(std::make_shared<const Scene>(std::move(scene)), request, other,
+                    label + ", case " + std::to_string(i) + ", " +
+                        compositingModeName(*request.mode) + ", seed " + std::to_string(seed));
+  }
+}
+
 // MImP walks the stretch of a ray where every sample of the bottom importance level is cut over
 // the grid where that level owns nothing (FastOptions::cutZoneWalk, docs/fast.md, "Cut zones"):
 // the same pixels bit for bit as the full walk, the same samples classified, the same rays
@@ -537,19 +558,14 @@ void expectSameFrame(const std::shared_ptr<const Scene>& scene, const FrameReque
 // not get the right cut level for its countersink normal (with three levels, the level that cuts
 // the stretch's last sample), or when the cut does not end a pending segment.
 TEST(FastDifferential, CutZoneWalkChangesNoPixel) {
-  const std::uint32_t seed = testSeed();
-  std::mt19937 rng(seed + 37);
   fast::FastOptions fullWalk;
   fullWalk.cutZoneWalk = false;
-  for (int i = 0; i < 36; ++i) {
-    const auto scene = randomLevelledScene(rng, View(i % 3), /*withProxy=*/false);
-    FrameRequest request;
-    request.mode = i % 2 == 0 ? CompositingMode::MimpConical : CompositingMode::MimpCylindrical;
-    request.threads = 1;
-    expectSameFrame(scene, request, fullWalk,
-                    "cut-zone walk on vs off, case " + std::to_string(i) + ", " +
-                        compositingModeName(*request.mode) + ", seed " + std::to_string(seed));
-  }
+  expectSameFramesOnLevelledScenes(37, /*proxies=*/false, fullWalk, "cut-zone walk on vs off",
+                                   [](int i, std::mt19937&, Scene&, FrameRequest& request) {
+                                     request.mode = i % 2 == 0 ? CompositingMode::MimpConical
+                                                               : CompositingMode::MimpCylindrical;
+                                     request.threads = 1;
+                                   });
 }
 
 // Conical cuts read an upper level's last depths only through their greatest value (Eq. 1's
@@ -562,21 +578,16 @@ TEST(FastDifferential, CutZoneWalkChangesNoPixel) {
 // greatest, walks back from too near an index, stops its batches too early or takes the depth of
 // another object's piece.
 TEST(FastDifferential, GreatestLastDepthSearchChangesNoPixel) {
-  const std::uint32_t seed = testSeed();
-  std::mt19937 rng(seed + 41);
-  const CompositingMode modes[] = {CompositingMode::AimcObject, CompositingMode::Vpimc,
-                                   CompositingMode::MimpConical};
   fast::FastOptions everyPixel;
   everyPixel.greatestLastDepthSearch = false;
-  for (int i = 0; i < 36; ++i) {
-    const auto scene = randomLevelledScene(rng, View(i % 3), /*withProxy=*/i % 4 == 3);
-    FrameRequest request;
-    request.mode = modes[i % 3];
-    request.threads = 1 + i % 2;
-    expectSameFrame(scene, request, everyPixel,
-                    "greatest last depth search vs every pixel, case " + std::to_string(i) + ", " +
-                        compositingModeName(*request.mode) + ", seed " + std::to_string(seed));
-  }
+  expectSameFramesOnLevelledScenes(
+      41, /*proxies=*/true, everyPixel, "greatest last depth search vs every pixel",
+      [](int i, std::mt19937&, Scene&, FrameRequest& request) {
+        const CompositingMode modes[] = {CompositingMode::AimcObject, CompositingMode::Vpimc,
+                                         CompositingMode::MimpConical};
+        request.mode = modes[i % 3];
+        request.threads = 1 + i % 2;
+      });
 }
 
 // AImC image space reads the footprints only through their dilation: the footprint pass walks
@@ -586,24 +597,18 @@ TEST(FastDifferential, GreatestLastDepthSearchChangesNoPixel) {
 // early; random scenes, two or three levels, three views, proxies in every fourth, dilation
 // radii from 1 (too small to settle anything) to 9 and random smoothing.
 TEST(FastDifferential, SettledCoverageChangesNoPixel) {
-  const std::uint32_t seed = testSeed();
-  std::mt19937 rng(seed + 43);
-  const double dilations[] = {1.0, 1.5, 2.3, 4.0, 6.0, 9.0};
   fast::FastOptions unsettled;
   unsettled.settleCoverage = false;
-  for (int i = 0; i < 36; ++i) {
-    Scene scene = *randomLevelledScene(rng, View(i % 3), /*withProxy=*/i % 4 == 3);
-    scene.compositing.footprintDilationPixels = dilations[i % 6];
-    scene.compositing.footprintSmoothingPixels =
-        double(std::uniform_int_distribution<int>(0, 4)(rng));
-    validateScene(scene);
-    FrameRequest request;
-    request.mode = CompositingMode::AimcImage;
-    request.threads = 1 + i % 2;
-    expectSameFrame(std::make_shared<const Scene>(std::move(scene)), request, unsettled,
-                    "settled coverage vs every pixel, case " + std::to_string(i) + ", dilation " +
-                        std::to_string(dilations[i % 6]) + ", seed " + std::to_string(seed));
-  }
+  expectSameFramesOnLevelledScenes(
+      43, /*proxies=*/true, unsettled, "settled coverage vs every pixel",
+      [](int i, std::mt19937& rng, Scene& scene, FrameRequest& request) {
+        const double dilations[] = {1.0, 1.5, 2.3, 4.0, 6.0, 9.0};
+        scene.compositing.footprintDilationPixels = dilations[i % 6];
+        scene.compositing.footprintSmoothingPixels =
+            double(std::uniform_int_distribution<int>(0, 4)(rng));
+        request.mode = CompositingMode::AimcImage;
+        request.threads = 1 + i % 2;
+      });
 }
 
 // The frame with sample skipping (the default) and with every sample classified
