@@ -296,17 +296,11 @@ Footprints traceFootprints(const Frame& f, const MapNeeds& needs) {
           int possibleCount = 0;
           for (int o = 0; o < n; ++o) {
             long k0 = lattice.first, k1 = lattice.last;
-            bool may = true;
-            if (ignored(o))
-              may = false;
-            else if (!boundsUsable || f.extent[o] == Frame::Extent::Unbounded)
-              may = true;
-            else if (f.extent[o] == Frame::Extent::Absent)
-              may = false;
-            else
-              may = (masks[o].empty() || masks[o][pixel]) &&
-                    latticeRangeInBox(lattice, f.boxLo[o], f.boxHi[o], k0, k1) &&
-                    hulls.narrow(x, y, o, lattice, k0, k1);
+            // Inside the mask, a boxed object is where the ray's stretch in its box and hull is.
+            const bool may =
+                mayBeAt(o, pixel) && (!boundsUsable || f.extent[o] == Frame::Extent::Unbounded ||
+                                      (latticeRangeInBox(lattice, f.boxLo[o], f.boxHi[o], k0, k1) &&
+                                       hulls.narrow(x, y, o, lattice, k0, k1)));
             possible[o] = may ? 1 : 0;
             rangeStart[o] = k0;
             rangeEnd[o] = k1;
@@ -466,8 +460,7 @@ Footprints traceFootprints(const Frame& f, const MapNeeds& needs) {
   // value is 1 whatever the pixel's own coverage, which is set to 1 (docs/fast.md, "Settled
   // coverage").
   const double dilation = f.scene->compositing.footprintDilationPixels;
-  const bool settleInteriors = f.settleCoverage && needs.levels && !needs.depths && !needs.front &&
-                               !needs.lastDepths && dilation >= 1.5;
+  const bool settleInteriors = !needs.coverage && dilation >= 1.5;
   if (!settleInteriors) {
     tracePass();
   } else {

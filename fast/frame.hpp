@@ -46,9 +46,6 @@ struct Frame {
   // Footprints without AOVs: objects of the lowest importance level only need their coverage
   // (Eq. 2); once a ray has met all of them it walks a grid where they own nothing.
   bool upperWalkUsable = false;
-  // AImC image space: the footprint pass leaves out the pixels whose dilated coverage their
-  // neighbours settle (FastOptions::settleCoverage).
-  bool settleCoverage = true;
   std::vector<int> bottomObjects;
   WalkContext upperWalk;
   CellPyramid upperPyramid;

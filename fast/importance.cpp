@@ -16,6 +16,7 @@ namespace idvr::fast {
 MapNeeds withImplied(MapNeeds needs) {
   needs.distance = needs.distance || needs.front;
   needs.depths = needs.depths || needs.distance || needs.lastDepths;
+  needs.coverage = needs.coverage || needs.depths;
   return needs;
 }
 
@@ -23,8 +24,10 @@ MapNeeds mapNeeds(CompositingMode mode, bool auxiliaryOutputs) {
   MapNeeds needs;
   if (auxiliaryOutputs) return needs;
   switch (mode) {
-    case CompositingMode::Dvr: break;  // no maps without AOVs
-    case CompositingMode::AimcImage: needs = {true, false, false, false, false}; break;
+    case CompositingMode::Dvr:
+      break;  // no maps without AOVs
+    // Eq. 2 reads the coverage only through its dilation.
+    case CompositingMode::AimcImage: needs = {true, false, false, false, false, false}; break;
     case CompositingMode::MimpCylindrical: needs = {false, true, false, false, true}; break;
     // Conical cuts read the last depths only through e_max.
     case CompositingMode::MimpConical: needs = {false, true, true, false, false}; break;

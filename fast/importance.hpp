@@ -34,10 +34,14 @@ struct MapNeeds {
   // Every pixel's last depths (cylindrical cuts, AOVs). Without it only their greatest value per
   // level (Eq. 1's e_max) is read, and the footprint pass searches for that alone.
   bool lastDepths = true;
+  // Every pixel's coverage (cut and front depths, the distance maps, VPImC's focus footprint,
+  // AOVs). Without it the coverage is read only through its dilation (Eq. 2), and the footprint
+  // pass leaves out the pixels whose dilated value their neighbours settle.
+  bool coverage = true;
 };
-// The needs of a frame, closed under front => distance => depths and lastDepths => depths (the
-// footprint pass and the maps are both given this result, so the depths it traces are the ones
-// the maps read).
+// The needs of a frame, closed under front => distance => depths, lastDepths => depths and
+// depths => coverage (the footprint pass and the maps are both given this result, so the
+// depths it traces are the ones the maps read).
 MapNeeds mapNeeds(CompositingMode mode, bool auxiliaryOutputs);
 // `needs` with what its maps are computed from added: front and distance imply depths, front
 // implies distance.

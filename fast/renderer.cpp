@@ -1075,7 +1075,6 @@ class FastRenderer final : public Renderer {
     f.worldToIndex = f.grid.worldToIndex();
     f.skipping = options_.emptySpaceSkipping;
     f.kernelPasses = options_.kernelPasses;
-    f.settleCoverage = options_.settleCoverage;
     const int n = int(scene.objects.size()), w = f.frame.width, h = f.frame.height;
     f.priority.resize(n);
     for (int o = 0; o < n; ++o) f.priority[o] = o;
@@ -1292,6 +1291,7 @@ class FastRenderer final : public Renderer {
         const auto footprintStart = std::chrono::steady_clock::now();
         MapNeeds needs = mapNeeds(f.frame.mode, request.auxiliaryOutputs);
         if (!options_.greatestLastDepthSearch && needs.depths) needs.lastDepths = true;
+        if (!options_.settleCoverage) needs.coverage = true;
         maps = computeImportanceMaps(scene, f.frame, f.levels, f.levelOf, traceFootprints(f, needs),
                                      needs);
         footprintMs = msSince(footprintStart);

@@ -19,8 +19,9 @@ struct FastOptions {
   bool liveRegionClip = true;      // render walks clipped to the cells that may add (skipping on)
   bool sampleSkipping = true;      // trilinear-cell test inside contributing cells (skipping on)
   bool cutZoneWalk = true;         // MImP: cut stretches walked over the focus's cells only
-  // Conical cuts (AImC object space, VPImC) read the last depths only through their greatest
-  // value per level: the footprint pass searches for that value instead of every pixel's.
+  // Conical cuts (MImP conical; the front depths of AImC object space and VPImC) read the last
+  // depths only through their greatest value per level: the footprint pass searches for that
+  // value instead of every pixel's.
   bool greatestLastDepthSearch = true;
   // AImC image space reads the footprints only through their dilation: the footprint pass walks
   // every other pixel of every other row first, and then only the pixels whose dilated coverage
