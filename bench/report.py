@@ -1387,7 +1387,7 @@ def main():
          r"render tile body|renderPixel|::over\b|sampleRule|emitEvents|Compositor|runKernels|"
          r"nextChunk|__ieee754_log|setRayLights|PixelRays|drawn|ruleThreshold|needsOf|Event"),
         ("footprint pass and 2D maps",
-         r"traceFootprints|TileHulls|footprintMasks|RegionHulls|rtc|embree|Importance|dilate|"
+         r"traceFootprints|FootprintTracer|GreatestLastDepthSearch|TileHulls|footprintMasks|RegionHulls|rtc|embree|Importance|dilate|"
          r"boxAverage|chamfer|TileCrossings|ProxyTracer|closestHits"),
         ("set-up and loading (first frame, volume)",
          r"makeFieldData|StepCache|regionVoxels|regionBoundaryMesh|inflate|do_lookup|_dl_|png|itk|"

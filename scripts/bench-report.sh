@@ -190,7 +190,7 @@ if [[ "${BENCH_SKIP_RUN:-0}" != 1 ]]; then
         --benchmark_min_time=1 >/dev/null 2>&1; then
         perf report -i "$OUT.part/perf.data" --no-children --stdio --sort symbol -g none 2>/dev/null |
           grep -E '^ +[0-9]' | sed -E 's/ +- +- +$//' |
-          sed -E 's/tbb::detail::d1::dynamic_grainsize_mode.*traceFootprints.*/TBB body of traceFootprints (footprint rays, inlined)/' |
+          sed -E 's/tbb::detail::d1::dynamic_grainsize_mode.*(traceFootprints|FootprintTracer).*/TBB body of FootprintTracer::tracePass (footprint rays, inlined)/' |
           sed -E 's/tbb::detail::d1::start_for.*makeFieldData.*/TBB body of fast::makeFieldData (renderer set-up)/' |
           sed -E 's/tbb::detail::d1::start_for.*FastRenderer::render.*/TBB body of FastRenderer::render/' |
           sed -E 's/idvr::fast::\(anonymous namespace\)::FastRenderer::render\(idvr::FrameRequest const&\)::\{lambda\(\)#2\}::operator\(\)\(\) const::\{lambda\(int\)#1\}::operator\(\).*/render tile body (renderPixel: phases A and C, inlined)/' |
