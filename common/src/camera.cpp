@@ -9,6 +9,10 @@
 namespace idvr {
 
 namespace {
+// Below this |cos(elevation)| (within about 0.06 degrees of a pole) an orbit's up vector turns
+// with the azimuth; Camera::validate refuses an up within 1e-6 of the view direction.
+constexpr double kPoleCosine = 1e-3;
+
 bool finite(const glm::dvec3& v) {
   return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z);
 }
@@ -18,6 +22,9 @@ void Camera::validate() const {
   if (!finite(eye) || !finite(target) || !finite(up))
     throw InputError("", "camera", "eye, target and up must be finite");
   const glm::dvec3 view = target - eye;
+  // Beyond about 1e154 the squared length overflows, and the view direction with it.
+  if (!std::isfinite(glm::length(view)))
+    throw InputError("", "camera", "eye and target are too far apart for double precision");
   if (glm::length(view) < 1e-12) throw InputError("", "camera", "eye and target coincide");
   if (glm::length(up) < 1e-12) throw InputError("", "camera/up", "up vector is zero");
   const double sine = glm::length(glm::cross(glm::normalize(view), glm::normalize(up)));
@@ -79,9 +86,14 @@ Camera orbitCamera(const glm::dvec3& centre, double distance, double azimuthDegr
   camera.projection = projection;
   camera.eye = centre + offset;
   camera.target = centre;
-  // At the poles the world up is parallel to the view; turn up with the azimuth instead.
-  camera.up = std::abs(std::abs(elevationDegrees) - 90.0) < 1e-9
-                  ? -(std::cos(az) * x + std::sin(az) * y) * (elevationDegrees > 0 ? 1.0 : -1.0)
+  // Near the poles the world up is (nearly) parallel to the view. There the up vector is the
+  // direction in which the elevation grows, cos(el) z - sin(el) h for the horizontal direction
+  // h of the azimuth: it is orthogonal to the view at every elevation, and it is the image's up
+  // that z would give just off the pole, so the view turns smoothly into and out of it. Away
+  // from the poles, z itself (the same image's up, without the rounding of the other form).
+  const glm::dvec3 horizontal = std::cos(az) * x + std::sin(az) * y;
+  camera.up = std::abs(std::cos(el)) < kPoleCosine
+                  ? glm::normalize(std::cos(el) * z - std::sin(el) * horizontal)
                   : z;
   camera.fovYDegrees = fovYDegrees;
   camera.orthoHeight = orthoHeight;

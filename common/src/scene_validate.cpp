@@ -1,6 +1,8 @@
 // The cross-field rules of a scene, on the assembled Scene, so that scenes built in code get the
 // same checks as scene files. Paths in messages are the scene file's JSON paths.
+#include <algorithm>
 #include <cmath>
+#include <map>
 #include <set>
 
 #include "idvr/error.hpp"
@@ -191,16 +193,21 @@ class Checker {
             "the rest object (RestRegion) must be the last object");
     require(objects.size() > 1 || !objects.back().appearance.transferFunction.empty(), "/objects",
             "the scene has no objects and no rest: nothing would be visible");
-    std::set<std::string> names;
+    std::map<std::string, std::size_t> names;
     for (std::size_t i = 0; i < objects.size(); ++i) {
       const Object& object = objects[i];
       const std::string path = objectPath(scene_, i);
       require(i + 1 == objects.size() || !object.isRest(), path,
               "only the last object may be the rest object");
       require(!object.name.empty(), path + "/name", "object name is empty");
-      require(names.insert(object.name).second, path + "/name",
-              "duplicate object name '" + object.name + "'" +
-                  (object.name == "rest" ? " (the rest object is named 'rest')" : ""));
+      if (const auto [earlier, inserted] = names.emplace(object.name, i); !inserted) {
+        // The rest comes last, named 'rest' by the parser (a file cannot name it): a clash with
+        // it is the other object's name.
+        const bool withRest = object.isRest();
+        fail((withRest ? objectPath(scene_, earlier->second) : path) + "/name",
+             "duplicate object name '" + object.name + "'" +
+                 (withRest ? " (the rest object is named '" + object.name + "')" : ""));
+      }
       require(std::isfinite(object.importance) && object.importance > 0.0, path + "/importance",
               "importance must be positive and finite, got " + formatNumber(object.importance));
       region(object.region, path + "/region");
@@ -241,13 +248,23 @@ class Checker {
             std::string(what) + " must be finite and not negative, got " + formatNumber(v));
   }
 
-  void render() const {
+  void render(bool volumesRead) const {
     const RenderSettings& r = scene_.render;
     for (const auto& [size, key] : {std::pair{r.width, "width"}, std::pair{r.height, "height"}})
       require(size >= 1 && size <= kMaxImageSide, std::string("/render/") + key,
               std::string(key) + " must be in [1, " + std::to_string(kMaxImageSide) + "], got " +
                   std::to_string(size));
     nonNegative(r.sampleDistance, "/render/sample_distance", "sample distance");
+    // A finer lattice asks for more samples per ray than any frame could take in reasonable
+    // time (a thousand per voxel already): a typo, not a setting.
+    if (volumesRead && r.sampleDistance > 0.0) {
+      const glm::dvec3 s = scene_.grid().spacing;
+      const double smallest = std::min({std::abs(s.x), std::abs(s.y), std::abs(s.z)});
+      require(r.sampleDistance >= kMinSampleDistanceFraction * smallest, "/render/sample_distance",
+              "sample distance must be at least " + formatNumber(kMinSampleDistanceFraction) +
+                  " of the smallest voxel spacing (" + formatNumber(smallest) + "), got " +
+                  formatNumber(r.sampleDistance));
+    }
     nonNegative(r.opacityUnitDistance, "/render/opacity_unit_distance", "opacity unit distance");
     require(r.earlyTermination > 0.0 && r.earlyTermination <= 1.0, "/render/early_termination",
             "early termination must be in (0, 1], got " + formatNumber(r.earlyTermination));
@@ -278,7 +295,7 @@ void validateSceneRules(const Scene& scene, bool volumesRead) {
   check.volumes(volumesRead);
   check.objects();
   check.camera();
-  check.render();
+  check.render(volumesRead);
 }
 
 }  // namespace scene_detail

@@ -63,6 +63,29 @@ TEST(Camera, OrbitPlacesTheEyeOnTheSphere) {
   EXPECT_NO_THROW(pole.validate());
 }
 
+TEST(Camera, OrbitsNearThePolesTurnSmoothly) {
+  const glm::dvec3 centre(1, 2, 3), up(0, 0, 1), front(0, -1, 0);
+  auto orbit = [&](double azimuth, double elevation) {
+    return orbitCamera(centre, 10, azimuth, elevation, up, front, Projection::Perspective, 30, 1);
+  };
+  for (const double azimuth : {0.0, 35.0, 200.0})
+    for (const double elevation : {89.99999, -89.99999, 89.9999, 90.001, -90.001, 270.0}) {
+      SCOPED_TRACE("azimuth " + std::to_string(azimuth) + ", elevation " +
+                   std::to_string(elevation));
+      const Camera c = orbit(azimuth, elevation);
+      EXPECT_NO_THROW(c.validate());
+      EXPECT_NEAR(glm::length(c.eye - centre), 10.0, 1e-9);
+    }
+  // Just off the pole, the image's up is the one the world up gives a little further off it.
+  for (const double azimuth : {0.0, 35.0, 200.0}) {
+    const glm::dvec3 far = orbit(azimuth, 89.9).trueUp(), near = orbit(azimuth, 89.99999).trueUp(),
+                     pole = orbit(azimuth, 90.0).trueUp();
+    expectNear(near, far, 2e-3);
+    expectNear(near, pole, 1e-6);
+    expectNear(orbit(azimuth, 270.0).trueUp(), orbit(azimuth, -90.0).trueUp(), 1e-9);
+  }
+}
+
 TEST(Camera, DegenerateCamerasAreRejected) {
   Camera cam;
   cam.eye = cam.target = {1, 1, 1};
@@ -77,6 +100,16 @@ TEST(Camera, DegenerateCamerasAreRejected) {
     EXPECT_EQ(e.field(), "camera/up");
   }
   cam.up = {0, 1, 0};
+  // Far enough that the view's squared length overflows: not "parallel", not "coincide".
+  cam.eye = {1e300, 0, 0};
+  try {
+    cam.validate();
+    FAIL() << "an eye at 1e300 was accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("too far apart"), std::string::npos) << e.what();
+    EXPECT_EQ(e.field(), "camera");
+  }
+  cam.eye = {1, 1, 1};
   cam.fovYDegrees = 180.0;
   EXPECT_THROW(cam.validate(), InputError);
   cam.fovYDegrees = 30.0;

@@ -2,6 +2,7 @@
 // JSON path, and says what is wrong.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -277,8 +278,10 @@ TEST_F(SceneErrors, DuplicateObjectNames) {
   Json scene = baseScene();
   scene["objects"][1]["name"] = "left";
   expectError(scene, "/objects/1/name", {"duplicate object name 'left'"});
+  // The rest is always named 'rest' (a file cannot name it): the clash is the object's name.
   scene["objects"][1]["name"] = "rest";
-  expectError(scene, "/rest/name", {"duplicate object name 'rest'"});
+  expectError(scene, "/objects/1/name",
+              {"duplicate object name 'rest'", "the rest object is named 'rest'"});
 }
 
 TEST_F(SceneErrors, NoObjectsAndNoRest) {
@@ -315,6 +318,16 @@ TEST_F(SceneErrors, ValidateSceneChecksAssembledScenes) {
   s = good;
   s.render.sampleDistance = std::nan("");
   expectInvalid(s, "/render/sample_distance", "sample distance");
+  // A thousand samples per voxel is the finest lattice taken; a billion would never finish.
+  const glm::dvec3 spacing = good.grid().spacing;
+  const double smallest = std::min({spacing.x, spacing.y, spacing.z});
+  s = good;
+  s.render.sampleDistance = 1e-9;
+  expectInvalid(s, "/render/sample_distance", "at least 0.001 of the smallest voxel spacing");
+  s.render.sampleDistance = 0.999 * kMinSampleDistanceFraction * smallest;
+  expectInvalid(s, "/render/sample_distance", "at least 0.001");
+  s.render.sampleDistance = kMinSampleDistanceFraction * smallest;
+  EXPECT_NO_THROW(validateScene(s));
   s = good;
   s.objects[0].appearance.field = 1;
   expectInvalid(s, "/objects/0/field", "'seg' is a label volume");

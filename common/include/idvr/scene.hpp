@@ -157,6 +157,10 @@ struct ShadingSettings {
   float shininess = 32.0f;
 };
 
+// The finest sample distance a scene may ask for, as a fraction of its smallest voxel spacing:
+// a thousand samples per voxel.
+inline constexpr double kMinSampleDistanceFraction = 1e-3;
+
 struct RenderSettings {
   int width = 512;
   int height = 512;
