@@ -255,8 +255,11 @@ TriangleMesh tessellateCylinder(const glm::dvec3& base, const glm::dvec3& top, d
   requirePositiveFinite(tolerance, "tolerance", "tessellation tolerance");
   const glm::dvec3 axis = top - base;
   const double length = glm::length(axis);
-  if (!(length > 0.0) || !std::isfinite(length))
-    throw InputError("", "axis", "cylinder base and top must differ");
+  if (!std::isfinite(length))
+    throw InputError("", "axis",
+                     "cylinder base and top are too far apart for double precision (the axis' "
+                     "length overflows)");
+  if (!(length > 0.0)) throw InputError("", "axis", "cylinder base and top must differ");
   // Smallest n whose chords stay within the tolerance: r (1 - cos(pi / n)) <= tolerance.
   const double pi = std::numbers::pi;
   const std::size_t maxSides = kMaxTessellatedTriangles / 4;

@@ -133,6 +133,13 @@ TEST(Tessellation, CylinderCoarseToleranceGivesATriangularPrism) {
   EXPECT_THROW(tessellateCylinder({0, 0, 0}, {0, 0, 0}, 1.0, 0.1), InputError);
   EXPECT_THROW(tessellateCylinder({0, 0, 0}, {0, 0, 1}, 0.0, 0.1), InputError);
   EXPECT_THROW(tessellateCylinder({0, 0, 0}, {0, 0, 1}, 1.0, -0.1), InputError);
+  // Finite ends whose distance overflows: not "must differ".
+  try {
+    tessellateCylinder({0, 0, -1e300}, {0, 0, 1e300}, 1.0, 0.1);
+    ADD_FAILURE() << "an axis of length 2e300 was accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("too far apart"), std::string::npos) << e.what();
+  }
 }
 
 TEST(TriangleMesh, MirroringTransformKeepsOutwardWinding) {
