@@ -379,6 +379,12 @@ glm::dvec3 Node::vec3() const {
   return {e[0].number(), e[1].number(), e[2].number()};
 }
 
+glm::vec3 Node::floatVec3() const {
+  if (!value_->is_array()) failType("an array of 3 numbers");
+  const std::vector<Node> e = elementsExactly(3);
+  return {e[0].numberAsFloat(), e[1].numberAsFloat(), e[2].numberAsFloat()};
+}
+
 glm::vec3 Node::colour() const {
   if (!value_->is_array()) failType("an array of 3 numbers in [0, 1]");
   const std::vector<Node> e = elementsExactly(3);

@@ -87,7 +87,8 @@ class Node {
   bool boolean() const;
   std::string string() const;
   glm::dvec3 vec3() const;
-  glm::vec3 colour() const;  // three numbers in [0, 1]
+  glm::vec3 floatVec3() const;  // three numbers within float range (numberAsFloat)
+  glm::vec3 colour() const;     // three numbers in [0, 1]
 
   // Optional members with a default.
   double number(std::string_view key, double fallback) const;

@@ -272,7 +272,7 @@ std::vector<Light> parseLights(const Node& root) {
       if (!(glm::length(light.direction) > 0.0)) l["direction"].fail("direction is zero");
       light.direction = glm::normalize(light.direction);
     }
-    if (const auto c = l.find("colour")) light.colour = glm::vec3(c->vec3());
+    if (const auto c = l.find("colour")) light.colour = c->floatVec3();
     lights.push_back(light);
   }
   return lights;

@@ -215,6 +215,18 @@ TEST_F(SceneErrors, SampleDistanceAndEarlyTermination) {
   }
   scene["render"] = Json{{"early_termination", 1.0}};
   EXPECT_EQ(parse(scene).render.earlyTermination, 1.0);
+  // Read from a file, with the volumes' spacing: a billion samples per voxel is refused.
+  scene["render"] = Json{{"sample_distance", 1e-9}};
+  expectError(scene, "/render/sample_distance", {"at least 0.001 of the smallest voxel spacing"},
+              /*readVolumes=*/true);
+}
+
+TEST_F(SceneErrors, LightColourOutOfFloatRange) {
+  Json scene = baseScene();
+  scene["lights"] = Json::parse(R"([{"type": "headlight", "colour": [1, 1e300, 1]}])");
+  expectError(scene, "/lights/0/colour/1", {"out of range for a 32-bit float"});
+  scene["lights"] = Json::parse(R"([{"type": "headlight", "colour": [2, 2, 2]}])");
+  EXPECT_EQ(parse(scene).lights[0].colour, glm::vec3(2.0f));
 }
 
 TEST_F(SceneErrors, TimeSeriesStepCounts) {
