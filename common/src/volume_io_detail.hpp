@@ -4,6 +4,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -63,6 +64,38 @@ void checkNrrdDataFiles(const std::filesystem::path& header, std::uint64_t eleme
 // The part of that check that needs no header values: each data file exists and opens. Run before
 // ITK reads the header, which also opens the data files, so that their absence is named here.
 void checkNrrdDataFilesExist(const std::filesystem::path& header);
+
+// For a NRRD header, before ITK reads it: a spacing of "nan" (teem's "unknown", which ITK turns
+// into 1) on any of the first three axes is an InputError naming "spacings".
+void checkNrrdSpacings(const std::filesystem::path& header);
+
+// Where a NIfTI-1 file's voxels are, as its header says (volume_io_nifti.cpp).
+struct NiftiPayload {
+  std::filesystem::path dataFile;  // the .nii itself, or the .img of a .hdr/.img pair
+  std::uint64_t offset = 0;        // vox_offset, as the NIfTI library reads it
+  std::uint64_t voxels = 0;        // the product of dim[1..dim[0]]
+  std::uint64_t voxelBytes = 0;    // of the datatype; 0 when it is not one NIfTI defines
+  std::string sizeText;            // "8 x 8 x 8"
+};
+// Reads a NIfTI-1 (or Analyze 7.5) header through zlib (.nii and .nii.gz alike) and, before ITK
+// sees it, rejects what ITK would abort on or silently replace: dim[0] outside 1..7, an axis
+// below 1 voxel, a pixdim that is not positive and finite, a non-finite qform (quatern_b/c/d,
+// qoffset_x/y/z, qfac) or sform (srow_x/y/z) when its code is set, a vox_offset that is not a
+// finite non-negative byte count. InputError naming the field; empty when the header is not
+// NIfTI-1 (ITK decides).
+std::optional<NiftiPayload> checkNiftiHeader(const std::filesystem::path& path);
+// InputError unless the data file holds offset + voxels x voxelBytes bytes (inflated, for gzip).
+void checkNiftiPayload(const std::filesystem::path& header, const NiftiPayload& payload);
+
+// For a MetaImage header (.mhd, .mha), before ITK reads it (volume_io_meta.cpp): MetaIO fails
+// with "File cannot be read ... No such file or directory" on any field it cannot parse, and
+// fills a short or missing payload with zeros. This parses the fields itself and names the field:
+// NDims, DimSize (NDims whole numbers >= 1), ElementSpacing / ElementSize (positive, finite),
+// Offset / Position / Origin, CenterOfRotation, TransformMatrix / Rotation / Orientation
+// (finite), ElementType, ElementNumberOfChannels, HeaderSize, ElementDataFile (which must exist);
+// then checks that the data file (or the LOCAL payload) holds the voxels, inflating it with zlib
+// when CompressedData is True. `maxDimension` bounds DimSize before anything is multiplied.
+void checkMetaImage(const std::filesystem::path& header, int maxDimension);
 
 // Readers and writers of each family.
 Volume readItkFile(const std::filesystem::path& path, const VolumeReadOptions& options);

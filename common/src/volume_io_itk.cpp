@@ -246,10 +246,29 @@ Volume readItkFile(const fs::path& path, const VolumeReadOptions& options) {
                                             supportedFormatsText());
     }
     const bool nrrd = dynamic_cast<itk::NrrdImageIO*>(io.GetPointer()) != nullptr;
+    const bool nifti = dynamic_cast<itk::NiftiImageIO*>(io.GetPointer()) != nullptr;
+    const bool meta = dynamic_cast<itk::MetaImageIO*>(io.GetPointer()) != nullptr;
     if (nrrd) checkNrrdDataFilesExist(path);
+    // ITK's NIfTI reader aborts the process on a non-finite qform or sform (vnl), and MetaIO
+    // misreports every field it cannot parse: their headers are checked here first.
+    std::optional<NiftiPayload> niftiPayload;
+    if (nifti) niftiPayload = checkNiftiHeader(path);
+    if (meta) checkMetaImage(path, options.maxDimension);
     io->SetFileName(path.string());
-    io->ReadImageInformation();
+    if (meta) {
+      try {
+        io->ReadImageInformation();
+      } catch (const itk::ExceptionObject&) {
+        // MetaIO's only reason is "File cannot be read ... <strerror of a stale errno>", though
+        // the file exists; what checkMetaImage does not foresee gets an honest message instead.
+        throw InputError(path.string(), "",
+                         "MetaIO could not parse the MetaImage header (it gives no reason)");
+      }
+    } else {
+      io->ReadImageInformation();
+    }
     requireScalarSupported(path, *io);
+    if (nrrd) checkNrrdSpacings(path);
     HeaderGeometry g = headerGeometry(path, *io);
 
     const Component component = io->GetComponentType();
@@ -265,6 +284,7 @@ Volume readItkFile(const fs::path& path, const VolumeReadOptions& options) {
     // What can be known about the data files is checked first, for messages that name the
     // field; readNrrdVoxels catches the rest without ITK's leak.
     if (nrrd) checkNrrdDataFiles(path, elements, io->GetComponentSize());
+    if (niftiPayload) checkNiftiPayload(path, *niftiPayload);
 
     Volume volume(makeGrid(path, g.dims, g.spacing, g.origin, g.direction), type);
     const unsigned n = io->GetNumberOfDimensions();

@@ -38,6 +38,7 @@ struct DataLayout {
   // With no data file: the byte offset of an attached payload (just past the blank line that
   // ends the header), or empty when the header runs to the end of the file.
   std::optional<std::uint64_t> attachedAt;
+  std::vector<std::string> spacings;  // the words of the "spacings" field, if any
 };
 
 std::string lower(std::string s) {
@@ -230,6 +231,17 @@ DataLayout parseLayout(const fs::path& header, std::istream& in) {
         layout.lineSkip = *skip;
       } else {
         layout.understood = false;
+      }
+    } else if (field == "spacings") {
+      layout.spacings.clear();
+      std::string word;
+      for (char c : value + " ") {
+        if (c == ' ' || c == '\t') {
+          if (!word.empty()) layout.spacings.push_back(word);
+          word.clear();
+        } else {
+          word += c;
+        }
       }
     } else if (field == "data file" || field == "datafile") {
       layout.dataFiles.clear();
@@ -498,6 +510,24 @@ void checkDataFiles(const fs::path& header, const Payload* payload) {
 }  // namespace
 
 void checkNrrdDataFilesExist(const fs::path& header) { checkDataFiles(header, nullptr); }
+
+void checkNrrdSpacings(const fs::path& header) {
+  std::ifstream in(header, std::ios::binary);
+  std::string magic(4, '\0');
+  if (!in.read(magic.data(), 4) || magic != "NRRD") return;
+  in.seekg(0);
+  const DataLayout layout = parseLayout(header, in);
+  // teem reads "nan" as an unknown spacing (0 and inf it refuses itself); ITK then makes it 1,
+  // which would place the volume on a grid the file does not state. Axes past the third are
+  // dropped (they must have one sample), so their spacing does not matter.
+  for (std::size_t axis = 0; axis < layout.spacings.size() && axis < 3; ++axis) {
+    if (lower(layout.spacings[axis]).find("nan") != std::string::npos) {
+      throw InputError(header.string(), "spacings",
+                       "axis " + std::to_string(axis) + " has spacing '" + layout.spacings[axis] +
+                           "' (unknown); idvr needs a positive, finite spacing on every axis");
+    }
+  }
+}
 
 void checkNrrdDataFiles(const fs::path& header, std::uint64_t elements, std::uint64_t elementSize) {
   const Payload payload{elements, elementSize};
