@@ -1,13 +1,16 @@
 #include "cli_support.hpp"
 
+#include <fcntl.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <atomic>
 #include <cctype>
+#include <cerrno>
 #include <cmath>
 #include <csignal>
 #include <cstdio>
+#include <cstring>
 
 #include "idvr/error.hpp"
 
@@ -81,8 +84,77 @@ void requireWritableFolder(const fs::path& path, const std::string& option) {
     throw InputError(path.string(), option, "folder '" + folder.string() + "' does not exist");
   if (::access(folder.c_str(), W_OK | X_OK) != 0)
     throw InputError(path.string(), option, "folder '" + folder.string() + "' is not writable");
+  requireNotFolder(path, option);
+  // access() says yes to root everywhere but on read-only file systems; creating a file is the
+  // real test (/proc, for one, refuses it). Hidden and named like the writers' temporaries, and
+  // removed before a signal can end the process.
+  static std::atomic<unsigned> probes{0};
+  const fs::path probe =
+      folder / (".idvr-probe.tmp-" + std::to_string(::getpid()) + "-" + std::to_string(probes++));
+  int error = 0;
+  {
+    WritingSection writing;
+    const int fd = ::open(probe.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0600);
+    if (fd < 0) {
+      error = errno;
+    } else {
+      ::close(fd);
+      ::unlink(probe.c_str());
+    }
+  }
+  throwIfInterrupted();  // a signal that arrived meanwhile
+  if (error != 0)
+    throw InputError(
+        path.string(), option,
+        "cannot create a file in folder '" + folder.string() + "': " + std::strerror(error));
+}
+
+void requireNotFolder(const fs::path& path, const std::string& option) {
+  std::error_code ec;
   if (fs::is_directory(path, ec))
     throw InputError(path.string(), option, "is a folder, not a file name");
+}
+
+fs::path canonicalFolder(const fs::path& path) {
+  const fs::path folder = path.parent_path().empty() ? fs::path(".") : path.parent_path();
+  std::error_code ec;
+  fs::path canonical = fs::weakly_canonical(fs::absolute(folder, ec), ec);
+  if (ec) canonical = fs::absolute(folder, ec).lexically_normal();
+  return canonical;
+}
+
+std::string outputIdentity(const fs::path& path) {
+  return (canonicalFolder(path) / path.filename()).string();
+}
+
+bool wouldOverwrite(const fs::path& output, const fs::path& input) {
+  if (outputIdentity(output) == outputIdentity(input)) return true;
+  std::error_code ec;
+  return fs::equivalent(output, input, ec) && !ec;
+}
+
+CLI::Validator decimalInteger() {
+  return CLI::Validator(
+      [](std::string& value) -> std::string {
+        const std::size_t start = !value.empty() && (value[0] == '+' || value[0] == '-') ? 1 : 0;
+        if (start == value.size() || value.find_first_not_of("0123456789", start) != value.npos)
+          return "'" + value + "' is not a decimal integer";
+        const std::size_t first = value.find_first_not_of('0', start);
+        const std::string digits = first == value.npos ? "0" : value.substr(first);
+        // CLI11 reads 64-bit options with strtoll, which saturates instead of failing.
+        const std::string limit = value[0] == '-' ? "9223372036854775808" : "9223372036854775807";
+        if (digits.size() > limit.size() || (digits.size() == limit.size() && digits > limit))
+          return "'" + value + "' is out of range";
+        value = (value[0] == '-' ? "-" : "") + digits;
+        return "";
+      },
+      "", "DECIMAL");
+}
+
+CLI::Validator nonEmpty() {
+  return CLI::Validator(
+      [](std::string& value) -> std::string { return value.empty() ? "must not be empty" : ""; },
+      "", "NONEMPTY");
 }
 
 void requireFinite(double value, const std::string& option) {

@@ -6,6 +6,10 @@
 #include <string>
 #include <utility>
 
+#include <CLI/CLI.hpp>
+
+#include "idvr/error.hpp"
+
 namespace idvr::cli {
 
 // Thrown between frames (or after a write finished) once SIGINT/SIGTERM arrived; main() turns it
@@ -34,9 +38,29 @@ void throwIfInterrupted();
 void requireImageExtension(const std::filesystem::path& path, const std::string& option);
 // InputError naming `option` unless `path` ends in .exr.
 void requireExrExtension(const std::filesystem::path& path, const std::string& option);
-// InputError naming `option` unless the folder `path` goes into exists and is writable, so that
-// a long render does not end in a failed write.
+// InputError naming `option` unless the folder `path` goes into exists and a file can be created
+// in it (tried: a hidden probe file is created and removed at once), and `path` is not a folder,
+// so that a long render does not end in a failed write.
 void requireWritableFolder(const std::filesystem::path& path, const std::string& option);
+// InputError naming `option` when `path` is an existing folder (the output name is taken).
+void requireNotFolder(const std::filesystem::path& path, const std::string& option);
+
+// What a written output replaces: the canonical folder and the file name. Outputs are renamed
+// into place, so a name that is a symbolic link is replaced itself; two outputs collide exactly
+// when their folders are the same folder and their names are equal.
+std::string outputIdentity(const std::filesystem::path& path);
+// The canonical form of the folder `path` goes into (links resolved, as far as it exists).
+std::filesystem::path canonicalFolder(const std::filesystem::path& path);
+// True when writing `output` would replace or write through the existing file `input`: the
+// same identity, or (for links) the same file.
+bool wouldOverwrite(const std::filesystem::path& output, const std::filesystem::path& input);
+
+// For option values: integers are decimal (CLI11 alone reads a leading 0 as octal and 0x as
+// hex); leading zeros are dropped ("010" is 10) and anything but [+-]digits is refused, with
+// the option named.
+CLI::Validator decimalInteger();
+// Refuses an empty value ("" given for a file name would otherwise read as "not given").
+CLI::Validator nonEmpty();
 
 // InputError naming `option` unless `value` is finite.
 void requireFinite(double value, const std::string& option);

@@ -4,7 +4,9 @@
 #include <cstdio>
 #include <memory>
 #include <optional>
+#include <sstream>
 #include <string>
+#include <unordered_map>
 #include <vector>
 
 #include <glm/glm.hpp>
@@ -17,6 +19,7 @@
 #include "idvr/image.hpp"
 #include "idvr/render.hpp"
 #include "idvr/scene_io.hpp"
+#include "output_files.hpp"
 #include "progress.hpp"
 
 namespace idvr::cli {
@@ -66,6 +69,48 @@ void requireSide(const std::optional<int>& side, const char* option) {
         "image side " + std::to_string(*side) + " is outside 1.." + std::to_string(kMaxImageSide));
 }
 
+// The file names every frame will write (numbered with --frames), checked before anything is
+// read: none may be a folder, and no two may name the same file (an --aov spelled differently
+// from --output, or through a link to the same folder, would replace it).
+void checkOutputNames(const RenderOptions& o) {
+  const int count = o.frames.value_or(1);
+  // outputIdentity() of each name, with the folder (the same for every frame) resolved once.
+  const fs::path outputFolder = canonicalFolder(o.output);
+  const fs::path aovFolder = o.aov.empty() ? fs::path() : canonicalFolder(o.aov);
+  std::unordered_map<std::string, std::pair<std::string, fs::path>> planned;
+  planned.reserve(std::size_t(count) * (o.aov.empty() ? 1 : 2));
+  auto add = [&](const fs::path& path, const std::string& option, const fs::path& folder) {
+    const auto [at, fresh] =
+        planned.emplace((folder / path.filename()).string(), std::pair{option, path});
+    if (!fresh)
+      throw InputError(path.string(), option,
+                       "names the same file as " + at->second.first + " '" +
+                           at->second.second.string() + "'; give another name");
+  };
+  for (int i = 0; i < count; ++i) {
+    add(o.frames ? framePath(o.output, i) : fs::path(o.output), "--output", outputFolder);
+    if (!o.aov.empty()) add(o.frames ? framePath(o.aov, i) : fs::path(o.aov), "--aov", aovFolder);
+  }
+  // Which of the names are folders: one pass over each folder rather than a stat per name (a
+  // sequence may have 200000 of them); a stat per name when a folder cannot be listed.
+  std::vector<fs::path> folders = {outputFolder};
+  if (!o.aov.empty() && aovFolder != outputFolder) folders.push_back(aovFolder);
+  for (const fs::path& folder : folders) {
+    std::error_code ec;
+    fs::directory_iterator entries(folder, ec), end;
+    for (; !ec && entries != end; entries.increment(ec)) {
+      std::error_code ignored;
+      if (!entries->is_directory(ignored)) continue;
+      const auto at = planned.find((folder / entries->path().filename()).string());
+      if (at != planned.end())
+        throw InputError(at->second.second.string(), at->second.first,
+                         "is a folder, not a file name");
+    }
+    if (ec)
+      for (const auto& [identity, named] : planned) requireNotFolder(named.second, named.first);
+  }
+}
+
 // Everything that can be checked without reading the scene, so that a bad argument never costs
 // a volume read, let alone a render.
 std::optional<CompositingMode> validateArguments(const RenderOptions& o) {
@@ -74,8 +119,6 @@ std::optional<CompositingMode> validateArguments(const RenderOptions& o) {
   if (!o.aov.empty()) {
     requireExrExtension(o.aov, "--aov");
     requireWritableFolder(o.aov, "--aov");
-    if (fs::path(o.aov).lexically_normal() == fs::path(o.output).lexically_normal())
-      throw InputError(o.aov, "--aov", "must differ from --output");
   }
   requireSide(o.width, "--width");
   requireSide(o.height, "--height");
@@ -84,6 +127,7 @@ std::optional<CompositingMode> validateArguments(const RenderOptions& o) {
     throw InputError("", "--frames",
                      "frame count " + std::to_string(*o.frames) + " is outside 1.." +
                          std::to_string(kMaxFrames));
+  checkOutputNames(o);
   if (o.threads < 0 || o.threads > kMaxThreads)
     throw InputError("", "--threads",
                      "thread count " + std::to_string(o.threads) + " is outside 0.." +
@@ -96,6 +140,9 @@ std::optional<CompositingMode> validateArguments(const RenderOptions& o) {
   }
   if (o.time) requireFinite(*o.time, "--time");
   for (double t : o.timeRange) requireFinite(t, "--time-range");
+  if (o.timeRange.size() == 2 && !std::isfinite(o.timeRange[1] - o.timeRange[0]))
+    throw InputError("", "--time-range",
+                     "the span from T0 to T1 is too large to step through (T1 - T0 overflows)");
   if (!o.timeRange.empty() && !o.frames)
     throw InputError("", "--time-range", "needs --frames (the number of frames from T0 to T1)");
   if (o.mode.empty()) return std::nullopt;
@@ -146,10 +193,35 @@ Orbit orbitFromScene(const Scene& scene, const RenderOptions& o) {
   return orbit;
 }
 
-Camera orbitCameraAt(const Scene& scene, const Orbit& orbit, double azimuth) {
-  return orbitCamera(orbit.centre, orbit.distance, azimuth, orbit.elevation, scene.orbit.up,
-                     scene.orbit.front, scene.camera.projection, scene.camera.fovYDegrees,
-                     scene.camera.orthoHeight);
+// The options that put the camera on its orbit, for messages: "--azimuth, --elevation".
+std::string orbitOptionNames(const RenderOptions& o) {
+  std::string names;
+  auto add = [&](bool given, const char* name) {
+    if (given) names += (names.empty() ? "" : ", ") + std::string(name);
+  };
+  add(o.azimuth.has_value(), "--azimuth");
+  add(o.elevation.has_value(), "--elevation");
+  add(o.distance.has_value(), "--distance");
+  add(o.frames && o.timeRange.empty(), "--frames");
+  return names;
+}
+
+// The orbit camera, checked here so that a camera the options made impossible is reported
+// against those options, not against the scene file's camera (which is valid).
+Camera orbitCameraAt(const Scene& scene, const RenderOptions& o, const Orbit& orbit,
+                     double azimuth) {
+  Camera camera = orbitCamera(orbit.centre, orbit.distance, azimuth, orbit.elevation,
+                              scene.orbit.up, scene.orbit.front, scene.camera.projection,
+                              scene.camera.fovYDegrees, scene.camera.orthoHeight);
+  try {
+    camera.validate();
+  } catch (const InputError& e) {
+    std::ostringstream where;
+    where << "the orbit camera at azimuth " << azimuth << ", elevation " << orbit.elevation
+          << ", distance " << orbit.distance << " is unusable: " << e.message();
+    throw InputError("", orbitOptionNames(o), where.str());
+  }
+  return camera;
 }
 
 std::vector<PlannedFrame> planFrames(const Scene& scene, const RenderOptions& o,
@@ -174,10 +246,12 @@ std::vector<PlannedFrame> planFrames(const Scene& scene, const RenderOptions& o,
     if (timeSequence) {
       const double t0 = o.timeRange[0], t1 = o.timeRange[1];
       request.time = count == 1 ? t0 : t0 + (t1 - t0) * double(i) / double(count - 1);
+      if (!std::isfinite(request.time))
+        throw InputError("", "--time-range", "frame " + std::to_string(i) + "'s time overflows");
     }
     if (orbit) {
       const double azimuth = orbit->azimuth + (turntable ? 360.0 * double(i) / double(count) : 0.0);
-      request.camera = orbitCameraAt(scene, *orbit, azimuth);
+      request.camera = orbitCameraAt(scene, o, *orbit, azimuth);
       frame.azimuth = azimuth;
       frame.elevation = orbit->elevation;
     }
@@ -227,14 +301,17 @@ int runRender(const RenderOptions& o) {
     throwIfInterrupted();
     const PlannedFrame& frame = frames[i];
     progress.startFrame(int(i));
-    // The whole frame exists in memory before its file is created: a failed render writes
-    // nothing.
+    // The whole frame exists in memory before its files are created: a failed render writes
+    // nothing. The image and its AOVs are staged and checked, then renamed into place together:
+    // a failed write leaves neither (frames before it stay, each whole: docs/cli.md).
     RenderResult result = renderer->render(frame.request);
     if (result.stats.backend.empty()) result.stats.backend = renderer->backend();
     {
       WritingSection writing;
-      writeImage(frame.output, result.image, scene->render.background);
-      if (!frame.aov.empty()) writeAovs(frame.aov, result.image, result.aovs);
+      StagedOutputs outputs;
+      outputs.addImage(frame.output, "--output", result.image, scene->render.background);
+      if (!frame.aov.empty()) outputs.addAovs(frame.aov, "--aov", result.image, result.aovs);
+      outputs.commit();
     }
     if (o.stats) {
       std::printf("%s\n", statsJson(frame, result, frameMode, int(i)).dump().c_str());
@@ -265,29 +342,40 @@ Command addRenderCommand(CLI::App& parent) {
       modeNames() +
       ".\n"
       "Exit codes: 0 ok, 1 failed while rendering, 2 bad input or usage, 130/143 interrupted.");
-  app->add_option("scene", o.scene, "Scene file (JSON, docs/scene-format.md)")->required();
-  app->add_option("-o,--output", o.output, "Output image: .png, .exr, .tif or .tiff")->required();
-  app->add_option("--width", o.width, "Image width in pixels (default: the scene's)");
-  app->add_option("--height", o.height, "Image height in pixels (default: the scene's)");
-  app->add_option("--mode", o.mode, "Compositing mode (default: the scene's): " + modeNames());
+  app->add_option("scene", o.scene, "Scene file (JSON, docs/scene-format.md)")
+      ->required()
+      ->check(nonEmpty());
+  app->add_option("-o,--output", o.output, "Output image: .png, .exr, .tif or .tiff")
+      ->required()
+      ->check(nonEmpty());
+  app->add_option("--width", o.width, "Image width in pixels (default: the scene's)")
+      ->transform(decimalInteger());
+  app->add_option("--height", o.height, "Image height in pixels (default: the scene's)")
+      ->transform(decimalInteger());
+  app->add_option("--mode", o.mode, "Compositing mode (default: the scene's): " + modeNames())
+      ->check(nonEmpty());
   app->add_option("--azimuth", o.azimuth,
                   "Orbit camera azimuth in degrees about the scene's orbit up axis");
   app->add_option("--elevation", o.elevation, "Orbit camera elevation in degrees");
   app->add_option("--distance", o.distance,
                   "Orbit camera distance from the grid centre (default: the scene camera's)");
   app->add_option("--frames", o.frames,
-                  "Render N frames (turntable, or time sequence with --time-range)");
+                  "Render N frames (turntable, or time sequence with --time-range)")
+      ->transform(decimalInteger());
   auto* time = app->add_option("--time", o.time, "Time of the frame (picks the volume step)");
   app->add_option("--time-range", o.timeRange,
                   "T0 T1: with --frames N, render N times evenly from T0 to T1 inclusive")
       ->expected(2)
       ->excludes(time);
-  app->add_option("--aov", o.aov, "Also write the auxiliary outputs as a multi-channel EXR");
-  app->add_option("--threads", o.threads, "Worker threads (0: all hardware threads)");
+  app->add_option("--aov", o.aov, "Also write the auxiliary outputs as a multi-channel EXR")
+      ->check(nonEmpty());
+  app->add_option("--threads", o.threads, "Worker threads (0: all hardware threads)")
+      ->transform(decimalInteger());
   app->add_flag("--stats", o.stats, "Print one JSON object of render statistics per frame");
   app->add_option("--data", o.dataDir,
                   "Folder that ${data} in volume paths refers to (default: $IDVR_DATA or "
-                  "../shared/data)");
+                  "../shared/data)")
+      ->check(nonEmpty());
   return {app, [options] { return runRender(*options); }};
 }
 

@@ -1,7 +1,11 @@
 // `idvr info`, `idvr phantom`, `idvr compare`, `idvr version`.
+#include <algorithm>
+#include <cctype>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -14,6 +18,7 @@
 #include "idvr/phantom.hpp"
 #include "idvr/render.hpp"
 #include "idvr/volume_io.hpp"
+#include "output_files.hpp"
 
 #ifndef IDVR_VERSION
 #error "IDVR_VERSION must be defined by the build (cli/CMakeLists.txt)"
@@ -33,7 +38,8 @@ struct InfoOptions {
   std::string rawType;
   std::vector<double> rawSpacing;
   bool rawBigEndian = false;
-  std::uint64_t rawHeaderBytes = 0;
+  // Signed, so that a negative count is refused rather than wrapped to 2^64 - N.
+  std::optional<std::int64_t> rawHeaderBytes;
 };
 
 VoxelType parseVoxelType(const std::string& name) {
@@ -48,7 +54,7 @@ VoxelType parseVoxelType(const std::string& name) {
 int runInfo(const InfoOptions& o) {
   VolumeReadOptions read;
   const bool rawGiven = !o.rawDims.empty() || !o.rawType.empty() || !o.rawSpacing.empty() ||
-                        o.rawBigEndian || o.rawHeaderBytes > 0;
+                        o.rawBigEndian || o.rawHeaderBytes.has_value();
   if (rawGiven) {
     if (o.rawDims.empty())
       throw InputError(o.volume, "--raw-dims", "raw layout options need --raw-dims X Y Z");
@@ -70,7 +76,12 @@ int runInfo(const InfoOptions& o) {
       }
     }
     raw.bigEndian = o.rawBigEndian;
-    raw.headerBytes = o.rawHeaderBytes;
+    if (o.rawHeaderBytes) {
+      if (*o.rawHeaderBytes < 0)
+        throw InputError(o.volume, "--raw-header-bytes",
+                         "must not be negative (got " + std::to_string(*o.rawHeaderBytes) + ")");
+      raw.headerBytes = std::uint64_t(*o.rawHeaderBytes);
+    }
     read.raw = raw;
   }
   const Volume volume = readVolume(o.volume, read);
@@ -86,14 +97,20 @@ Command makeInfo(CLI::App& parent) {
   app->footer(
       "Formats: .nii, .nii.gz, .nrrd, .nhdr, .mha, .mhd, a DICOM folder, a folder of PNG/TIFF "
       "slices or a printf pattern (slice%04d.png), and .raw with --raw-dims/--raw-type.");
-  app->add_option("volume", o.volume, "Volume file, folder or slice pattern")->required();
-  app->add_option("--raw-dims", o.rawDims, "X Y Z: dimensions of a raw file")->expected(3);
+  app->add_option("volume", o.volume, "Volume file, folder or slice pattern")
+      ->required()
+      ->check(nonEmpty());
+  app->add_option("--raw-dims", o.rawDims, "X Y Z: dimensions of a raw file")
+      ->expected(3)
+      ->transform(decimalInteger());
   app->add_option("--raw-type", o.rawType,
-                  "Voxel type of a raw file: uint8, int16, uint16, float32");
+                  "Voxel type of a raw file: uint8, int16, uint16, float32")
+      ->check(nonEmpty());
   app->add_option("--raw-spacing", o.rawSpacing, "SX SY SZ: voxel spacing of a raw file")
       ->expected(3);
   app->add_flag("--raw-big-endian", o.rawBigEndian, "The raw file is big-endian");
-  app->add_option("--raw-header-bytes", o.rawHeaderBytes, "Bytes to skip before the first voxel");
+  app->add_option("--raw-header-bytes", o.rawHeaderBytes, "Bytes to skip before the first voxel")
+      ->transform(decimalInteger());
   return {app, [options] { return runInfo(*options); }};
 }
 
@@ -105,12 +122,48 @@ struct PhantomOptions {
   int size = 64;
 };
 
+// The volume writers choose the format by extension, and ITK's NIfTI and MetaImage writers
+// refuse an extension that is not lowercase (after the file is staged, with the temporary name
+// in their message): checked here, plainly, before a volume is made.
+void requireVolumeExtension(const fs::path& path, const std::string& option) {
+  const auto [stem, ext] = splitExtension(path);
+  std::string lower = ext;
+  std::transform(lower.begin(), lower.end(), lower.begin(),
+                 [](unsigned char c) { return char(std::tolower(c)); });
+  const std::vector<std::string> anyCase = {".nrrd", ".nhdr", ".raw"};
+  const std::vector<std::string> lowerOnly = {".nii", ".nii.gz", ".mha", ".mhd"};
+  const bool known = std::find(anyCase.begin(), anyCase.end(), lower) != anyCase.end() ||
+                     std::find(lowerOnly.begin(), lowerOnly.end(), lower) != lowerOnly.end();
+  if (!known)
+    throw InputError(path.string(), option,
+                     "unsupported volume format '" + ext +
+                         "' (use .nii, .nii.gz, .nrrd, .nhdr, .mha, .mhd or .raw)");
+  if (lower != ext && std::find(lowerOnly.begin(), lowerOnly.end(), lower) != lowerOnly.end())
+    throw InputError(path.string(), option,
+                     "NIfTI and MetaImage files are written only under a lowercase extension: "
+                     "use '" +
+                         lower + "', not '" + ext + "'");
+}
+
 int runPhantom(const PhantomOptions& o) {
+  requireVolumeExtension(o.output, "--output");
   requireWritableFolder(o.output, "--output");
-  const auto volumes = makeNamedPhantom(o.kind, o.size);
-  for (const auto& [name, volume] : volumes) {
+  std::vector<std::pair<std::string, Volume>> volumes;
+  try {
+    volumes = makeNamedPhantom(o.kind, o.size);
+  } catch (const InputError& e) {
+    // The library names its parameters; here they are the argument and the option.
+    throw InputError(e.file(), e.field() == "size" ? "--size" : e.field(), e.message());
+  }
+  std::vector<fs::path> paths;
+  for (const auto& named : volumes) {
+    paths.push_back(volumes.size() == 1 ? fs::path(o.output) : suffixedPath(o.output, named.first));
+    requireNotFolder(paths.back(), "--output");
+  }
+  for (std::size_t i = 0; i < volumes.size(); ++i) {
     throwIfInterrupted();
-    const fs::path path = volumes.size() == 1 ? fs::path(o.output) : suffixedPath(o.output, name);
+    const Volume& volume = volumes[i].second;
+    const fs::path& path = paths[i];
     {
       WritingSection writing;
       writeVolume(path, volume);
@@ -132,8 +185,11 @@ Command makePhantom(CLI::App& parent) {
       "printed, one a line.");
   app->add_option("kind", o.kind, "spheres, slab or swirl")->required();
   app->add_option("-o,--output", o.output, "Output volume: .nii, .nii.gz, .nrrd, .mha, .raw, ...")
-      ->required();
-  app->add_option("--size", o.size, "Grid side N (an N^3 volume)")->capture_default_str();
+      ->required()
+      ->check(nonEmpty());
+  app->add_option("--size", o.size, "Grid side N (an N^3 volume)")
+      ->capture_default_str()
+      ->transform(decimalInteger());
   return {app, [options] { return runPhantom(*options); }};
 }
 
@@ -151,6 +207,12 @@ int runCompare(const CompareOptions& o) {
   if (!o.diff.empty()) {
     requireImageExtension(o.diff, "--diff");
     requireWritableFolder(o.diff, "--diff");
+    for (const std::string& input : {o.a, o.b})
+      if (wouldOverwrite(o.diff, input))
+        throw InputError(o.diff, "--diff",
+                         "names the image '" + input +
+                             "' that is compared; write the difference to another file");
+    requireImageLibrary(o.diff);
   }
   const Image a = readImage(o.a);
   const Image b = readImage(o.b);
@@ -162,7 +224,9 @@ int runCompare(const CompareOptions& o) {
   const ImageDifference d = compareImages(a, b, o.threshold);
   if (!o.diff.empty()) {
     WritingSection writing;
-    writeImage(o.diff, differenceImage(a, b));
+    StagedOutputs outputs;
+    outputs.addImage(o.diff, "--diff", differenceImage(a, b));
+    outputs.commit();
   }
   nlohmann::json j;
   j["a"] = o.a;
@@ -190,10 +254,10 @@ Command makeCompare(CLI::App& parent) {
       "Exit codes: 0 when no pixel's largest channel error exceeds the threshold, 1 when some "
       "does, 2 on bad input (unreadable file, different sizes). psnr is null for identical "
       "images.");
-  app->add_option("a", o.a, "First image (the expected one)")->required();
-  app->add_option("b", o.b, "Second image")->required();
+  app->add_option("a", o.a, "First image (the expected one)")->required()->check(nonEmpty());
+  app->add_option("b", o.b, "Second image")->required()->check(nonEmpty());
   app->add_option("--threshold", o.threshold, "Per-pixel error threshold (default 1/255)");
-  app->add_option("--diff", o.diff, "Write |b - a| x 10 to this image");
+  app->add_option("--diff", o.diff, "Write |b - a| x 10 to this image")->check(nonEmpty());
   return {app, [options] { return runCompare(*options); }};
 }
 

@@ -24,7 +24,7 @@ ResolvedFrame resolveFrame(const Scene& scene, const FrameRequest& request) {
   try {
     frame.camera.validate();
   } catch (const InputError& e) {
-    throw InputError(scene.file.string(), e.field(), e.what());
+    throw InputError(scene.file.string(), e.field(), e.message());
   }
   if (!std::isfinite(request.time))
     throw InputError(scene.file.string(), "time", "time is not finite");

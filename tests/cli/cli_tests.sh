@@ -364,6 +364,121 @@ JSON
   check_rejected "width not a number" "$out" "--width" -- \
     "$bin" render "$dir/scene.json" -o "$out" --width many
 
+  # ---- outputs: a failed write or a clash leaves no file -----------------------------------
+  # A file size limit of 1 KiB: the EXR and TIFF writers can report success for a file whose
+  # last bytes never reached the disk; the program must notice (exit 2) and leave no file, and an
+  # AOV that fails takes the frame's image with it.
+  limited() { run bash -c 'trap "" XFSZ; ulimit -f 1; exec "$@"' _ "$@"; }
+  mkdir -p "$dir/limit"
+  limited "$bin" render "$dir/scene.json" -o "$dir/limit/l.png" --aov "$dir/limit/l_aov.exr" \
+    --width 8 --height 8
+  check_rc "aov write over the file size limit" 2
+  check_err_contains "aov write over the file size limit" "l_aov.exr"
+  check_no_file "aov write over the file size limit" "$dir/limit/l_aov.exr"
+  check_no_file "aov write over the file size limit takes the image" "$dir/limit/l.png"
+  limited "$bin" render "$dir/scene.json" -o "$dir/limit/f.png" --aov "$dir/limit/f_aov.exr" \
+    --width 8 --height 8 --frames 3
+  check_rc "aov frames over the file size limit" 2
+  for i in 0000 0001 0002; do
+    check_no_file "aov frames over the file size limit" "$dir/limit/f_aov_$i.exr"
+    check_no_file "aov frames over the file size limit" "$dir/limit/f_$i.png"
+  done
+  for ext in exr tif; do
+    limited "$bin" render "$dir/scene.json" -o "$dir/limit/m.$ext" --width 16 --height 16
+    check_rc "$ext output over the file size limit" 2
+    check_no_file "$ext output over the file size limit" "$dir/limit/m.$ext"
+  done
+  run "$bin" compare "$dir/a.png" "$dir/turned.png" --diff "$dir/limit/d.tif"
+  check_file "compare --diff tif" "$dir/limit/d.tif"
+  rm -f "$dir/limit/d.tif"
+  limited "$bin" compare "$dir/a.png" "$dir/turned.png" --diff "$dir/limit/d.tif"
+  check_rc "compare --diff over the file size limit" 2
+  check_no_file "compare --diff over the file size limit" "$dir/limit/d.tif"
+  check_no_temporaries "file size limit" "$dir/limit"
+  # Every numbered name is checked before the first frame is rendered.
+  mkdir -p "$dir/fdir_0001.png"
+  check_rejected "a later frame's name is a folder" "$dir/fdir_0000.png" "fdir_0001.png" -- \
+    "$bin" render "$dir/scene.json" -o "$dir/fdir.png" --frames 3
+  check_err_contains "a later frame's name is a folder" "is a folder"
+  mkdir -p "$dir/fdir_aov_0002.exr"
+  check_rejected "a later AOV's name is a folder" "$dir/fdir2_0000.png" "--aov" -- \
+    "$bin" render "$dir/scene.json" -o "$dir/fdir2.png" --aov "$dir/fdir_aov.exr" --frames 3
+  # A folder that says it is writable but takes no file: refused before rendering.
+  if [[ -d /proc/self ]]; then
+    check_rejected "aov in a folder that takes no file" "$dir/okp.png" "--aov" -- \
+      "$bin" render "$dir/scene.json" -o "$dir/okp.png" --aov /proc/x.exr
+  fi
+  # --aov naming the --output file in another spelling (relative / absolute, through a link).
+  ln -sfn "$dir" "$dir/link"
+  run bash -c 'cd "$1" && shift && exec "$@"' _ "$dir" "$bin" render scene.json -o same.exr \
+    --aov "$dir/same.exr"
+  check_rc "aov is the output, spelled absolute" 2
+  check_err_contains "aov is the output, spelled absolute" "--aov"
+  check_no_file "aov is the output, spelled absolute" "$dir/same.exr"
+  check_rejected "aov is the output, through a link" "$dir/same.exr" "same file as --output" -- \
+    "$bin" render "$dir/scene.json" -o "$dir/same.exr" --aov "$dir/link/same.exr"
+  cp "$dir/a.png" "$dir/cmp_a.png"
+  cp "$dir/turned.png" "$dir/cmp_b.png"
+  local sum_a
+  sum_a=$(cksum <"$dir/cmp_a.png")
+  run "$bin" compare "$dir/cmp_a.png" "$dir/cmp_b.png" --diff "$dir/link/cmp_a.png"
+  check_rc "compare --diff is an input" 2
+  check_err_contains "compare --diff is an input" "--diff"
+  [[ $(cksum <"$dir/cmp_a.png") == "$sum_a" ]] && pass || fail "compare --diff overwrote an input"
+  run bash -c 'cd "$1" && shift && exec "$@"' _ "$dir" "$bin" compare cmp_a.png cmp_b.png \
+    --diff "$dir/cmp_b.png"
+  check_rc "compare --diff is the other input" 2
+  # An empty name is refused, naming the option, not taken as "not given".
+  check_rejected "empty --aov" "$dir/empty.png" "--aov" -- \
+    "$bin" render "$dir/scene.json" -o "$dir/empty.png" --aov ""
+  run "$bin" compare "$dir/a.png" "$dir/turned.png" --diff ""
+  check_rc "empty --diff" 2
+  check_err_contains "empty --diff" "--diff"
+  check_rejected "empty --output" "$dir/empty.png" "--output" -- "$bin" render "$dir/scene.json" -o ""
+
+  # ---- numbers are decimal: a leading 0 is not octal --------------------------------------
+  run "$bin" render "$dir/scene.json" -o "$dir/dec.png" --width 010 --height 08 --stats
+  check_rc "decimal --width 010 --height 08" 0
+  [[ $(json_field "$tmp/out" 0 width 2>/dev/null) == 10 ]] && pass || fail "--width 010 is not 10"
+  [[ $(json_field "$tmp/out" 0 height 2>/dev/null) == 8 ]] && pass || fail "--height 08 is not 8"
+  run "$bin" render "$dir/scene.json" -o "$dir/dec10.png" --frames 010 --width 4 --height 4
+  check_rc "decimal --frames 010" 0
+  check_file "decimal --frames 010 writes frame 9" "$dir/dec10_0009.png"
+  check_rejected "hexadecimal --width" "$dir/hex.png" "--width" -- \
+    "$bin" render "$dir/scene.json" -o "$dir/hex.png" --width 0x10
+  head -c 100 /dev/zero >"$dir/ten.raw"
+  run "$bin" info "$dir/ten.raw" --raw-dims 010 010 01
+  check_rc "decimal --raw-dims" 0
+  check_out_contains "decimal --raw-dims" "10 x 10 x 1"
+  run "$bin" phantom slab -o "$dir/dec.nii.gz" --size 010
+  run "$bin" info "$dir/dec.nii.gz"
+  check_out_contains "decimal --size" "10 x 10 x 10"
+  run "$bin" info "$dir/block.raw" --raw-dims 4 3 2 --raw-header-bytes -10
+  check_rc "negative --raw-header-bytes" 2
+  check_err_contains "negative --raw-header-bytes" "--raw-header-bytes: must not be negative"
+
+  # ---- option messages name the option ----------------------------------------------------
+  check_rejected "time range too wide" "$dir/wide_0000.png" "--time-range" -- \
+    "$bin" render "$dir/scene.json" -o "$dir/wide.png" --frames 2 --time-range -1e308 1e308
+  # A camera that the orbit options make impossible names them, not the scene's camera.
+  check_rejected "orbit distance too small" "$dir/near.png" "--distance: " -- \
+    "$bin" render "$dir/scene.json" -o "$dir/near.png" --distance 1e-300
+  if grep -qF "scene.json" "$tmp/err" || grep -qF "camera: camera" "$tmp/err"; then
+    fail "orbit distance too small: message names the scene's camera"
+  else pass; fi
+  run "$bin" render "$dir/scene.json" -o "$dir/el.png" --elevation 270 --width 8 --height 8
+  if [[ $rc -ne 0 ]]; then  # (a renderable pole once the orbit camera handles it)
+    check_rc "elevation 270" 2
+    check_err_contains "elevation 270 names the option" "--elevation"
+    if grep -qF "scene.json" "$tmp/err"; then fail "elevation 270 names the scene"; else pass; fi
+    if grep -qF "camera/up: camera/up" "$tmp/err"; then fail "elevation 270: field twice"; else pass; fi
+  fi
+  check_rejected "phantom upper-case extension" "$dir/up.NII" ".nii" -- \
+    "$bin" phantom slab -o "$dir/up.NII" --size 4
+  if grep -qF ".tmp-" "$tmp/err"; then fail "phantom upper-case extension names a temporary"; else pass; fi
+  check_rejected "phantom size names the option" "$dir/tiny2.nii.gz" "--size" -- \
+    "$bin" phantom slab -o "$dir/tiny2.nii.gz" --size 1
+
   # ---- interruption: exit 143, no partial or temporary file --------------------------------
   mkdir -p "$dir/interrupt"
   "$bin" render "$dir/scene.json" -o "$dir/interrupt/f.png" --frames 100000 --width 64 \

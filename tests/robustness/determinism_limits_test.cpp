@@ -158,6 +158,26 @@ TEST(Limits, ImageSidesOutsideTheRangeAreRejected) {
   EXPECT_EQ(resolveFrame(*scene, largest).width, kMaxImageSide);
 }
 
+TEST(Limits, ARequestedCameraThatIsUnusableNamesItsFieldOnce) {
+  SceneBuilder b;
+  b.addField("f", makeSlabPhantom(4, 4, 4, 1, 2));
+  b.setRest(0, rampTf(0.0f, 1.0f, glm::vec3(1.0f), 0.5f));
+  b.orbit(0.0, 0.0);
+  const auto scene = b.build();
+  FrameRequest request;
+  request.camera = scene->camera;
+  request.camera->up = glm::normalize(request.camera->target - request.camera->eye);
+  try {
+    (void)resolveFrame(*scene, request);
+    ADD_FAILURE() << "an up vector along the view was accepted";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.field(), "camera/up");
+    EXPECT_EQ(e.message(), "up vector is parallel to the view direction");
+    const std::string what = e.what();
+    EXPECT_EQ(what.find("camera/up"), what.rfind("camera/up")) << what;
+  }
+}
+
 TEST(Limits, MemoryBudgetIsCheckedAcrossTheScenesVolumes) {
   const fs::path dir = testOutputDir("robustness/budget");
   {

@@ -15,10 +15,13 @@ class InputError : public std::runtime_error {
   InputError(std::string file, std::string field, const std::string& message)
       : std::runtime_error(compose(file, field, message)),
         file_(std::move(file)),
-        field_(std::move(field)) {}
+        field_(std::move(field)),
+        message_(message) {}
 
   const std::string& file() const { return file_; }
   const std::string& field() const { return field_; }
+  // What is wrong, without the file and the field (what() has all three).
+  const std::string& message() const { return message_; }
 
  private:
   static std::string compose(const std::string& file, const std::string& field,
@@ -31,6 +34,7 @@ class InputError : public std::runtime_error {
   }
   std::string file_;
   std::string field_;
+  std::string message_;
 };
 
 class RenderError : public std::runtime_error {

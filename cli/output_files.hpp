@@ -1,0 +1,48 @@
+// The image outputs of one step of a command (a frame's image and its auxiliary outputs, a
+// difference image), written so that a failure leaves none of them: each is written under a
+// staging name in its own folder, checked, and all are renamed into place together by commit().
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include <glm/glm.hpp>
+
+#include "idvr/image.hpp"
+
+namespace idvr::cli {
+
+class StagedOutputs {
+ public:
+  StagedOutputs() = default;
+  // Removes every staged file that was not committed.
+  ~StagedOutputs();
+  StagedOutputs(const StagedOutputs&) = delete;
+  StagedOutputs& operator=(const StagedOutputs&) = delete;
+
+  // Write under a staging name, then read the file back when it went through the image module
+  // (EXR, TIFF): its writers can report success for a file whose last bytes never reached the
+  // disk (a full disk, a file size limit). InputError naming `target` and `option` on failure,
+  // the staged file removed.
+  void addImage(const std::filesystem::path& target, const std::string& option, const Image& image,
+                const glm::vec3& background = glm::vec3(0.0f));
+  void addAovs(const std::filesystem::path& target, const std::string& option, const Image& image,
+               const std::vector<Channel>& channels);
+
+  // Renames every staged file into place. When one rename fails, the outputs this call already
+  // renamed are removed again and the rest are dropped, so a step's outputs appear together or
+  // not at all.
+  void commit();
+
+ private:
+  struct Staged {
+    std::filesystem::path target, staging;
+    std::string option;
+  };
+  Staged stage(const std::filesystem::path& target, const std::string& option) const;
+  void verify(const Staged& staged, const Image& image, bool exact) const;
+  std::vector<Staged> staged_;
+};
+
+}  // namespace idvr::cli
