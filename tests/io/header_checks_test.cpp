@@ -21,6 +21,7 @@ namespace idvr {
 namespace {
 
 namespace fs = std::filesystem;
+using iotest::contains;
 using iotest::writeText;
 
 std::string readAll(const fs::path& path) {
@@ -57,21 +58,7 @@ class HeaderChecks : public iotest::TempFolderTest {
   }
   // Runs readVolume, expects an InputError naming `path` and `field`, returns its message.
   std::string errorOf(const fs::path& path, const std::string& field) {
-    try {
-      readVolume(path);
-    } catch (const InputError& e) {
-      EXPECT_EQ(e.file(), path.string()) << e.what();
-      EXPECT_EQ(e.field(), field) << e.what();
-      return e.what();
-    } catch (const std::exception& e) {
-      ADD_FAILURE() << "not an InputError: " << e.what();
-      return "";
-    }
-    ADD_FAILURE() << "no error for " << path;
-    return "";
-  }
-  static bool contains(const std::string& text, const std::string& part) {
-    return text.find(part) != std::string::npos;
+    return iotest::readErrorOf(path, {}, &field);
   }
   // A copy of a MetaImage header with the line starting `key =` replaced (or removed when
   // `line` is empty), or `line` put before ElementType when no line has the key.

@@ -9,7 +9,9 @@
 #include <fstream>
 #include <string>
 
+#include "idvr/error.hpp"
 #include "idvr/volume.hpp"
+#include "idvr/volume_io.hpp"
 
 namespace idvr::iotest {
 
@@ -35,6 +37,28 @@ class TempFolderTest : public ::testing::Test {
 };
 
 inline fs::path dataDir() { return fs::path(IDVR_DATA_DIR); }
+
+// Runs readVolume(path, options) and expects an InputError naming `path` (and `field`, when
+// given); returns its message, or "" after a test failure.
+inline std::string readErrorOf(const fs::path& path, const VolumeReadOptions& options = {},
+                               const std::string* field = nullptr) {
+  try {
+    readVolume(path, options);
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.file(), path.string()) << e.what();
+    if (field) EXPECT_EQ(e.field(), *field) << e.what();
+    return e.what();
+  } catch (const std::exception& e) {
+    ADD_FAILURE() << "not an InputError: " << e.what();
+    return "";
+  }
+  ADD_FAILURE() << "no error for " << path;
+  return "";
+}
+
+inline bool contains(const std::string& text, const std::string& part) {
+  return text.find(part) != std::string::npos;
+}
 
 #define IDVR_REQUIRE_PATH(p)                                               \
   do {                                                                     \

@@ -14,6 +14,7 @@ namespace idvr {
 namespace {
 
 namespace fs = std::filesystem;
+using iotest::contains;
 using iotest::writeBytes;
 using iotest::writeText;
 
@@ -21,20 +22,7 @@ class ReadErrors : public iotest::TempFolderTest {
  protected:
   // Runs readVolume, expects an InputError naming `file`, returns its message.
   std::string errorOf(const fs::path& path, const VolumeReadOptions& options = {}) {
-    try {
-      readVolume(path, options);
-    } catch (const InputError& e) {
-      EXPECT_EQ(e.file(), path.string());
-      return e.what();
-    } catch (const std::exception& e) {
-      ADD_FAILURE() << "not an InputError: " << e.what();
-      return "";
-    }
-    ADD_FAILURE() << "no error for " << path;
-    return "";
-  }
-  static bool contains(const std::string& text, const std::string& part) {
-    return text.find(part) != std::string::npos;
+    return iotest::readErrorOf(path, options);
   }
   // A detached NRRD header over `dataFile` (written separately).
   fs::path nhdr(const std::string& name, const std::string& type, const std::string& sizes,

@@ -127,12 +127,17 @@ TEST(Limits, SceneRawDimsOfAMillionAreRejectedAtTheKey) {
                        {"scene.json", "/volumes/v/raw/dims"});
 }
 
-TEST(Limits, ImageSidesOutsideTheRangeAreRejected) {
+// A 4x4x4 slab seen head-on: the smallest scene a frame request can be checked against.
+std::shared_ptr<const Scene> smallSlabScene() {
   SceneBuilder b;
   b.addField("f", makeSlabPhantom(4, 4, 4, 1, 2));
   b.setRest(0, rampTf(0.0f, 1.0f, glm::vec3(1.0f), 0.5f));
   b.orbit(0.0, 0.0);
-  const auto scene = b.build();
+  return b.build();
+}
+
+TEST(Limits, ImageSidesOutsideTheRangeAreRejected) {
+  const auto scene = smallSlabScene();
   for (const auto& [width, height, field] :
        {std::tuple{0, 16, "width"}, std::tuple{16, 0, "height"}, std::tuple{16385, 16, "width"},
         std::tuple{16, 16385, "height"}, std::tuple{-3, 16, "width"}}) {
@@ -159,11 +164,7 @@ TEST(Limits, ImageSidesOutsideTheRangeAreRejected) {
 }
 
 TEST(Limits, ARequestedCameraThatIsUnusableNamesItsFieldOnce) {
-  SceneBuilder b;
-  b.addField("f", makeSlabPhantom(4, 4, 4, 1, 2));
-  b.setRest(0, rampTf(0.0f, 1.0f, glm::vec3(1.0f), 0.5f));
-  b.orbit(0.0, 0.0);
-  const auto scene = b.build();
+  const auto scene = smallSlabScene();
   FrameRequest request;
   request.camera = scene->camera;
   request.camera->up = glm::normalize(request.camera->target - request.camera->eye);
