@@ -4,6 +4,8 @@
 #include <OpenImageIO/imageio.h>
 
 #include <memory>
+#include <string>
+#include <vector>
 
 #include "image_library.hpp"
 
@@ -59,7 +61,21 @@ bool write(const char* path, const ImageFileSpec& s, const void* pixels, std::st
     error = out->geterror();
     return false;
   }
-  return true;
+  // The EXR and TIFF writers report success when only their final flush fails (a full disk, a
+  // file size limit), leaving a truncated file: it counts as written once it reads back whole.
+  std::unique_ptr<OIIO::ImageInput> back = OIIO::ImageInput::open(path);
+  if (!back) {
+    error = "the file written is incomplete (" + OIIO::geterror() + ")";
+    return false;
+  }
+  std::vector<unsigned char> pixelsBack(std::size_t(s.width) * std::size_t(s.height) *
+                                        std::size_t(s.channels) * spec.format.size());
+  const bool whole = back->spec().width == s.width && back->spec().height == s.height &&
+                     back->spec().nchannels == s.channels &&
+                     back->read_image(0, 0, 0, s.channels, spec.format, pixelsBack.data());
+  if (!whole) error = "the file written is incomplete (" + back->geterror() + ")";
+  back->close();
+  return whole;
 }
 
 void* open(const char* path, bool unassociatedAlpha, ImageFileSpec& s, std::string& error) {

@@ -1,7 +1,10 @@
 // Round trips through PNG, TIFF and EXR, the AOV file, and every error path of the writers.
 // Stored bytes are checked with OpenImageIO directly, against an sRGB curve written here in
 // double precision, so the reader and the writer cannot hide each other's mistakes.
+#include <sys/resource.h>
+
 #include <cmath>
+#include <csignal>
 #include <cstdint>
 #include <cstring>
 #include <filesystem>
@@ -240,6 +243,49 @@ TEST(ImageIo, UnwritableDestinationLeavesNoFile) {
     EXPECT_TRUE(fs::is_empty(dir / name));
   }
   EXPECT_EQ(folderEntries(dir), (std::vector<std::string>{"taken.exr", "taken.png"}));
+}
+
+// OpenImageIO's EXR and TIFF writers report success when only the final flush fails; under a
+// file size limit of 1 KiB a 32x32 image (4-16 KiB) cannot be written whole, and nothing may be
+// left behind, in every format and for the AOVs.
+TEST(ImageIo, AWriteCutShortIsAnErrorAndLeavesNoFile) {
+  const fs::path dir = freshDir("cut_short");
+  // Noise, so that no format compresses it below the limit.
+  Image image(32, 32);
+  std::uint32_t state = 12345u;
+  auto next = [&] {
+    state = state * 1664525u + 1013904223u;
+    return float(state >> 8) / float(1u << 24);
+  };
+  for (glm::vec4& p : image.pixels()) p = glm::vec4(next(), next(), next(), next());
+  std::vector<idvr::Channel> channels{{"depth", 32, 32, std::vector<float>(32 * 32, 0.0f)}};
+  for (std::size_t i = 0; i < channels[0].values.size(); ++i)
+    channels[0].values[i] = std::sin(float(i));
+  rlimit before{};
+  ASSERT_EQ(getrlimit(RLIMIT_FSIZE, &before), 0);
+  const auto previousHandler = std::signal(SIGXFSZ, SIG_IGN);  // a failed write, not a signal
+  rlimit limited = before;
+  limited.rlim_cur = 1024;
+  ASSERT_EQ(setrlimit(RLIMIT_FSIZE, &limited), 0);
+  std::vector<std::string> accepted;
+  for (const char* name : {"cut.exr", "cut.tif", "cut.png", "aovs.exr"}) {
+    try {
+      if (std::string(name) == "aovs.exr")
+        idvr::writeAovs(dir / name, image, channels);
+      else
+        idvr::writeImage(dir / name, image);
+      accepted.push_back(name);
+    } catch (const InputError& error) {
+      EXPECT_EQ(error.file(), (dir / name).string()) << error.what();
+    }
+  }
+  setrlimit(RLIMIT_FSIZE, &before);
+  std::signal(SIGXFSZ, previousHandler);
+  EXPECT_TRUE(accepted.empty()) << "written under a 1 KiB limit: " << accepted.front();
+  EXPECT_TRUE(folderEntries(dir).empty()) << folderEntries(dir).front();
+  // Without the limit the same writes succeed.
+  idvr::writeImage(dir / "whole.exr", image);
+  EXPECT_EQ(folderEntries(dir), std::vector<std::string>{"whole.exr"});
 }
 
 TEST(ImageIo, AovsAreNamedFloatChannelsAfterRgba) {
