@@ -2,10 +2,7 @@
 
 #include <unistd.h>
 
-#include <algorithm>
 #include <atomic>
-#include <cctype>
-#include <cstring>
 #include <system_error>
 
 #include "cli_support.hpp"
@@ -16,12 +13,6 @@ namespace idvr::cli {
 namespace fs = std::filesystem;
 
 namespace {
-
-std::string lowered(std::string text) {
-  std::transform(text.begin(), text.end(), text.begin(),
-                 [](unsigned char c) { return char(std::tolower(c)); });
-  return text;
-}
 
 // ".STEM.tmp-PID-cN.EXT" beside the target: hidden, unique per process and call, and keeping the
 // extension, which picks the writer. (The "c" keeps these apart from the library's own
@@ -52,69 +43,34 @@ void removeQuietly(const fs::path& path) {
   fs::remove(path, ignored);
 }
 
-bool sameBits(const Image& a, const Image& b) {
-  return a.width() == b.width() && a.height() == b.height() &&
-         a.pixels().size() == b.pixels().size() &&
-         std::memcmp(a.pixels().data(), b.pixels().data(),
-                     a.pixels().size() * sizeof(a.pixels()[0])) == 0;
-}
-
 }  // namespace
 
 StagedOutputs::~StagedOutputs() {
   for (const Staged& staged : staged_) removeQuietly(staged.staging);
 }
 
-StagedOutputs::Staged StagedOutputs::stage(const fs::path& target,
-                                           const std::string& option) const {
-  return Staged{target, stagingPathFor(target), option};
-}
-
-void StagedOutputs::verify(const Staged& staged, const Image& image, bool exact) const {
-  // PNG goes through libpng, which reports a failed final flush itself (png_writer.cpp).
-  const std::string ext = lowered(staged.target.extension().string());
-  if (ext == ".png") return;
-  Image back;
-  try {
-    back = readImage(staged.staging);
-  } catch (const InputError& e) {
-    throw InputError(staged.target.string(), staged.option,
-                     "cannot write image: the file written is incomplete (" +
-                         aboutTarget(e.message(), staged.staging, staged.target) +
-                         "); is the disk full, or a file size limit reached?");
-  }
-  const bool whole = exact ? sameBits(back, image)
-                           : back.width() == image.width() && back.height() == image.height();
-  if (!whole)
-    throw InputError(staged.target.string(), staged.option,
-                     "cannot write image: the file written reads back different from the image");
-}
-
 void StagedOutputs::addImage(const fs::path& target, const std::string& option, const Image& image,
                              const glm::vec3& background) {
-  staged_.push_back(stage(target, option));
-  const Staged& staged = staged_.back();
-  try {
-    writeImage(staged.staging, image, background);
-  } catch (const InputError& e) {
-    removeQuietly(staged.staging);
-    throw InputError(target.string(), option, aboutTarget(e.message(), staged.staging, target));
-  }
-  // EXR holds the premultiplied values exactly; TIFF is quantised, so only its size is checked.
-  verify(staged, image, lowered(target.extension().string()) == ".exr");
+  add(target, option, [&](const fs::path& staging) { writeImage(staging, image, background); });
 }
 
 void StagedOutputs::addAovs(const fs::path& target, const std::string& option, const Image& image,
                             const std::vector<Channel>& channels) {
-  staged_.push_back(stage(target, option));
+  add(target, option, [&](const fs::path& staging) { writeAovs(staging, image, channels); });
+}
+
+void StagedOutputs::add(const fs::path& target, const std::string& option,
+                        const std::function<void(const fs::path&)>& write) {
+  staged_.push_back(Staged{target, stagingPathFor(target), option});
   const Staged& staged = staged_.back();
+  // The writers check what they wrote (libpng its own flush; EXR and TIFF are read back whole by
+  // the image module), and leave no file when it failed.
   try {
-    writeAovs(staged.staging, image, channels);
+    write(staged.staging);
   } catch (const InputError& e) {
     removeQuietly(staged.staging);
     throw InputError(target.string(), option, aboutTarget(e.message(), staged.staging, target));
   }
-  verify(staged, image, true);
 }
 
 void StagedOutputs::commit() {

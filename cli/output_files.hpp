@@ -4,6 +4,7 @@
 #pragma once
 
 #include <filesystem>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -21,10 +22,9 @@ class StagedOutputs {
   StagedOutputs(const StagedOutputs&) = delete;
   StagedOutputs& operator=(const StagedOutputs&) = delete;
 
-  // Write under a staging name, then read the file back when it went through the image module
-  // (EXR, TIFF): its writers can report success for a file whose last bytes never reached the
-  // disk (a full disk, a file size limit). InputError naming `target` and `option` on failure,
-  // the staged file removed.
+  // Write under a staging name (the writers check what they wrote: a full disk or a file size
+  // limit is an error, not a truncated file). InputError naming `target` and `option` on
+  // failure, the staged file removed.
   void addImage(const std::filesystem::path& target, const std::string& option, const Image& image,
                 const glm::vec3& background = glm::vec3(0.0f));
   void addAovs(const std::filesystem::path& target, const std::string& option, const Image& image,
@@ -40,8 +40,8 @@ class StagedOutputs {
     std::filesystem::path target, staging;
     std::string option;
   };
-  Staged stage(const std::filesystem::path& target, const std::string& option) const;
-  void verify(const Staged& staged, const Image& image, bool exact) const;
+  void add(const std::filesystem::path& target, const std::string& option,
+           const std::function<void(const std::filesystem::path&)>& write);
   std::vector<Staged> staged_;
 };
 

@@ -61,11 +61,12 @@ bool write(const char* path, const ImageFileSpec& s, const void* pixels, std::st
     error = out->geterror();
     return false;
   }
+  constexpr const char* kFullDiskHint = "; is the disk full, or a file size limit reached?";
   // The EXR and TIFF writers report success when only their final flush fails (a full disk, a
   // file size limit), leaving a truncated file: it counts as written once it reads back whole.
   std::unique_ptr<OIIO::ImageInput> back = OIIO::ImageInput::open(path);
   if (!back) {
-    error = "the file written is incomplete (" + OIIO::geterror() + ")";
+    error = "the file written is incomplete (" + OIIO::geterror() + ")" + kFullDiskHint;
     return false;
   }
   std::vector<unsigned char> pixelsBack(std::size_t(s.width) * std::size_t(s.height) *
@@ -73,7 +74,7 @@ bool write(const char* path, const ImageFileSpec& s, const void* pixels, std::st
   const bool whole = back->spec().width == s.width && back->spec().height == s.height &&
                      back->spec().nchannels == s.channels &&
                      back->read_image(0, 0, 0, s.channels, spec.format, pixelsBack.data());
-  if (!whole) error = "the file written is incomplete (" + back->geterror() + ")";
+  if (!whole) error = "the file written is incomplete (" + back->geterror() + ")" + kFullDiskHint;
   back->close();
   return whole;
 }

@@ -4,6 +4,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <istream>
 #include <optional>
 #include <string>
 #include <vector>
@@ -96,6 +97,14 @@ void checkNiftiPayload(const std::filesystem::path& header, const NiftiPayload& 
 // then checks that the data file (or the LOCAL payload) holds the voxels, inflating it with zlib
 // when CompressedData is True. `maxDimension` bounds DimSize before anything is multiplied.
 void checkMetaImage(const std::filesystem::path& header, int maxDimension);
+
+// How a payload is compressed: NRRD's gzip (members one after another, as zlib's gzread reads
+// them), MetaImage's one zlib or gzip stream (as MetaIO inflates it).
+enum class Compressed { GzipMembers, OneZlibOrGzipStream };
+// Bytes that inflating the stream at `in` gives, up to `needed` (volume_io_inflate.cpp); `cause`
+// is set when the data is damaged, or is not compressed at all.
+std::uint64_t inflatedLength(std::istream& in, std::uint64_t needed, Compressed format,
+                             std::string& cause);
 
 // Readers and writers of each family.
 Volume readItkFile(const std::filesystem::path& path, const VolumeReadOptions& options);

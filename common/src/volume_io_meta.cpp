@@ -17,8 +17,6 @@
 #include <string>
 #include <vector>
 
-#include <zlib.h>
-
 #include "idvr/error.hpp"
 #include "volume_io_detail.hpp"
 
@@ -115,35 +113,6 @@ std::optional<MetaHeader> readHeader(const fs::path& header) {
 
 std::string plural(std::uint64_t n, const char* word) {
   return std::to_string(n) + " " + word + (n == 1 ? "" : "s");
-}
-
-// Bytes that inflating the zlib or gzip stream at `in` gives, up to `needed`; `cause` is set when
-// the data is damaged or is not compressed at all. MetaIO inflates with zlib, accepting both.
-std::uint64_t inflatedLength(std::istream& in, std::uint64_t needed, std::string& cause) {
-  z_stream z{};
-  if (inflateInit2(&z, 32 + MAX_WBITS) != Z_OK) {
-    cause = "zlib could not start";
-    return 0;
-  }
-  std::vector<unsigned char> input(1 << 16), output(1 << 16);
-  std::uint64_t produced = 0;
-  while (produced < needed && cause.empty()) {
-    if (z.avail_in == 0) {
-      in.read(reinterpret_cast<char*>(input.data()), std::streamsize(input.size()));
-      z.next_in = input.data();
-      z.avail_in = uInt(in.gcount());
-      if (z.avail_in == 0) break;
-    }
-    z.next_out = output.data();
-    z.avail_out = uInt(output.size());
-    const int status = inflate(&z, Z_NO_FLUSH);
-    produced += output.size() - z.avail_out;
-    if (status == Z_STREAM_END) break;
-    if (status == Z_BUF_ERROR && z.avail_in == 0) continue;
-    if (status != Z_OK) cause = z.msg != nullptr ? z.msg : "zlib error " + std::to_string(status);
-  }
-  inflateEnd(&z);
-  return produced;
 }
 
 }  // namespace
@@ -375,7 +344,7 @@ void checkMetaImage(const fs::path& headerPath, int maxDimension) {
     if (headerSize == -1) start = local ? h.end : 0;  // MetaIO reads a compressed payload whole
     in.seekg(std::streamoff(start));
     std::string cause;
-    const std::uint64_t got = inflatedLength(in, share, cause);
+    const std::uint64_t got = inflatedLength(in, share, Compressed::OneZlibOrGzipStream, cause);
     if (!cause.empty()) {
       throw InputError(file, "CompressedData",
                        quoted +

@@ -16,8 +16,6 @@
 #include <string>
 #include <vector>
 
-#include <zlib.h>
-
 #include "idvr/error.hpp"
 #include "volume_io_detail.hpp"
 
@@ -282,43 +280,6 @@ std::string plural(std::uint64_t n, const char* word) {
   return std::to_string(n) + " " + word + (n == 1 ? "" : "s");
 }
 
-// Bytes that inflating the gzip stream at `in` gives, up to `needed` (one gzip member after
-// another, as zlib's gzread reads them); `cause` is set when the data is damaged.
-std::uint64_t inflatedLength(std::istream& in, std::uint64_t needed, std::string& cause) {
-  z_stream z{};
-  if (inflateInit2(&z, 16 + MAX_WBITS) != Z_OK) {
-    cause = "zlib could not start";
-    return 0;
-  }
-  std::vector<unsigned char> input(1 << 16), output(1 << 16);
-  auto refill = [&] {  // false at the end of the file
-    in.read(reinterpret_cast<char*>(input.data()), std::streamsize(input.size()));
-    z.next_in = input.data();
-    z.avail_in = uInt(in.gcount());
-    return z.avail_in != 0;
-  };
-  std::uint64_t produced = 0;
-  while (produced < needed && cause.empty()) {
-    if (z.avail_in == 0 && !refill()) break;
-    z.next_out = output.data();
-    z.avail_out = uInt(output.size());
-    const int status = inflate(&z, Z_NO_FLUSH);
-    produced += output.size() - z.avail_out;
-    if (status == Z_STREAM_END) {
-      // Another member may follow; anything else ends the data.
-      if (z.avail_in == 0) refill();
-      if (z.avail_in < 2 || z.next_in[0] != 0x1f || z.next_in[1] != 0x8b) break;
-      inflateReset(&z);
-    } else if (status == Z_BUF_ERROR && z.avail_in == 0) {
-      continue;  // needs more input
-    } else if (status != Z_OK) {
-      cause = z.msg != nullptr ? z.msg : "zlib error " + std::to_string(status);
-    }
-  }
-  inflateEnd(&z);
-  return std::min(produced, needed);
-}
-
 struct Payload {
   std::uint64_t elements = 0;  // values in this file
   std::uint64_t elementSize = 0;
@@ -458,7 +419,7 @@ void checkOneDataFile(const fs::path& header, const std::string& name, const fs:
       in.seekg(payloadStart);
       const std::uint64_t needed = std::uint64_t(std::max(layout.byteSkip, 0LL)) + payloadBytes;
       std::string cause;
-      const std::uint64_t got = inflatedLength(in, needed, cause);
+      const std::uint64_t got = inflatedLength(in, needed, Compressed::GzipMembers, cause);
       if (!cause.empty()) {
         throw InputError(file, "data file",
                          named + " is damaged gzip data: " + cause + " after " +
