@@ -1076,11 +1076,7 @@ class FastRenderer final : public Renderer {
     f.skipping = options_.emptySpaceSkipping;
     f.kernelPasses = options_.kernelPasses;
     const int n = int(scene.objects.size()), w = f.frame.width, h = f.frame.height;
-    f.priority.resize(n);
-    for (int o = 0; o < n; ++o) f.priority[o] = o;
-    std::stable_sort(f.priority.begin(), f.priority.end(), [&](int a, int b) {
-      return scene.objects[a].importance > scene.objects[b].importance;
-    });
+    f.priority = scene.ownershipOrder();
     f.rankOf.resize(n);
     for (int r = 0; r < n; ++r) f.rankOf[f.priority[r]] = r;
     f.proxyMeshes.resize(n);

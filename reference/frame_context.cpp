@@ -14,11 +14,7 @@ FrameContext makeFrameContext(const Scene& scene, const FrameRequest& request) {
   c.grid = scene.grid();
   c.gradientToWorld = reference::gradientToWorld(c.grid);
   const int n = int(scene.objects.size());
-  c.priority.resize(n);
-  for (int o = 0; o < n; ++o) c.priority[o] = o;
-  std::stable_sort(c.priority.begin(), c.priority.end(), [&](int a, int b) {
-    return scene.objects[a].importance > scene.objects[b].importance;
-  });
+  c.priority = scene.ownershipOrder();
   c.proxyMeshes.resize(n);
   for (int o = 0; o < n; ++o) {
     if (const auto* proxy = std::get_if<ProxyRegion>(&scene.objects[o].region))

@@ -87,4 +87,15 @@ int Scene::findObject(const std::string& name) const {
   return -1;
 }
 
+std::vector<int> Scene::ownershipOrder() const {
+  std::vector<int> order(objects.size());
+  for (std::size_t o = 0; o < order.size(); ++o) order[o] = int(o);
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
+    const Object &x = objects[std::size_t(a)], &y = objects[std::size_t(b)];
+    if (x.isRest() != y.isRest()) return y.isRest();
+    return x.importance > y.importance;
+  });
+  return order;
+}
+
 }  // namespace idvr

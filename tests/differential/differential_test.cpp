@@ -254,6 +254,26 @@ TEST(FastDifferential, EveryModeEverySparsenessScheme) {
       }
 }
 
+// A rest more important than the objects still owns only what they leave (docs/model.md,
+// "Objects"): both backends, every mode, the rest at importance 20 above the tumour's 10 and the
+// organ's 4, so the levels, cuts and occluders change with it while ownership does not.
+TEST(FastDifferential, ARestAboveTheObjectsOwnsOnlyWhatTheyLeave) {
+  const CompositingMode modes[] = {CompositingMode::Dvr,         CompositingMode::MimpCylindrical,
+                                   CompositingMode::MimpConical, CompositingMode::AimcImage,
+                                   CompositingMode::AimcObject,  CompositingMode::Vpimc};
+  SceneBuilder b = spheresBuilder();
+  Scene scene = *b.build();
+  scene.objects.back().importance = 20.0;
+  setView(scene, View::Perspective, 48);
+  const auto shared = std::make_shared<const Scene>(scene);
+  for (CompositingMode mode : modes) {
+    FrameRequest request;
+    request.mode = mode;
+    request.auxiliaryOutputs = true;
+    expectMatch(shared, request, std::string("rest_above_") + compositingModeName(mode));
+  }
+}
+
 // VPImC's occluding part stops at the termination threshold (docs/model.md 6) in both backends:
 // a context of opacity 0.5 per unit in front of a focus slab, threshold 0.9, so the part stops
 // after seven of its 60-odd samples; images and AOVs (vpimc.alpha_before among them) compared.

@@ -105,6 +105,35 @@ TEST(ReferenceDvr, NoImportanceDifferenceMeansPlainDvrInEveryMode) {
   }
 }
 
+// The rest owns what no other object claims, whatever its importance (docs/model.md, "Objects"):
+// plain DVR gives importance no other role, so raising the rest above the objects changes no
+// pixel. Ranked by importance like an object, the rest (which contains everything) used to
+// claim every sample of the less important objects, and they vanished.
+TEST(ReferenceDvr, TheRestOwnsOnlyWhatNoObjectClaimsWhateverItsImportance) {
+  const SpheresPhantom p = makeSpheresPhantom(24);
+  std::vector<Image> images;
+  for (double restImportance : {0.5, 1.0, 5.0}) {
+    SceneBuilder b;
+    const int field = b.addField("field", p.field);
+    const int labels = b.addLabels("labels", p.labels);
+    b.addLabelObject("tumour", 1.0, labels, {3}, field,
+                     test::rampTf(0.5f, 1.0f, glm::vec3(1, 0.8f, 0.2f), 0.8f));
+    b.addRangeObject("organ", 2.0, field, 0.4f, 0.6f,
+                     test::rampTf(0.4f, 0.6f, glm::vec3(0.8f, 0.2f, 0.2f), 0.3f));
+    b.setRest(field, test::rampTf(0.1f, 0.3f, glm::vec3(0.2f, 0.3f, 0.9f), 0.05f), restImportance);
+    b.orbit(30, 20);
+    b.scene().render.width = b.scene().render.height = 32;
+    images.push_back(reference::makeRenderer(b.build())->render({}).image);
+  }
+  // The tumour's warm colour reaches the image at all (the rest's is blue).
+  double red = 0.0;
+  for (const auto& px : images[0].pixels()) red = std::max(red, double(px.r) - double(px.b));
+  EXPECT_GT(red, 0.1);
+  for (std::size_t i = 1; i < images.size(); ++i)
+    for (std::size_t j = 0; j < images[0].pixels().size(); ++j)
+      ASSERT_EQ(images[i].pixels()[j], images[0].pixels()[j]) << "rest " << i << " pixel " << j;
+}
+
 TEST(ReferenceDvr, ImageDoesNotDependOnThreadCount) {
   const SpheresPhantom p = makeSpheresPhantom(20);
   SceneBuilder b;
