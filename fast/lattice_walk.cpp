@@ -136,9 +136,32 @@ LatticeWalker::LatticeWalker(const WalkContext& context, const Ray& worldRay, bo
     traced = &tracedHere;
   }
   const std::vector<std::vector<double>>& crossings = *traced;
+  flips_.resize(crossings.size());
+  // The crossings behind the origin (an eye inside a proxy starts inside it): those of the
+  // reversed ray at t > 0, as the reference counts them; an origin outside the mesh's box has
+  // none, or an even number (the mesh is closed).
+  std::vector<std::vector<double>> behind;
+  for (std::size_t p = 0; p < crossings.size(); ++p) {
+    const glm::dvec3& o = worldRay.origin;
+    if (p < context.proxyBoxes.size()) {  // without boxes, every proxy is traced back
+      const auto& box = context.proxyBoxes[p];
+      if (!(o.x >= box[0].x && o.y >= box[0].y && o.z >= box[0].z && o.x <= box[1].x &&
+            o.y <= box[1].y && o.z <= box[1].z))
+        continue;
+    }
+    const Ray back{worldRay.origin, -worldRay.direction};
+    std::vector<double> hits;
+    if (context.tracer) {
+      if (behind.empty()) context.tracer->crossings(back, behind);
+      hits = behind[p];
+    } else {
+      hits = intersectAll((*context.proxyMeshes)[context.proxies[p]], back);
+    }
+    if (std::count_if(hits.begin(), hits.end(), [](double t) { return t > 0.0; }) % 2 == 1)
+      flips_[p].push_back(ray_.first);
+  }
   // Crossing c is behind lattice point k when crossing < t_k (the reference's lower_bound), so
   // the state flips at the first k with t_k > crossing.
-  flips_.resize(crossings.size());
   for (std::size_t p = 0; p < crossings.size(); ++p)
     for (const double c : crossings[p]) {
       long k;

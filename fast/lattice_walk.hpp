@@ -55,6 +55,9 @@ struct WalkContext {
   int objectCount = 0;
   std::vector<int> proxies;                                // proxy objects in priority order
   const std::vector<TriangleMesh>* proxyMeshes = nullptr;  // per object
+  // Per entry of `proxies`: the mesh's world bounding box. A ray whose origin lies outside it
+  // starts outside; only the others are traced backwards for the crossings behind the origin.
+  std::vector<std::array<glm::dvec3, 2>> proxyBoxes;
   const ProxyTracer* tracer = nullptr;  // null: brute-force crossings (common/mesh.hpp)
 };
 

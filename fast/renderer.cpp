@@ -1105,6 +1105,15 @@ class FastRenderer final : public Renderer {
     f.walk.objectCount = n;
     f.walk.proxies = f.proxies;
     f.walk.proxyMeshes = &f.proxyMeshes;
+    f.walk.proxyBoxes.clear();
+    for (int o : f.proxies) {
+      std::array<glm::dvec3, 2> box{glm::dvec3(kInf), glm::dvec3(-kInf)};
+      for (const glm::dvec3& v : f.proxyMeshes[o].vertices) {
+        box[0] = glm::min(box[0], v);
+        box[1] = glm::max(box[1], v);
+      }
+      f.walk.proxyBoxes.push_back(box);
+    }
     if (options_.embreeProxies && !f.proxies.empty()) {
       std::vector<const TriangleMesh*> meshes;
       std::vector<double> key;

@@ -56,12 +56,20 @@ std::vector<RaySample> marchRay(const FrameContext& c, const Ray& ray) {
   const LatticeRange range = latticeRange(c.grid, indexRay, dt);
   if (range.empty()) return samples;
 
-  // Proxy membership: the crossings of the ray with each proxy mesh, by brute force; a sample is
-  // inside when an odd number of crossings lie before it.
+  // Proxy membership: the crossings of the ray's line with each proxy mesh, by brute force; a
+  // sample is inside when an odd number of them lie before it. Those behind the origin count
+  // too (an eye inside the mesh starts inside): they are the reversed ray's crossings at t > 0,
+  // t = 0 being the forward ray's.
   const int n = int(c.scene->objects.size());
   std::vector<std::vector<double>> crossings(n);
+  std::vector<int> behindOrigin(n, 0);
   for (int o = 0; o < n; ++o)
-    if (!c.proxyMeshes[o].empty()) crossings[o] = intersectAll(c.proxyMeshes[o], ray);
+    if (!c.proxyMeshes[o].empty()) {
+      crossings[o] = intersectAll(c.proxyMeshes[o], ray);
+      const std::vector<double> back = intersectAll(c.proxyMeshes[o], {ray.origin, -ray.direction});
+      behindOrigin[o] =
+          int(std::count_if(back.begin(), back.end(), [](double t) { return t > 0; }));
+    }
 
   const double depthPerT = glm::dot(ray.direction, c.frame.camera.forward());
   for (long k = range.first; k <= range.last; ++k) {
@@ -76,7 +84,10 @@ std::vector<RaySample> marchRay(const FrameContext& c, const Ray& ray) {
       bool inside;
       if (std::holds_alternative<ProxyRegion>(region)) {
         const auto& cross = crossings[o];
-        inside = (std::lower_bound(cross.begin(), cross.end(), s.t) - cross.begin()) % 2 == 1;
+        inside = (behindOrigin[o] +
+                  (std::lower_bound(cross.begin(), cross.end(), s.t) - cross.begin())) %
+                     2 ==
+                 1;
       } else {
         inside = voxelRegionContains(c, region, s.voxel);
       }

@@ -274,6 +274,30 @@ TEST(FastDifferential, ARestAboveTheObjectsOwnsOnlyWhatTheyLeave) {
   }
 }
 
+// An eye inside a proxy starts inside it (docs/model.md, "Objects"): the crossings behind the ray's
+// origin count, in both backends, with Embree crossings and brute-force ones. A sphere proxy
+// around the inside view's eye, more important than the tumour, in every mode.
+TEST(FastDifferential, AnEyeInsideAProxyStartsInsideIt) {
+  const CompositingMode modes[] = {CompositingMode::Dvr,         CompositingMode::MimpCylindrical,
+                                   CompositingMode::MimpConical, CompositingMode::AimcImage,
+                                   CompositingMode::AimcObject,  CompositingMode::Vpimc};
+  SceneBuilder b = spheresBuilder();
+  Scene probe = *b.build();
+  setView(probe, View::Inside, 40);
+  const double radius = gridBoundingRadius(probe.grid());
+  b.addProxyObject("bubble", 12.0, tessellateSphere(probe.camera.eye, 0.35 * radius, 0.05), 0,
+                   test::constantTf(glm::vec3(0.1f, 0.9f, 0.2f), 0.08f));
+  Scene scene = *b.build();
+  setView(scene, View::Inside, 40);
+  const auto shared = std::make_shared<const Scene>(scene);
+  for (CompositingMode mode : modes) {
+    FrameRequest request;
+    request.mode = mode;
+    request.auxiliaryOutputs = true;
+    expectMatch(shared, request, std::string("eye_in_proxy_") + compositingModeName(mode));
+  }
+}
+
 // VPImC's occluding part stops at the termination threshold (docs/model.md 6) in both backends:
 // a context of opacity 0.5 per unit in front of a focus slab, threshold 0.9, so the part stops
 // after seven of its 60-odd samples; images and AOVs (vpimc.alpha_before among them) compared.

@@ -528,8 +528,15 @@ ExpectedRay bruteForce(const WalkCase& c, const Ray& ray) {
   e.last = range.last;
   e.owner.assign(std::size_t(range.last - range.first + 1), -1);
   e.voxel.assign(e.owner.size(), {-1, -1, -1});
+  // The crossings of the ray's line: those behind the origin count too (docs/model.md,
+  // "Objects"), as the reversed ray's at t > 0.
   std::vector<std::vector<double>> crossings;
-  for (const int p : c.proxies) crossings.push_back(intersectAll(c.proxyMeshes[p], ray));
+  std::vector<long> behind;
+  for (const int p : c.proxies) {
+    crossings.push_back(intersectAll(c.proxyMeshes[p], ray));
+    const std::vector<double> back = intersectAll(c.proxyMeshes[p], {ray.origin, -ray.direction});
+    behind.push_back(std::count_if(back.begin(), back.end(), [](double t) { return t > 0.0; }));
+  }
   for (long k = range.first; k <= range.last; ++k) {
     const double t = double(k) * dt;
     const glm::dvec3 pos = indexRay.origin + t * indexRay.direction;
@@ -543,7 +550,8 @@ ExpectedRay bruteForce(const WalkCase& c, const Ray& ray) {
     for (std::size_t p = 0; p < c.proxies.size(); ++p) {
       if (c.rankOf[c.proxies[p]] >= ownerRank) break;
       const auto& cross = crossings[p];
-      if ((std::lower_bound(cross.begin(), cross.end(), t) - cross.begin()) % 2 == 1) {
+      if ((behind[p] + (std::lower_bound(cross.begin(), cross.end(), t) - cross.begin())) % 2 ==
+          1) {
         owner = c.proxies[p];
         break;
       }

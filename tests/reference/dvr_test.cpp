@@ -4,6 +4,8 @@
 
 #include <cmath>
 
+#include "idvr/frame.hpp"
+#include "idvr/mesh.hpp"
 #include "idvr/phantom.hpp"
 #include "idvr/reference/renderer.hpp"
 #include "reference/frame_context.hpp"
@@ -132,6 +134,38 @@ TEST(ReferenceDvr, TheRestOwnsOnlyWhatNoObjectClaimsWhateverItsImportance) {
   for (std::size_t i = 1; i < images.size(); ++i)
     for (std::size_t j = 0; j < images[0].pixels().size(); ++j)
       ASSERT_EQ(images[i].pixels()[j], images[0].pixels()[j]) << "rest " << i << " pixel " << j;
+}
+
+// A ray that starts inside a proxy starts inside it (docs/model.md, "Objects"): from the centre
+// of a sphere proxy of radius 6 (constant green, opacity 0.1 per unit; the rest invisible), every
+// ray composites the proxy over its 6 units to the surface and nothing after it:
+// 1 - 0.9^6 = 0.47, within one sample of Δt = 0.5. Counting only crossings ahead of the eye made
+// the inside outside and the 10 units beyond the sphere inside (1 - 0.9^10 = 0.65).
+TEST(ReferenceDvr, ARayFromInsideAProxyStartsInsideIt) {
+  const SpheresPhantom p = makeSpheresPhantom(32);
+  SceneBuilder b;
+  const int field = b.addField("field", p.field);
+  const Grid& grid = b.scene().volumes.front().steps.front()->grid();
+  const glm::dvec3 centre = gridCentre(grid);
+  b.addProxyObject("bubble", 2.0, tessellateSphere(centre, 6.0, 1e-3), field,
+                   test::constantTf(glm::vec3(0.1f, 0.9f, 0.2f), 0.1f));
+  b.setRest(field, test::constantTf(glm::vec3(0.9f, 0.1f, 0.1f), 0.0f));
+  b.scene().render.sampleDistance = 0.5;
+  b.scene().render.opacityUnitDistance = 1.0;
+  Camera cam;
+  cam.projection = Projection::Perspective;
+  cam.eye = centre;
+  cam.target = centre + glm::dvec3(1.0, 0.0, 0.0);
+  cam.up = glm::dvec3(0.0, 0.0, 1.0);
+  cam.fovYDegrees = 20.0;
+  b.scene().camera = cam;
+  b.scene().render.width = b.scene().render.height = 5;
+  const Image image = reference::makeRenderer(b.build())->render({}).image;
+  const double perSample = 1.0 - std::pow(0.9, 0.5);
+  for (const glm::vec4& px : image.pixels()) {
+    EXPECT_NEAR(px.a, 1.0 - std::pow(0.9, 6.0), perSample);
+    EXPECT_GT(px.g, 4.0f * px.r);
+  }
 }
 
 TEST(ReferenceDvr, ImageDoesNotDependOnThreadCount) {
