@@ -493,6 +493,9 @@ TriangleMesh readPly(const MeshReader& reader, const std::string& text) {
             const double item = value();
             if (int(p) == indexList && &element == faceElement) {
               if (item != std::floor(item)) reader.fail(line, "vertex indices must be integers");
+              // Beyond 2^53 an index is not even exact as a double, and far beyond any count.
+              if (!(std::fabs(item) <= 9007199254740992.0))
+                reader.fail(line, "vertex index " + std::string(t[next - 1]) + " is out of range");
               poly.push_back(std::int64_t(item));
             }
           }

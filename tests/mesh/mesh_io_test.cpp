@@ -253,6 +253,9 @@ TEST(ReadMesh, MalformedPlyAndOff) {
   std::string badAscii = ascii + "3 0 1 x 0\n";
   expectError(writeFile("bad_ascii.ply", badAscii), "line " + std::to_string(headerLines + 8 + 1),
               "expected a number");
+  // Found by the mesh fuzzer: an index far beyond any integer type was cast to one.
+  expectError(writeFile("huge_index_ascii.ply", ascii + "3 0 1 277777777777777777773 0\n"),
+              "line " + std::to_string(headerLines + 8 + 1), "out of range");
   expectError(writeFile("short_ascii.ply", ascii + "3 0 1 2 0\n"),
               "line " + std::to_string(headerLines + 8 + 1), "file ends");
   expectError(writeFile("huge.ply", "ply\nformat ascii 1.0\nelement vertex 60000000\n"), "line 3",
