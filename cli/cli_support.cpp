@@ -10,6 +10,7 @@
 #include <cmath>
 #include <csignal>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 
 #include "idvr/error.hpp"
@@ -146,6 +147,35 @@ CLI::Validator decimalInteger() {
         if (digits.size() > limit.size() || (digits.size() == limit.size() && digits > limit))
           return "'" + value + "' is out of range";
         value = (value[0] == '-' ? "-" : "") + digits;
+        return "";
+      },
+      "", "DECIMAL");
+}
+
+CLI::Validator decimalNumber() {
+  return CLI::Validator(
+      [](std::string& value) -> std::string {
+        // [+-] digits [. digits] [e [+-] digits], with digits on at least one side of the point.
+        std::size_t at = !value.empty() && (value[0] == '+' || value[0] == '-') ? 1 : 0;
+        auto digits = [&] {
+          const std::size_t from = at;
+          while (at < value.size() && value[at] >= '0' && value[at] <= '9') ++at;
+          return at - from;
+        };
+        std::size_t mantissa = digits();
+        if (at < value.size() && value[at] == '.') {
+          ++at;
+          mantissa += digits();
+        }
+        bool valid = mantissa > 0;
+        if (valid && at < value.size() && (value[at] == 'e' || value[at] == 'E')) {
+          ++at;
+          if (at < value.size() && (value[at] == '+' || value[at] == '-')) ++at;
+          valid = digits() > 0;
+        }
+        if (!valid || at != value.size()) return "'" + value + "' is not a decimal number";
+        const double parsed = std::strtod(value.c_str(), nullptr);
+        if (!std::isfinite(parsed)) return "'" + value + "' is out of range";
         return "";
       },
       "", "DECIMAL");

@@ -59,6 +59,10 @@ bool wouldOverwrite(const std::filesystem::path& output, const std::filesystem::
 // hex); leading zeros are dropped ("010" is 10) and anything but [+-]digits is refused, with
 // the option named.
 CLI::Validator decimalInteger();
+// The same for floating-point options: [+-]digits[.digits][e[+-]digits] only, so no hex floats
+// (CLI11 reads "0x10" as 16), no "inf", "nan" or "infinity" spellings, and no value that
+// overflows a double; the option is named.
+CLI::Validator decimalNumber();
 // Refuses an empty value ("" given for a file name would otherwise read as "not given").
 CLI::Validator nonEmpty();
 

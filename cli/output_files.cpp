@@ -2,11 +2,13 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <system_error>
 
 #include "cli_support.hpp"
 #include "idvr/error.hpp"
+#include "idvr/volume_io.hpp"
 
 namespace idvr::cli {
 
@@ -47,6 +49,42 @@ void removeQuietly(const fs::path& path) {
 
 StagedOutputs::~StagedOutputs() {
   for (const Staged& staged : staged_) removeQuietly(staged.staging);
+  for (const fs::path& folder : folders_) {
+    std::error_code ignored;
+    fs::remove_all(folder, ignored);
+  }
+}
+
+void StagedOutputs::addVolume(const fs::path& target, const std::string& option,
+                              const Volume& volume) {
+  // A folder, not a file: a detached header (.mhd, .nhdr) names its data file, so both keep
+  // their own names and only change folder when renamed into place.
+  const fs::path folder = stagingPathFor(target).replace_extension();
+  std::error_code ec;
+  if (!fs::create_directory(folder, ec))
+    throw InputError(target.string(), option,
+                     "cannot create a staging folder beside it: " + ec.message());
+  folders_.push_back(folder);
+  const fs::path staged = folder / target.filename();
+  try {
+    writeVolume(staged, volume);
+  } catch (const InputError& e) {
+    fs::remove_all(folder, ec);
+    std::string message = e.message();
+    const std::string from = staged.string(), to = target.string();
+    for (std::size_t at = message.find(from); at != std::string::npos;
+         at = message.find(from, at + to.size()))
+      message.replace(at, from.size(), to);
+    throw InputError(target.string(), option, message);
+  }
+  // Companion files first, the file `target` names last (as writeVolume renames them).
+  std::vector<fs::path> files;
+  for (const auto& entry : fs::directory_iterator(folder, ec))
+    if (entry.path() != staged) files.push_back(entry.path());
+  std::sort(files.begin(), files.end());
+  files.push_back(staged);
+  for (const fs::path& file : files)
+    staged_.push_back(Staged{target.parent_path() / file.filename(), file, option, "volume"});
 }
 
 void StagedOutputs::addImage(const fs::path& target, const std::string& option, const Image& image,
@@ -61,7 +99,7 @@ void StagedOutputs::addAovs(const fs::path& target, const std::string& option, c
 
 void StagedOutputs::add(const fs::path& target, const std::string& option,
                         const std::function<void(const fs::path&)>& write) {
-  staged_.push_back(Staged{target, stagingPathFor(target), option});
+  staged_.push_back(Staged{target, stagingPathFor(target), option, "image"});
   const Staged& staged = staged_.back();
   // The writers check what they wrote (libpng its own flush; EXR and TIFF are read back whole by
   // the image module), and leave no file when it failed.
@@ -82,7 +120,7 @@ void StagedOutputs::commit() {
       const Staged failed = staged_[i];
       staged_.erase(staged_.begin(), staged_.begin() + std::ptrdiff_t(i));
       throw InputError(failed.target.string(), failed.option,
-                       "cannot write image: " + ec.message());
+                       "cannot write " + failed.noun + ": " + ec.message());
     }
   }
   staged_.clear();

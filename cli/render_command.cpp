@@ -355,17 +355,22 @@ Command addRenderCommand(CLI::App& parent) {
   app->add_option("--mode", o.mode, "Compositing mode (default: the scene's): " + modeNames())
       ->check(nonEmpty());
   app->add_option("--azimuth", o.azimuth,
-                  "Orbit camera azimuth in degrees about the scene's orbit up axis");
-  app->add_option("--elevation", o.elevation, "Orbit camera elevation in degrees");
+                  "Orbit camera azimuth in degrees about the scene's orbit up axis")
+      ->transform(decimalNumber());
+  app->add_option("--elevation", o.elevation, "Orbit camera elevation in degrees")
+      ->transform(decimalNumber());
   app->add_option("--distance", o.distance,
-                  "Orbit camera distance from the grid centre (default: the scene camera's)");
+                  "Orbit camera distance from the grid centre (default: the scene camera's)")
+      ->transform(decimalNumber());
   app->add_option("--frames", o.frames,
                   "Render N frames (turntable, or time sequence with --time-range)")
       ->transform(decimalInteger());
-  auto* time = app->add_option("--time", o.time, "Time of the frame (picks the volume step)");
+  auto* time = app->add_option("--time", o.time, "Time of the frame (picks the volume step)")
+                   ->transform(decimalNumber());
   app->add_option("--time-range", o.timeRange,
                   "T0 T1: with --frames N, render N times evenly from T0 to T1 inclusive")
       ->expected(2)
+      ->transform(decimalNumber())
       ->excludes(time);
   app->add_option("--aov", o.aov, "Also write the auxiliary outputs as a multi-channel EXR")
       ->check(nonEmpty());

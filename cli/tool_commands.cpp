@@ -107,7 +107,8 @@ Command makeInfo(CLI::App& parent) {
                   "Voxel type of a raw file: uint8, int16, uint16, float32")
       ->check(nonEmpty());
   app->add_option("--raw-spacing", o.rawSpacing, "SX SY SZ: voxel spacing of a raw file")
-      ->expected(3);
+      ->expected(3)
+      ->transform(decimalNumber());
   app->add_flag("--raw-big-endian", o.rawBigEndian, "The raw file is big-endian");
   app->add_option("--raw-header-bytes", o.rawHeaderBytes, "Bytes to skip before the first voxel")
       ->transform(decimalInteger());
@@ -160,16 +161,17 @@ int runPhantom(const PhantomOptions& o) {
     paths.push_back(volumes.size() == 1 ? fs::path(o.output) : suffixedPath(o.output, named.first));
     requireNotFolder(paths.back(), "--output");
   }
-  for (std::size_t i = 0; i < volumes.size(); ++i) {
-    throwIfInterrupted();
-    const Volume& volume = volumes[i].second;
-    const fs::path& path = paths[i];
-    {
-      WritingSection writing;
-      writeVolume(path, volume);
-    }
-    std::printf("%s\n", path.string().c_str());
+  // Staged and renamed into place together: a kind with several volumes (spheres: field and
+  // labels) leaves all of them or none.
+  throwIfInterrupted();
+  {
+    WritingSection writing;
+    StagedOutputs outputs;
+    for (std::size_t i = 0; i < volumes.size(); ++i)
+      outputs.addVolume(paths[i], "--output", volumes[i].second);
+    outputs.commit();
   }
+  for (const fs::path& path : paths) std::printf("%s\n", path.string().c_str());
   throwIfInterrupted();
   return kExitOk;
 }
@@ -256,7 +258,8 @@ Command makeCompare(CLI::App& parent) {
       "images.");
   app->add_option("a", o.a, "First image (the expected one)")->required()->check(nonEmpty());
   app->add_option("b", o.b, "Second image")->required()->check(nonEmpty());
-  app->add_option("--threshold", o.threshold, "Per-pixel error threshold (default 1/255)");
+  app->add_option("--threshold", o.threshold, "Per-pixel error threshold (default 1/255)")
+      ->transform(decimalNumber());
   app->add_option("--diff", o.diff, "Write |b - a| x 10 to this image")->check(nonEmpty());
   return {app, [options] { return runCompare(*options); }};
 }

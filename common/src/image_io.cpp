@@ -9,6 +9,7 @@
 #include <cctype>
 #include <cmath>
 #include <cstdint>
+#include <fstream>
 #include <memory>
 #include <set>
 #include <string>
@@ -189,15 +190,79 @@ void writeAovs(const fs::path& path, const Image& image, const std::vector<Chann
   writeAtomically(path, spec, interleaved.data());
 }
 
+namespace {
+
+// The image module's reasons can span lines (OpenImageIO's PNG reader adds libpng's); one line.
+std::string oneLine(const std::string& text) {
+  std::string out;
+  std::size_t from = 0;
+  while (from <= text.size()) {
+    std::size_t to = text.find('\n', from);
+    if (to == std::string::npos) to = text.size();
+    std::string line = text.substr(from, to - from);
+    while (!line.empty() && (line.back() == '\r' || line.back() == ' ')) line.pop_back();
+    if (!line.empty()) out += (out.empty() ? "" : "; ") + line;
+    from = to + 1;
+  }
+  return out;
+}
+
+// A file with the PNG signature whose chunks stop short of IEND (a truncated download, a copy
+// cut off) is refused here, in one line, before OpenImageIO's PNG reader sees it: its libpng
+// prints the reason on the console and its error spans two lines.
+void requireWholePng(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  unsigned char head[8] = {};
+  in.read(reinterpret_cast<char*>(head), 8);
+  static const unsigned char signature[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+  if (in.gcount() != 8 || !std::equal(head, head + 8, signature)) return;
+  std::error_code ec;
+  const std::uint64_t size = fs::file_size(path, ec);
+  if (ec) return;
+  const std::string file = path.string();
+  std::uint64_t at = 8;
+  std::string last = "the signature";
+  while (true) {
+    if (at + 8 > size) {
+      throw InputError(file, "",
+                       "cannot read image: the PNG file is truncated: it ends at byte " +
+                           std::to_string(size) + ", after " + last + ", without the IEND chunk");
+    }
+    unsigned char header[8];
+    in.seekg(std::streamoff(at));
+    in.read(reinterpret_cast<char*>(header), 8);
+    if (in.gcount() != 8) throw InputError(file, "", "cannot read image: read error");
+    const std::uint64_t length = (std::uint64_t(header[0]) << 24) |
+                                 (std::uint64_t(header[1]) << 16) |
+                                 (std::uint64_t(header[2]) << 8) | std::uint64_t(header[3]);
+    std::string type(reinterpret_cast<const char*>(header + 4), 4);
+    for (char& c : type)
+      if (!std::isalpha(static_cast<unsigned char>(c))) c = '?';
+    if (at + 12 + length > size) {
+      throw InputError(file, "",
+                       "cannot read image: the PNG file is truncated: its chunk '" + type +
+                           "' at byte " + std::to_string(at) + " needs " +
+                           std::to_string(12 + length) + " bytes, the file ends after " +
+                           std::to_string(size - at));
+    }
+    if (type == "IEND") return;
+    last = "chunk '" + type + "'";
+    at += 12 + length;
+  }
+}
+
+}  // namespace
+
 Image readImage(const fs::path& path) {
   std::error_code ec;
   if (!fs::is_regular_file(path, ec)) throw InputError(path.string(), "", "no such image file");
+  requireWholePng(path);
   const detail::ImageLibrary& library = detail::imageLibrary(path);
   detail::ImageFileSpec spec;
   std::string why;
   // Return the stored colour as is: our PNG/TIFF colour is composited, not straight.
   void* handle = library.open(path.c_str(), true, spec, why);
-  if (!handle) throw InputError(path.string(), "", "cannot read image: " + why);
+  if (!handle) throw InputError(path.string(), "", "cannot read image: " + oneLine(why));
   const std::unique_ptr<void, void (*)(void*)> closer(handle, library.close);
   if (spec.deep) throw InputError(path.string(), "", "deep images are not supported");
   if (spec.width <= 0 || spec.height <= 0 || spec.depth > 1 || spec.channels <= 0)
@@ -212,7 +277,7 @@ Image readImage(const fs::path& path) {
   const int nc = spec.channels;
   std::vector<float> data(pixelCount * std::size_t(nc));
   if (!library.read(handle, nc, detail::PixelFormat::Float32, data.data(), why))
-    throw InputError(path.string(), "", "cannot read image: " + why);
+    throw InputError(path.string(), "", "cannot read image: " + oneLine(why));
   const bool encoded = !spec.floatingPoint;
 
   auto channelNamed = [&](const char* name) {

@@ -14,6 +14,28 @@ namespace idvr::json_input {
 
 namespace {
 
+// How deep arrays and objects may nest: a scene needs 6 levels, a ParaView preset 3.
+constexpr std::size_t kMaxJsonDepth = 100;
+
+// A JSON path for a message, at most kShownSegments segments: deeper ones are elided, with the
+// depth said ("/a/0/b/.../(100 levels)"), and a long key is cut.
+std::string shownPath(const std::string& path) {
+  constexpr std::size_t kShownSegments = 8, kSegmentChars = 64;
+  std::vector<std::string> segments;
+  for (std::size_t at = 0; at < path.size();) {
+    const std::size_t next = path.find('/', at + 1);
+    segments.push_back(path.substr(at, next == std::string::npos ? std::string::npos : next - at));
+    at = next == std::string::npos ? path.size() : next;
+  }
+  std::string shown;
+  for (std::size_t k = 0; k < segments.size() && k < kShownSegments; ++k)
+    shown += segments[k].size() > kSegmentChars ? segments[k].substr(0, kSegmentChars) + "..."
+                                                : segments[k];
+  if (segments.size() > kShownSegments)
+    shown += "/.../(" + std::to_string(segments.size()) + " levels)";
+  return shown;
+}
+
 // Builds the DOM through nlohmann's own builder while tracking the JSON path, so that a parse
 // error (and a duplicate key, which nlohmann would silently overwrite) can name where it is.
 class TrackingSax {
@@ -35,6 +57,7 @@ class TrackingSax {
   bool binary(Json::binary_t& v) { return begin() && dom_.binary(v) && done(); }
   bool start_object(std::size_t n) {
     begin();
+    if (tooDeep()) return false;
     frames_.push_back({true, "", 0, true, {}});
     return dom_.start_object(n);
   }
@@ -54,6 +77,7 @@ class TrackingSax {
   }
   bool start_array(std::size_t n) {
     begin();
+    if (tooDeep()) return false;
     frames_.push_back({false, "", 0, true, {}});
     return dom_.start_array(n);
   }
@@ -87,6 +111,7 @@ class TrackingSax {
   }
 
   bool duplicateKey() const { return duplicateKey_; }
+  bool nestedTooDeep() const { return nestedTooDeep_; }
   const std::string& lastKey() const { return frames_.back().key; }
   std::size_t errorPosition() const { return errorPosition_; }
   const std::string& errorToken() const { return errorToken_; }
@@ -101,6 +126,13 @@ class TrackingSax {
     bool done;          // the latest member or element is complete
     std::set<std::string> keys;
   };
+  // Arrays and objects nested deeper than kMaxJsonDepth stop the parse: the DOM and the JSON
+  // path of a message would grow with them (100 000 levels made a 200 KB path).
+  bool tooDeep() {
+    if (frames_.size() < kMaxJsonDepth) return false;
+    nestedTooDeep_ = true;
+    return true;
+  }
   bool begin() {
     if (!frames_.empty() && !frames_.back().object) {
       ++frames_.back().count;
@@ -116,6 +148,7 @@ class TrackingSax {
   nlohmann::detail::json_sax_dom_parser<Json> dom_;
   std::vector<Frame> frames_;
   bool duplicateKey_ = false;
+  bool nestedTooDeep_ = false;
   std::size_t errorPosition_ = 0;
   std::string errorToken_;
   int errorId_ = 0;
@@ -155,14 +188,18 @@ Json parseText(const std::string& text, const std::string& file) {
                                   /*strict=*/true, /*ignore_comments=*/true);
   if (ok) return result;
   if (sax.duplicateKey())
-    throw InputError(file, sax.currentPath(),
+    throw InputError(file, shownPath(sax.currentPath()),
                      "duplicate key '" + sax.lastKey() + "' (each key may appear once)");
+  if (sax.nestedTooDeep())
+    throw InputError(file, shownPath(sax.currentPath()),
+                     "arrays and objects are nested more than " + std::to_string(kMaxJsonDepth) +
+                         " levels deep; that is the limit");
   std::string message = lineColumn(text, sax.errorPosition()) + ": ";
   if (sax.errorId() == 406)
     message += "number " + sax.errorToken() + " is out of range (not a finite number)";
   else
     message += bareParseMessage(sax.errorText());
-  const std::string path = sax.currentPath();
+  const std::string path = shownPath(sax.currentPath());
   throw InputError(file, path.empty() ? "/" : path, message);
 }
 

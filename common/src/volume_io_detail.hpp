@@ -105,6 +105,9 @@ enum class Compressed { GzipMembers, OneZlibOrGzipStream };
 // is set when the data is damaged, or is not compressed at all.
 std::uint64_t inflatedLength(std::istream& in, std::uint64_t needed, Compressed format,
                              std::string& cause);
+// True when the zlib or gzip stream at `in` inflates to its end (for gzip, its trailer checked
+// too); else false with `cause` set (the input ends early, or the data is damaged).
+bool compressedStreamEnds(std::istream& in, std::string& cause);
 
 // Readers and writers of each family.
 Volume readItkFile(const std::filesystem::path& path, const VolumeReadOptions& options);

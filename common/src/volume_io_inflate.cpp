@@ -49,4 +49,35 @@ std::uint64_t inflatedLength(std::istream& in, std::uint64_t needed, Compressed 
   return std::min(produced, needed);
 }
 
+bool compressedStreamEnds(std::istream& in, std::string& cause) {
+  z_stream z{};
+  if (inflateInit2(&z, 32 + MAX_WBITS) != Z_OK) {
+    cause = "zlib could not start";
+    return false;
+  }
+  std::vector<unsigned char> input(1 << 16), output(1 << 16);
+  bool ended = false;
+  while (!ended && cause.empty()) {
+    if (z.avail_in == 0) {
+      in.read(reinterpret_cast<char*>(input.data()), std::streamsize(input.size()));
+      z.next_in = input.data();
+      z.avail_in = uInt(in.gcount());
+      if (z.avail_in == 0) {
+        cause = "the compressed stream ends early";
+        break;
+      }
+    }
+    z.next_out = output.data();
+    z.avail_out = uInt(output.size());
+    const int status = inflate(&z, Z_NO_FLUSH);
+    if (status == Z_STREAM_END) {
+      ended = true;
+    } else if (status != Z_OK && !(status == Z_BUF_ERROR && z.avail_in == 0)) {
+      cause = z.msg != nullptr ? z.msg : "zlib error " + std::to_string(status);
+    }
+  }
+  inflateEnd(&z);
+  return ended;
+}
+
 }  // namespace idvr::detail

@@ -4,6 +4,7 @@
 #include <climits>
 #include <cstdlib>
 #include <cstring>
+#include <fstream>
 #include <mutex>
 #include <sstream>
 
@@ -413,6 +414,48 @@ void writeWithItk(const fs::path& staged, const Volume& volume, itk::ImageIOBase
   writer->Update();
 }
 
+// ITK's NIfTI and MetaImage writers report success when a write is cut short (a full disk, a
+// file size limit), leaving a truncated file (teem, for NRRD, notices). So the staged file counts
+// as written only once its header reads back and its payload holds every voxel (the readers'
+// own checks), and a compressed file only once its stream inflates to its end. InputError naming
+// `target` otherwise.
+void checkWritten(const fs::path& target, const fs::path& staged, const std::string& ext) {
+  auto incomplete = [&](const std::string& why) {
+    throw InputError(target.string(), "",
+                     "cannot write: the file written is incomplete (" + why +
+                         "); is the disk full, or a file size limit reached?");
+  };
+  try {
+    if (ext == ".nii" || ext == ".nii.gz") {
+      const std::optional<NiftiPayload> payload = checkNiftiHeader(staged);
+      if (!payload) incomplete("its header does not read back");
+      checkNiftiPayload(staged, *payload);
+    } else if (ext == ".mha" || ext == ".mhd") {
+      checkMetaImage(staged, INT_MAX);
+    }
+  } catch (const InputError& e) {
+    if (e.file() == target.string()) throw;
+    incomplete((e.field().empty() ? "" : e.field() + ": ") + e.message());
+  }
+  std::uint64_t start = 0;
+  if (ext == ".mha") {  // the zlib stream follows the header's last line
+    std::ifstream in(staged, std::ios::binary);
+    std::string head(4096, '\0');
+    in.read(head.data(), std::streamsize(head.size()));
+    head.resize(std::size_t(in.gcount()));
+    const std::size_t line = head.find("ElementDataFile");
+    const std::size_t end = line == std::string::npos ? line : head.find('\n', line);
+    if (end == std::string::npos) incomplete("its header does not read back");
+    start = end + 1;
+  } else if (ext != ".nii.gz") {
+    return;
+  }
+  std::ifstream in(staged, std::ios::binary);
+  in.seekg(std::streamoff(start));
+  std::string cause;
+  if (!compressedStreamEnds(in, cause)) incomplete(cause);
+}
+
 }  // namespace
 
 void writeItkFile(const fs::path& path, const Volume& volume) {
@@ -446,6 +489,7 @@ void writeItkFile(const fs::path& path, const Volume& volume) {
         case VoxelType::Float32: writeWithItk<float>(staged, volume, io, compress); break;
       }
     });
+    checkWritten(path, staged, ext);
   });
 }
 

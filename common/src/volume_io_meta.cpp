@@ -265,6 +265,13 @@ void checkMetaImage(const fs::path& headerPath, int maxDimension) {
     if (names.empty()) {
       throw InputError(file, "ElementDataFile", "LIST is followed by no file names");
     }
+  } else if (dataWords[0].find('%') != std::string::npos && dataWords.size() >= 5) {
+    // MetaIO's fifth value, the dimension of each file, makes ITK 5.2 read every voxel as zero.
+    throw InputError(file, "ElementDataFile",
+                     "the file name pattern '" + dataWords[0].substr(0, 64) +
+                         "' has a fifth value (" + dataWords[4].substr(0, 32) +
+                         ", the dimension of each file), which ITK 5.2 reads as all zeros; not "
+                         "supported: give only <min> <max> <step>, one slice per file");
   } else if (dataWords[0].find('%') != std::string::npos && dataWords.size() >= 4) {
     const auto min = wholeNumber(dataWords[1]), max = wholeNumber(dataWords[2]),
                step = wholeNumber(dataWords[3]);
@@ -306,15 +313,68 @@ void checkMetaImage(const fs::path& headerPath, int maxDimension) {
     }
     files.push_back(dataFile);
   }
-  if (!binary || !sizeKnown) return;  // text values: MetaIO reports its own failures there
+  if (!sizeKnown) return;
 
   const std::uint64_t values = voxels * channels;
+  if (local) files = {headerPath};
+  if (!binary) {
+    // Text values, read as MetaIO reads them: a number (operator>> into a double), then one
+    // separator character skipped. MetaIO leaves the voxels after a value it cannot read as
+    // zeros and reports nothing to ITK.
+    if (compressed) {
+      throw InputError(file, "CompressedData",
+                       "CompressedData = True with BinaryData = False (compressed text values) "
+                       "is not supported");
+    }
+    if (headerSize == -1) {
+      throw InputError(file, "HeaderSize",
+                       "HeaderSize = -1 (the voxels at the end of the file) cannot be used with "
+                       "text values (BinaryData = False)");
+    }
+    if (values % files.size() != 0) return;
+    const std::uint64_t share = values / files.size();
+    for (std::size_t k = 0; k < files.size(); ++k) {
+      const std::string quoted =
+          local ? std::string("the LOCAL payload") : "data file '" + names[k] + "'";
+      std::ifstream in(files[k], std::ios::binary);
+      if (!in) throw InputError(file, "ElementDataFile", quoted + " cannot be opened");
+      std::uint64_t start = local ? h.end : 0;
+      if (headerSize > 0) start += std::uint64_t(headerSize);
+      in.seekg(std::streamoff(start));
+      for (std::uint64_t got = 0; got < share; ++got) {
+        double value = 0.0;
+        const auto at = in.tellg();
+        in >> value;
+        if (!in) {
+          in.clear();
+          in.seekg(at);
+          std::string token;
+          in >> token;
+          const std::string where = quoted + " (text values, BinaryData = False) ";
+          if (token.empty()) {
+            throw InputError(
+                file, "size",
+                where + "holds " + plural(got, "value") + " but the header needs " +
+                    std::to_string(share) +
+                    (files.size() > 1
+                         ? " (its share of " + std::to_string(values) + ", " + sizeText + " voxels)"
+                         : " (" + sizeText + " voxels" +
+                               (channels > 1 ? " of " + plural(channels, "channel") : "") + ")"));
+          }
+          throw InputError(file, "ElementDataFile",
+                           where + "value " + std::to_string(got + 1) + " '" + token.substr(0, 32) +
+                               "' is not a number");
+        }
+        in.get();
+      }
+    }
+    return;
+  }
   if (values > (std::uint64_t(1) << 62) / valueBytes) return;  // over any budget
   const std::uint64_t payloadBytes = values * valueBytes;
   const std::string needs = std::to_string(payloadBytes) + " bytes (" + sizeText + " voxels of " +
                             plural(channels * valueBytes, "byte") + ")";
 
-  if (local) files = {headerPath};
   if (files.size() > 1 && (compressed || payloadBytes % files.size() != 0)) return;
   const std::uint64_t share = payloadBytes / files.size();
   for (std::size_t k = 0; k < files.size(); ++k) {

@@ -160,6 +160,25 @@ test_binary() {  # test_binary BINARY BACKEND_NAME
     "$bin" phantom cube -o "$dir/cube.nii.gz"
   check_rejected "phantom size 1" "$dir/tiny_field.nii.gz" "size" -- \
     "$bin" phantom slab -o "$dir/tiny.nii.gz" --size 1
+  # The two volumes of spheres appear together or not at all: the second failing (its data
+  # file's name is taken by a folder) takes the first with it; so does a file size limit.
+  mkdir -p "$dir/pair/p_labels.raw"
+  check_rejected "phantom second volume fails" "$dir/pair/p_field.mhd" "p_labels.raw" -- \
+    "$bin" phantom spheres -o "$dir/pair/p.mhd" --size 8
+  check_no_file "phantom second volume fails: no first data file" "$dir/pair/p_field.raw"
+  check_no_file "phantom second volume fails: no second header" "$dir/pair/p_labels.mhd"
+  rmdir "$dir/pair/p_labels.raw"
+  run bash -c 'trap "" XFSZ; ulimit -f 16; exec "$@"' _ "$bin" phantom spheres \
+    -o "$dir/pair/q.nii" --size 24
+  check_rc "phantom over the file size limit" 2
+  check_no_file "phantom over the file size limit: no field" "$dir/pair/q_field.nii"
+  check_no_file "phantom over the file size limit: no labels" "$dir/pair/q_labels.nii"
+  check_no_temporaries "phantom over the file size limit" "$dir/pair"
+  run "$bin" phantom spheres -o "$dir/pair/p.mhd" --size 8
+  check_rc "phantom spheres detached" 0
+  run "$bin" info "$dir/pair/p_labels.mhd"
+  check_out_contains "phantom spheres detached reads back" "8 x 8 x 8"
+  check_no_temporaries "phantom spheres detached" "$dir/pair"
 
   run "$bin" info "$dir/s_field.nii.gz"
   check_rc "info" 0
@@ -230,6 +249,13 @@ test_binary() {  # test_binary BINARY BACKEND_NAME
   check_err_contains "compare missing file" "absent.png"
   run "$bin" compare "$dir/a.png" "$dir/b.exr"
   check_rc "compare different sizes" 2
+  # A truncated PNG: one line naming the file (libpng printed a line of its own and the reason
+  # took two more).
+  head -c 60 "$dir/a.png" >"$dir/cut.png"
+  run "$bin" compare "$dir/a.png" "$dir/cut.png"
+  check_rc "compare truncated PNG" 2
+  check_err_contains "compare truncated PNG" "idvr: error: $dir/cut.png: cannot read image: the PNG file is truncated"
+  [[ $(wc -l <"$tmp/err") -eq 1 ]] && pass || fail "compare truncated PNG: $(wc -l <"$tmp/err") lines on stderr"
 
   # ---- frames ------------------------------------------------------------------------------
   run "$bin" render "$dir/scene.json" -o "$dir/turn.png" --frames 3 --stats
@@ -446,6 +472,28 @@ JSON
   check_file "decimal --frames 010 writes frame 9" "$dir/dec10_0009.png"
   check_rejected "hexadecimal --width" "$dir/hex.png" "--width" -- \
     "$bin" render "$dir/scene.json" -o "$dir/hex.png" --width 0x10
+  # Floating-point options are decimal too: no hex floats, no inf / nan spellings.
+  check_rejected "hexadecimal --azimuth" "$dir/hex.png" "--azimuth: '0x10' is not a decimal number" -- \
+    "$bin" render "$dir/scene.json" -o "$dir/hex.png" --azimuth 0x10
+  check_rejected "hexadecimal --elevation" "$dir/hex.png" "--elevation: '0x1p3' is not a decimal number" -- \
+    "$bin" render "$dir/scene.json" -o "$dir/hex.png" --elevation 0x1p3
+  check_rejected "azimuth infinity" "$dir/hex.png" "--azimuth: 'infinity' is not a decimal number" -- \
+    "$bin" render "$dir/scene.json" -o "$dir/hex.png" --azimuth infinity
+  check_rejected "distance 1e400" "$dir/hex.png" "--distance: '1e400' is out of range" -- \
+    "$bin" render "$dir/scene.json" -o "$dir/hex.png" --distance 1e400
+  check_rejected "hexadecimal --time" "$dir/hex.png" "--time: '0x0' is not a decimal number" -- \
+    "$bin" render "$dir/scene.json" -o "$dir/hex.png" --time 0x0
+  check_rejected "hexadecimal --time-range" "$dir/hexr_0000.png" "--time-range: '0x1' is not a decimal number" -- \
+    "$bin" render "$dir/scene.json" -o "$dir/hexr.png" --frames 2 --time-range 0 0x1
+  run "$bin" compare "$dir/a.png" "$dir/a.png" --threshold 0x1
+  check_rc "hexadecimal --threshold" 2
+  check_err_contains "hexadecimal --threshold" "--threshold: '0x1' is not a decimal number"
+  run "$bin" info "$dir/block.raw" --raw-dims 4 3 2 --raw-spacing 1 0x1 1
+  check_rc "hexadecimal --raw-spacing" 2
+  check_err_contains "hexadecimal --raw-spacing" "--raw-spacing: '0x1' is not a decimal number"
+  run "$bin" render "$dir/scene.json" -o "$dir/decf.png" --azimuth 30. --elevation .5 \
+    --distance 2.5E+2 --width 4 --height 4
+  check_rc "decimal floats" 0
   head -c 100 /dev/zero >"$dir/ten.raw"
   run "$bin" info "$dir/ten.raw" --raw-dims 010 010 01
   check_rc "decimal --raw-dims" 0

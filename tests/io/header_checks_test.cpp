@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <limits>
 #include <regex>
@@ -326,6 +327,83 @@ TEST_F(HeaderChecks, MetaImageFieldsAreNamedNotReportedAsAMissingFile) {
     EXPECT_TRUE(contains(message, c.says)) << message;
     EXPECT_FALSE(contains(message, "No such file")) << message;
   }
+}
+
+// ElementDataFile = <pattern> <min> <max> <step> <dimension>: with the fifth value ITK 5.2 read
+// every voxel as zero (exit 0); refused, naming the field. Without it the slices are read.
+TEST_F(HeaderChecks, MetaImagePatternWithASubDimensionIsRefused) {
+  const fs::path mhd = written("v.mhd");
+  const std::string raw = readAll(folder_ / "v.raw");
+  const std::size_t slice = raw.size() / 8;
+  char name[32];
+  for (int k = 0; k < 8; ++k) {
+    std::snprintf(name, sizeof name, "slice%03d.raw", k + 1);
+    writeText(folder_ / name, raw.substr(std::size_t(k) * slice, slice));
+  }
+  for (const char* line :
+       {"ElementDataFile = slice%03d.raw 1 8 1 2", "ElementDataFile = slice%03d.raw 1 8 1 3"}) {
+    SCOPED_TRACE(line);
+    const std::string message =
+        errorOf(metaWith(mhd, "sub.mhd", "ElementDataFile", line), "ElementDataFile");
+    EXPECT_TRUE(contains(message, "fifth value")) << message;
+    EXPECT_TRUE(contains(message, "slice%03d.raw")) << message;
+  }
+  const Volume slices = readVolume(
+      metaWith(mhd, "slices.mhd", "ElementDataFile", "ElementDataFile = slice%03d.raw 1 8 1"));
+  EXPECT_EQ(slices.valueAt(0), 1.0f);
+  EXPECT_EQ(slices.valueAt(511), 512.0f);
+}
+
+// BinaryData = False: the values are text. ITK read too few values, or a value that is not a
+// number, as zeros for the rest of the voxels (exit 0); the count and each value are checked.
+TEST_F(HeaderChecks, MetaImageTextValuesAreCountedAndChecked) {
+  const fs::path mhd = written("v.mhd");
+  std::string header;
+  {
+    std::istringstream in(readAll(mhd));
+    std::string line;
+    while (std::getline(in, line)) {
+      if (line.rfind("ElementDataFile", 0) == 0 || line.rfind("BinaryData", 0) == 0 ||
+          line.rfind("CompressedData", 0) == 0)
+        continue;
+      header += line + "\n";
+    }
+  }
+  header += "BinaryData = False\nCompressedData = False\n";
+  auto values = [](int count, const std::string& sep) {
+    std::string text;
+    for (int n = 0; n < count; ++n) text += std::to_string(n + 1) + sep;
+    return text;
+  };
+  auto local = [&](const std::string& name, const std::string& payload) {
+    writeText(folder_ / name, header + "ElementDataFile = LOCAL\n" + payload);
+    return folder_ / name;
+  };
+  // All 512 values, as MetaIO reads them (one separator after each: a newline or a comma).
+  Volume volume = readVolume(local("all.mha", values(512, "\n")));
+  EXPECT_EQ(volume.valueAt(0), 1.0f);
+  EXPECT_EQ(volume.valueAt(511), 512.0f);
+  EXPECT_EQ(readVolume(local("commas.mha", values(512, ","))).valueAt(511), 512.0f);
+  // Too few.
+  std::string message = errorOf(local("few.mha", values(10, " ")), "size");
+  EXPECT_TRUE(contains(message,
+                       "the LOCAL payload (text values, BinaryData = False) holds 10 "
+                       "values but the header needs 512 (8 x 8 x 8 voxels)"))
+      << message;
+  // A value that is not a number.
+  message =
+      errorOf(local("word.mha", values(10, " ") + "x " + values(501, " ")), "ElementDataFile");
+  EXPECT_TRUE(contains(message, "value 11 'x' is not a number")) << message;
+  message = errorOf(local("nan.mha", "nan " + values(511, " ")), "ElementDataFile");
+  EXPECT_TRUE(contains(message, "value 1 'nan' is not a number")) << message;
+  // A detached text file, too short.
+  writeText(folder_ / "few.txt", values(100, "\n"));
+  writeText(folder_ / "few.mhd", header + "ElementDataFile = few.txt\n");
+  message = errorOf(folder_ / "few.mhd", "size");
+  EXPECT_TRUE(contains(message,
+                       "data file 'few.txt' (text values, BinaryData = False) holds 100 "
+                       "values but the header needs 512"))
+      << message;
 }
 
 TEST_F(HeaderChecks, NrrdNanSpacingIsRejected) {

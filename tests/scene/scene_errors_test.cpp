@@ -26,6 +26,39 @@ TEST_F(SceneErrors, MalformedJsonGivesLineAndColumn) {
   expectErrorText("{\"version\": 1,", "/", {"line 1, column 15", "unexpected end of input"});
 }
 
+// 100 000 levels of nesting, left open, gave a correct error ("unexpected end of input") whose
+// JSON path was 200 KB long. Nesting is limited to 100 levels, and the path shown to 8 segments
+// with the depth said.
+TEST_F(SceneErrors, DeeplyNestedJsonGivesAShortMessage) {
+  const std::size_t levels = 100000;
+  std::string objects;
+  for (std::size_t k = 0; k < levels; ++k) objects += "{\"version\": ";
+  const std::vector<std::string> texts = {std::string(levels, '['), objects,
+                                          std::string(levels, '[') + std::string(levels, ']')};
+  for (const std::string& text : texts) {
+    try {
+      parseScene(text, scenePath_, {});
+      ADD_FAILURE() << "no InputError for " << levels << " levels";
+    } catch (const InputError& e) {
+      const std::string what = e.what();
+      EXPECT_EQ(e.file(), scenePath_.string()) << what.substr(0, 500);
+      EXPECT_LT(what.size(), scenePath_.string().size() + 200) << what.substr(0, 500);
+      EXPECT_NE(what.find("nested more than 100 levels deep"), std::string::npos)
+          << what.substr(0, 500);
+    }
+  }
+  expectErrorText(texts[0], "/0/0/0/0/0/0/0/0/.../(100 levels)", {"nested more than 100"});
+  expectErrorText(texts[1],
+                  "/version/version/version/version/version/version/version/version/"
+                  ".../(100 levels)",
+                  {"nested more than 100"});
+  // Within the limit: a path of up to 8 segments is kept whole, a longer one is cut.
+  expectErrorText("{\"version\": 1, \"volumes\": [[[[[[[1,]]]]]]]}", "/volumes/0/0/0/0/0/0/1",
+                  {"line 1"});
+  expectErrorText(std::string(50, '['), "/0/0/0/0/0/0/0/0/.../(50 levels)",
+                  {"unexpected end of input"});
+}
+
 TEST_F(SceneErrors, OverflowingNumberIsRejectedWhereItIs) {
   Json scene = baseScene();
   scene["objects"][1]["importance"] = 12345;
