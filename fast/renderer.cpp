@@ -364,21 +364,23 @@ Rule sampleRule(const Frame& f, int x, int y, int o, double depth) {
       rule.level = std::max(double(m.level[o].at(x, y)), floor);
       break;
     case CompositingMode::AimcObject:
-    case CompositingMode::Vpimc:
       for (int l = int(f.levels.size()) - 1; l > own; --l)
         if (depth < m.front[l].at(x, y)) {
           rule.occluding = true;
           break;
         }
-      if (rule.occluding && f.frame.mode == CompositingMode::AimcObject)
-        rule.level = std::max(double(m.level[o].at(x, y)), floor);
+      if (rule.occluding) rule.level = std::max(double(m.level[o].at(x, y)), floor);
+      break;
+    case CompositingMode::Vpimc:  // only the top level's front (docs/model.md 8.3)
+      rule.occluding = own < m.topLevel && depth < m.front[m.topLevel].at(x, y);
       break;
   }
   return rule;
 }
 
 // sampleRule changes along a ray only where the depth passes this value (the deepest cut or
-// front depth of a level above the object's): before it the sample is cut or occluding.
+// front depth of a level above the object's; under VPImC the top level's front): before it the
+// sample is cut or occluding.
 double ruleThreshold(const Frame& f, int x, int y, int o) {
   double threshold = -kInf;
   if (!f.maps) return threshold;
@@ -388,6 +390,8 @@ double ruleThreshold(const Frame& f, int x, int y, int o) {
   const bool front =
       f.frame.mode == CompositingMode::AimcObject || f.frame.mode == CompositingMode::Vpimc;
   if (!mimp && !front) return threshold;
+  if (f.frame.mode == CompositingMode::Vpimc)
+    return f.levelOf[o] < m.topLevel ? double(m.front[m.topLevel].at(x, y)) : threshold;
   for (int l = int(f.levels.size()) - 1; l > f.levelOf[o]; --l)
     threshold = std::max(threshold, double((mimp ? m.cut : m.front)[l].at(x, y)));
   return threshold;
@@ -919,9 +923,8 @@ PixelResult renderPixel(const Frame& f, int x, int y, const TileCrossings& cross
   comp.result.skipped = none.skipped;
   WalkState state;
   double& occludingUntil = state.occludingUntil;
-  if (f.frame.mode == CompositingMode::Vpimc && f.maps)
-    for (int l = 1; l < int(f.levels.size()); ++l)
-      occludingUntil = std::max(occludingUntil, double(f.maps->front[l].at(x, y)));
+  if (f.frame.mode == CompositingMode::Vpimc && f.maps && f.maps->topLevel > 0)
+    occludingUntil = f.maps->front[f.maps->topLevel].at(x, y);
   // The cut zone: the lattice indices before the first at the deepest cut above the bottom
   // level, where every sample of the bottom level is cut.
   long cutZoneEnd = lr.first;

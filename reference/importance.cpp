@@ -125,14 +125,17 @@ SampleRule sampleRule(const FrameContext& c, const ImportanceMaps& m, int x, int
       rule.level = std::max(double(m.level[o].at(x, y)), floor);
       break;
     case CompositingMode::AimcObject:
-    case CompositingMode::Vpimc:
       for (int l = int(c.levels.size()) - 1; l > own; --l)
         if (s.depth < m.front[l].at(x, y)) {
           rule.occluding = true;
           break;
         }
-      if (rule.occluding && m.mode == CompositingMode::AimcObject)
-        rule.level = std::max(double(m.level[o].at(x, y)), floor);
+      if (rule.occluding) rule.level = std::max(double(m.level[o].at(x, y)), floor);
+      break;
+    case CompositingMode::Vpimc:
+      // Only the top level's front (docs/model.md 8.3): one depth bounds the occluding part, so
+      // every occluding sample lies in front of every other, whatever the levels in between.
+      rule.occluding = own < m.topLevel && s.depth < m.front[m.topLevel].at(x, y);
       break;
   }
   return rule;

@@ -204,9 +204,8 @@ class ReferenceRenderer final : public Renderer {
     // Under VPImC the occluding part is composited in front of the rest afterwards, so the rest
     // may only terminate once no occluding sample can follow.
     double occludingUntil = -std::numeric_limits<double>::infinity();
-    if (c.frame.mode == CompositingMode::Vpimc)
-      for (int l = 1; l < int(c.levels.size()); ++l)
-        occludingUntil = std::max(occludingUntil, double(maps.front[l].at(x, y)));
+    if (c.frame.mode == CompositingMode::Vpimc && maps.topLevel > 0)
+      occludingUntil = maps.front[maps.topLevel].at(x, y);
     int pendingCut = -1;  // the level whose countersink the last skipped sample was in
     for (const RaySample& s : samples) {
       const SampleRule rule = sampleRule(c, maps, x, y, s);

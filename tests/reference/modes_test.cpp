@@ -6,6 +6,7 @@
 #include <map>
 
 #include "idvr/image_ops.hpp"
+#include "idvr/mesh.hpp"
 #include "idvr/phantom.hpp"
 #include "idvr/reference/renderer.hpp"
 #include "support/scene_builder.hpp"
@@ -260,6 +261,35 @@ TEST(ReferenceModes, VisibilityPreservingKeepsAverageOccluderOpacity) {
 // Δt = 1/2) lies in front of a focus slab across the whole image, about 60 samples deep: six
 // samples bring the occluding part to 0.875, the seventh to 1 - 0.5^3.5 = 0.912, past the
 // threshold 0.9, and there it stays. Fails when the part goes on taking samples (then 1 - 2^-30).
+// VPImC with three levels keeps the ray's order (docs/model.md 8.3): the occluding part is what
+// lies in front of the top level's front depth, not of any level's. An opaque top slab at the
+// front of an 8 x 8 x 40 volume, a middle slab at z 20..24 behind it, a translucent context
+// everywhere: nothing lies in front of the top slab, so the occluding part is empty and VPImC
+// gives the DVR image. Counting the middle level's front too made the context between the two
+// slabs (behind the top one, hidden by it) occluding, and composited it in front of the top.
+TEST(ReferenceModes, VisibilityPreservingWithThreeLevelsKeepsTheRayOrder) {
+  SceneBuilder b;
+  const int field = b.addField("field", makeSlabPhantom(8, 8, 40, 30, 34));
+  b.addProxyObject("top", 10.0, tessellateBox({-1, -1, -1}, {8, 8, 4.5}), field,
+                   test::constantTf(glm::vec3(1.0f, 0.1f, 0.1f), 1.0f));
+  b.addProxyObject("middle", 5.0, tessellateBox({-1, -1, 19.5}, {8, 8, 24.5}), field,
+                   test::constantTf(glm::vec3(0.1f, 1.0f, 0.1f), 0.5f));
+  b.setRest(field, test::constantTf(glm::vec3(0.1f, 0.1f, 1.0f), 0.2f));
+  b.orthographicAlongZ();
+  b.scene().render.sampleDistance = 0.5;
+  b.scene().render.opacityUnitDistance = 1.0;
+  const auto scene = b.build();
+  const RenderResult dvr = renderMode(scene, CompositingMode::Dvr, false);
+  const RenderResult vpimc = renderMode(scene, CompositingMode::Vpimc);
+  const Channel& before = channel(vpimc, "vpimc.alpha_before");
+  for (std::size_t i = 0; i < dvr.image.pixels().size(); ++i) {
+    EXPECT_EQ(before.values[i], 0.0f) << "pixel " << i;
+    for (int c = 0; c < 4; ++c)
+      ASSERT_NEAR(vpimc.image.pixels()[i][c], dvr.image.pixels()[i][c], 1e-6)
+          << "pixel " << i << " channel " << c;
+  }
+}
+
 TEST(ReferenceModes, VisibilityPreservingOccluderStopsAtTheThreshold) {
   const RenderResult r = renderMode(test::contextBeforeFocusSlabScene(), CompositingMode::Vpimc);
   const Channel& before = channel(r, "vpimc.alpha_before");
