@@ -14,6 +14,7 @@
 #include <mutex>
 
 #include <tbb/enumerable_thread_specific.h>
+#include <tbb/info.h>
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
@@ -1277,7 +1278,9 @@ class FastRenderer final : public Renderer {
     }
 
     RenderResult result;
-    tbb::task_arena arena(std::max(1, f.frame.threads));
+    // TBB runs at most as many threads as the process may use CPUs, and asked for more it prints
+    // a warning on stderr; the image does not depend on the count.
+    tbb::task_arena arena(std::clamp(f.frame.threads, 1, tbb::info::default_concurrency()));
     const bool vpimc = f.frame.mode == CompositingMode::Vpimc;
     const bool needMaps = f.frame.mode != CompositingMode::Dvr || request.auxiliaryOutputs;
     ImportanceMaps maps;

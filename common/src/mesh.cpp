@@ -10,6 +10,7 @@
 #include <string>
 
 #include "idvr/error.hpp"
+#include "json_reader.hpp"
 
 namespace idvr {
 
@@ -29,6 +30,16 @@ void requireFinite(const glm::dvec3& v, const char* field) {
 
 // Larger meshes are refused: every triangle is tested by brute force in the reference backend.
 constexpr std::size_t kMaxTessellatedTriangles = std::size_t(1) << 22;
+
+// The message for a tolerance finer than the triangle budget allows (%g-style numbers: a
+// tolerance of 1e-9 printed as "0.000000" read as zero).
+std::string tooFine(double tolerance, const char* shape, double radius) {
+  using json_input::formatNumber;
+  return "tessellation tolerance " + formatNumber(tolerance) + " is too small for a " + shape +
+         " of radius " + formatNumber(radius) + ": the mesh would need more than " +
+         std::to_string(kMaxTessellatedTriangles) + " triangles (" + formatNumber(radius * 1e-5) +
+         ", 1e-5 of the radius, is within it)";
+}
 
 glm::dvec3 closestPointOnTriangle(const glm::dvec3& p, const glm::dvec3& a, const glm::dvec3& b,
                                   const glm::dvec3& c) {
@@ -216,15 +227,10 @@ TriangleMesh tessellateSphere(const glm::dvec3& centre, double radius, double to
   const double estimate = theta / std::sqrt(6.0 * relative);
   const int maxFrequency = int(std::sqrt(double(kMaxTessellatedTriangles) / 20.0));
   if (estimate > 1.5 * maxFrequency)
-    throw InputError("", "tolerance",
-                     "tessellation tolerance " + std::to_string(tolerance) +
-                         " is too small for a sphere of radius " + std::to_string(radius));
+    throw InputError("", "tolerance", tooFine(tolerance, "sphere", radius));
   int n = std::max(1, int(0.7 * estimate));
   while (geodesicDeviation(ico, n) > relative) {
-    if (++n > maxFrequency)
-      throw InputError("", "tolerance",
-                       "tessellation tolerance " + std::to_string(tolerance) +
-                           " is too small for a sphere of radius " + std::to_string(radius));
+    if (++n > maxFrequency) throw InputError("", "tolerance", tooFine(tolerance, "sphere", radius));
   }
 
   TriangleMesh mesh;
@@ -267,9 +273,7 @@ TriangleMesh tessellateCylinder(const glm::dvec3& base, const glm::dvec3& top, d
   if (tolerance < radius * (1.0 - std::cos(pi / 3.0))) {
     const double estimate = pi / std::acos(1.0 - tolerance / radius);
     if (!(estimate < double(maxSides)))
-      throw InputError("", "tolerance",
-                       "tessellation tolerance " + std::to_string(tolerance) +
-                           " is too small for a cylinder of radius " + std::to_string(radius));
+      throw InputError("", "tolerance", tooFine(tolerance, "cylinder", radius));
     n = std::max<std::size_t>(3, std::size_t(estimate) - 1);
     while (radius * (1.0 - std::cos(pi / double(n))) > tolerance) ++n;
   }

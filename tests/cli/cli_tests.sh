@@ -221,6 +221,11 @@ test_binary() {  # test_binary BINARY BACKEND_NAME
   check_file "render aov" "$dir/b_aov.exr"
   [[ $(json_field "$tmp/out" 0 height 2>/dev/null) == 16 ]] && pass || fail "--height not applied"
   [[ $(json_field "$tmp/out" 0 mode 2>/dev/null) == dvr ]] && pass || fail "--mode not applied"
+  # More threads than CPUs: the same image, and nothing on stderr (TBB used to print a warning).
+  run "$bin" render "$dir/scene.json" -o "$dir/many_threads.png" --width 24 --height 16 \
+    --threads 64
+  check_rc "render --threads 64" 0
+  if [[ ! -s $tmp/err ]]; then pass; else fail "render --threads 64: stderr not empty"; fi
   run "$bin" render "$dir/scene.json" -o "$dir/c.tif"
   check_rc "render tif" 0
   check_file "render tif" "$dir/c.tif"

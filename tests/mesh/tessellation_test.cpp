@@ -96,7 +96,19 @@ TEST(Tessellation, SphereRejectsBadParameters) {
   EXPECT_THROW(tessellateSphere({0, 0, 0}, -1.0, 0.1), InputError);
   EXPECT_THROW(tessellateSphere({0, 0, 0}, 1.0, 0.0), InputError);
   EXPECT_THROW(tessellateSphere({0, 0, 0}, 1.0, NAN), InputError);
-  // Would need far more triangles than a brute-force renderer can take.
+  // Would need far more triangles than a brute-force renderer can take. The message prints the
+  // tolerance as given (it once read "0.000000") and a tolerance that is accepted.
+  try {
+    tessellateSphere({0, 0, 0}, 10.0, 1e-9);
+    ADD_FAILURE() << "a tolerance of 1e-9 was accepted";
+  } catch (const InputError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("tolerance 1e-09 is too small for a sphere of radius 10"),
+              std::string::npos)
+        << what;
+    EXPECT_NE(what.find("(0.0001, 1e-5 of the radius, is within it)"), std::string::npos) << what;
+  }
+  EXPECT_NO_THROW(tessellateSphere({0, 0, 0}, 10.0, 1e-4));
   EXPECT_THROW(tessellateSphere({0, 0, 0}, 1.0, 1e-12), InputError);
 }
 

@@ -188,6 +188,16 @@ TEST_F(SceneErrors, VolumesOnDifferentGrids) {
   scene = baseScene();
   scene["volumes"]["seg"]["raw"]["spacing"] = {1, 1, 2};
   expectError(scene, "/volumes/seg", {"different grid", "spacing (1, 1, 2) vs (1, 1, 1)"}, true);
+
+  // Within 1e-4 per axis, yet 3.5e-4 voxel apart at the far corner: named as a spacing
+  // difference, with the voxel and the distance (it was "placement (origin (0, 0, 0) vs
+  // (0, 0, 0), or direction) differs").
+  scene = baseScene();
+  scene["volumes"]["seg"]["raw"]["spacing"] = {1, 1, 1.00005};
+  expectError(scene, "/volumes/seg",
+              {"spacing (1, 1, 1.00005) vs (1, 1, 1) differ: voxel (0, 0, 7) lies 0.00034998",
+               "voxels apart in the two (at most 0.0001 allowed)"},
+              true);
 }
 
 TEST_F(SceneErrors, VolumeFileProblemsNameTheVolumeFile) {
