@@ -254,33 +254,34 @@ TEST(FastDifferential, EveryModeEverySparsenessScheme) {
       }
 }
 
+// Every compositing mode with AOVs, fast against reference; `prefix` + the mode names each.
+void expectMatchInEveryMode(const Scene& scene, const std::string& prefix) {
+  const auto shared = std::make_shared<const Scene>(scene);
+  for (CompositingMode mode :
+       {CompositingMode::Dvr, CompositingMode::MimpCylindrical, CompositingMode::MimpConical,
+        CompositingMode::AimcImage, CompositingMode::AimcObject, CompositingMode::Vpimc}) {
+    FrameRequest request;
+    request.mode = mode;
+    request.auxiliaryOutputs = true;
+    expectMatch(shared, request, prefix + compositingModeName(mode));
+  }
+}
+
 // A rest more important than the objects still owns only what they leave (docs/model.md,
 // "Objects"): both backends, every mode, the rest at importance 20 above the tumour's 10 and the
 // organ's 4, so the levels, cuts and occluders change with it while ownership does not.
 TEST(FastDifferential, ARestAboveTheObjectsOwnsOnlyWhatTheyLeave) {
-  const CompositingMode modes[] = {CompositingMode::Dvr,         CompositingMode::MimpCylindrical,
-                                   CompositingMode::MimpConical, CompositingMode::AimcImage,
-                                   CompositingMode::AimcObject,  CompositingMode::Vpimc};
   SceneBuilder b = spheresBuilder();
   Scene scene = *b.build();
   scene.objects.back().importance = 20.0;
   setView(scene, View::Perspective, 48);
-  const auto shared = std::make_shared<const Scene>(scene);
-  for (CompositingMode mode : modes) {
-    FrameRequest request;
-    request.mode = mode;
-    request.auxiliaryOutputs = true;
-    expectMatch(shared, request, std::string("rest_above_") + compositingModeName(mode));
-  }
+  expectMatchInEveryMode(scene, "rest_above_");
 }
 
 // An eye inside a proxy starts inside it (docs/model.md, "Objects"): the crossings behind the ray's
 // origin count, in both backends, with Embree crossings and brute-force ones. A sphere proxy
 // around the inside view's eye, more important than the tumour, in every mode.
 TEST(FastDifferential, AnEyeInsideAProxyStartsInsideIt) {
-  const CompositingMode modes[] = {CompositingMode::Dvr,         CompositingMode::MimpCylindrical,
-                                   CompositingMode::MimpConical, CompositingMode::AimcImage,
-                                   CompositingMode::AimcObject,  CompositingMode::Vpimc};
   SceneBuilder b = spheresBuilder();
   Scene probe = *b.build();
   setView(probe, View::Inside, 40);
@@ -289,13 +290,7 @@ TEST(FastDifferential, AnEyeInsideAProxyStartsInsideIt) {
                    test::constantTf(glm::vec3(0.1f, 0.9f, 0.2f), 0.08f));
   Scene scene = *b.build();
   setView(scene, View::Inside, 40);
-  const auto shared = std::make_shared<const Scene>(scene);
-  for (CompositingMode mode : modes) {
-    FrameRequest request;
-    request.mode = mode;
-    request.auxiliaryOutputs = true;
-    expectMatch(shared, request, std::string("eye_in_proxy_") + compositingModeName(mode));
-  }
+  expectMatchInEveryMode(scene, "eye_in_proxy_");
 }
 
 // VPImC's occluding part stops at the termination threshold (docs/model.md 6) in both backends:

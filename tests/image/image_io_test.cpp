@@ -1,15 +1,13 @@
 // Round trips through PNG, TIFF and EXR, the AOV file, and every error path of the writers.
 // Stored bytes are checked with OpenImageIO directly, against an sRGB curve written here in
 // double precision, so the reader and the writer cannot hide each other's mistakes.
-#include <sys/resource.h>
-
 #include <cmath>
-#include <csignal>
 #include <cstdint>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -261,12 +259,8 @@ TEST(ImageIo, AWriteCutShortIsAnErrorAndLeavesNoFile) {
   std::vector<idvr::Channel> channels{{"depth", 32, 32, std::vector<float>(32 * 32, 0.0f)}};
   for (std::size_t i = 0; i < channels[0].values.size(); ++i)
     channels[0].values[i] = std::sin(float(i));
-  rlimit before{};
-  ASSERT_EQ(getrlimit(RLIMIT_FSIZE, &before), 0);
-  const auto previousHandler = std::signal(SIGXFSZ, SIG_IGN);  // a failed write, not a signal
-  rlimit limited = before;
-  limited.rlim_cur = 1024;
-  ASSERT_EQ(setrlimit(RLIMIT_FSIZE, &limited), 0);
+  std::optional<idvr::test::FileSizeLimit> limit(std::in_place, 1024);
+  ASSERT_TRUE(limit->active());
   std::vector<std::string> accepted;
   for (const char* name : {"cut.exr", "cut.tif", "cut.png", "aovs.exr"}) {
     try {
@@ -279,8 +273,7 @@ TEST(ImageIo, AWriteCutShortIsAnErrorAndLeavesNoFile) {
       EXPECT_EQ(error.file(), (dir / name).string()) << error.what();
     }
   }
-  setrlimit(RLIMIT_FSIZE, &before);
-  std::signal(SIGXFSZ, previousHandler);
+  limit.reset();
   EXPECT_TRUE(accepted.empty()) << "written under a 1 KiB limit: " << accepted.front();
   EXPECT_TRUE(folderEntries(dir).empty()) << folderEntries(dir).front();
   // Without the limit the same writes succeed.

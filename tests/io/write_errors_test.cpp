@@ -2,16 +2,16 @@
 // file, and leaves nothing behind: no output, no data file of a detached header, no staging folder.
 // ITK's writers do not all notice a short write themselves.
 #include <gtest/gtest.h>
-#include <sys/resource.h>
 
-#include <csignal>
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "idvr/error.hpp"
 #include "idvr/volume_io.hpp"
 #include "io_test_helpers.hpp"
+#include "support/test_support.hpp"
 
 namespace idvr {
 namespace {
@@ -40,12 +40,8 @@ TEST_F(WriteErrors, AVolumeWriteCutShortIsAnErrorAndLeavesNoFile) {
   }
   const std::vector<std::string> names = {"cut.nii", "cut.nii.gz", "cut.nrrd", "cut.nhdr",
                                           "cut.mha", "cut.mhd",    "cut.raw"};
-  rlimit before{};
-  ASSERT_EQ(getrlimit(RLIMIT_FSIZE, &before), 0);
-  const auto previousHandler = std::signal(SIGXFSZ, SIG_IGN);  // a failed write, not a signal
-  rlimit limited = before;
-  limited.rlim_cur = 1024;
-  ASSERT_EQ(setrlimit(RLIMIT_FSIZE, &limited), 0);
+  std::optional<test::FileSizeLimit> limit(std::in_place, 1024);
+  ASSERT_TRUE(limit->active());
   struct Outcome {
     std::string name, error;
     bool inputError = false, namesTheFile = false;
@@ -64,8 +60,7 @@ TEST_F(WriteErrors, AVolumeWriteCutShortIsAnErrorAndLeavesNoFile) {
     }
     outcomes.push_back(outcome);
   }
-  setrlimit(RLIMIT_FSIZE, &before);
-  std::signal(SIGXFSZ, previousHandler);
+  limit.reset();
 
   for (const Outcome& o : outcomes) {
     SCOPED_TRACE(o.name);

@@ -1,5 +1,8 @@
 #include "support/test_support.hpp"
 
+#include <sys/resource.h>
+
+#include <csignal>
 #include <cstdlib>
 #include <iostream>
 #include <stdexcept>
@@ -77,6 +80,24 @@ int forEachHighwayTarget(const std::function<void(std::int64_t target)>& body) {
   }
   hwy::SetSupportedTargetsForTest(0);
   return ran;
+}
+
+FileSizeLimit::FileSizeLimit(std::uint64_t bytes) {
+  rlimit limit{};
+  if (getrlimit(RLIMIT_FSIZE, &limit) != 0) return;
+  previousCurrent_ = limit.rlim_cur;
+  previousMaximum_ = limit.rlim_max;
+  previousHandler_ = std::signal(SIGXFSZ, SIG_IGN);  // a failed write, not a signal
+  limit.rlim_cur = rlim_t(bytes);
+  active_ = setrlimit(RLIMIT_FSIZE, &limit) == 0;
+}
+
+FileSizeLimit::~FileSizeLimit() {
+  rlimit limit{};
+  limit.rlim_cur = rlim_t(previousCurrent_);
+  limit.rlim_max = rlim_t(previousMaximum_);
+  setrlimit(RLIMIT_FSIZE, &limit);
+  std::signal(SIGXFSZ, previousHandler_);
 }
 
 }  // namespace idvr::test

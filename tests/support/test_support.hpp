@@ -35,6 +35,23 @@ std::uint32_t testSeed();
 // normal dispatch. Returns how many ran.
 int forEachHighwayTarget(const std::function<void(std::int64_t target)>& body);
 
+// While it lives, files this process writes are cut short at `bytes` (RLIMIT_FSIZE) and SIGXFSZ
+// is ignored, so a write past the limit fails as on a full disk instead of killing the test;
+// restores both when it goes. `active()` is false when the limit could not be set.
+class FileSizeLimit {
+ public:
+  explicit FileSizeLimit(std::uint64_t bytes);
+  ~FileSizeLimit();
+  FileSizeLimit(const FileSizeLimit&) = delete;
+  FileSizeLimit& operator=(const FileSizeLimit&) = delete;
+  bool active() const { return active_; }
+
+ private:
+  std::uint64_t previousCurrent_ = 0, previousMaximum_ = 0;
+  void (*previousHandler_)(int) = nullptr;
+  bool active_ = false;
+};
+
 }  // namespace idvr::test
 
 // The helpers are also reachable unqualified, as the test briefs name them.
