@@ -137,9 +137,9 @@ LatticeWalker::LatticeWalker(const WalkContext& context, const Ray& worldRay, bo
   }
   const std::vector<std::vector<double>>& crossings = *traced;
   flips_.resize(crossings.size());
-  // The crossings behind the origin (an eye inside a proxy starts inside it): those of the
-  // reversed ray at t > 0, as the reference counts them; an origin outside the mesh's box has
-  // none, or an even number (the mesh is closed).
+  // The crossings behind the origin (an eye inside a proxy starts inside it), counted as the
+  // reference counts them (crossingsBehind); an origin outside the mesh's box has none, or an
+  // even number (the mesh is closed).
   std::vector<std::vector<double>> behind;
   for (std::size_t p = 0; p < crossings.size(); ++p) {
     const glm::dvec3& o = worldRay.origin;
@@ -149,16 +149,14 @@ LatticeWalker::LatticeWalker(const WalkContext& context, const Ray& worldRay, bo
             o.y <= box[1].y && o.z <= box[1].z))
         continue;
     }
-    const Ray back{worldRay.origin, -worldRay.direction};
-    std::vector<double> hits;
+    long count;
     if (context.tracer) {
-      if (behind.empty()) context.tracer->crossings(back, behind);
-      hits = behind[p];
+      if (behind.empty()) context.tracer->crossings({worldRay.origin, -worldRay.direction}, behind);
+      count = std::count_if(behind[p].begin(), behind[p].end(), [](double t) { return t > 0.0; });
     } else {
-      hits = intersectAll((*context.proxyMeshes)[context.proxies[p]], back);
+      count = crossingsBehind((*context.proxyMeshes)[context.proxies[p]], worldRay);
     }
-    if (std::count_if(hits.begin(), hits.end(), [](double t) { return t > 0.0; }) % 2 == 1)
-      flips_[p].push_back(ray_.first);
+    if (count % 2 == 1) flips_[p].push_back(ray_.first);
   }
   // Crossing c is behind lattice point k when crossing < t_k (the reference's lower_bound), so
   // the state flips at the first k with t_k > crossing.

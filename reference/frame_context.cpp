@@ -58,17 +58,14 @@ std::vector<RaySample> marchRay(const FrameContext& c, const Ray& ray) {
 
   // Proxy membership: the crossings of the ray's line with each proxy mesh, by brute force; a
   // sample is inside when an odd number of them lie before it. Those behind the origin count
-  // too (an eye inside the mesh starts inside): they are the reversed ray's crossings at t > 0,
-  // t = 0 being the forward ray's.
+  // too: an eye inside the mesh starts inside.
   const int n = int(c.scene->objects.size());
   std::vector<std::vector<double>> crossings(n);
   std::vector<int> behindOrigin(n, 0);
   for (int o = 0; o < n; ++o)
     if (!c.proxyMeshes[o].empty()) {
       crossings[o] = intersectAll(c.proxyMeshes[o], ray);
-      const std::vector<double> back = intersectAll(c.proxyMeshes[o], {ray.origin, -ray.direction});
-      behindOrigin[o] =
-          int(std::count_if(back.begin(), back.end(), [](double t) { return t > 0; }));
+      behindOrigin[o] = crossingsBehind(c.proxyMeshes[o], ray);
     }
 
   const double depthPerT = glm::dot(ray.direction, c.frame.camera.forward());

@@ -363,6 +363,11 @@ std::vector<double> intersectAll(const TriangleMesh& mesh, const Ray& ray) {
   return hits;
 }
 
+int crossingsBehind(const TriangleMesh& mesh, const Ray& ray) {
+  const std::vector<double> back = intersectAll(mesh, Ray{ray.origin, -ray.direction});
+  return int(std::count_if(back.begin(), back.end(), [](double t) { return t > 0.0; }));
+}
+
 bool insideMesh(const TriangleMesh& mesh, const glm::dvec3& p) {
   // No axis, diagonal or simple ratio, so rays rarely run along faces of lattice-aligned
   // meshes (and when they do, the tie-break still counts correctly).

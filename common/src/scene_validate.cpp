@@ -49,27 +49,17 @@ std::string gridDifference(const Grid& a, const Grid& b) {
   // tiny spacing difference summed over many voxels, an origin, or a direction. Say which and by
   // how much, at the corner where the grids part most.
   const glm::dvec3 originA(a.indexToWorld[3]), originB(b.indexToWorld[3]);
-  const glm::dmat4 bToA = a.worldToIndex() * b.indexToWorld;
-  double worst = 0.0;
   glm::dvec3 worstCorner(0.0);
-  for (int corner = 0; corner < 8; ++corner) {
-    const glm::dvec3 p((corner & 1) ? a.dims[0] - 1 : 0, (corner & 2) ? a.dims[1] - 1 : 0,
-                       (corner & 4) ? a.dims[2] - 1 : 0);
-    const double off = glm::length(glm::dvec3(bToA * glm::dvec4(p, 1.0)) - p);
-    if (!(off <= worst)) {
-      worst = off;
-      worstCorner = p;
-    }
-  }
+  const double worst = a.largestCornerOffset(b, &worstCorner);
   std::string what;
   if (d != glm::dvec3(0.0)) what = "spacing " + vecText(a.spacing) + " vs " + vecText(b.spacing);
   if (originA != originB)
     what += (what.empty() ? "" : ", ") + ("origin " + vecText(originA) + " vs " + vecText(originB));
   const glm::dmat3 directionA(a.indexToWorld), directionB(b.indexToWorld);
-  bool directionsDiffer = false;
+  bool directionsDiffer = false;  // beyond the rounding that normalising different spacings adds
   for (int c = 0; c < 3; ++c)
-    directionsDiffer =
-        directionsDiffer || glm::normalize(directionA[c]) != glm::normalize(directionB[c]);
+    directionsDiffer = directionsDiffer || glm::length(glm::normalize(directionA[c]) -
+                                                       glm::normalize(directionB[c])) > 1e-12;
   if (directionsDiffer) what += (what.empty() ? "" : ", ") + std::string("axis directions");
   if (what.empty()) what = "placement";
   return what + " differ: voxel " + vecText(worstCorner) + " lies " + formatNumber(worst) +

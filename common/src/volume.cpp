@@ -29,20 +29,31 @@ const char* voxelTypeName(VoxelType type) {
   return "unknown";
 }
 
-bool Grid::sameAs(const Grid& other) const {
-  if (dims != other.dims) return false;
+double Grid::largestCornerOffset(const Grid& other, glm::dvec3* corner) const {
   // The map from the other grid's index space into ours is affine, so its largest deviation from
   // the identity over the whole grid is reached at one of the eight corners.
   const glm::dmat4 otherToThis = worldToIndex() * other.indexToWorld;
-  for (int corner = 0; corner < 8; ++corner) {
-    const glm::dvec4 p((corner & 1) ? dims[0] - 1 : 0, (corner & 2) ? dims[1] - 1 : 0,
-                       (corner & 4) ? dims[2] - 1 : 0, 1.0);
-    const glm::dvec4 q = otherToThis * p;
+  double largest = 0.0;
+  for (int c = 0; c < 8; ++c) {
+    const glm::dvec3 p((c & 1) ? dims[0] - 1 : 0, (c & 2) ? dims[1] - 1 : 0,
+                       (c & 4) ? dims[2] - 1 : 0);
+    const glm::dvec3 q(otherToThis * glm::dvec4(p, 1.0));
+    double offset = 0.0;  // the largest per axis: sameAs allows 1e-4 on each
     for (int axis = 0; axis < 3; ++axis) {
-      if (!(std::abs(q[axis] - p[axis]) <= 1e-4)) return false;  // also false for NaN
+      const double d = std::abs(q[axis] - p[axis]);
+      offset = d > offset || std::isnan(d) ? d : offset;
+    }
+    if (!(offset <= largest)) {  // NaN too
+      largest = offset;
+      if (corner) *corner = p;
+      if (std::isnan(offset)) break;
     }
   }
-  return true;
+  return largest;
+}
+
+bool Grid::sameAs(const Grid& other) const {
+  return dims == other.dims && largestCornerOffset(other) <= 1e-4;  // false for NaN
 }
 
 Volume::Volume(Grid grid, VoxelType type) : grid_(grid), type_(type) {

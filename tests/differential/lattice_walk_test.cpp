@@ -531,11 +531,10 @@ ExpectedRay bruteForce(const WalkCase& c, const Ray& ray) {
   // The crossings of the ray's line: those behind the origin count too (docs/model.md,
   // "Objects"), as the reversed ray's at t > 0.
   std::vector<std::vector<double>> crossings;
-  std::vector<long> behind;
+  std::vector<int> behind;
   for (const int p : c.proxies) {
     crossings.push_back(intersectAll(c.proxyMeshes[p], ray));
-    const std::vector<double> back = intersectAll(c.proxyMeshes[p], {ray.origin, -ray.direction});
-    behind.push_back(std::count_if(back.begin(), back.end(), [](double t) { return t > 0.0; }));
+    behind.push_back(crossingsBehind(c.proxyMeshes[p], ray));
   }
   for (long k = range.first; k <= range.last; ++k) {
     const double t = double(k) * dt;

@@ -52,6 +52,11 @@ class RayTriangleTest {
 // triangle with RayTriangleTest, so a ray through a shared edge or vertex counts once.
 std::vector<double> intersectAll(const TriangleMesh& mesh, const Ray& ray);
 
+// How many crossings of the ray's line lie behind its origin (t < 0): the reversed ray's at
+// t > 0, t = 0 being the ray's own. Odd when the origin is inside the closed mesh; proxy
+// membership counts them with the crossings ahead (docs/model.md 4).
+int crossingsBehind(const TriangleMesh& mesh, const Ray& ray);
+
 // Whether p is inside the closed mesh: parity of crossings along a fixed, irrational direction.
 bool insideMesh(const TriangleMesh& mesh, const glm::dvec3& p);
 

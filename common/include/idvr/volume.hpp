@@ -32,6 +32,10 @@ struct Grid {
   glm::dmat4 worldToIndex() const { return glm::inverse(indexToWorld); }
   // Two grids match when dimensions agree and their placements agree to 1e-4 of a voxel.
   bool sameAs(const Grid& other) const;
+  // Where `other`'s voxels lie farthest from ours (in our voxels): the largest offset over the
+  // eight corners (the map between the index spaces is affine), and the corner's index in
+  // `corner`. Dimensions are this grid's; NaN placements give NaN.
+  double largestCornerOffset(const Grid& other, glm::dvec3* corner = nullptr) const;
 };
 
 class Volume {
