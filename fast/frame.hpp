@@ -1,5 +1,5 @@
 // What the fast renderer resolves once per frame (Frame), shared by the footprint pass
-// (footprints.cpp) and the render pass (renderer.cpp). Internal to fast/.
+// (footprints.cpp) and the render pass (ray_pass.cpp). Internal to fast/.
 #pragma once
 
 #include <cstdint>

@@ -28,7 +28,7 @@ struct CellRunQuery {
 void nearestVoxelsInCell(const CellRunQuery& query, long k0, int dir, int count,
                          std::int32_t* local);
 
-// The screen door's and volume thinning's per-sample test (renderer.cpp, `drawn`) over a run of
+// The screen door's and volume thinning's per-sample test (ray_pass.cpp, `drawn`) over a run of
 // lattice points, several per instruction: a sample at sparseness level `level` < 1 is drawn when
 // the threshold of its nearest voxel is below the level. Screen door: the threshold is
 // table[(x mod P) + P·((y mod P) + P·(z mod P))]; thinning: ranks[x + nx·(y + ny·z)].
