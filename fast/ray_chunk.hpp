@@ -43,7 +43,9 @@ struct Slot {
 constexpr int kSlots = 4;
 
 struct Event {
-  enum Kind : std::uint8_t { kCut, kEmpty, kSamples };
+  // kEndSegment: ends the pending segment (a cut sample, or one of another object that a screen
+  // door or thinning leaves out), and nothing else.
+  enum Kind : std::uint8_t { kEndSegment, kEmpty, kSamples };
   Kind kind = kSamples;
   bool plain = false;      // composited alone as DVR (not part of a segment)
   bool occluding = false;  // VPImC: into the occluder accumulator

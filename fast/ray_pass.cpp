@@ -159,6 +159,7 @@ void runKernels(const Frame& f, Scratch& sc) {
 struct WalkState {
   int pendingCut = -1;       // the cut level whose countersink normal the next sample takes
   bool segmentOpen = false;  // the last event was part of a non-DVR segment (not yet flushed)
+  int segmentOwner = -1;     // whose segment, while segmentOpen
   double occludingUntil = -kInf;
   // The sample bits of lattice points liveFrom .. liveFrom + 63 (liveSamples), kept across
   // pieces and chunks of the ray: a point's bit depends on its position only.
@@ -214,7 +215,7 @@ long emitEvents(const Frame& f, int x, int y, const LatticeWalker& walker, const
     // Consecutive cut samples only end the pending segment; the last one's level is the cut
     // that the next sample's countersink normal refers to.
     Event e;
-    e.kind = Event::kCut;
+    e.kind = Event::kEndSegment;
     pushEvent(state, sc, e);
     state.segmentOpen = false;
     pendingCut = sampleRule(f, x, y, o, r.depth(end)).cutBy;
@@ -235,6 +236,17 @@ long emitEvents(const Frame& f, int x, int y, const LatticeWalker& walker, const
   const float kernelLevel = sp.scheme == SparsenessScheme::Style ? 1.0f : float(proto.level);
   const bool perSampleDrawn = rule.level < 1.0 && (sp.scheme == SparsenessScheme::ScreenDoor ||
                                                    sp.scheme == SparsenessScheme::Thinning);
+  // The piece's first sample, drawn or not, ends another object's pending segment (the
+  // reference's passUndrawn). Without a screen door or thinning that sample has an event that
+  // does it; here it may have none.
+  const bool endsSegment = perSampleDrawn && state.segmentOpen && state.segmentOwner != o;
+  if (endsSegment) {
+    Event e;
+    e.kind = Event::kEndSegment;
+    e.occluding = proto.occluding;  // the reference does not look at it once that part is done
+    pushEvent(state, sc, e);
+    state.segmentOpen = false;
+  }
   // Empty-space skipping: a plain-DVR sample in a macrocell where the object's transfer function
   // is zero over the cell's value range has opacity exactly 0; it still ends the pending segment
   // and still counts for early termination, it is only not classified.
@@ -272,10 +284,11 @@ long emitEvents(const Frame& f, int x, int y, const LatticeWalker& walker, const
       addNothing(k, end);
       return end + 1;
     }
-    // Some of them are drawn (screen door, thinning). If no segment is open and the run ends
-    // before VPImC's front depth, whichever are drawn can neither end a segment nor newly stop
-    // the ray (opacity does not change within the run), so they need no event at all.
-    if (!state.segmentOpen &&
+    // Some of them are drawn (screen door, thinning). If no segment is open (or was ended just
+    // before the run, which may have raised the opacity) and the run ends before VPImC's front
+    // depth, whichever are drawn can neither end a segment nor newly stop the ray (opacity does
+    // not change within the run), so they need no event at all.
+    if (!state.segmentOpen && !endsSegment &&
         (state.occludingUntil == -kInf || r.depth(end) < state.occludingUntil))
       return end + 1;
     // One of them is enough: the reference tests termination at drawn samples only, so the
@@ -306,6 +319,7 @@ long emitEvents(const Frame& f, int x, int y, const LatticeWalker& walker, const
       f.zeroBlocks[o]->marked(piece.blockLevel, piece.cellCoordinate)) {
     pendingCut = -1;  // consumed by the first sample; its normal would shade opacity 0
     state.segmentOpen = true;
+    state.segmentOwner = o;
     const int count = int(end - k + 1);
     Event* previous = sc.events.empty() ? nullptr : &sc.events.back();
     if (previous && previous->zero && continuesEvent(*previous, k, proto)) {
@@ -349,6 +363,7 @@ long emitEvents(const Frame& f, int x, int y, const LatticeWalker& walker, const
     const int count = int(to - from + 1);
     work += std::size_t(count);
     state.segmentOpen = !proto.plain;
+    state.segmentOwner = o;
     Event* previous = sc.events.empty() ? nullptr : &sc.events.back();
     if (previous && previous->kind == Event::kSamples && previous->slot == slotIndex &&
         previous->lane + previous->count == first && continuesEvent(*previous, from, proto)) {
@@ -415,6 +430,7 @@ long emitEvents(const Frame& f, int x, int y, const LatticeWalker& walker, const
   // Sample q is drawn: its event (or the continuation of the last one) and its lane.
   auto emitSample = [&](long q, bool hasNormal, const glm::vec3& normal) {
     state.segmentOpen = !proto.plain;
+    state.segmentOwner = o;
     Event* previous = sc.events.empty() ? nullptr : &sc.events.back();
     if (!slot) {
       Event e = proto;
@@ -602,7 +618,7 @@ PixelResult renderPixel(const Frame& f, int x, int y, const TileCrossings& cross
         if (piece.k0 < cutZoneEnd && f.levelOf[piece.owner] == 0) {
           const long resume = walkPastCutZoneGap(f, walker, cutZoneEnd);
           Event cut;
-          cut.kind = Event::kCut;
+          cut.kind = Event::kEndSegment;
           pushEvent(state, sc, cut);
           state.segmentOpen = false;
           // The level that cuts the stretch's last sample (only the slab clip's margin at the
@@ -627,8 +643,8 @@ PixelResult renderPixel(const Frame& f, int x, int y, const TileCrossings& cross
     // Phase C: compositing in ray order, early termination after the sample that reaches it.
     for (const Event& e : sc.events) {
       comp.result.skipped += e.skipped;
-      if (e.kind == Event::kCut) {
-        comp.flush();
+      if (e.kind == Event::kEndSegment) {
+        if (!(e.occluding && comp.occluderOpaque())) comp.flush();
         continue;
       }
       const Slot* slot = e.slot >= 0 ? &sc.slots[e.slot] : nullptr;

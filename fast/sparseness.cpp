@@ -114,33 +114,37 @@ std::vector<double> thinningRanks(const Volume& field, const std::vector<std::ui
   struct Voxel {
     std::size_t index;
     ThinningKeys keys;
+    long tie;  // dispersedKey of the voxel's coordinates over the grid: unique per voxel
   };
   const auto& dims = field.dims();
   const glm::dmat3 A = gradientToWorld(field.grid());
+  const int bits = bitsFor(std::max({dims[0], dims[1], dims[2]}));
   // Keys per slice in parallel (each slice's list in order), then concatenated in voxel order.
   std::vector<std::vector<Voxel>> slices(dims[2]);
   parallelFor(0, dims[2], [&](int k) {
     for (int j = 0; j < dims[1]; ++j)
       for (int i = 0; i < dims[0]; ++i) {
         const std::size_t v = field.index(i, j, k);
-        if (inside[v]) slices[k].push_back({v, thinningKeys(field, A, i, j, k)});
+        if (inside[v])
+          slices[k].push_back({v, thinningKeys(field, A, i, j, k), dispersedKey(i, j, k, bits)});
       }
   });
   std::vector<Voxel> voxels;
   for (auto& s : slices) voxels.insert(voxels.end(), s.begin(), s.end());
   if (voxels.empty()) return rank;
-  // Both comparators are total orders (ties by index), so any sort gives the reference's order.
+  // Both comparators are total orders (the tie key is unique per voxel), so any sort gives the
+  // reference's order.
   std::sort(voxels.begin(), voxels.end(), [](const Voxel& a, const Voxel& b) {
     if (a.keys.gradientMagnitude != b.keys.gradientMagnitude)
       return a.keys.gradientMagnitude > b.keys.gradientMagnitude;
-    return a.index < b.index;
+    return a.tie < b.tie;
   });
   const std::size_t surface =
       std::size_t(std::llround(std::clamp(surfaceFraction, 0.0, 1.0) * double(voxels.size())));
   std::sort(voxels.begin(), voxels.begin() + surface, [](const Voxel& a, const Voxel& b) {
     if (a.keys.curvatureMagnitude != b.keys.curvatureMagnitude)
       return a.keys.curvatureMagnitude > b.keys.curvatureMagnitude;
-    return a.index < b.index;
+    return a.tie < b.tie;
   });
   const double count = double(voxels.size());
   for (std::size_t r = 0; r < voxels.size(); ++r) rank[voxels[r].index] = double(r) / count;

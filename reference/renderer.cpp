@@ -89,6 +89,13 @@ class RayCompositor {
     pending_.push_back({&s, normal});
   }
 
+  // A sample that a screen door or thinning leaves out still lies in its object, so it ends
+  // another object's pending segment: a segment is a run of the ray through one object
+  // (docs/model.md 7), whatever the sparseness of the objects it passes.
+  void passUndrawn(int object) {
+    if (!pending_.empty() && object != object_) flush();
+  }
+
   // Ends the pending segment (a cut-away sample or a change of object ends it).
   void flush() {
     if (pending_.empty()) return;
@@ -222,7 +229,10 @@ class ReferenceRenderer final : public Renderer {
       pendingCut = -1;
       const bool occluding = rule.occluding && c.frame.mode == CompositingMode::Vpimc;
       if (occluding && comp.occluderOpaque()) continue;  // the occluding part has terminated
-      if (!drawn(c, s, rule.level)) continue;
+      if (!drawn(c, s, rule.level)) {
+        comp.passUndrawn(s.owner);
+        continue;
+      }
       // Screen-door and thinning draw the kept voxels densely; the others apply S themselves.
       const SparsenessScheme scheme = c.object(s.owner).sparseness.scheme;
       const double level =

@@ -131,27 +131,30 @@ std::vector<double> thinningRanks(const Volume& field, const std::vector<std::ui
   struct Voxel {
     std::size_t index;
     ThinningKeys keys;
+    long tie;  // dispersedKey of the voxel's coordinates over the grid: unique per voxel
   };
   std::vector<Voxel> voxels;
   const auto& dims = field.dims();
+  const int bits = bitsFor(std::max({dims[0], dims[1], dims[2]}));
   for (int k = 0; k < dims[2]; ++k)
     for (int j = 0; j < dims[1]; ++j)
       for (int i = 0; i < dims[0]; ++i) {
         const std::size_t v = field.index(i, j, k);
-        if (inside[v]) voxels.push_back({v, thinningKeys(field, {i, j, k})});
+        if (inside[v])
+          voxels.push_back({v, thinningKeys(field, {i, j, k}), dispersedKey(i, j, k, bits)});
       }
   if (voxels.empty()) return rank;
   std::sort(voxels.begin(), voxels.end(), [](const Voxel& a, const Voxel& b) {
     if (a.keys.gradientMagnitude != b.keys.gradientMagnitude)
       return a.keys.gradientMagnitude > b.keys.gradientMagnitude;
-    return a.index < b.index;
+    return a.tie < b.tie;
   });
   const std::size_t surface =
       std::size_t(std::llround(std::clamp(surfaceFraction, 0.0, 1.0) * double(voxels.size())));
   std::sort(voxels.begin(), voxels.begin() + surface, [](const Voxel& a, const Voxel& b) {
     if (a.keys.curvatureMagnitude != b.keys.curvatureMagnitude)
       return a.keys.curvatureMagnitude > b.keys.curvatureMagnitude;
-    return a.index < b.index;
+    return a.tie < b.tie;
   });
   const double count = double(voxels.size());
   for (std::size_t r = 0; r < voxels.size(); ++r) rank[voxels[r].index] = double(r) / count;

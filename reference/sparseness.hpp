@@ -18,7 +18,8 @@ bool screenDoorVisible(const std::array<int, 3>& voxel, int period, double level
 
 // Volume thinning keys of one voxel: world-space gradient magnitude and iso-surface curvature
 // magnitude sqrt(k1^2 + k2^2) = ||G||_F, G = -P H P / |g| (Kindlmann et al. 2003), both from
-// central differences of the voxel values (one-sided copies at the border).
+// central differences of the voxel values, indices clamped to the grid (so at the border a
+// difference spans one voxel, not two).
 struct ThinningKeys {
   double gradientMagnitude = 0.0;
   double curvatureMagnitude = 0.0;
@@ -30,7 +31,9 @@ ThinningKeys thinningKeys(const Volume& field, const std::array<int, 3>& voxel);
 // the object hold 1. A voxel is drawn at level S when rank[v] < S.
 // Order: the voxels in the top `surfaceFraction` by gradient magnitude are the strong
 // iso-surfaces and come first, among themselves by decreasing curvature magnitude; the others
-// follow by decreasing gradient magnitude. Ties go to the lower linear voxel index.
+// follow by decreasing gradient magnitude. Ties go by the screen door's dispersed key over the
+// whole grid, so that where many voxels tie (homogeneous regions, integer data) the kept ones
+// spread evenly instead of the lowest indices surviving.
 std::vector<double> thinningRanks(const Volume& field, const std::vector<std::uint8_t>& inside,
                                   double surfaceFraction);
 

@@ -293,6 +293,23 @@ TEST(FastDifferential, AnEyeInsideAProxyStartsInsideIt) {
   expectMatchInEveryMode(scene, "eye_in_proxy_");
 }
 
+// A sample that a screen door or thinning leaves out still ends another object's segment
+// (docs/model.md 7): the rest in the x-ray style around a screen-doored (or thinned) organ, whose
+// undrawn samples split the rest's segments, in every mode and with the ray's own view inside.
+TEST(FastDifferential, UndrawnSamplesEndAnotherObjectsSegment) {
+  for (SparsenessScheme scheme : {SparsenessScheme::ScreenDoor, SparsenessScheme::Thinning})
+    for (View view : {View::Orthographic, View::Perspective}) {
+      SceneBuilder b = spheresBuilder();
+      b.object(1).sparseness.scheme = scheme;
+      b.object(1).sparseness.screenDoorPeriod = 3;
+      Scene scene = *b.build();
+      scene.objects.back().appearance.style = LocalStyle::Xray;
+      setView(scene, view, 48);
+      expectMatchInEveryMode(scene, std::string("undrawn_scheme") + std::to_string(int(scheme)) +
+                                        "_" + viewName(view) + "_");
+    }
+}
+
 // VPImC's occluding part stops at the termination threshold (docs/model.md 6) in both backends:
 // a context of opacity 0.5 per unit in front of a focus slab, threshold 0.9, so the part stops
 // after seven of its 60-odd samples; images and AOVs (vpimc.alpha_before among them) compared.

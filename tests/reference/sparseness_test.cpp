@@ -132,6 +132,30 @@ TEST(ReferenceSparseness, ThinningKeepsTheTopVoxelsByTheDocumentedKeys) {
     ASSERT_GE(surface[i - 1].second, surface[i].second) << "seed " << seed;
 }
 
+// Where every voxel ties (a constant field: |g| = 0 everywhere), thinning spreads the kept voxels
+// evenly (docs/model.md 9): at S = 1/2 and 1/8 every 2 x 2 x 2 block of an 8^3 grid keeps 4 and 1
+// of its voxels. Before, ties went by linear index, so S = 1/2 kept the lower half of the grid in
+// z and nothing above it.
+TEST(ReferenceSparseness, ThinningSpreadsTiedVoxelsEvenly) {
+  Grid grid;
+  grid.dims = {8, 8, 8};
+  Volume field(grid, VoxelType::Float32);
+  for (std::size_t v = 0; v < grid.voxelCount(); ++v) field.setValueAt(v, 3.0f);
+  const std::vector<std::uint8_t> inside(grid.voxelCount(), 1);
+  const std::vector<double> ranks = reference::thinningRanks(field, inside, 0.25);
+  for (const auto& [level, perBlock] : {std::pair{0.5, 4}, std::pair{0.125, 1}})
+    for (int bz = 0; bz < 8; bz += 2)
+      for (int by = 0; by < 8; by += 2)
+        for (int bx = 0; bx < 8; bx += 2) {
+          int kept = 0;
+          for (int k = bz; k < bz + 2; ++k)
+            for (int j = by; j < by + 2; ++j)
+              for (int i = bx; i < bx + 2; ++i) kept += ranks[field.index(i, j, k)] < level;
+          ASSERT_EQ(kept, perBlock)
+              << "level " << level << " block " << bx << "," << by << "," << bz;
+        }
+}
+
 TEST(ReferenceStyles, ContourIsZeroWithoutGradient) {
   ContourSettings settings;
   EXPECT_EQ(reference::contourIntensity(settings, glm::dvec3(0.0), glm::dvec3(0, 0, 1)), 0.0);
@@ -181,6 +205,44 @@ TEST(ReferenceStyles, XrayIsNormalisedAndMipTakesTheMaximum) {
       EXPECT_NEAR(alphas[1], 0.1f, 1e-6) << int(style);
     }
   }
+}
+
+// A segment is a run of the ray through one object (docs/model.md 7), whatever the sparseness of
+// the objects beside it: an invisible object B between two stretches of an x-ray object A splits
+// A into two segments under every scheme of B, also where a screen door or thinning draws none of
+// B's samples. Before, undrawn samples did not end A's segment, so A rendered as one segment
+// (opacity 0.49 instead of 0.74) when B was screen-doored or thinned.
+TEST(ReferenceStyles, UndrawnSamplesOfAnotherObjectEndASegment) {
+  Grid grid;
+  grid.dims = {4, 4, 24};
+  Volume field(grid, VoxelType::Float32), labels(grid, VoxelType::UInt8);
+  for (int z = 0; z < 24; ++z)
+    for (int y = 0; y < 4; ++y)
+      for (int x = 0; x < 4; ++x) {
+        field.setValueAt(field.index(x, y, z), 1.0f);
+        labels.setValueAt(labels.index(x, y, z), z >= 8 && z < 16 ? 2.0f : 1.0f);
+      }
+  std::vector<float> alphas;
+  for (SparsenessScheme scheme :
+       {SparsenessScheme::Opacity, SparsenessScheme::ScreenDoor, SparsenessScheme::Thinning}) {
+    test::SceneBuilder b;
+    const int f = b.addField("f", field);
+    const int l = b.addLabels("labels", labels);
+    const int a = b.addLabelObject("a", 100.0, l, {1}, f, test::constantTf(glm::vec3(1.0f), 0.5f));
+    const int inner =
+        b.addLabelObject("b", 0.5, l, {2}, f, test::constantTf(glm::vec3(1.0f), 0.0f));
+    b.object(a).appearance.style = LocalStyle::Xray;
+    b.object(inner).sparseness.scheme = scheme;
+    b.orthographicAlongZ();
+    auto scene = b.build();
+    FrameRequest request;
+    request.mode = CompositingMode::AimcImage;
+    alphas.push_back(reference::makeRenderer(scene)->render(request).image.at(2, 2).a);
+  }
+  // One segment of A would give its level times 0.5, about 0.49; two give about 0.74.
+  EXPECT_GT(alphas[0], 0.7f);
+  EXPECT_NEAR(alphas[1], alphas[0], 1e-6f) << "screen door";
+  EXPECT_NEAR(alphas[2], alphas[0], 1e-6f) << "thinning";
 }
 
 }  // namespace
