@@ -50,6 +50,10 @@ void installSignalHandlers() {
   action.sa_flags = SA_RESTART;
   sigaction(SIGINT, &action, nullptr);
   sigaction(SIGTERM, &action, nullptr);
+  // A file size limit (ulimit -f) is a failed write, reported with the file's name and exit 2
+  // after the partial file is removed: by default SIGXFSZ would kill the process first, and
+  // leave the staged file behind.
+  std::signal(SIGXFSZ, SIG_IGN);
 }
 
 WritingSection::WritingSection() { writingDepth.fetch_add(1); }

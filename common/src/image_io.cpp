@@ -97,6 +97,9 @@ void writeAtomically(const fs::path& path, const detail::ImageFileSpec& spec, co
   if (ec) fail(ec.message());
 }
 
+// The picture as it is to be seen: the premultiplied colour over the background, sRGB-encoded,
+// opaque. A stored alpha below 1 would make every viewer blend the already composited colour
+// with its own background a second time; the coverage stays in EXR's alpha.
 template <typename T>
 std::vector<T> encodeForDisplay(const Image& image, const glm::vec3& background, float scale) {
   std::vector<T> out(image.pixels().size() * 4);
@@ -107,7 +110,7 @@ std::vector<T> encodeForDisplay(const Image& image, const glm::vec3& background,
       const float composited = clampUnit(p[c] + (1.0f - alpha) * background[c]);
       out[o++] = T(std::lround(srgbEncode(composited) * scale));
     }
-    out[o++] = T(std::lround(alpha * scale));
+    out[o++] = T(std::lround(scale));
   }
   return out;
 }

@@ -168,7 +168,7 @@ test_binary() {  # test_binary BINARY BACKEND_NAME
   check_no_file "phantom second volume fails: no first data file" "$dir/pair/p_field.raw"
   check_no_file "phantom second volume fails: no second header" "$dir/pair/p_labels.mhd"
   rmdir "$dir/pair/p_labels.raw"
-  run bash -c 'trap "" XFSZ; ulimit -f 16; exec "$@"' _ "$bin" phantom spheres \
+  run bash -c 'ulimit -f 16; exec "$@"' _ "$bin" phantom spheres \
     -o "$dir/pair/q.nii" --size 24
   check_rc "phantom over the file size limit" 2
   check_no_file "phantom over the file size limit: no field" "$dir/pair/q_field.nii"
@@ -399,7 +399,7 @@ JSON
   # A file size limit of 1 KiB: the EXR and TIFF writers can report success for a file whose
   # last bytes never reached the disk; the program must notice (exit 2) and leave no file, and an
   # AOV that fails takes the frame's image with it.
-  limited() { run bash -c 'trap "" XFSZ; ulimit -f 1; exec "$@"' _ "$@"; }
+  limited() { run bash -c 'ulimit -f 1; exec "$@"' _ "$@"; }
   mkdir -p "$dir/limit"
   limited "$bin" render "$dir/scene.json" -o "$dir/limit/l.png" --aov "$dir/limit/l_aov.exr" \
     --width 8 --height 8

@@ -49,7 +49,7 @@ Image testPattern() {
 
 // What an 8- or 16-bit file should hold for channel c of pixel p: composited, clamped, sRGB.
 double expectedEncoded(const glm::vec4& p, int c, const glm::vec3& background) {
-  if (c == 3) return clampUnit(p.a);
+  if (c == 3) return 1.0;  // opaque: the colour is already composited
   const double alpha = clampUnit(p.a);
   return srgbFromLinear(clampUnit(double(p[c]) + (1.0 - alpha) * double(background[c])));
 }
@@ -114,7 +114,7 @@ void expectIntegerRoundTrip(const std::string& name, const std::string& extensio
       EXPECT_NEAR(srgbFromLinear(back.pixels()[i][c]),
                   expectedEncoded(image.pixels()[i], c, background), halfLevel)
           << "pixel " << i << " channel " << c;
-    EXPECT_NEAR(back.pixels()[i].a, clampUnit(image.pixels()[i].a), halfLevel) << "pixel " << i;
+    EXPECT_EQ(back.pixels()[i].a, 1.0f) << "pixel " << i;
   }
 }
 
@@ -129,20 +129,33 @@ TEST(ImageIo, TiffStoresCompositedSrgbIn16Bits) {
   expectIntegerRoundTrip("tiff", ".tiff", OIIO::TypeDesc::UINT16, 65535.0);
 }
 
-TEST(ImageIo, PngKeepsPremultipliedColourWhenAlphaIsPartial) {
-  // Were the colour divided by alpha on the way out (straight-alpha PNG convention), 0.25 at
-  // alpha 0.5 would be stored as sRGB(0.5) = 188 instead of sRGB(0.25) = 137.
-  const fs::path path = freshDir("png_alpha") / "half.png";
-  Image image(1, 1);
-  image.at(0, 0) = glm::vec4(0.25f, 0.25f, 0.25f, 0.5f);
-  idvr::writeImage(path, image);
-  OIIO::ImageSpec spec;
-  const auto bytes = readRaw<std::uint8_t>(path, OIIO::TypeDesc::UINT8, &spec);
-  ASSERT_EQ(bytes.size(), 4u);
-  EXPECT_EQ(bytes[0], 137);
-  EXPECT_EQ(bytes[1], 137);
-  EXPECT_EQ(bytes[2], 137);
-  EXPECT_EQ(bytes[3], 128);  // 0.5 * 255 = 127.5 rounds away from zero
+// A PNG is the picture a viewer shows: the colour over the scene's background, opaque. Before,
+// the file kept the pixel's alpha beside the composited colour, so that every viewer blended it
+// with its own background again: a half-covered grey over white came out at 0.25 + 0.5 = 0.75
+// in the file but was shown at half of that over black, and the background was never seen.
+TEST(ImageIo, PngIsTheOpaquePictureOverTheBackground) {
+  const fs::path dir = freshDir("png_alpha");
+  Image image(2, 1);
+  image.at(0, 0) = glm::vec4(0.25f, 0.25f, 0.25f, 0.5f);  // premultiplied: a grey of 0.5, half
+  image.at(1, 0) = glm::vec4(0.0f);                       // empty: the background alone
+  for (const glm::vec3 background : {glm::vec3(0.0f), glm::vec3(1.0f, 0.5f, 0.0f)}) {
+    const fs::path path = dir / "half.png";
+    idvr::writeImage(path, image, background);
+    OIIO::ImageSpec spec;
+    const auto bytes = readRaw<std::uint8_t>(path, OIIO::TypeDesc::UINT8, &spec);
+    ASSERT_EQ(bytes.size(), 8u);
+    for (int c = 0; c < 3; ++c) {
+      // Were the colour divided by alpha (straight alpha), 0.25 at alpha 0.5 would be stored
+      // as sRGB(0.5) = 188 over black.
+      const double over = 0.25 + 0.5 * background[c];
+      EXPECT_EQ(int(bytes[std::size_t(c)]), int(std::lround(srgbFromLinear(over) * 255.0))) << c;
+      EXPECT_EQ(int(bytes[4 + std::size_t(c)]),
+                int(std::lround(srgbFromLinear(background[c]) * 255.0)))
+          << c;
+    }
+    EXPECT_EQ(bytes[3], 255);
+    EXPECT_EQ(bytes[7], 255);
+  }
 }
 
 TEST(ImageIo, ExrRoundTripIsBitExact) {
