@@ -213,6 +213,14 @@ test_binary() {  # test_binary BINARY BACKEND_NAME
   [[ $(json_field "$tmp/out" 0 width 2>/dev/null) == 32 ]] && pass || fail "--stats width"
   [[ $(json_field "$tmp/out" 0 rays 2>/dev/null) == 1024 ]] && pass || fail "--stats rays != 32*32"
   [[ $(json_field "$tmp/out" 0 mode 2>/dev/null) == mimp-conical ]] && pass || fail "--stats mode"
+  # A label that occurs nowhere renders (as without the object) but is warned about, naming it.
+  sed 's/"values": \[3\]/"values": [9]/' "$dir/scene.json" >"$dir/label9.json"
+  run "$bin" render "$dir/label9.json" -o "$dir/label9.png"
+  check_rc "render absent label" 0
+  check_file "render absent label" "$dir/label9.png"
+  check_err_contains "render absent label" "idvr: warning: $dir/label9.json: /objects/0/region/labels/values: object 'tumour' has no voxels: label 9 occurs nowhere in volume 'labels'"
+  run "$bin" render "$dir/scene.json" -o "$dir/a2.png"
+  if [[ -s $tmp/err ]]; then fail "render: stderr not empty: $(head -c 300 "$tmp/err")"; else pass; fi
 
   run "$bin" render "$dir/scene.json" -o "$dir/b.exr" --width 24 --height 16 --mode dvr --stats \
     --aov "$dir/b_aov.exr" --threads 1

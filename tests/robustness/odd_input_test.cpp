@@ -156,6 +156,33 @@ TEST(EmptyObjects, LabelAbsentRendersInEveryImportanceMode) {
   }
 }
 
+// Objects that can own nothing render as if absent (above), so the command line warns about
+// them (emptyRegionWarnings): a label that does not occur, a value range no voxel meets, a proxy
+// off the grid; each warning names the object, its field and what the volume holds. The
+// spheres' own objects, which own voxels, give none.
+TEST(EmptyObjects, ObjectsThatOwnNothingAreNamedInWarnings) {
+  SceneBuilder b = spheresScene(20, CompositingMode::Dvr);
+  EXPECT_TRUE(emptyRegionWarnings(*b.build()).empty());
+  b.addLabelObject("absent", 20.0, 1, {9, 12}, 0, constantTf(glm::vec3(0, 1, 0), 1.0f));
+  b.addRangeObject("too-bright", 5.0, 0, 5.0f, 6.0f, constantTf(glm::vec3(1, 0, 0), 1.0f));
+  b.addProxyObject("far", 50.0, tessellateSphere(glm::dvec3(-500, 900, -700), 3.0, 0.1), 0,
+                   constantTf(glm::vec3(0, 0, 1), 1.0f));
+  b.addProxyObject("near", 50.0, tessellateSphere(glm::dvec3(0.0), 3.0, 0.1), 0,
+                   constantTf(glm::vec3(0, 0, 1), 1.0f));
+  const std::vector<std::string> warnings = emptyRegionWarnings(*b.build());
+  ASSERT_EQ(warnings.size(), 3u);
+  EXPECT_NE(warnings[0].find("/region/labels/values: object 'absent' has no voxels: labels 9, 12 "
+                             "occur nowhere in volume 'labels' (its values lie in 0..3)"),
+            std::string::npos)
+      << warnings[0];
+  EXPECT_NE(warnings[1].find("/region/value_range: object 'too-bright' has no voxels"),
+            std::string::npos)
+      << warnings[1];
+  EXPECT_NE(warnings[1].find("'field' 5..6: its values lie in"), std::string::npos) << warnings[1];
+  EXPECT_NE(warnings[2].find("/region/proxy: object 'far'"), std::string::npos) << warnings[2];
+  EXPECT_NE(warnings[2].find("outside the volume's box"), std::string::npos) << warnings[2];
+}
+
 TEST(EmptyObjects, ProxyOutsideTheViewRendersLikeNoProxy) {
   for (CompositingMode mode :
        {CompositingMode::Dvr, CompositingMode::MimpConical, CompositingMode::AimcObject}) {

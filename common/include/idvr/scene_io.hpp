@@ -5,6 +5,7 @@
 
 #include <filesystem>
 #include <string>
+#include <vector>
 
 #include "idvr/scene.hpp"
 #include "idvr/volume_io.hpp"
@@ -30,5 +31,12 @@ Scene parseScene(const std::string& text, const std::filesystem::path& path,
 // scenes directly): grids match, fields and label volumes exist and have the right role,
 // importances are positive and finite, the camera is valid, sizes are in range.
 void validateScene(const Scene& scene);
+
+// Objects that can own nothing, most likely a mistake in the scene: a label that occurs in no
+// step of its volume, a value range that no voxel's value meets, a proxy whose box misses the
+// grid's at every keyframe. Such a scene renders (as without those objects), so these are
+// warnings: one line each, "file: /objects/N/region: object 'name' ...". Empty for a scene
+// whose volumes were not read.
+std::vector<std::string> emptyRegionWarnings(const Scene& scene);
 
 }  // namespace idvr

@@ -1,0 +1,122 @@
+// Objects that can own nothing (idvr/scene_io.hpp, emptyRegionWarnings): a typo in a label
+// number or a value range renders silently as a scene without the object, so the command line
+// says so.
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "idvr/region_mesh.hpp"
+#include "idvr/scene_io.hpp"
+#include "json_reader.hpp"
+
+namespace idvr {
+
+using json_input::formatNumber;
+
+namespace {
+
+bool volumesRead(const Scene& scene) {
+  return !scene.volumes.empty() &&
+         std::all_of(scene.volumes.begin(), scene.volumes.end(),
+                     [](const VolumeSeries& v) { return !v.steps.empty(); });
+}
+
+// "its values lie in lo..hi" over every step of the volume (finite values only).
+std::string valueSpan(const VolumeSeries& series) {
+  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+  for (const auto& step : series.steps)
+    for (std::size_t v = 0; v < step->grid().voxelCount(); ++v) {
+      const double value = step->valueAt(v);
+      if (!std::isfinite(value)) continue;
+      lo = std::min(lo, value);
+      hi = std::max(hi, value);
+    }
+  if (lo > hi) return "it holds no finite value";
+  return "its values lie in " + formatNumber(lo) + ".." + formatNumber(hi);
+}
+
+bool anyVoxel(const Scene& scene, const Region& region) {
+  for (int step = 0; step < std::max(1, scene.stepCount()); ++step) {
+    const std::vector<std::uint8_t> inside = regionVoxels(scene, region, step);
+    if (std::find(inside.begin(), inside.end(), std::uint8_t(1)) != inside.end()) return true;
+  }
+  return false;
+}
+
+// Whether the box of the proxy's mesh, moved to some key (or unmoved), meets the grid's box.
+bool proxyMeetsGrid(const Scene& scene, const ProxyRegion& proxy) {
+  const Grid& grid = scene.grid();
+  glm::dvec3 gridLo(std::numeric_limits<double>::infinity()), gridHi(-gridLo);
+  for (int corner = 0; corner < 8; ++corner) {
+    const glm::dvec4 index((corner & 1) ? grid.dims[0] - 0.5 : -0.5,
+                           (corner & 2) ? grid.dims[1] - 0.5 : -0.5,
+                           (corner & 4) ? grid.dims[2] - 0.5 : -0.5, 1.0);
+    const glm::dvec3 world(grid.indexToWorld * index);
+    gridLo = glm::min(gridLo, world);
+    gridHi = glm::max(gridHi, world);
+  }
+  std::vector<double> times{0.0};
+  for (const ProxyKeyframe& key : proxy.keyframes) times.push_back(key.time);
+  for (const double time : times) {
+    const glm::dmat4 m = proxy.transformAt(time);
+    glm::dvec3 lo(std::numeric_limits<double>::infinity()), hi(-lo);
+    for (const glm::dvec3& v : proxy.mesh.vertices) {
+      const glm::dvec3 w(m * glm::dvec4(v, 1.0));
+      lo = glm::min(lo, w);
+      hi = glm::max(hi, w);
+    }
+    if (glm::all(glm::lessThanEqual(lo, gridHi)) && glm::all(glm::lessThanEqual(gridLo, hi)))
+      return true;
+  }
+  return false;
+}
+
+std::string joined(const std::vector<int>& values) {
+  std::string out;
+  for (const int v : values) out += (out.empty() ? "" : ", ") + std::to_string(v);
+  return out;
+}
+
+}  // namespace
+
+std::vector<std::string> emptyRegionWarnings(const Scene& scene) {
+  std::vector<std::string> warnings;
+  if (!volumesRead(scene)) return warnings;
+  const std::string file = scene.file.string();
+  for (std::size_t o = 0; o < scene.objects.size(); ++o) {
+    const Object& object = scene.objects[o];
+    const std::string where = "/objects/" + std::to_string(o) + "/region";
+    const std::string who = "object '" + object.name + "' ";
+    const std::string after = "; it renders as if it were not in the scene";
+    if (const auto* labels = std::get_if<LabelRegion>(&object.region)) {
+      if (anyVoxel(scene, object.region)) continue;
+      const VolumeSeries& series = scene.volumes[std::size_t(labels->volume)];
+      warnings.push_back(
+          file + ": " + where + "/labels/values: " + who +
+          "has no voxels: " + (labels->labels.size() == 1 ? "label " : "labels ") +
+          joined(labels->labels) + (labels->labels.size() == 1 ? " occurs" : " occur") +
+          " nowhere in volume '" + series.name + "' (" + valueSpan(series) + ")" + after);
+    } else if (const auto* ranges = std::get_if<ValueRangeRegion>(&object.region)) {
+      if (anyVoxel(scene, object.region)) continue;
+      std::string spans;
+      for (const ValueRange& range : ranges->ranges) {
+        const VolumeSeries& series = scene.volumes[std::size_t(range.volume)];
+        spans += std::string(spans.empty() ? "" : "; ") + "'" + series.name + "' " +
+                 formatNumber(range.lo) + ".." + formatNumber(range.hi) + ": " + valueSpan(series);
+      }
+      warnings.push_back(file + ": " + where + "/value_range: " + who +
+                         "has no voxels: no voxel meets " +
+                         (ranges->ranges.size() == 1 ? "its range" : "all its ranges") + " (" +
+                         spans + ")" + after);
+    } else if (const auto* proxy = std::get_if<ProxyRegion>(&object.region)) {
+      if (proxy->mesh.vertices.empty() || proxyMeetsGrid(scene, *proxy)) continue;
+      warnings.push_back(file + ": " + where + "/proxy: " + who + "(" + proxy->description +
+                         ") lies outside the volume's box at every keyframe" + after);
+    }
+  }
+  return warnings;
+}
+
+}  // namespace idvr
