@@ -1,5 +1,5 @@
-// Classification and shading of one sample (docs/model.md, "Classification", "Shading",
-// "Opacity correction"): transfer function, the opacity/saturation level of sparseness, opacity
+// Classification and shading of one sample (docs/model.md 5, "Classification, opacity
+// correction, shading"): transfer function, the opacity/saturation level of sparseness, opacity
 // correction for the step, Blinn–Phong with every light, premultiplied result.
 #pragma once
 

@@ -28,7 +28,7 @@ glm::dvec4 compositeMip(const FrameContext& c, int object, const std::vector<Seg
 glm::dvec4 compositeXray(const FrameContext& c, int object, const std::vector<SegmentSample>& seg,
                          double level, std::uint64_t& classified);
 // Contour enhancement (Csébfalvi et al. 2001): I = g(|∇f|)·(1 − |n·v|)^k per sample, combined by
-// MIP; opacity I·level, colour the contour colour.
+// MIP; opacity I (times the level under the opacity scheme), colour the contour colour.
 glm::dvec4 compositeContour(const FrameContext& c, int object,
                             const std::vector<SegmentSample>& seg, const Ray& ray, double level,
                             std::uint64_t& classified);

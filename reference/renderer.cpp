@@ -1,5 +1,5 @@
 // The reference renderer: footprints and importance maps first, then one plain traversal per
-// pixel that applies each sample's rule (docs/model.md, "The final traversal").
+// pixel that applies each sample's rule (docs/model.md 6 "Compositing" and 8.5 "The modes").
 #include "idvr/reference/renderer.hpp"
 
 #include <algorithm>
@@ -263,10 +263,11 @@ class ReferenceRenderer final : public Renderer {
     return true;
   }
 
-  // Eq. 3: alpha_new = alpha_accum * S_o / alpha_avg over the focus footprint.
+  // Eq. 3: alpha_new = alpha_accum * S̄ / alpha_avg over the focus footprint, with S̄ the mean
+  // share of Eq. 2 below the top level where the paper has S_o (docs/model.md 8.5).
   struct VisibilityCorrection {
     double factor = 1.0;
-    double desiredLevel = 1.0;    // S_o
+    double desiredLevel = 1.0;    // S̄
     double averageOpacity = 0.0;  // alpha_avg
   };
   static VisibilityCorrection visibilityCorrection(const FrameContext& c, const ImportanceMaps& m,

@@ -267,8 +267,8 @@ void expectMatchInEveryMode(const Scene& scene, const std::string& prefix) {
   }
 }
 
-// A rest more important than the objects still owns only what they leave (docs/model.md,
-// "Objects"): both backends, every mode, the rest at importance 20 above the tumour's 10 and the
+// A rest more important than the objects still owns only what they leave (docs/model.md
+// 4): both backends, every mode, the rest at importance 20 above the tumour's 10 and the
 // organ's 4, so the levels, cuts and occluders change with it while ownership does not.
 TEST(FastDifferential, ARestAboveTheObjectsOwnsOnlyWhatTheyLeave) {
   SceneBuilder b = spheresBuilder();
@@ -278,7 +278,7 @@ TEST(FastDifferential, ARestAboveTheObjectsOwnsOnlyWhatTheyLeave) {
   expectMatchInEveryMode(scene, "rest_above_");
 }
 
-// An eye inside a proxy starts inside it (docs/model.md, "Objects"): the crossings behind the ray's
+// An eye inside a proxy starts inside it (docs/model.md 4): the crossings behind the ray's
 // origin count, in both backends, with Embree crossings and brute-force ones. A sphere proxy
 // around the inside view's eye, more important than the tumour, in every mode.
 TEST(FastDifferential, AnEyeInsideAProxyStartsInsideIt) {

@@ -528,8 +528,8 @@ ExpectedRay bruteForce(const WalkCase& c, const Ray& ray) {
   e.last = range.last;
   e.owner.assign(std::size_t(range.last - range.first + 1), -1);
   e.voxel.assign(e.owner.size(), {-1, -1, -1});
-  // The crossings of the ray's line: those behind the origin count too (docs/model.md,
-  // "Objects"), as the reversed ray's at t > 0.
+  // The crossings of the ray's line: those behind the origin count too (docs/model.md
+  // 4), as the reversed ray's at t > 0.
   std::vector<std::vector<double>> crossings;
   std::vector<int> behind;
   for (const int p : c.proxies) {

@@ -107,7 +107,7 @@ TEST(ReferenceDvr, NoImportanceDifferenceMeansPlainDvrInEveryMode) {
   }
 }
 
-// The rest owns what no other object claims, whatever its importance (docs/model.md, "Objects"):
+// The rest owns what no other object claims, whatever its importance (docs/model.md 4):
 // plain DVR gives importance no other role, so raising the rest above the objects changes no
 // pixel. Ranked by importance like an object, the rest (which contains everything) used to
 // claim every sample of the less important objects, and they vanished.
@@ -136,7 +136,7 @@ TEST(ReferenceDvr, TheRestOwnsOnlyWhatNoObjectClaimsWhateverItsImportance) {
       ASSERT_EQ(images[i].pixels()[j], images[0].pixels()[j]) << "rest " << i << " pixel " << j;
 }
 
-// A ray that starts inside a proxy starts inside it (docs/model.md, "Objects"): from the centre
+// A ray that starts inside a proxy starts inside it (docs/model.md 4): from the centre
 // of a sphere proxy of radius 6 (constant green, opacity 0.1 per unit; the rest invisible), every
 // ray composites the proxy over its 6 units to the surface and nothing after it:
 // 1 - 0.9^6 = 0.47, within one sample of Δt = 0.5. Counting only crossings ahead of the eye made

@@ -1,6 +1,6 @@
 // 2D operations on footprint images that importance compositing needs, shared by both backends
 // so they agree exactly: the chamfer distance transform (Borgefors 1986), dilation by a disc,
-// and box averaging (docs/model.md, "Footprints" and "Countersink").
+// and box averaging (docs/model.md 8.1 "Footprints" and 8.3 "Cut depths").
 #pragma once
 
 #include <vector>

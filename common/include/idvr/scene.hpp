@@ -197,9 +197,10 @@ struct Scene {
   double effectiveOpacityUnitDistance() const;
   // Index of the object named `name`, or -1.
   int findObject(const std::string& name) const;
-  // The objects in the order in which they claim samples (docs/model.md, "Objects"): decreasing
-  // importance, equal importances in the scene's order, and the rest always last whatever its
-  // importance, since it contains everything and would leave nothing to an object behind it.
+  // The objects in the order in which they claim samples (docs/model.md 4, "Object membership"):
+  // decreasing importance, equal importances in the scene's order, and the rest always last
+  // whatever its importance, since it contains everything and would leave nothing to an object
+  // behind it.
   std::vector<int> ownershipOrder() const;
 };
 
