@@ -40,8 +40,7 @@ int main(int argc, char** argv) {
   } catch (const CLI::CallForAllHelp& e) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
-    printError(e.what());
-    std::fputs("Run with --help for usage.\n", stderr);
+    printError(std::string(e.what()) + " (run with --help for usage)");
     return kExitBadInput;
   }
 

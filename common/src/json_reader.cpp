@@ -237,6 +237,17 @@ int editDistance(std::string_view a, std::string_view b) {
 
 std::string nearestHint(const std::string& word, const std::vector<std::string>& candidates,
                         const std::string& listLabel) {
+  // A word that begins one or more names is most likely one of them cut short ("mimp").
+  std::vector<std::string> extending;
+  if (word.size() >= 2)
+    for (const std::string& c : candidates)
+      if (c.size() > word.size() && c.compare(0, word.size(), word) == 0) extending.push_back(c);
+  if (!extending.empty() && extending.size() <= 3) {
+    std::string names;
+    for (std::size_t i = 0; i < extending.size(); ++i)
+      names += (i == 0 ? "'" : (i + 1 == extending.size() ? " or '" : ", '")) + extending[i] + "'";
+    return "; did you mean " + names + "?";
+  }
   const std::string* best = nullptr;
   int bestDistance = std::numeric_limits<int>::max();
   for (const std::string& c : candidates) {

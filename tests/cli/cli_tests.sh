@@ -140,6 +140,8 @@ test_binary() {  # test_binary BINARY BACKEND_NAME
   check_err_contains "no subcommand" "idvr: error: "
   run "$bin" frobnicate
   check_rc "unknown subcommand" 2
+  check_err_contains "unknown subcommand" "(run with --help for usage)"
+  [[ $(wc -l <"$tmp/err") -eq 1 ]] && pass || fail "unknown subcommand: $(wc -l <"$tmp/err") lines on stderr"
   run "$bin" render "$dir/x.json" -o "$dir/x.png" --no-such-option
   check_rc "unknown option" 2
   check_no_file "unknown option" "$dir/x.png"

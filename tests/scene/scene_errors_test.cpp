@@ -133,6 +133,10 @@ TEST_F(SceneErrors, EnumValueSuggestsTheNearest) {
   scene = baseScene();
   scene["compositing"] = Json{{"mode", "mimp-conic"}};
   expectError(scene, "/compositing/mode", {"did you mean 'mimp-conical'?"});
+  // A word that begins names suggests those (the nearest by edit distance was 'vpimc').
+  scene = baseScene();
+  scene["compositing"] = Json{{"mode", "mimp"}};
+  expectError(scene, "/compositing/mode", {"did you mean 'mimp-cylindrical' or 'mimp-conical'?"});
   scene = baseScene();
   scene["compositing"] = Json{{"mode", "something-else-entirely"}};
   expectError(scene, "/compositing/mode", {"valid values are:", "aimc-object"});
