@@ -231,6 +231,14 @@ std::vector<PlannedFrame> planFrames(const Scene& scene, const RenderOptions& o,
   const bool orbiting = o.azimuth || o.elevation || o.distance || turntable;
   std::optional<Orbit> orbit;
   if (orbiting) orbit = orbitFromScene(scene, o);
+  // Where the scene's own camera sits on the orbit, for --stats: the angles that --azimuth and
+  // --elevation would take to render this view again. None for a camera on the orbit's axis
+  // line or at the grid centre, which those options refuse as well.
+  std::optional<Orbit> seen;
+  if (!orbiting) try {
+      seen = orbitFromScene(scene, o);
+    } catch (const InputError&) {
+    }
 
   const int count = o.frames.value_or(1);
   std::vector<PlannedFrame> frames(std::size_t(count), PlannedFrame{});
@@ -254,6 +262,9 @@ std::vector<PlannedFrame> planFrames(const Scene& scene, const RenderOptions& o,
       request.camera = orbitCameraAt(scene, o, *orbit, azimuth);
       frame.azimuth = azimuth;
       frame.elevation = orbit->elevation;
+    } else if (seen) {
+      frame.azimuth = seen->azimuth;
+      frame.elevation = seen->elevation;
     }
     frame.output = o.frames ? framePath(o.output, i) : fs::path(o.output);
     if (!o.aov.empty()) frame.aov = o.frames ? framePath(o.aov, i) : fs::path(o.aov);

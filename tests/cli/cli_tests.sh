@@ -215,6 +215,9 @@ test_binary() {  # test_binary BINARY BACKEND_NAME
   [[ $(json_field "$tmp/out" 0 width 2>/dev/null) == 32 ]] && pass || fail "--stats width"
   [[ $(json_field "$tmp/out" 0 rays 2>/dev/null) == 1024 ]] && pass || fail "--stats rays != 32*32"
   [[ $(json_field "$tmp/out" 0 mode 2>/dev/null) == mimp-conical ]] && pass || fail "--stats mode"
+  # The scene's own orbit camera (azimuth 30, elevation 20) is reported as such.
+  [[ $(json_field "$tmp/out" 0 azimuth 2>/dev/null) == 30.0 ]] && pass || fail "--stats azimuth of the scene camera"
+  [[ $(json_field "$tmp/out" 0 elevation 2>/dev/null) == 20.0 ]] && pass || fail "--stats elevation of the scene camera"
   # A label that occurs nowhere renders (as without the object) but is warned about, naming it.
   sed 's/"values": \[3\]/"values": [9]/' "$dir/scene.json" >"$dir/label9.json"
   run "$bin" render "$dir/label9.json" -o "$dir/label9.png"
