@@ -1,8 +1,10 @@
 #include "json_reader.hpp"
 
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <fstream>
 #include <limits>
 #include <set>
@@ -207,8 +209,12 @@ std::string readTextFile(const std::filesystem::path& path) {
   std::error_code ec;
   if (std::filesystem::is_directory(path, ec))
     throw InputError(path.string(), "", "is a folder, expected a file");
+  errno = 0;
   std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path.string(), "", "cannot open file");
+  if (!in)
+    throw InputError(path.string(), "",
+                     errno != 0 ? "cannot open file: " + std::string(std::strerror(errno))
+                                : std::string("cannot open file"));
   std::ostringstream buffer;
   buffer << in.rdbuf();
   if (in.bad()) throw InputError(path.string(), "", "cannot read file");

@@ -15,6 +15,7 @@ struct SceneParseContext {
   std::string file;                      // the scene file, for messages
   std::filesystem::path folder;          // relative paths in the scene are relative to it
   std::filesystem::path dataDir;         // what "${data}" at the start of a path stands for
+  std::string dataDirOrigin;             // where dataDir came from, for messages
   std::vector<std::string> volumeNames;  // in file order, as Scene::volumes
   std::vector<VolumeRole> volumeRoles;
 

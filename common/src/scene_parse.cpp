@@ -30,6 +30,9 @@ struct VolumeSpec {
   std::vector<std::filesystem::path> files;  // one per step
   std::vector<std::string> fileJsonPaths;    // where each file is named, for messages
   VolumeReadOptions read;
+  // For a path that starts with ${data}: what ${data} was and where that came from, added to
+  // the message when the file is missing (a wrong data folder is the likeliest cause).
+  std::string dataNote;
 };
 
 // Formats the one "%d"-like conversion of a time-series pattern ("step%02d.nii").
@@ -123,6 +126,14 @@ VolumeSpec parseVolume(const std::string& name, const Node& node,
     spec.files.push_back(context.resolvePath(node["path"]));
     spec.fileJsonPaths.push_back(node["path"].path());
   }
+  auto viaData = [](const Node& p) {
+    return p.string().compare(0, kDataPrefix.size(), kDataPrefix) == 0;
+  };
+  const std::vector<Node> named =
+      hasPaths ? node["paths"].elements(1) : std::vector<Node>{node["path"]};
+  if (std::any_of(named.begin(), named.end(), viaData))
+    spec.dataNote = "${data} is '" + context.dataDir.string() + "' (" + context.dataDirOrigin +
+                    "; set it with --data, IDVR_DATA or the scene's \"data\")";
   if (const auto raw = node.find("raw")) spec.read.raw = parseRawLayout(*raw);
   if (const auto policy = node.find("non_finite"))
     spec.read.nonFinite = policy->choice<NonFinitePolicy>(
@@ -137,14 +148,22 @@ VolumeSpec parseVolume(const std::string& name, const Node& node,
 }
 
 std::filesystem::path chooseDataDir(const Node& root, const SceneParseContext& context,
-                                    const SceneLoadOptions& options) {
-  if (!options.dataDir.empty()) return options.dataDir;
-  if (const char* env = std::getenv("IDVR_DATA"); env && *env) return env;
+                                    const SceneLoadOptions& options, std::string& origin) {
+  if (!options.dataDir.empty()) {
+    origin = "given by --data";
+    return options.dataDir;
+  }
+  if (const char* env = std::getenv("IDVR_DATA"); env && *env) {
+    origin = "from IDVR_DATA";
+    return env;
+  }
   if (const auto data = root.find("data")) {
     const std::filesystem::path p = data->string();
     if (p.empty()) data->fail("empty path");
+    origin = "from the scene's \"data\"";
     return p.is_absolute() ? p : context.folder / p;
   }
+  origin = "the default, relative to the current folder";
   return "../shared/data";
 }
 
@@ -347,7 +366,11 @@ void readVolumes(Scene& scene, const std::vector<VolumeSpec>& specs,
       try {
         volume = readVolume(spec.files[s], read);
       } catch (const InputError& e) {
-        throw InputError(file, where, stepNote + e.what());
+        std::error_code ec;
+        const bool missing = !std::filesystem::exists(spec.files[s], ec);
+        throw InputError(
+            file, where,
+            stepNote + e.what() + (missing && !spec.dataNote.empty() ? "; " + spec.dataNote : ""));
       } catch (const std::exception& e) {
         throw InputError(file, where,
                          stepNote + spec.files[s].string() + ": cannot read volume: " + e.what());
@@ -410,7 +433,7 @@ Scene parseScene(const std::string& text, const std::filesystem::path& path,
   const Node version = root["version"];
   if (version.integer(std::numeric_limits<int>::min(), std::numeric_limits<int>::max()) != 1)
     version.fail("unsupported scene format version (this program reads version 1)");
-  context.dataDir = chooseDataDir(root, context, options);
+  context.dataDir = chooseDataDir(root, context, options, context.dataDirOrigin);
 
   std::vector<VolumeSpec> specs;
   const Node volumes = root["volumes"];
@@ -443,7 +466,19 @@ Scene parseScene(const std::string& text, const std::filesystem::path& path,
 }
 
 Scene loadScene(const std::filesystem::path& path, const SceneLoadOptions& options) {
-  return parseScene(json_input::readTextFile(path), path, options);
+  const std::string text = json_input::readTextFile(path);
+  // A volume or an image given where the scene belongs would otherwise get a JSON syntax error
+  // about an invalid literal '<U+001F>'.
+  const std::string_view head(text.data(), std::min<std::size_t>(text.size(), 512));
+  if (head.size() >= 2 && head[0] == '\x1f' && head[1] == '\x8b')
+    throw InputError(path.string(), "",
+                     "not a scene file: it is gzip-compressed data (a volume? a scene is JSON "
+                     "text that names its volumes under \"volumes\", docs/scene-format.md)");
+  if (head.find('\0') != std::string_view::npos)
+    throw InputError(path.string(), "",
+                     "not a scene file: it holds binary data (a scene is JSON text, "
+                     "docs/scene-format.md)");
+  return parseScene(text, path, options);
 }
 
 }  // namespace idvr

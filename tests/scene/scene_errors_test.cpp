@@ -126,6 +126,49 @@ TEST_F(SceneErrors, MissingRequiredKey) {
   expectError(scene, "/volumes/t1", {"'path'"});
 }
 
+// A volume under ${data} that is missing says what ${data} was and where that came from: a wrong
+// data folder is the likeliest cause. A missing file named without ${data} gets no such note.
+TEST_F(SceneErrors, MissingFileUnderDataSaysWhatDataIs) {
+  Json scene = baseScene();
+  scene["volumes"]["t1"]["path"] = "${data}/absent/t1.raw";
+  SceneLoadOptions options;
+  options.dataDir = folder_ / "data";
+  expectErrorText(scene.dump(2), "/volumes/t1/path",
+                  {"absent/t1.raw", "no such file",
+                   "${data} is '" + (folder_ / "data").string() + "' (given by --data;"},
+                  options);
+  scene["volumes"]["t1"]["path"] = "absent.raw";
+  const InputError e =
+      expectErrorText(scene.dump(2), "/volumes/t1/path", {"no such file"}, options);
+  EXPECT_EQ(std::string(e.what()).find("${data}"), std::string::npos) << e.what();
+}
+
+// A volume or an image given as the scene is named for what it is, not reported as a JSON syntax
+// error about an invalid literal.
+TEST_F(SceneErrors, AVolumeGivenAsTheSceneIsNamed) {
+  const fs::path gz = folder_ / "t1c.nii.gz";
+  writeBytes(gz, {0x1f, 0x8b, 0x08, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x03});
+  try {
+    loadScene(gz);
+    ADD_FAILURE() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.file(), gz.string());
+    EXPECT_NE(std::string(e.what()).find("not a scene file: it is gzip-compressed data"),
+              std::string::npos)
+        << e.what();
+  }
+  const fs::path png = folder_ / "slice.png";
+  writeBytes(png, {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n', 0, 0, 0, 13});
+  try {
+    loadScene(png);
+    ADD_FAILURE() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("not a scene file: it holds binary data"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
 TEST_F(SceneErrors, EnumValueSuggestsTheNearest) {
   Json scene = baseScene();
   scene["objects"][0]["style"] = "dvrr";
