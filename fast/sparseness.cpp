@@ -41,32 +41,46 @@ glm::dmat3 gradientToWorld(const Grid& grid) {
   return glm::transpose(glm::inverse(glm::dmat3(grid.indexToWorld)));
 }
 
-// Central differences of voxel values (edge voxels repeated), Hessian, world-space keys.
+// Central differences of voxel values (one-sided at the grid's faces), the Hessian from the
+// nearest three voxels per axis, world-space keys: the reference's arithmetic, term for term.
 ThinningKeys thinningKeys(const Volume& field, const glm::dmat3& A, int i, int j, int k) {
   const auto& dims = field.dims();
-  auto f = [&](int dx, int dy, int dz) {
-    return double(field.value(std::clamp(i + dx, 0, dims[0] - 1),
-                              std::clamp(j + dy, 0, dims[1] - 1),
-                              std::clamp(k + dz, 0, dims[2] - 1)));
-  };
-  auto at = [&](int a, int sa, int b, int sb) {
-    int o[3] = {0, 0, 0};
-    o[a] += sa;
-    o[b] += sb;
-    return f(o[0], o[1], o[2]);
-  };
-  glm::dvec3 g;
+  const int voxel[3] = {i, j, k};
+  auto f = [&](const int(&o)[3]) { return double(field.value(i + o[0], j + o[1], k + o[2])); };
+  int below[3], above[3];
+  for (int a = 0; a < 3; ++a) {
+    below[a] = voxel[a] > 0 ? 1 : 0;
+    above[a] = voxel[a] < dims[a] - 1 ? 1 : 0;
+  }
+  glm::dvec3 g(0.0);
   glm::dmat3 h(0.0);
-  const double centre = f(0, 0, 0);
   for (int a = 0; a < 3; ++a) {
     int p[3] = {0, 0, 0}, m[3] = {0, 0, 0};
-    p[a] = 1;
-    m[a] = -1;
-    g[a] = 0.5 * (f(p[0], p[1], p[2]) - f(m[0], m[1], m[2]));
-    h[a][a] = f(p[0], p[1], p[2]) - 2.0 * centre + f(m[0], m[1], m[2]);
-    for (int b = a + 1; b < 3; ++b)
-      h[a][b] = h[b][a] =
-          0.25 * (at(a, 1, b, 1) - at(a, 1, b, -1) - at(a, -1, b, 1) + at(a, -1, b, -1));
+    p[a] = above[a];
+    m[a] = -below[a];
+    const int span = above[a] + below[a];
+    if (span > 0) g[a] = (f(p) - f(m)) / span;
+    if (dims[a] >= 3) {
+      const int centre = std::clamp(voxel[a], 1, dims[a] - 2) - voxel[a];
+      int lo[3] = {0, 0, 0}, mid[3] = {0, 0, 0}, hi[3] = {0, 0, 0};
+      lo[a] = centre - 1;
+      mid[a] = centre;
+      hi[a] = centre + 1;
+      h[a][a] = f(hi) - 2.0 * f(mid) + f(lo);
+    }
+    for (int b = a + 1; b < 3; ++b) {
+      const int spanB = above[b] + below[b];
+      if (span == 0 || spanB == 0) continue;
+      auto at = [&](int sa, int sb) {
+        int o[3] = {0, 0, 0};
+        o[a] = sa;
+        o[b] = sb;
+        return f(o);
+      };
+      h[a][b] = h[b][a] = (at(above[a], above[b]) - at(above[a], -below[b]) -
+                           at(-below[a], above[b]) + at(-below[a], -below[b])) /
+                          (span * spanB);
+    }
   }
   const glm::dvec3 gw = A * g;
   const glm::dmat3 hw = A * h * glm::transpose(A);

@@ -81,31 +81,46 @@ bool screenDoorVisible(const std::array<int, 3>& voxel, int period, double level
 
 ThinningKeys thinningKeys(const Volume& field, const std::array<int, 3>& voxel) {
   const auto& dims = field.dims();
-  auto f = [&](int dx, int dy, int dz) {
-    return double(field.value(std::clamp(voxel[0] + dx, 0, dims[0] - 1),
-                              std::clamp(voxel[1] + dy, 0, dims[1] - 1),
-                              std::clamp(voxel[2] + dz, 0, dims[2] - 1)));
+  auto f = [&](const std::array<int, 3>& offset) {
+    return double(field.value(voxel[0] + offset[0], voxel[1] + offset[1], voxel[2] + offset[2]));
   };
-  auto offset = [](int axis, int amount) {
-    std::array<int, 3> o{0, 0, 0};
-    o[axis] = amount;
-    return o;
-  };
-  glm::dvec3 g;
-  glm::dmat3 h(0.0);
-  const double centre = f(0, 0, 0);
+  // Per axis: how far the difference reaches below and above the voxel (1, or 0 at the grid's
+  // face), so that a face voxel takes the one-sided difference rather than half of it.
+  std::array<int, 3> below{}, above{};
   for (int a = 0; a < 3; ++a) {
-    const auto p = offset(a, 1), m = offset(a, -1);
-    g[a] = 0.5 * (f(p[0], p[1], p[2]) - f(m[0], m[1], m[2]));
-    h[a][a] = f(p[0], p[1], p[2]) - 2.0 * centre + f(m[0], m[1], m[2]);
+    below[a] = voxel[a] > 0 ? 1 : 0;
+    above[a] = voxel[a] < dims[a] - 1 ? 1 : 0;
+  }
+  glm::dvec3 g(0.0);
+  glm::dmat3 h(0.0);
+  for (int a = 0; a < 3; ++a) {
+    std::array<int, 3> p{0, 0, 0}, m{0, 0, 0};
+    p[a] = above[a];
+    m[a] = -below[a];
+    const int span = above[a] + below[a];
+    if (span > 0) g[a] = (f(p) - f(m)) / span;
+    // The second difference of the nearest three voxels along the axis (centred on the voxel
+    // inside the grid, on its neighbour at a face); none on an axis of fewer than three.
+    if (dims[a] >= 3) {
+      const int centre = std::clamp(voxel[a], 1, dims[a] - 2) - voxel[a];
+      std::array<int, 3> lo{0, 0, 0}, mid{0, 0, 0}, hi{0, 0, 0};
+      lo[a] = centre - 1;
+      mid[a] = centre;
+      hi[a] = centre + 1;
+      h[a][a] = f(hi) - 2.0 * f(mid) + f(lo);
+    }
     for (int b = a + 1; b < 3; ++b) {
+      const int spanB = above[b] + below[b];
+      if (span == 0 || spanB == 0) continue;
       auto at = [&](int sa, int sb) {
         std::array<int, 3> o{0, 0, 0};
-        o[a] += sa;
-        o[b] += sb;
-        return f(o[0], o[1], o[2]);
+        o[a] = sa;
+        o[b] = sb;
+        return f(o);
       };
-      h[a][b] = h[b][a] = 0.25 * (at(1, 1) - at(1, -1) - at(-1, 1) + at(-1, -1));
+      h[a][b] = h[b][a] = (at(above[a], above[b]) - at(above[a], -below[b]) -
+                           at(-below[a], above[b]) + at(-below[a], -below[b])) /
+                          (span * spanB);
     }
   }
   // World space: g_w = A g, H_w = A H A^T with A the inverse transpose of index-to-world.

@@ -18,8 +18,8 @@ bool screenDoorVisible(const std::array<int, 3>& voxel, int period, double level
 
 // Volume thinning keys of one voxel: world-space gradient magnitude and iso-surface curvature
 // magnitude sqrt(k1^2 + k2^2) = ||G||_F, G = -P H P / |g| (Kindlmann et al. 2003), both from
-// central differences of the voxel values, indices clamped to the grid (so at the border a
-// difference spans one voxel, not two).
+// central differences of the voxel values (one-sided at the grid's faces; the second differences
+// of the nearest three voxels per axis).
 struct ThinningKeys {
   double gradientMagnitude = 0.0;
   double curvatureMagnitude = 0.0;

@@ -67,6 +67,19 @@ TEST(ReferenceSparseness, ThinningKeysMatchAnalyticFields) {
   const auto r = reference::thinningKeys(ramp, {10, 12, 14});
   EXPECT_NEAR(r.gradientMagnitude, 3.0, 1e-5);
   EXPECT_NEAR(r.curvatureMagnitude, 0.0, 1e-6);
+  // At the grid's faces and corners too: one-sided differences there (clamped indices halved
+  // the gradient at a face, and read a first difference as the Hessian, curvature 0.72 on a
+  // plane).
+  Volume oblique(grid, VoxelType::Float32);
+  for (int k = 0; k < 41; ++k)
+    for (int j = 0; j < 41; ++j)
+      for (int i = 0; i < 41; ++i) oblique.setValueAt(oblique.index(i, j, k), float(i + j));
+  for (const std::array<int, 3> voxel :
+       {std::array<int, 3>{0, 8, 8}, {40, 8, 8}, {0, 0, 0}, {40, 40, 40}, {8, 0, 40}, {8, 8, 8}}) {
+    const auto e = reference::thinningKeys(oblique, voxel);
+    EXPECT_NEAR(e.gradientMagnitude, std::sqrt(2.0) / 2.0, 1e-12) << voxel[0] << "," << voxel[1];
+    EXPECT_NEAR(e.curvatureMagnitude, 0.0, 1e-12) << voxel[0] << "," << voxel[1];
+  }
   for (int offset : {6, 10, 15}) {
     const auto s = reference::thinningKeys(radial, {20 + offset, 20, 20});
     const double radius = 2.0 * offset;
