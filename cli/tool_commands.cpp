@@ -171,7 +171,21 @@ int runPhantom(const PhantomOptions& o) {
       outputs.addVolume(paths[i], "--output", volumes[i].second);
     outputs.commit();
   }
-  for (const fs::path& path : paths) std::printf("%s\n", path.string().c_str());
+  for (std::size_t i = 0; i < paths.size(); ++i) {
+    const fs::path& path = paths[i];
+    // A raw file has no header: what reading it back takes.
+    std::string ext = path.extension().string();
+    std::transform(ext.begin(), ext.end(), ext.begin(),
+                   [](unsigned char c) { return char(std::tolower(c)); });
+    if (ext == ".raw") {
+      const Volume& v = volumes[i].second;
+      std::printf("%s (raw, no header: read it with --raw-dims %d %d %d --raw-type %s)\n",
+                  path.string().c_str(), v.dims()[0], v.dims()[1], v.dims()[2],
+                  voxelTypeName(v.type()));
+    } else {
+      std::printf("%s\n", path.string().c_str());
+    }
+  }
   throwIfInterrupted();
   return kExitOk;
 }

@@ -251,7 +251,9 @@ Volume readVolume(const fs::path& path, const VolumeReadOptions& options) {
     volume = detail::readRawFile(path, *options.raw, options);
   } else if (detail::lowerExtension(path) == ".raw") {
     throw InputError(path.string(), "raw layout",
-                     "a .raw file has no header: its dimensions and voxel type must be given");
+                     "a .raw file has no header: give its dimensions (and its voxel type, "
+                     "default uint8): --raw-dims and --raw-type for idvr info, a \"raw\" block "
+                     "in a scene (docs/scene-format.md)");
   } else {
     volume = detail::readItkFile(path, options);
   }

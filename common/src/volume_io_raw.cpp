@@ -56,8 +56,9 @@ Volume readRawFile(const fs::path& path, const RawLayout& layout,
     // A longer file usually means the stated layout is wrong (dimensions or type), so reading a
     // prefix would silently give garbage.
     throw InputError(file, "size",
-                     "size mismatch: a raw file must be exactly " + std::to_string(expected) +
-                         " bytes (" + layoutText + "), found " + std::to_string(found));
+                     "the layout (" + layoutText + ") needs exactly " + std::to_string(expected) +
+                         " bytes, the file has " + std::to_string(found) +
+                         ": the dimensions or the voxel type are wrong");
   }
 
   const glm::dmat3 identity(1.0);
