@@ -73,8 +73,8 @@ TEST_F(ReadErrors, TruncatedAndOverlongRaw) {
   EXPECT_TRUE(contains(message, "found 2015")) << message;
   writeBytes(folder_ / "long.raw", 2017);
   message = errorOf(folder_ / "long.raw", options);
-  EXPECT_TRUE(contains(message, "exactly 2016 bytes")) << message;
-  EXPECT_TRUE(contains(message, "found 2017")) << message;
+  EXPECT_TRUE(contains(message, "needs exactly 2016 bytes, the file has 2017")) << message;
+  EXPECT_TRUE(contains(message, "the dimensions or the voxel type are wrong")) << message;
 }
 
 TEST_F(ReadErrors, RawLayoutWithZeroDimension) {
