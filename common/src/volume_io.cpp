@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <map>
 #include <sstream>
 
 #include "idvr/error.hpp"
@@ -293,6 +294,18 @@ std::string describeVolume(const fs::path& path, const Volume& volume) {
   out << "spacing: " << grid.spacing[0] << " x " << grid.spacing[1] << " x " << grid.spacing[2]
       << "\n";
   out << "value range: " << lo << " .. " << hi << "\n";
+  // An integer volume of few values is most likely a segmentation: its labels and their voxel
+  // counts, for choosing an object's "values".
+  if (volume.type() != VoxelType::Float32 && hi - lo < 65536.0) {
+    std::map<long, std::size_t> counts;
+    for (std::size_t v = 0; v < grid.voxelCount() && counts.size() <= 256; ++v)
+      ++counts[long(volume.valueAt(v))];
+    if (counts.size() <= 256) {
+      out << "values present (voxels): " << counts.size() << ":";
+      for (const auto& [value, count] : counts) out << " " << value << " (" << count << ")";
+      out << "\n";
+    }
+  }
   out << "origin: " << tidy(m[3][0]) << " " << tidy(m[3][1]) << " " << tidy(m[3][2]) << "\n";
   for (int row = 0; row < 3; ++row) {
     out << "direction row " << row << ":";

@@ -165,7 +165,8 @@ TEST_F(WriteVolume, DescribeNamesFormatTypeAndGeometry) {
   const std::string text = describeVolume(folder_ / "v.nii.gz", readVolume(folder_ / "v.nii.gz"));
   for (const char* expected : {"format: NIfTI\n", "dimensions: 5 x 7 x 3", "voxel type: int16\n",
                                "spacing: 0.5 x 1.25 x 2\n", "value range: -1000 .. 2000\n",
-                               "origin: -12.5 7.25 30\n", "direction row 0: 0.866025 -0.5 0\n"}) {
+                               "origin: -12.5 7.25 30\n", "direction row 0: 0.866025 -0.5 0\n",
+                               "values present (voxels): 3: -1000 (1) 0 (103) 2000 (1)\n"}) {
     EXPECT_NE(text.find(expected), std::string::npos) << "missing '" << expected << "' in\n"
                                                       << text;
   }
