@@ -301,6 +301,8 @@ int runRender(const RenderOptions& o) {
   SceneLoadOptions loadOptions;
   if (!o.dataDir.empty()) loadOptions.dataDir = o.dataDir;
   const auto scene = std::make_shared<const Scene>(loadScene(o.scene, loadOptions));
+  for (const std::string& warning : scene->warnings)
+    std::fprintf(stderr, "idvr: warning: %s\n", warning.c_str());
   for (const std::string& warning : emptyRegionWarnings(*scene))
     std::fprintf(stderr, "idvr: warning: %s\n", warning.c_str());
   const std::vector<PlannedFrame> frames = planFrames(*scene, o, mode);

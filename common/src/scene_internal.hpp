@@ -29,7 +29,9 @@ struct SceneParseContext {
 
 // The user's objects in file order ("/objects"), then the rest object ("/rest" or, when absent,
 // an invisible one with an empty transfer function).
-std::vector<Object> parseObjects(const json_input::Node& root, const SceneParseContext& context);
+// `warnings` receives settings that have no effect (see Scene::warnings).
+std::vector<Object> parseObjects(const json_input::Node& root, const SceneParseContext& context,
+                                 std::vector<std::string>& warnings);
 
 // The JSON path of object `index` of a scene: "/objects/<i>", or "/rest" for the rest object.
 std::string objectPath(const Scene& scene, std::size_t index);

@@ -449,7 +449,7 @@ Scene parseScene(const std::string& text, const std::filesystem::path& path,
   scene.file = path;
   for (const VolumeSpec& spec : specs) scene.volumes.push_back({spec.name, spec.role, {}});
   scene.times = parseTimes(root, specs);
-  scene.objects = parseObjects(root, context);
+  scene.objects = parseObjects(root, context, scene.warnings);
   const CameraSpec camera = parseCamera(root);
   scene.lights = parseLights(root);
   scene.render = parseRender(root);

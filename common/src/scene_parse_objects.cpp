@@ -145,7 +145,17 @@ ContourSettings parseContour(const Node& node) {
   return c;
 }
 
-Sparseness parseSparseness(const Node& node) {
+const char* schemeName(SparsenessScheme scheme) {
+  switch (scheme) {
+    case SparsenessScheme::Opacity: return "opacity";
+    case SparsenessScheme::ScreenDoor: return "screen-door";
+    case SparsenessScheme::Thinning: return "thinning";
+    case SparsenessScheme::Style: return "style";
+  }
+  return "?";
+}
+
+Sparseness parseSparseness(const Node& node, std::vector<std::string>& warnings) {
   node.expectObject(
       {"scheme", "saturation", "style", "period", "minimum", "thinning_surface_fraction"});
   Sparseness s;
@@ -161,6 +171,20 @@ Sparseness parseSparseness(const Node& node) {
   if (const auto period = node.find("period")) s.screenDoorPeriod = int(period->integer(1, 32));
   s.minimum = float(node.number("minimum", s.minimum));
   s.thinningSurfaceFraction = node.number("thinning_surface_fraction", s.thinningSurfaceFraction);
+  // A setting of another scheme is accepted (a scene may switch schemes back and forth) but
+  // does nothing, which a user should hear about.
+  const struct {
+    const char* key;
+    SparsenessScheme scheme;
+  } owned[] = {{"saturation", SparsenessScheme::Opacity},
+               {"period", SparsenessScheme::ScreenDoor},
+               {"thinning_surface_fraction", SparsenessScheme::Thinning},
+               {"style", SparsenessScheme::Style}};
+  for (const auto& setting : owned)
+    if (node.has(setting.key) && s.scheme != setting.scheme)
+      warnings.push_back(node.file() + ": " + node.path() + "/" + setting.key +
+                         ": has no effect: it belongs to the '" + schemeName(setting.scheme) +
+                         "' scheme, and the scheme is '" + schemeName(s.scheme) + "'");
   return s;
 }
 
@@ -306,7 +330,8 @@ Region parseRegion(const Node& node, const SceneParseContext& context) {
 
 }  // namespace
 
-std::vector<Object> parseObjects(const Node& root, const SceneParseContext& context) {
+std::vector<Object> parseObjects(const Node& root, const SceneParseContext& context,
+                                 std::vector<std::string>& warnings) {
   std::vector<Object> objects;
   if (const auto list = root.find("objects")) {
     for (const Node& node : list->elements()) {
@@ -319,7 +344,7 @@ std::vector<Object> parseObjects(const Node& root, const SceneParseContext& cont
       object.importance = node.number("importance", object.importance);
       object.region = parseRegion(node["region"], context);
       object.appearance = parseAppearance(node, context);
-      if (const auto s = node.find("sparseness")) object.sparseness = parseSparseness(*s);
+      if (const auto s = node.find("sparseness")) object.sparseness = parseSparseness(*s, warnings);
       objects.push_back(std::move(object));
     }
   }
@@ -332,7 +357,7 @@ std::vector<Object> parseObjects(const Node& root, const SceneParseContext& cont
         {"field", "transfer_function", "shading", "style", "contour", "sparseness", "importance"});
     rest.importance = node->number("importance", rest.importance);
     rest.appearance = parseAppearance(*node, context);
-    if (const auto s = node->find("sparseness")) rest.sparseness = parseSparseness(*s);
+    if (const auto s = node->find("sparseness")) rest.sparseness = parseSparseness(*s, warnings);
   } else {
     // Invisible: an empty transfer function classifies everything as transparent.
     for (std::size_t i = 0; i < context.volumeRoles.size(); ++i) {

@@ -169,6 +169,31 @@ TEST_F(SceneErrors, AVolumeGivenAsTheSceneIsNamed) {
   }
 }
 
+// A setting of another sparseness scheme is accepted but does nothing: the scene says so in its
+// warnings (which idvr render prints), naming the field; the scheme's own settings give none.
+TEST_F(SceneErrors, SettingsOfAnotherSchemeAreWarnedAbout) {
+  Json scene = baseScene();
+  scene["objects"][0]["sparseness"] =
+      Json{{"scheme", "thinning"}, {"thinning_surface_fraction", 0.5}};
+  scene["rest"]["sparseness"] = Json{{"scheme", "opacity"}, {"saturation", true}};
+  EXPECT_TRUE(parse(scene).warnings.empty());
+  scene["objects"][0]["sparseness"] =
+      Json{{"scheme", "screen-door"}, {"saturation", true}, {"period", 3}, {"style", "mip"}};
+  scene["rest"]["sparseness"] = Json{{"period", 2}, {"thinning_surface_fraction", 0.1}};
+  const std::vector<std::string> warnings = parse(scene).warnings;
+  const std::string file = scenePath_.string() + ": ";
+  EXPECT_EQ(warnings,
+            (std::vector<std::string>{
+                file + "/objects/0/sparseness/saturation: has no effect: it belongs to the "
+                       "'opacity' scheme, and the scheme is 'screen-door'",
+                file + "/objects/0/sparseness/style: has no effect: it belongs to the 'style' "
+                       "scheme, and the scheme is 'screen-door'",
+                file + "/rest/sparseness/period: has no effect: it belongs to the 'screen-door' "
+                       "scheme, and the scheme is 'opacity'",
+                file + "/rest/sparseness/thinning_surface_fraction: has no effect: it belongs "
+                       "to the 'thinning' scheme, and the scheme is 'opacity'"}));
+}
+
 TEST_F(SceneErrors, EnumValueSuggestsTheNearest) {
   Json scene = baseScene();
   scene["objects"][0]["style"] = "dvrr";

@@ -188,6 +188,9 @@ struct Scene {
   RenderSettings render;
   CompositingSettings compositing;
   std::vector<double> times;  // the time of each step (size = number of steps, at least 1)
+  // What the parser accepted but found to have no effect (a setting of another sparseness
+  // scheme), one line each, "file: /json/path: ...": for the command line to print.
+  std::vector<std::string> warnings;
 
   const Grid& grid() const { return volumes.front().steps.front()->grid(); }
   int stepCount() const { return int(times.size()); }
