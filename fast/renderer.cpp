@@ -18,9 +18,9 @@
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
-#include "auxiliary_outputs.hpp"
 #include "footprints.hpp"
 #include "frame.hpp"
+#include "idvr/auxiliary_outputs.hpp"
 #include "idvr/error.hpp"
 #include "idvr/frame.hpp"
 #include "idvr/scene_io.hpp"
@@ -368,7 +368,9 @@ class FastRenderer final : public Renderer {
     result.stats.backend = "fast";
     result.stats.rays = std::uint64_t(w) * h;
     result.stats.footprintMilliseconds = footprintMs;
-    if (request.auxiliaryOutputs) result.aovs = auxiliaryOutputs(f, maps, vpimc, before, after);
+    if (request.auxiliaryOutputs)
+      result.aovs =
+          auxiliaryChannels(scene, maps, vpimc ? &before : nullptr, vpimc ? &after : nullptr);
     result.stats.milliseconds = msSince(start);
     return result;
   }

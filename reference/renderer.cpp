@@ -2,6 +2,8 @@
 // pixel that applies each sample's rule (docs/model.md 6 "Compositing" and 8.5 "The modes").
 #include "idvr/reference/renderer.hpp"
 
+#include "idvr/auxiliary_outputs.hpp"
+
 #include <algorithm>
 #include <chrono>
 #include <limits>
@@ -181,7 +183,9 @@ class ReferenceRenderer final : public Renderer {
     result.stats.backend = "reference";
     result.stats.rays = std::uint64_t(w) * h;
     result.stats.footprintMilliseconds = footprintMs;
-    if (request.auxiliaryOutputs) result.aovs = auxiliaryOutputs(c, maps, vpimc, before, after);
+    if (request.auxiliaryOutputs)
+      result.aovs =
+          auxiliaryChannels(*c.scene, maps, vpimc ? &before : nullptr, vpimc ? &after : nullptr);
     result.stats.milliseconds = msSince(start);
     return result;
   }
@@ -312,31 +316,6 @@ class ReferenceRenderer final : public Renderer {
     glm::dvec3 colour = glm::dvec3(occ) * (alpha / occ.a);
     colour = glm::min(colour, glm::dvec3(alpha));
     return glm::dvec4(colour, alpha);
-  }
-
-  static std::vector<Channel> auxiliaryOutputs(const FrameContext& c, const ImportanceMaps& m,
-                                               bool vpimc, const Plane& before,
-                                               const Plane& after) {
-    std::vector<Channel> out;
-    auto add = [&](const std::string& name, const Plane& p) {
-      out.push_back({name, p.width, p.height, p.values});
-    };
-    for (int o = 0; o < int(c.scene->objects.size()); ++o) {
-      const std::string prefix = "footprint." + c.object(o).name + ".";
-      add(prefix + "coverage", m.footprints.coverage[o]);
-      add(prefix + "first", m.footprints.first[o]);
-      add(prefix + "last", m.footprints.last[o]);
-      add("sparseness." + c.object(o).name, m.level[o]);
-    }
-    if (m.topLevel > 0) {
-      add("countersink.depth", m.cut[m.topLevel]);
-      add("countersink.distance", m.distance[m.topLevel]);
-    }
-    if (vpimc) {
-      add("vpimc.alpha_before", before);
-      add("vpimc.alpha_after", after);
-    }
-    return out;
   }
 
   std::shared_ptr<const Scene> scene_;
