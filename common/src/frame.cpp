@@ -42,16 +42,22 @@ glm::dvec3 gridCentre(const Grid& grid) {
   return glm::dvec3(grid.indexToWorld * glm::dvec4(c, 1.0));
 }
 
-double gridBoundingRadius(const Grid& grid) {
-  const glm::dvec3 centre = gridCentre(grid);
-  double radius = 0.0;
+std::array<glm::dvec3, 8> gridWorldCorners(const Grid& grid) {
+  std::array<glm::dvec3, 8> corners;
   for (int corner = 0; corner < 8; ++corner) {
     const glm::dvec3 idx((corner & 1) ? grid.dims[0] - 0.5 : -0.5,
                          (corner & 2) ? grid.dims[1] - 0.5 : -0.5,
                          (corner & 4) ? grid.dims[2] - 0.5 : -0.5);
-    const glm::dvec3 w(grid.indexToWorld * glm::dvec4(idx, 1.0));
-    radius = std::max(radius, glm::length(w - centre));
+    corners[std::size_t(corner)] = glm::dvec3(grid.indexToWorld * glm::dvec4(idx, 1.0));
   }
+  return corners;
+}
+
+double gridBoundingRadius(const Grid& grid) {
+  const glm::dvec3 centre = gridCentre(grid);
+  double radius = 0.0;
+  for (const glm::dvec3& w : gridWorldCorners(grid))
+    radius = std::max(radius, glm::length(w - centre));
   return radius;
 }
 

@@ -23,6 +23,11 @@ namespace {
 
 constexpr std::string_view kDataPrefix = "${data}";
 
+// Whether a path from the scene starts with ${data}.
+bool namesDataFolder(const std::string& path) {
+  return path.compare(0, kDataPrefix.size(), kDataPrefix) == 0;
+}
+
 struct VolumeSpec {
   std::string name;
   std::string jsonPath;  // "/volumes/<name>"
@@ -126,9 +131,7 @@ VolumeSpec parseVolume(const std::string& name, const Node& node,
     spec.files.push_back(context.resolvePath(node["path"]));
     spec.fileJsonPaths.push_back(node["path"].path());
   }
-  auto viaData = [](const Node& p) {
-    return p.string().compare(0, kDataPrefix.size(), kDataPrefix) == 0;
-  };
+  auto viaData = [](const Node& p) { return namesDataFolder(p.string()); };
   const std::vector<Node> named =
       hasPaths ? node["paths"].elements(1) : std::vector<Node>{node["path"]};
   if (std::any_of(named.begin(), named.end(), viaData))
@@ -392,7 +395,7 @@ void readVolumes(Scene& scene, const std::vector<VolumeSpec>& specs,
 std::filesystem::path SceneParseContext::resolvePath(const Node& node) const {
   const std::string text = node.string();
   if (text.empty()) node.fail("empty path");
-  if (text.compare(0, kDataPrefix.size(), kDataPrefix) == 0) {
+  if (namesDataFolder(text)) {
     std::string rest = text.substr(kDataPrefix.size());
     while (!rest.empty() && (rest.front() == '/' || rest.front() == '\\')) rest.erase(0, 1);
     return rest.empty() ? dataDir : dataDir / rest;

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "idvr/frame.hpp"
 #include "idvr/region_mesh.hpp"
 #include "idvr/scene_io.hpp"
 #include "json_reader.hpp"
@@ -25,15 +26,12 @@ bool volumesRead(const Scene& scene) {
 
 // "its values lie in lo..hi" over every step of the volume (finite values only).
 std::string valueSpan(const VolumeSeries& series) {
-  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
-  for (const auto& step : series.steps)
-    for (std::size_t v = 0; v < step->grid().voxelCount(); ++v) {
-      const double value = step->valueAt(v);
-      if (!std::isfinite(value)) continue;
-      lo = std::min(lo, value);
-      hi = std::max(hi, value);
-    }
-  if (lo > hi) return "it holds no finite value";
+  float lo = std::numeric_limits<float>::infinity(), hi = -lo;
+  for (const auto& step : series.steps) {
+    const auto [stepLo, stepHi] = step->valueRange();
+    lo = std::min(lo, stepLo);
+    hi = std::max(hi, stepHi);
+  }
   return "its values lie in " + formatNumber(lo) + ".." + formatNumber(hi);
 }
 
@@ -47,15 +45,10 @@ bool anyVoxel(const Scene& scene, const Region& region) {
 
 // Whether the box of the proxy's mesh, moved to some key (or unmoved), meets the grid's box.
 bool proxyMeetsGrid(const Scene& scene, const ProxyRegion& proxy) {
-  const Grid& grid = scene.grid();
   glm::dvec3 gridLo(std::numeric_limits<double>::infinity()), gridHi(-gridLo);
-  for (int corner = 0; corner < 8; ++corner) {
-    const glm::dvec4 index((corner & 1) ? grid.dims[0] - 0.5 : -0.5,
-                           (corner & 2) ? grid.dims[1] - 0.5 : -0.5,
-                           (corner & 4) ? grid.dims[2] - 0.5 : -0.5, 1.0);
-    const glm::dvec3 world(grid.indexToWorld * index);
-    gridLo = glm::min(gridLo, world);
-    gridHi = glm::max(gridHi, world);
+  for (const glm::dvec3& corner : gridWorldCorners(scene.grid())) {
+    gridLo = glm::min(gridLo, corner);
+    gridHi = glm::max(gridHi, corner);
   }
   std::vector<double> times{0.0};
   for (const ProxyKeyframe& key : proxy.keyframes) times.push_back(key.time);

@@ -296,7 +296,7 @@ std::string describeVolume(const fs::path& path, const Volume& volume) {
   out << "value range: " << lo << " .. " << hi << "\n";
   // An integer volume of few values is most likely a segmentation: its labels and their voxel
   // counts, for choosing an object's "values".
-  if (volume.type() != VoxelType::Float32 && hi - lo < 65536.0) {
+  if (volume.type() != VoxelType::Float32) {
     std::map<long, std::size_t> counts;
     for (std::size_t v = 0; v < grid.voxelCount() && counts.size() <= 256; ++v)
       ++counts[long(volume.valueAt(v))];

@@ -2,6 +2,8 @@
 // camera, image size, mode, time step, sample distance. Validation of the request lives here.
 #pragma once
 
+#include <array>
+
 #include "idvr/render.hpp"
 #include "idvr/scene.hpp"
 
@@ -27,5 +29,7 @@ ResolvedFrame resolveFrame(const Scene& scene, const FrameRequest& request);
 // [-0.5, dims - 0.5] mapped to world), used for orbit cameras and default distances.
 glm::dvec3 gridCentre(const Grid& grid);
 double gridBoundingRadius(const Grid& grid);
+// The eight corners of that index box in world space.
+std::array<glm::dvec3, 8> gridWorldCorners(const Grid& grid);
 
 }  // namespace idvr
