@@ -1,6 +1,13 @@
-# One source, linked twice: idvr (fast) and idvr-reference (reference).
+# One source, compiled once and linked twice: idvr (fast) and idvr-reference (reference). The
+# sources call the backend only through idvr/render.hpp, whose definitions the backend's thin
+# library provides at link time, so the objects are the same for both (and every build, the
+# sanitizer ones included, compiles them once, not twice).
 file(GLOB IDVR_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 if(IDVR_CLI_SOURCES)
+add_library(idvr_cli_objects OBJECT ${IDVR_CLI_SOURCES})
+target_link_libraries(idvr_cli_objects PUBLIC idvr::common CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_compile_options(idvr_cli_objects PRIVATE ${IDVR_WARNINGS})
+target_compile_definitions(idvr_cli_objects PRIVATE IDVR_VERSION="${PROJECT_VERSION}")
 set(IDVR_VARIANTS reference)
 if(TARGET idvr_fast)
   list(APPEND IDVR_VARIANTS fast)
@@ -11,10 +18,8 @@ foreach(variant IN LISTS IDVR_VARIANTS)
   else()
     set(exe idvr-reference)
   endif()
-  add_executable(${exe} ${IDVR_CLI_SOURCES})
-  target_link_libraries(${exe} PRIVATE idvr::${variant} CLI11::CLI11 nlohmann_json::nlohmann_json)
-  target_compile_options(${exe} PRIVATE ${IDVR_WARNINGS})
-  target_compile_definitions(${exe} PRIVATE IDVR_VERSION="${PROJECT_VERSION}")
+  add_executable(${exe})
+  target_link_libraries(${exe} PRIVATE idvr_cli_objects idvr::${variant})
 endforeach()
 endif()
 

@@ -38,6 +38,9 @@ struct VolumeSpec {
   // For a path that starts with ${data}: what ${data} was and where that came from, added to
   // the message when the file is missing (a wrong data folder is the likeliest cause).
   std::string dataNote;
+  // Where "non_finite" was given, if it was: integer voxels have no NaN or infinity, so the
+  // setting does nothing for them and is warned about once the file's voxel type is known.
+  std::string nonFiniteJsonPath;
 };
 
 // Formats the one "%d"-like conversion of a time-series pattern ("step%02d.nii").
@@ -138,10 +141,12 @@ VolumeSpec parseVolume(const std::string& name, const Node& node,
     spec.dataNote = "${data} is '" + context.dataDir.string() + "' (" + context.dataDirOrigin +
                     "; set it with --data, IDVR_DATA or the scene's \"data\")";
   if (const auto raw = node.find("raw")) spec.read.raw = parseRawLayout(*raw);
-  if (const auto policy = node.find("non_finite"))
+  if (const auto policy = node.find("non_finite")) {
     spec.read.nonFinite = policy->choice<NonFinitePolicy>(
         {{"reject", NonFinitePolicy::Reject}, {"replace", NonFinitePolicy::Replace}},
         "non-finite policy");
+    spec.nonFiniteJsonPath = policy->path();
+  }
   if (const auto replace = node.find("replace_with")) {
     if (spec.read.nonFinite != NonFinitePolicy::Replace)
       replace->fail("'replace_with' needs \"non_finite\": \"replace\"");
@@ -385,6 +390,11 @@ void readVolumes(Scene& scene, const std::vector<VolumeSpec>& specs,
                              std::to_string(total) + " bytes together, over the memory budget of " +
                              std::to_string(options.memoryBudgetBytes) + " bytes");
       if (volume.sourcePath.empty()) volume.sourcePath = spec.files[s].string();
+      if (s == 0 && !spec.nonFiniteJsonPath.empty() && volume.type() != VoxelType::Float32)
+        scene.warnings.push_back(file + ": " + spec.nonFiniteJsonPath + ": volume '" + spec.name +
+                                 "' holds " + voxelTypeName(volume.type()) +
+                                 " voxels, which are never NaN or infinite: \"non_finite\" "
+                                 "applies to float volumes only and does nothing here");
       scene.volumes[v].steps.push_back(std::make_shared<const Volume>(std::move(volume)));
     }
   }

@@ -214,9 +214,30 @@ double positive(const Node& node, const char* what) {
   return v;
 }
 
-double proxyTolerance(const Node& proxy, double radius) {
+// A tolerance of the radius or more gives the coarsest tessellation (a triangular prism, an
+// icosahedron), whatever its value: accepted, since it is a valid mesh, but likely a tolerance
+// meant in other units, which the user should hear about.
+double proxyTolerance(const Node& proxy, double radius, const char* shape, const char* coarsest,
+                      std::vector<std::string>& warnings) {
   if (!proxy.has("tolerance")) return radius / 1000.0;
-  return positive(proxy["tolerance"], "tolerance");
+  const Node node = proxy["tolerance"];
+  const double tolerance = positive(node, "tolerance");
+  if (tolerance >= radius)
+    warnings.push_back(node.file() + ": " + node.path() + ": tolerance " + formatNumber(tolerance) +
+                       " is not below the " + shape + "'s radius " + formatNumber(radius) +
+                       ", so the proxy is the coarsest " + shape + " mesh there is (" + coarsest +
+                       "); the tolerance is the largest distance of the mesh from the true " +
+                       "surface, in world units");
+  return tolerance;
+}
+
+// Boxes and meshes are used as given: a tolerance there is checked but does nothing.
+void unusedTolerance(const Node& proxy, const char* what, std::vector<std::string>& warnings) {
+  if (!proxy.has("tolerance")) return;
+  const Node node = proxy["tolerance"];
+  positive(node, "tolerance");
+  warnings.push_back(node.file() + ": " + node.path() + ": has no effect: a " + what +
+                     " is used as it is, only cylinders and spheres are tessellated");
 }
 
 // Tessellation limits (a tolerance too fine for the radius) are reported at the scene's key.
@@ -252,7 +273,8 @@ std::vector<ProxyKeyframe> parseKeyframes(const Node& node) {
   return keys;
 }
 
-ProxyRegion parseProxy(const Node& node, const SceneParseContext& context) {
+ProxyRegion parseProxy(const Node& node, const SceneParseContext& context,
+                       std::vector<std::string>& warnings) {
   node.expectObject({"cylinder", "sphere", "box", "mesh", "tolerance", "keyframes"});
   ProxyRegion proxy;
   int shapes = 0;
@@ -265,7 +287,8 @@ ProxyRegion parseProxy(const Node& node, const SceneParseContext& context) {
     const double radius = positive((*c)["radius"], "radius");
     if (!(glm::length(top - base) > 1e-9 * std::max(1.0, radius)))
       c->fail("degenerate cylinder: base and top coincide, so the axis has no direction");
-    const double tolerance = proxyTolerance(node, radius);
+    const double tolerance =
+        proxyTolerance(node, radius, "cylinder", "a triangular prism", warnings);
     proxy.mesh =
         tessellate(node, *c, [&] { return tessellateCylinder(base, top, radius, tolerance); });
     proxy.description = "cylinder r=" + formatNumber(radius);
@@ -273,7 +296,7 @@ ProxyRegion parseProxy(const Node& node, const SceneParseContext& context) {
     s->expectObject({"centre", "radius"});
     const glm::dvec3 centre = (*s)["centre"].vec3();
     const double radius = positive((*s)["radius"], "radius");
-    const double tolerance = proxyTolerance(node, radius);
+    const double tolerance = proxyTolerance(node, radius, "sphere", "an icosahedron", warnings);
     proxy.mesh = tessellate(node, *s, [&] { return tessellateSphere(centre, radius, tolerance); });
     proxy.description = "sphere r=" + formatNumber(radius);
   } else if (const auto b = node.find("box")) {
@@ -281,13 +304,13 @@ ProxyRegion parseProxy(const Node& node, const SceneParseContext& context) {
     const glm::dvec3 lo = (*b)["min"].vec3(), hi = (*b)["max"].vec3();
     if (!(lo.x < hi.x && lo.y < hi.y && lo.z < hi.z))
       b->fail("degenerate box: min must be below max on every axis");
-    if (node.has("tolerance")) positive(node["tolerance"], "tolerance");
+    unusedTolerance(node, "box", warnings);
     proxy.mesh = tessellate(node, *b, [&] { return tessellateBox(lo, hi); });
     proxy.description = "box";
   } else {
     const Node meshNode = node["mesh"];
     const std::filesystem::path file = context.resolvePath(meshNode);
-    if (node.has("tolerance")) positive(node["tolerance"], "tolerance");
+    unusedTolerance(node, "mesh", warnings);
     proxy.mesh = readReferenced(meshNode, [&] { return readMesh(file); });
     if (proxy.mesh.empty()) meshNode.fail("mesh " + file.string() + " has no triangles");
     proxy.description = "mesh " + file.filename().string();
@@ -296,7 +319,8 @@ ProxyRegion parseProxy(const Node& node, const SceneParseContext& context) {
   return proxy;
 }
 
-Region parseRegion(const Node& node, const SceneParseContext& context) {
+Region parseRegion(const Node& node, const SceneParseContext& context,
+                   std::vector<std::string>& warnings) {
   node.expectObject({"labels", "value_range", "proxy"});
   int kinds = 0;
   for (const char* key : {"labels", "value_range", "proxy"}) kinds += node.has(key) ? 1 : 0;
@@ -325,7 +349,7 @@ Region parseRegion(const Node& node, const SceneParseContext& context) {
     }
     return region;
   }
-  return parseProxy(node["proxy"], context);
+  return parseProxy(node["proxy"], context, warnings);
 }
 
 }  // namespace
@@ -342,7 +366,7 @@ std::vector<Object> parseObjects(const Node& root, const SceneParseContext& cont
       object.name = name.string();
       if (object.name.empty()) name.fail("object name is empty");
       object.importance = node.number("importance", object.importance);
-      object.region = parseRegion(node["region"], context);
+      object.region = parseRegion(node["region"], context, warnings);
       object.appearance = parseAppearance(node, context);
       if (const auto s = node.find("sparseness")) object.sparseness = parseSparseness(*s, warnings);
       objects.push_back(std::move(object));

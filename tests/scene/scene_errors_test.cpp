@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <fstream>
 #include <limits>
 
 #include "idvr/scene_io.hpp"
@@ -192,6 +193,56 @@ TEST_F(SceneErrors, SettingsOfAnotherSchemeAreWarnedAbout) {
                        "scheme, and the scheme is 'opacity'",
                 file + "/rest/sparseness/thinning_surface_fraction: has no effect: it belongs "
                        "to the 'thinning' scheme, and the scheme is 'opacity'"}));
+}
+
+// Settings that are valid but can do nothing for what they are given to: "non_finite" on a
+// volume of integer voxels, a tessellation tolerance on a box or a mesh, and a tolerance of the
+// radius or more (the coarsest mesh whatever its value, likely meant in other units).
+TEST_F(SceneErrors, SettingsThatDoNothingAreWarnedAbout) {
+  std::vector<float> ramp;
+  for (std::uint8_t v : rampVolume(8, 8, 8)) ramp.push_back(float(v));
+  std::ofstream(folder_ / "f.raw", std::ios::binary)
+      .write(reinterpret_cast<const char*>(ramp.data()), std::streamsize(ramp.size() * 4));
+  Json scene = baseScene();
+  scene["volumes"]["t1"]["non_finite"] = "reject";
+  scene["volumes"]["f"] = Json{{"path", "f.raw"},
+                               {"raw", {{"dims", {8, 8, 8}}, {"type", "float32"}}},
+                               {"non_finite", "replace"}};
+  auto& proxy = scene["objects"][1]["region"]["proxy"];
+  proxy["tolerance"] = 1.5;  // below the radius 2: a valid, coarse sphere
+  const std::string file = scenePath_.string() + ": ";
+  EXPECT_EQ(parse(scene).warnings,
+            (std::vector<std::string>{
+                file + "/volumes/t1/non_finite: volume 't1' holds uint8 voxels, which are never "
+                       "NaN or infinite: \"non_finite\" applies to float volumes only and does "
+                       "nothing here"}));
+  scene["volumes"]["t1"].erase("non_finite");
+  EXPECT_TRUE(parse(scene).warnings.empty());
+  // Without reading the volumes the voxel type is unknown, so nothing is said about it.
+  scene["volumes"]["t1"]["non_finite"] = "reject";
+  SceneLoadOptions headersOnly;
+  headersOnly.readVolumes = false;
+  EXPECT_TRUE(parse(scene, headersOnly).warnings.empty());
+  scene["volumes"]["t1"].erase("non_finite");
+
+  proxy["tolerance"] = 2;
+  EXPECT_EQ(parse(scene).warnings,
+            (std::vector<std::string>{
+                file + "/objects/1/region/proxy/tolerance: tolerance 2 is not below the "
+                       "sphere's radius 2, so the proxy is the coarsest sphere mesh there is (an "
+                       "icosahedron); the tolerance is the largest distance of the mesh from the "
+                       "true surface, in world units"}));
+  EXPECT_EQ(std::get<ProxyRegion>(parse(scene).objects[1].region).mesh.triangles.size(), 20u);
+  proxy = Json::parse(
+      R"({"cylinder": {"base": [1, 1, 1], "top": [6, 6, 6], "radius": 1}, "tolerance": 3})");
+  ASSERT_EQ(parse(scene).warnings.size(), 1u);
+  EXPECT_NE(parse(scene).warnings[0].find("coarsest cylinder mesh there is (a triangular prism)"),
+            std::string::npos);
+  proxy = Json::parse(R"({"box": {"min": [1, 1, 1], "max": [6, 6, 6]}, "tolerance": 0.1})");
+  EXPECT_EQ(parse(scene).warnings,
+            (std::vector<std::string>{file + "/objects/1/region/proxy/tolerance: has no effect: "
+                                             "a box is used as it is, only cylinders and spheres "
+                                             "are tessellated"}));
 }
 
 TEST_F(SceneErrors, EnumValueSuggestsTheNearest) {
