@@ -15,8 +15,22 @@ struct Hit {
   unsigned geometry;
   unsigned primitive;
   float t;
-  bool entering;  // the triangle faces the ray (outward normals: the ray enters there)
+  bool entering;   // the triangle faces the ray (outward normals: the ray enters there)
+  bool uncertain;  // grazing, or near an edge: whether and where the ray crosses is not sure
 };
+
+// Hits that Embree's float test does not decide reliably; the crossings of a ray with such a hit
+// are recomputed in double (intersectAll, the reference's test, exact and watertight).
+// * |cos| between the ray and the triangle's plane below kGrazingCosine: a ray in the plane of
+//   a face (a cylinder's cap seen edge-on) has a determinant of rounding noise there, and
+//   Embree may report the face at an arbitrary t, or several times. 10^-3 rad leaves the float
+//   t of an accepted hit at most ~10^3 ulp off, within the differential tests' tolerance.
+// * A barycentric coordinate below kEdgeBarycentric: a ray through an edge or a vertex, which
+//   float rounding may give to the other triangle there, or to none (an axis-aligned box seen
+//   along its face, in an orthographic view, has a column of such rays).
+// Either concerns a sliver of the rays that meet a proxy.
+constexpr float kGrazingCosine = 1e-3f;
+constexpr float kEdgeBarycentric = 1e-4f;
 
 // The context Embree hands to the filter: the standard one first, then where hits go, per ray
 // of the query. A ray's `id` is its index here: Embree may hand a packet's hits to the filter
@@ -33,19 +47,27 @@ void collectHit(const RTCFilterFunctionNArguments* args) {
     if (args->valid[i] == 0) continue;
     const unsigned ray = RTCRayN_id(args->ray, args->N, i);
     const float* direction = collect->direction[ray];
-    const float facing = RTCHitN_Ng_x(args->hit, args->N, i) * direction[0] +
-                         RTCHitN_Ng_y(args->hit, args->N, i) * direction[1] +
-                         RTCHitN_Ng_z(args->hit, args->N, i) * direction[2];
+    const float nx = RTCHitN_Ng_x(args->hit, args->N, i), ny = RTCHitN_Ng_y(args->hit, args->N, i),
+                nz = RTCHitN_Ng_z(args->hit, args->N, i);
+    const float facing = nx * direction[0] + ny * direction[1] + nz * direction[2];
+    const float normal2 = nx * nx + ny * ny + nz * nz;
+    const float direction2 =
+        direction[0] * direction[0] + direction[1] * direction[1] + direction[2] * direction[2];
+    const float u = RTCHitN_u(args->hit, args->N, i), v = RTCHitN_v(args->hit, args->N, i);
+    const bool uncertain =
+        facing * facing <= kGrazingCosine * kGrazingCosine * normal2 * direction2 ||
+        std::min({u, v, 1.0f - u - v}) < kEdgeBarycentric;
     collect->hits[ray].push_back({RTCHitN_geomID(args->hit, args->N, i),
                                   RTCHitN_primID(args->hit, args->N, i),
-                                  RTCRayN_tfar(args->ray, args->N, i), facing < 0.0f});
+                                  RTCRayN_tfar(args->ray, args->N, i), facing < 0.0f, uncertain});
     args->valid[i] = 0;  // reject: traversal goes on and reports every crossing
   }
 }
 
 // One crossing per triangle (a primitive may be tested from more than one BVH leaf), sorted
-// per proxy.
-void toCrossings(std::vector<Hit>& hits, std::vector<std::vector<double>>& out) {
+// per proxy. Returns, per proxy, whether its hits can be trusted (none is uncertain).
+std::vector<bool> toCrossings(std::vector<Hit>& hits, std::vector<std::vector<double>>& out) {
+  std::vector<bool> trusted(out.size(), true);
   std::sort(hits.begin(), hits.end(), [](const Hit& a, const Hit& b) {
     return a.geometry != b.geometry ? a.geometry < b.geometry
            : a.t != b.t             ? a.t < b.t
@@ -53,6 +75,7 @@ void toCrossings(std::vector<Hit>& hits, std::vector<std::vector<double>>& out) 
   });
   for (std::size_t i = 0; i < hits.size(); ++i) {
     const Hit& h = hits[i];
+    if (h.uncertain) trusted[h.geometry] = false;
     // A ray through a shared edge or vertex is reported by every triangle there, at the same t
     // up to rounding. Hits there in the same direction are one crossing (as the reference's
     // watertight test counts it); an entering and a leaving hit (a graze) stay two.
@@ -64,6 +87,7 @@ void toCrossings(std::vector<Hit>& hits, std::vector<std::vector<double>>& out) 
     }
     if (!duplicate) out[h.geometry].push_back(double(h.t));
   }
+  return trusted;
 }
 
 }  // namespace
@@ -81,6 +105,20 @@ ProxyTracer::~ProxyTracer() {
 void ProxyTracer::prepare(const std::vector<const TriangleMesh*>& meshes,
                           const std::vector<double>& key) {
   std::lock_guard lock(mutex_);
+  // The meshes themselves are kept for the rays whose Embree hits are not trusted; a kept
+  // scene's meshes are equal to these (same key), wherever the caller now keeps them.
+  meshes_ = meshes;
+  boxes_.clear();
+  for (const TriangleMesh* mesh : meshes) {
+    glm::dvec3 lo(std::numeric_limits<double>::infinity()), hi(-lo);
+    for (const glm::dvec3& v : mesh->vertices) {
+      lo = glm::min(lo, v);
+      hi = glm::max(hi, v);
+    }
+    // Widened, so that an origin outside the box is outside the mesh beyond any rounding.
+    const glm::dvec3 margin = 1e-6 * (glm::abs(lo) + glm::abs(hi) + 1.0);
+    boxes_.push_back({lo - margin, hi + margin});
+  }
   if (built_ && key == key_ && meshes.size() == proxyCount_) return;
   EmbreeFloatMode mode;
   if (!device_) {
@@ -132,7 +170,7 @@ void ProxyTracer::crossings(const Ray& ray, std::vector<std::vector<double>>& ou
     rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
     rtcIntersect1(scene_, &collect.context, &rh);
   }
-  toCrossings(hits, out);
+  settle(ray, toCrossings(hits, out), out);
 }
 
 void ProxyTracer::crossingsOfPacket(const Ray* rays, int count,
@@ -169,7 +207,21 @@ void ProxyTracer::crossingsOfPacket(const Ray* rays, int count,
     }
     rtcIntersect16(valid, scene_, &collect.context, &rh);
   }
-  for (int r = 0; r < count; ++r) toCrossings(hits[r], out[r]);
+  for (int r = 0; r < count; ++r) settle(rays[r], toCrossings(hits[r], out[r]), out[r]);
+}
+
+void ProxyTracer::settle(const Ray& ray, std::vector<bool> trusted,
+                         std::vector<std::vector<double>>& out) const {
+  for (std::size_t p = 0; p < out.size(); ++p) {
+    // A ray from outside a closed mesh's box leaves it again: an odd count lost or added a
+    // crossing somewhere, whatever the hits' angles.
+    const auto& box = boxes_[p];
+    const glm::dvec3& o = ray.origin;
+    const bool outside = o.x < box[0].x || o.y < box[0].y || o.z < box[0].z || o.x > box[1].x ||
+                         o.y > box[1].y || o.z > box[1].z;
+    if (trusted[p] && !(outside && out[p].size() % 2 == 1)) continue;
+    out[p] = intersectAll(*meshes_[p], ray);
+  }
 }
 
 }  // namespace idvr::fast

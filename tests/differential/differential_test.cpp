@@ -293,6 +293,37 @@ TEST(FastDifferential, AnEyeInsideAProxyStartsInsideIt) {
   expectMatchInEveryMode(scene, "eye_in_proxy_");
 }
 
+// Rays in the plane of a proxy's flat face: a rod at 45 degrees whose cap plane holds the view
+// direction, seen from above, orthographic and from an eye in that plane. The pixels on the
+// image's anti-diagonal look along the cap. Embree's float test once took such rays as crossing
+// the cap at arbitrary depths, and the fast backend then took the rest of each ray as inside the
+// rod: a fifth of the pixels apart from the reference in conical MImP (the audit of December 17).
+TEST(FastDifferential, RaysAlongAProxysFaceCountItsCrossingsRight) {
+  SceneBuilder b = spheresBuilder();
+  const Scene probe = *b.build();
+  const glm::dvec3 centre = gridCentre(probe.grid());
+  const double radius = gridBoundingRadius(probe.grid());
+  const double reach = 0.35 * radius;
+  b.addProxyObject("rod", 12.0,
+                   tessellateCylinder(centre, centre + glm::dvec3(reach, reach, 0.0), 0.12 * radius,
+                                      0.12 * radius / 1000.0),
+                   0, test::constantTf(glm::vec3(0.9f, 0.2f, 0.2f), 0.6f));
+  for (Projection projection : {Projection::Orthographic, Projection::Perspective}) {
+    Scene scene = *b.build();
+    Camera cam;
+    cam.projection = projection;
+    cam.eye = centre + glm::dvec3(0.0, 0.0, 2.5 * radius);
+    cam.target = centre;
+    cam.up = glm::dvec3(0.0, 1.0, 0.0);
+    cam.orthoHeight = 2.1 * radius;
+    cam.fovYDegrees = 45.0;
+    scene.camera = cam;
+    scene.render.width = scene.render.height = 48;
+    expectMatchInEveryMode(
+        scene, projection == Projection::Orthographic ? "cap_plane_ortho_" : "cap_plane_persp_");
+  }
+}
+
 // A sample that a screen door or thinning leaves out still ends another object's segment
 // (docs/model.md 7): the rest in the x-ray style around a screen-doored (or thinned) organ, whose
 // undrawn samples split the rest's segments, in every mode and with the ray's own view inside.

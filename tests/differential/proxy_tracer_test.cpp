@@ -4,6 +4,7 @@
 // float rounding. Seeded random proxies (spheres, boxes, cylinders, several at once) and rays.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <random>
@@ -101,6 +102,76 @@ TEST(ProxyTracer, PacketsGiveTheSingleRayCrossings) {
   // from a ray through an edge or a vertex, which random rays meet with probability ~0.
   EXPECT_LE(packetMismatch, rays / 1000) << "seed " << seed;
   EXPECT_LE(bruteMismatch, rays / 1000) << "seed " << seed;
+}
+
+// Rays in the plane of a flat face, or within rounding of it: a cylinder's cap seen edge-on.
+// Embree's float test can take such a ray as crossing the face at an arbitrary t (the face's
+// determinant is rounding noise), which made the fast backend count one crossing too many and
+// take every sample behind it as inside the proxy (the audit of December 17: a rod at 45 degrees,
+// seen from above, cut away the head in conical MImP). The tracer now falls back to the
+// double-precision test for those rays: every ray's crossings must agree in number with the
+// brute force, and in t up to float rounding.
+TEST(ProxyTracer, RaysInTheCapPlaneCountLikeTheBruteForce) {
+  const TriangleMesh rod =
+      tessellateCylinder({31.5, 31.5, 40.0}, {55.5, 55.5, 40.0}, 3.0, 3.0 / 1000.0);
+  const TriangleMesh box = tessellateBox({10.0, 20.0, 30.0}, {20.5, 27.25, 35.0});
+  fast::ProxyTracer tracer;
+  tracer.prepare({&rod, &box}, {0.0});
+  std::vector<Ray> rays;
+  for (int i = -400; i <= 400; ++i) {
+    const double s = i * 0.009;
+    for (double off : {0.0, 1e-13, -1e-11, 1e-9, -1e-7, 1e-5}) {
+      // Straight down and slanted within the cap plane x + y = 63 (through the rim and beside
+      // the disc), and off it by `off`.
+      rays.push_back({{31.5 + s + off, 31.5 - s, 200.0}, {0.0, 0.0, -1.0}});
+      rays.push_back(
+          {{31.5 + s + off, 31.5 - s, 200.0}, glm::normalize(glm::dvec3(0.01, -0.01, -1.0))});
+    }
+    // Down the box's face x = 20.5, in its plane and beyond float rounding of it on both sides.
+    // (A ray that float rounding alone puts into the plane, 10^-7 inside, may miss the box:
+    // its points lie within rounding of the surface, the limit docs/fast.md states.)
+    for (double off : {0.0, 1e-5, -1e-5, 1e-3})
+      rays.push_back({{20.5 + off, 23.6 + s * 0.5, 100.0}, {0.0, 0.0, -1.0}});
+  }
+  int countMismatch = 0, tMismatch = 0, withCrossings = 0;
+  for (std::size_t first = 0; first < rays.size(); first += fast::ProxyTracer::kPacket) {
+    const int n = int(std::min<std::size_t>(fast::ProxyTracer::kPacket, rays.size() - first));
+    Crossings packetOut[fast::ProxyTracer::kPacket];
+    tracer.crossingsOfPacket(&rays[first], n, packetOut);
+    for (int r = 0; r < n; ++r) {
+      const Ray& ray = rays[first + std::size_t(r)];
+      Crossings single;
+      tracer.crossings(ray, single);
+      const Crossings brute = {intersectAll(rod, ray), intersectAll(box, ray)};
+      withCrossings += brute[0].empty() && brute[1].empty() ? 0 : 1;
+      for (const Crossings* traced : {&packetOut[r], &single})
+        for (std::size_t p = 0; p < 2; ++p) {
+          if ((*traced)[p].size() != brute[p].size()) {
+            if (++countMismatch <= 5)
+              ADD_FAILURE() << "proxy " << p << ": " << (*traced)[p].size() << " crossings, "
+                            << brute[p].size() << " by the brute force; origin (" << ray.origin.x
+                            << ", " << ray.origin.y << ", " << ray.origin.z << ") direction ("
+                            << ray.direction.x << ", " << ray.direction.y << ", " << ray.direction.z
+                            << ")";
+            continue;
+          }
+          for (std::size_t i = 0; i < brute[p].size(); ++i)
+            if (std::abs((*traced)[p][i] - brute[p][i]) > 1e-4 * std::max(1.0, brute[p][i])) {
+              if (++tMismatch <= 5)
+                ADD_FAILURE() << "proxy " << p << " crossing " << i << ": t " << (*traced)[p][i]
+                              << ", " << brute[p][i] << " by the brute force; origin ("
+                              << ray.origin.x << ", " << ray.origin.y << ", " << ray.origin.z
+                              << ") direction (" << ray.direction.x << ", " << ray.direction.y
+                              << ", " << ray.direction.z << ")";
+            }
+        }
+    }
+  }
+  std::printf("%zu rays, %d crossing a proxy: %d count and %d t disagreements\n", rays.size(),
+              withCrossings, countMismatch, tMismatch);
+  EXPECT_GT(withCrossings, int(rays.size()) / 4);
+  EXPECT_EQ(countMismatch, 0);
+  EXPECT_EQ(tMismatch, 0);
 }
 
 }  // namespace
