@@ -208,9 +208,13 @@ std::pair<std::string, std::string> splitExtension(const fs::path& path) {
   return {text.substr(0, text.size() - ext.size()), ext};
 }
 
-fs::path framePath(const fs::path& path, int frame) {
+fs::path framePath(const fs::path& path, int frame, int frameCount) {
+  // Every name of a sequence has as many digits as its last (at least four), so that names
+  // sort in frame order.
+  int digits = 4;
+  for (long last = long(frameCount) - 1, limit = 10000; last >= limit; limit *= 10) ++digits;
   char suffix[32];
-  std::snprintf(suffix, sizeof suffix, "_%04d", frame);
+  std::snprintf(suffix, sizeof suffix, "_%0*d", digits, frame);
   const auto [stem, ext] = splitExtension(path);
   return fs::path(stem + suffix + ext);
 }

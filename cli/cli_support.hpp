@@ -74,7 +74,7 @@ void requireFinite(double value, const std::string& option);
 std::pair<std::string, std::string> splitExtension(const std::filesystem::path& path);
 
 // "out.png", 7 -> "out_0007.png" (the turntable and time-sequence naming).
-std::filesystem::path framePath(const std::filesystem::path& path, int frame);
+std::filesystem::path framePath(const std::filesystem::path& path, int frame, int frameCount);
 // "s.nii.gz", "labels" -> "s_labels.nii.gz".
 std::filesystem::path suffixedPath(const std::filesystem::path& path, const std::string& suffix);
 

@@ -88,8 +88,9 @@ void checkOutputNames(const RenderOptions& o) {
                            at->second.second.string() + "'; give another name");
   };
   for (int i = 0; i < count; ++i) {
-    add(o.frames ? framePath(o.output, i) : fs::path(o.output), "--output", outputFolder);
-    if (!o.aov.empty()) add(o.frames ? framePath(o.aov, i) : fs::path(o.aov), "--aov", aovFolder);
+    add(o.frames ? framePath(o.output, i, count) : fs::path(o.output), "--output", outputFolder);
+    if (!o.aov.empty())
+      add(o.frames ? framePath(o.aov, i, count) : fs::path(o.aov), "--aov", aovFolder);
   }
   // Which of the names are folders: one pass over each folder rather than a stat per name (a
   // sequence may have 200000 of them); a stat per name when a folder cannot be listed.
@@ -266,8 +267,8 @@ std::vector<PlannedFrame> planFrames(const Scene& scene, const RenderOptions& o,
       frame.azimuth = seen->azimuth;
       frame.elevation = seen->elevation;
     }
-    frame.output = o.frames ? framePath(o.output, i) : fs::path(o.output);
-    if (!o.aov.empty()) frame.aov = o.frames ? framePath(o.aov, i) : fs::path(o.aov);
+    frame.output = o.frames ? framePath(o.output, i, *o.frames) : fs::path(o.output);
+    if (!o.aov.empty()) frame.aov = o.frames ? framePath(o.aov, i, *o.frames) : fs::path(o.aov);
   }
   return frames;
 }

@@ -66,6 +66,28 @@ bool proxyMeetsGrid(const Scene& scene, const ProxyRegion& proxy) {
   return false;
 }
 
+// Which of `labels` occur in some step of the series.
+std::vector<bool> labelsPresent(const VolumeSeries& series, const std::vector<int>& labels) {
+  std::vector<int> sorted = labels;
+  std::sort(sorted.begin(), sorted.end());
+  std::vector<bool> seen(sorted.size(), false);
+  std::size_t found = 0;
+  for (const auto& step : series.steps)
+    for (std::size_t v = 0; v < step->grid().voxelCount() && found < sorted.size(); ++v) {
+      const float value = step->valueAt(v);
+      const auto at = std::lower_bound(sorted.begin(), sorted.end(), int(value));
+      if (at == sorted.end() || float(*at) != value) continue;
+      const auto i = std::size_t(at - sorted.begin());
+      if (!seen[i]) ++found;
+      seen[i] = true;
+    }
+  std::vector<bool> present;
+  for (const int label : labels)
+    present.push_back(
+        seen[std::size_t(std::lower_bound(sorted.begin(), sorted.end(), label) - sorted.begin())]);
+  return present;
+}
+
 std::string joined(const std::vector<int>& values) {
   std::string out;
   for (const int v : values) out += (out.empty() ? "" : ", ") + std::to_string(v);
@@ -84,8 +106,22 @@ std::vector<std::string> emptyRegionWarnings(const Scene& scene) {
     const std::string who = "object '" + object.name + "' ";
     const std::string after = "; it renders as if it were not in the scene";
     if (const auto* labels = std::get_if<LabelRegion>(&object.region)) {
-      if (anyVoxel(scene, object.region)) continue;
       const VolumeSeries& series = scene.volumes[std::size_t(labels->volume)];
+      if (anyVoxel(scene, object.region)) {
+        // Some of its labels may still be typos: [37, 38, 200] renders 37 and 38 only.
+        if (labels->labels.size() < 2) continue;
+        const std::vector<bool> present = labelsPresent(series, labels->labels);
+        std::vector<int> absent;
+        for (std::size_t i = 0; i < present.size(); ++i)
+          if (!present[i]) absent.push_back(labels->labels[i]);
+        if (absent.empty()) continue;
+        warnings.push_back(file + ": " + where + "/labels/values: " + who +
+                           (absent.size() == 1 ? "has label " : "has labels ") + joined(absent) +
+                           ", which" + (absent.size() == 1 ? " occurs" : " occur") +
+                           " nowhere in volume '" + series.name + "' (" + valueSpan(series) +
+                           "); it is only its other labels");
+        continue;
+      }
       warnings.push_back(
           file + ": " + where + "/labels/values: " + who +
           "has no voxels: " + (labels->labels.size() == 1 ? "label " : "labels ") +

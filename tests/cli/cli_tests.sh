@@ -444,6 +444,10 @@ JSON
   check_rejected "a later frame's name is a folder" "$dir/fdir_0000.png" "fdir_0001.png" -- \
     "$bin" render "$dir/scene.json" -o "$dir/fdir.png" --frames 3
   check_err_contains "a later frame's name is a folder" "is a folder"
+  # Past 10000 frames every name has the last one's five digits, so that the names sort.
+  mkdir -p "$dir/long_00007.png"
+  check_rejected "names of a long sequence have the last name's digits" "$dir/long_00000.png" \
+    "long_00007.png" -- "$bin" render "$dir/scene.json" -o "$dir/long.png" --frames 10001
   mkdir -p "$dir/fdir_aov_0002.exr"
   check_rejected "a later AOV's name is a folder" "$dir/fdir2_0000.png" "--aov" -- \
     "$bin" render "$dir/scene.json" -o "$dir/fdir2.png" --aov "$dir/fdir_aov.exr" --frames 3

@@ -169,8 +169,16 @@ TEST(EmptyObjects, ObjectsThatOwnNothingAreNamedInWarnings) {
                    constantTf(glm::vec3(0, 0, 1), 1.0f));
   b.addProxyObject("near", 50.0, tessellateSphere(glm::dvec3(0.0), 3.0, 0.1), 0,
                    constantTf(glm::vec3(0, 0, 1), 1.0f));
+  // Some labels present, some absent (a typo among several): the absent ones are named.
+  b.addLabelObject("partly", 20.0, 1, {2, 9, 3, 12}, 0, constantTf(glm::vec3(0, 1, 0), 1.0f));
+  b.addLabelObject("all-present", 20.0, 1, {3, 2}, 0, constantTf(glm::vec3(0, 1, 0), 1.0f));
   const std::vector<std::string> warnings = emptyRegionWarnings(*b.build());
-  ASSERT_EQ(warnings.size(), 3u);
+  ASSERT_EQ(warnings.size(), 4u);
+  EXPECT_NE(warnings[3].find("/objects/5/region/labels/values: object 'partly' has labels 9, 12, "
+                             "which occur nowhere in volume 'labels' (its values lie in 0..3); it "
+                             "is only its other labels"),
+            std::string::npos)
+      << warnings[3];
   EXPECT_NE(warnings[0].find("/region/labels/values: object 'absent' has no voxels: labels 9, 12 "
                              "occur nowhere in volume 'labels' (its values lie in 0..3)"),
             std::string::npos)

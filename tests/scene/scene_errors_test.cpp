@@ -270,6 +270,15 @@ TEST_F(SceneErrors, ImportanceMustBePositiveAndFinite) {
   Json scene = baseScene();
   scene["rest"]["importance"] = 0;
   expectError(scene, "/rest/importance", {"importance must be positive"});
+  // Eq. 2's sum over the objects must stay finite: 1e308 each made it infinite, and every
+  // object's level 0 (the audit of December 17).
+  scene = baseScene();
+  scene["objects"][0]["importance"] = 1e308;
+  expectError(scene, "/objects/0/importance", {"at most 1e300", "got 1e+308"});
+  scene["objects"][0]["importance"] = 1e300;
+  scene["objects"][1]["importance"] = 1e300;
+  scene["rest"]["importance"] = 1e300;
+  EXPECT_EQ(parse(scene).objects[0].importance, 1e300);
 }
 
 TEST_F(SceneErrors, UnknownVolumeNameSuggestsTheNearest) {
