@@ -1,7 +1,9 @@
 // Levels of sparseness (paper V) and local styles of the reference, against their definitions.
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
+#include <map>
 #include <random>
 
 #include "idvr/phantom.hpp"
@@ -47,6 +49,38 @@ TEST(ReferenceSparseness, ScreenDoorLeavesTheWireframeLattice) {
       }
 }
 
+// The order within each class is the dispersed key of docs/model.md 9, worked out by hand for
+// P = 4 (b = 2 bits; reversed over 2 bits 1 -> 2, 2 -> 1, 3 -> 3; interleaved x, y, z from the
+// highest reversed bit): the lines' keys are (0,0,2) 1, (0,2,0) 2, (2,0,0) 4, (0,0,1) 8,
+// (0,0,3) 9, (0,1,0) 16, (0,3,0) 18, (1,0,0) 32, (3,0,0) 36. Plain Morton order, or a key
+// over unreversed coordinates, would rank (1,0,0) before (2,0,0).
+TEST(ReferenceSparseness, ScreenDoorRanksFollowTheDispersedKey) {
+  const std::array<std::array<int, 3>, 10> firstTen = {{{0, 0, 0},
+                                                        {0, 0, 2},
+                                                        {0, 2, 0},
+                                                        {2, 0, 0},
+                                                        {0, 0, 1},
+                                                        {0, 0, 3},
+                                                        {0, 1, 0},
+                                                        {0, 3, 0},
+                                                        {1, 0, 0},
+                                                        {3, 0, 0}}};
+  for (int r = 0; r < 10; ++r)
+    EXPECT_EQ(reference::screenDoorRank(firstTen[std::size_t(r)], 4), r)
+        << firstTen[std::size_t(r)][0] << "," << firstTen[std::size_t(r)][1] << ","
+        << firstTen[std::size_t(r)][2];
+  // At S = 4/64 every other voxel of each lattice line through the corner is drawn, per cell.
+  for (int k = -4; k < 8; ++k)
+    for (int j = 0; j < 8; ++j)
+      for (int i = 0; i < 8; ++i) {
+        const int a = i % 4, b = j % 4, c = ((k % 4) + 4) % 4;
+        const bool expected = (a == 0 && b == 0 && c == 0) || (a == 2 && b == 0 && c == 0) ||
+                              (a == 0 && b == 2 && c == 0) || (a == 0 && b == 0 && c == 2);
+        EXPECT_EQ(reference::screenDoorVisible({i, j, k}, 4, 4.0 / 64.0), expected)
+            << i << "," << j << "," << k;
+      }
+}
+
 // Analytic keys: f = a·x has |g| = a and no curvature; f = |p - c| has |g| = 1 and iso-spheres
 // of radius r, so sqrt(k1^2 + k2^2) = sqrt(2)/r.
 TEST(ReferenceSparseness, ThinningKeysMatchAnalyticFields) {
@@ -86,6 +120,18 @@ TEST(ReferenceSparseness, ThinningKeysMatchAnalyticFields) {
     EXPECT_NEAR(s.gradientMagnitude, 1.0, 1e-3) << offset;
     EXPECT_NEAR(s.curvatureMagnitude, std::sqrt(2.0) / radius, 0.05 * std::sqrt(2.0) / radius)
         << offset;
+  }
+  // Off the axes, where the Hessian's mixed terms are not zero (on an axis a sign error in them
+  // goes unseen).
+  for (const std::array<int, 3> voxel :
+       {std::array<int, 3>{27, 27, 24}, {12, 29, 14}, {31, 13, 28}}) {
+    const auto s = reference::thinningKeys(radial, voxel);
+    const double radius = 2.0 * std::sqrt((voxel[0] - 20.0) * (voxel[0] - 20.0) +
+                                          (voxel[1] - 20.0) * (voxel[1] - 20.0) +
+                                          (voxel[2] - 20.0) * (voxel[2] - 20.0));
+    EXPECT_NEAR(s.gradientMagnitude, 1.0, 1e-2) << voxel[0] << "," << voxel[1] << "," << voxel[2];
+    EXPECT_NEAR(s.curvatureMagnitude, std::sqrt(2.0) / radius, 0.05 * std::sqrt(2.0) / radius)
+        << voxel[0] << "," << voxel[1] << "," << voxel[2];
   }
 }
 
@@ -218,6 +264,41 @@ TEST(ReferenceStyles, XrayIsNormalisedAndMipTakesTheMaximum) {
       EXPECT_NEAR(alphas[1], 0.1f, 1e-6) << int(style);
     }
   }
+}
+
+// A field that rises along the ray, v = z / (n - 1), through a transfer function whose opacity
+// (0.5 v) and colour (red to blue) both follow it, unshaded: MIP's segment is the transfer
+// function at the largest value (the far end: opacity 0.5, blue), x-ray's is the mean opacity
+// (0.25) with colour sum(a_i c_i) / n, whose blue is twice its red (means of 0.5 v^2 and
+// 0.5 v (1 - v) over a uniform v: 1/6 and 1/12). A constant field cannot tell the maximum from
+// the minimum or the mean from the largest.
+TEST(ReferenceStyles, MipTakesTheLargestValueAndXrayTheMeanAlongARisingField) {
+  const int n = 32;
+  Grid grid;
+  grid.dims = {8, 8, n};
+  Volume field(grid, VoxelType::Float32);
+  for (int z = 0; z < n; ++z)
+    for (int y = 0; y < 8; ++y)
+      for (int x = 0; x < 8; ++x) field.setValueAt(field.index(x, y, z), float(z) / float(n - 1));
+  const TransferFunction redToBlue(
+      {{0.0f, {1.0f, 0.0f, 0.0f, 0.0f}}, {1.0f, {0.0f, 0.0f, 1.0f, 0.5f}}});
+  std::map<LocalStyle, glm::vec4> pixel;
+  for (LocalStyle style : {LocalStyle::Mip, LocalStyle::Xray}) {
+    test::SceneBuilder b;
+    const int f = b.addField("f", field);
+    b.setRest(f, redToBlue);
+    b.orthographicAlongZ();
+    auto scene = std::make_shared<Scene>(*b.build());
+    scene->objects.back().appearance.style = style;
+    scene->objects.back().appearance.shading = false;
+    pixel[style] = reference::makeRenderer(scene)->render({}).image.at(4, 4);
+  }
+  const glm::vec4 mip = pixel[LocalStyle::Mip], xray = pixel[LocalStyle::Xray];
+  // The last sample lies within half a step (1/62 of the ramp) of the far end.
+  EXPECT_NEAR(mip.a, 0.5, 0.5 / 62.0 + 1e-6);
+  EXPECT_GT(mip.b, 30.0 * mip.r) << "MIP's colour is the transfer function's at the maximum";
+  EXPECT_NEAR(xray.a, 0.25, 0.01);
+  EXPECT_NEAR(xray.b / xray.r, 2.0, 0.1);
 }
 
 // A segment is a run of the ray through one object (docs/model.md 7), whatever the sparseness of
