@@ -2,7 +2,9 @@
 // on analytic phantoms seen orthographically along z (pixel (x, y) = voxel column (x, y)).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <map>
 
 #include "idvr/image_ops.hpp"
@@ -54,24 +56,49 @@ SpheresScene spheresScene(int n, Volume labels, double contextOpacity = 0.15,
 
 // Cylindrical MImP: inside the focus footprint the image is the focus over the context behind
 // it (built here as a scene whose context in front of the focus's last voxel is relabelled to an
-// invisible object); outside the footprint it is plain DVR.
+// invisible object); outside the footprint it is plain DVR. The focus is the tumour sphere with
+// a slab of context through its middle, so that on most of its columns context lies between
+// the focus's first and last voxels: a cut at the first voxel (not the last, docs/model.md 8.3)
+// would keep that context and fail.
 TEST(ReferenceModes, CylindricalMimpIsFocusOverContextBehind) {
   const int n = 28;
-  const SpheresPhantom p = makeSpheresPhantom(n);
+  SpheresPhantom p = makeSpheresPhantom(n);
+  int zLo = n, zHi = -1;
+  for (int z = 0; z < n; ++z)
+    for (int y = 0; y < n; ++y)
+      for (int x = 0; x < n; ++x)
+        if (p.labels.value(x, y, z) == 3.0f) zLo = std::min(zLo, z), zHi = std::max(zHi, z);
+  ASSERT_GE(zHi - zLo, 4);
+  const int middle = (zLo + zHi) / 2;
+  for (int y = 0; y < n; ++y)
+    for (int x = 0; x < n; ++x)
+      if (p.labels.value(x, y, middle) == 3.0f)
+        p.labels.setValueAt(p.labels.index(x, y, middle), 2.0f);
   const SpheresScene a = spheresScene(n, p.labels);
   Volume cutLabels = p.labels;
-  int footprintPixels = 0;
+  int footprintPixels = 0, contextBetween = 0;
   for (int y = 0; y < n; ++y)
     for (int x = 0; x < n; ++x) {
-      int last = -1;
+      int first = -1, last = -1;
       for (int z = 0; z < n; ++z)
-        if (p.labels.value(x, y, z) == 3.0f) last = z;
+        if (p.labels.value(x, y, z) == 3.0f) {
+          if (first < 0) first = z;
+          last = z;
+        }
       if (last < 0) continue;
       ++footprintPixels;
+      for (int z = first; z < last; ++z)
+        if (p.labels.value(x, y, z) != 3.0f) {
+          ++contextBetween;
+          break;
+        }
       for (int z = 0; z < last; ++z)
         if (p.labels.value(x, y, z) != 3.0f) cutLabels.setValueAt(cutLabels.index(x, y, z), 4.0f);
     }
   ASSERT_GT(footprintPixels, 10);
+  ASSERT_GT(contextBetween, footprintPixels / 3) << "context between first and last";
+  std::printf("%d footprint pixels, %d with context between the focus's first and last voxels\n",
+              footprintPixels, contextBetween);
   const SpheresScene b = spheresScene(n, cutLabels, 0.15, /*removedObject=*/true);
 
   const RenderResult mimp = renderMode(a.scene, CompositingMode::MimpCylindrical);
