@@ -253,6 +253,48 @@ TEST(ReferenceModes, ObjectSpaceAimcLeavesContextBehindFocusDense) {
   EXPECT_LT(objectFront.image.at(12, 12).a, dvrFront.image.at(12, 12).a - 0.01);
   // Both give the occluding context the same S; image space also thins the focus (S = 10/11).
   EXPECT_LT(imageFront.image.at(12, 12).a, objectFront.image.at(12, 12).a);
+
+  // Exactly: where the footprints are whole, Eq. 2 gives the context S = 1 / (1 + 10 + 1) (the
+  // invisible rest, importance 1, covers every pixel: docs/model.md 8.4), and
+  // object-space AImC is DVR of the same scene with the context's opacity scaled by that S (the
+  // opacity scheme scales alpha_0 before the step correction) and the focus dense.
+  const RenderResult levels = renderMode(front.scene, CompositingMode::AimcObject);
+  const Channel& contextLevel = channel(levels, "sparseness.context");
+  ASSERT_NEAR(contextLevel.at(12, 12), 1.0 / 12.0, 1e-7);
+  auto scaled = std::make_shared<Scene>(*front.scene);
+  scaled->objects[1].appearance.transferFunction =
+      test::rampTf(0.2f, 0.5f, glm::vec3(0.2f, 0.6f, 1.0f), float(0.4 / 12.0));
+  const RenderResult expected = renderMode(scaled, CompositingMode::Dvr, false);
+  int whole = 0;
+  for (int y = 0; y < front.n; ++y)
+    for (int x = 0; x < front.n; ++x) {
+      if (std::abs(contextLevel.at(x, y) - 1.0 / 12.0) > 1e-7) continue;
+      ++whole;
+      for (int c = 0; c < 4; ++c)
+        ASSERT_NEAR(objectFront.image.at(x, y)[c], expected.image.at(x, y)[c], 1e-5)
+            << x << "," << y << " channel " << c;
+    }
+  EXPECT_GE(whole, 16);
+
+  // The level floor (docs/model.md 8.4): sparseness.minimum raises that S to 0.3.
+  auto floored = std::make_shared<Scene>(*front.scene);
+  floored->objects[1].sparseness.minimum = 0.3f;
+  const RenderResult flooredImage = renderMode(floored, CompositingMode::AimcObject, false);
+  auto scaledToFloor = std::make_shared<Scene>(*front.scene);
+  scaledToFloor->objects[1].appearance.transferFunction =
+      test::rampTf(0.2f, 0.5f, glm::vec3(0.2f, 0.6f, 1.0f), float(0.4 * double(0.3f)));
+  const RenderResult expectedFloor = renderMode(scaledToFloor, CompositingMode::Dvr, false);
+  for (int c = 0; c < 4; ++c)
+    EXPECT_NEAR(flooredImage.image.at(12, 12)[c], expectedFloor.image.at(12, 12)[c], 1e-5) << c;
+  EXPECT_GT(flooredImage.image.at(12, 12).a, objectFront.image.at(12, 12).a + 0.01);
+  // Image space floors every sample's S: the context at 0.3, the focus at its own 10/12.
+  const RenderResult flooredImageSpace = renderMode(floored, CompositingMode::AimcImage, false);
+  scaledToFloor->objects[0].appearance.transferFunction =
+      test::rampTf(0.6f, 1.0f, glm::vec3(1.0f, 0.3f, 0.1f), float(0.5 * 10.0 / 12.0));
+  const RenderResult expectedImageSpace = renderMode(scaledToFloor, CompositingMode::Dvr, false);
+  for (int c = 0; c < 4; ++c)
+    EXPECT_NEAR(flooredImageSpace.image.at(12, 12)[c], expectedImageSpace.image.at(12, 12)[c], 1e-5)
+        << c;
 }
 
 // VPImC (Eq. 3): whatever the occluder's thickness, its average accumulated opacity over the
