@@ -287,6 +287,20 @@ TEST(ReferenceModes, ObjectSpaceAimcLeavesContextBehindFocusDense) {
   for (int c = 0; c < 4; ++c)
     EXPECT_NEAR(flooredImage.image.at(12, 12)[c], expectedFloor.image.at(12, 12)[c], 1e-5) << c;
   EXPECT_GT(flooredImage.image.at(12, 12).a, objectFront.image.at(12, 12).a + 0.01);
+  // With saturation (docs/model.md 9) the colour moves towards its luminance by S as well:
+  // c' = grey + S (c - grey), grey = 0.2126 r + 0.7152 g + 0.0722 b.
+  auto desaturated = std::make_shared<Scene>(*front.scene);
+  desaturated->objects[1].sparseness.saturation = true;
+  const RenderResult desaturatedImage = renderMode(desaturated, CompositingMode::AimcObject, false);
+  const glm::vec3 blue(0.2f, 0.6f, 1.0f);
+  const float grey = 0.2126f * blue.r + 0.7152f * blue.g + 0.0722f * blue.b;
+  auto greyer = std::make_shared<Scene>(*front.scene);
+  greyer->objects[1].appearance.transferFunction = test::rampTf(
+      0.2f, 0.5f, glm::vec3(grey) + (blue - glm::vec3(grey)) / 12.0f, float(0.4 / 12.0));
+  const RenderResult expectedGreyer = renderMode(greyer, CompositingMode::Dvr, false);
+  for (int c = 0; c < 4; ++c)
+    EXPECT_NEAR(desaturatedImage.image.at(12, 12)[c], expectedGreyer.image.at(12, 12)[c], 1e-5)
+        << c;
   // Image space floors every sample's S: the context at 0.3, the focus at its own 10/12.
   const RenderResult flooredImageSpace = renderMode(floored, CompositingMode::AimcImage, false);
   scaledToFloor->objects[0].appearance.transferFunction =
