@@ -215,7 +215,7 @@ TEST(ReferenceSparseness, ThinningSpreadsTiedVoxelsEvenly) {
         }
 }
 
-TEST(ReferenceStyles, ContourIsZeroWithoutGradient) {
+TEST(ReferenceStyles, ContourIntensityFollowsItsDefinition) {
   ContourSettings settings;
   EXPECT_EQ(reference::contourIntensity(settings, glm::dvec3(0.0), glm::dvec3(0, 0, 1)), 0.0);
   // Silhouette (gradient across the view) is brightest, facing the viewer darkest.
@@ -223,6 +223,16 @@ TEST(ReferenceStyles, ContourIsZeroWithoutGradient) {
               1e-12);
   EXPECT_NEAR(reference::contourIntensity(settings, glm::dvec3(0, 0, 5), glm::dvec3(0, 0, 1)), 0.0,
               1e-12);
+  // In between, I = g(|grad|) (1 - |n.v|)^k (docs/model.md 7): at 60 degrees |n.v| = 1/2, so
+  // 2^-8 for the default k = 8 and 1/4 for k = 2; the window g ramps from gradient_low to
+  // gradient_high (|grad| = 0.5 of 0..1: one half).
+  const glm::dvec3 sixty(5.0 * std::sqrt(3.0) / 2.0, 0.0, 2.5);
+  EXPECT_NEAR(reference::contourIntensity(settings, sixty, glm::dvec3(0, 0, 1)), std::pow(0.5, 8.0),
+              1e-12);
+  ContourSettings soft = settings;
+  soft.sharpness = 2.0f;
+  EXPECT_NEAR(reference::contourIntensity(soft, sixty, glm::dvec3(0, 0, -1)), 0.25, 1e-12);
+  EXPECT_NEAR(reference::contourIntensity(soft, sixty / 10.0, glm::dvec3(0, 0, 1)), 0.125, 1e-7);
   // A constant volume rendered with the contour style is black and transparent.
   Grid grid;
   grid.dims = {8, 8, 8};
