@@ -345,6 +345,23 @@ TEST(ReferenceModes, VisibilityPreservingKeepsAverageOccluderOpacity) {
     EXPECT_NEAR(level / count, 1.0 / 11.0, 1e-6);
     EXPECT_NEAR(sum1 / count, 1.0 / 11.0, 1e-3) << "azimuth " << azimuth;
     before.push_back(sum0 / count);
+    // Each pixel, with kappa = S_bar / mean(alpha_before) over F_T: alpha' = min(1, alpha (1 +
+    // (kappa - 1) w)), w = 1 on F_T and min(1, f~_T) (the smoothed, dilated footprint) outside
+    // it, so the correction fades out over the transition band (docs/model.md 8.5).
+    const double kappa = (level / count) / (sum0 / count);
+    const CompositingSettings& cs = b.scene().compositing;
+    Plane coverPlane(cover.width, cover.height);
+    coverPlane.values = cover.values;
+    const Plane smoothed =
+        boxAverage(dilate(coverPlane, cs.footprintDilationPixels), cs.footprintSmoothingPixels);
+    int band = 0;
+    for (std::size_t i = 0; i < cover.values.size(); ++i) {
+      const double w = cover.values[i] != 0.0f ? 1.0 : std::min(1.0, double(smoothed.values[i]));
+      const double expected = std::min(1.0, a0.values[i] * (1.0 + (kappa - 1.0) * w));
+      ASSERT_NEAR(a1.values[i], expected, 1e-5) << "pixel " << i << " azimuth " << azimuth;
+      band += cover.values[i] == 0.0f && w > 0.0 && w < 1.0 && a0.values[i] > 0.01f;
+    }
+    EXPECT_GT(band, 20) << "pixels of the transition band with occluders";
   }
   // The views differ in occluder thickness, so the uncorrected opacities differ.
   const auto [lo, hi] = std::minmax_element(before.begin(), before.end());
