@@ -12,6 +12,8 @@
 #include "idvr/mesh.hpp"
 #include "idvr/phantom.hpp"
 #include "idvr/reference/renderer.hpp"
+#include "reference/frame_context.hpp"
+#include "reference/importance.hpp"
 #include "support/scene_builder.hpp"
 
 namespace idvr {
@@ -163,6 +165,38 @@ TEST(ReferenceModes, ConicalCountersinkFollowsEquationOne) {
     }
   }
   EXPECT_GT(cutPixels[0.5], cutPixels[2.0]) << "a steeper countersink must cut fewer pixels";
+}
+
+// The countersink normal (docs/model.md 8.5): n = f + s_c (dd/dx) r - s_c (dd/dy) u, with the
+// distance field's central differences in pixels and image y growing downwards. On hand-made
+// distance planes d = y and d = x (slope 2) it is exactly f - 2u and f + 2r; d = 3x - y gives
+// f + 6r + 2u. At the image's edge the pixel index is clamped, halving the difference.
+TEST(ReferenceModes, CountersinkNormalFollowsTheDistanceField) {
+  const int n = 8;
+  const SpheresPhantom p = makeSpheresPhantom(n);
+  SceneBuilder b;
+  b.setRest(b.addField("field", p.field), test::constantTf(glm::vec3(1.0f), 0.1f));
+  b.orthographicAlongZ();
+  b.scene().compositing.countersinkSlope = 2.0;
+  const auto scene = b.build();
+  FrameRequest request;
+  request.mode = CompositingMode::MimpConical;
+  const reference::FrameContext context = reference::makeFrameContext(*scene, request);
+  const Camera& cam = context.frame.camera;
+  reference::ImportanceMaps maps;
+  maps.distance.assign(2, Plane(n, n));
+  auto expectNormal = [&](float (*d)(int, int), glm::dvec3 expected, int x, int y) {
+    for (int v = 0; v < n; ++v)
+      for (int u = 0; u < n; ++u) maps.distance[1].at(u, v) = d(u, v);
+    const glm::dvec3 normal = reference::countersinkNormal(context, maps, 1, x, y);
+    for (int a = 0; a < 3; ++a)
+      EXPECT_NEAR(normal[a], expected[a], 1e-12) << a << " at " << x << "," << y;
+  };
+  expectNormal([](int, int y) { return float(y); }, cam.forward() - 2.0 * cam.trueUp(), 3, 4);
+  expectNormal([](int x, int) { return float(x); }, cam.forward() + 2.0 * cam.right(), 3, 4);
+  expectNormal([](int x, int y) { return float(3 * x - y); },
+               cam.forward() + 6.0 * cam.right() + 2.0 * cam.trueUp(), 5, 2);
+  expectNormal([](int x, int) { return float(x); }, cam.forward() + 1.0 * cam.right(), 0, 4);
 }
 
 // AImC: the levels of all objects at a pixel sum to 1 where any footprint reaches, and equal
