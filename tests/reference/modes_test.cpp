@@ -345,6 +345,61 @@ TEST(ReferenceModes, ObjectSpaceAimcLeavesContextBehindFocusDense) {
         << c;
 }
 
+// The front depth of the object-space modes is min(cut, first hit) (docs/model.md 8.3): a ball
+// focus with a context slab behind its centre plane. At the ball's rim its last depth lies far
+// in front of e_max (the centre's last depth), and the context there, between the two, is behind
+// the focus: on the footprint object-space AImC draws it dense, as DVR does. A front depth of
+// the cut alone (e_max on the footprint) would take it as occluding and thin it.
+TEST(ReferenceModes, ContextBehindTheFocusRimIsNotOccluding) {
+  const int n = 24;
+  Grid grid;
+  grid.dims = {n, n, n};
+  Volume field(grid, VoxelType::Float32), labels(grid, VoxelType::UInt8);
+  int behindRim = 0;
+  for (int z = 0; z < n; ++z)
+    for (int y = 0; y < n; ++y)
+      for (int x = 0; x < n; ++x) {
+        const double r =
+            std::sqrt((x - 12.0) * (x - 12.0) + (y - 12.0) * (y - 12.0) + (z - 10.0) * (z - 10.0));
+        const bool focus = r <= 5.0;
+        const bool context =
+            !focus && z >= 10 && z < 17 && std::abs(x - 12) <= 7 && std::abs(y - 12) <= 7;
+        if (focus) labels.setValueAt(labels.index(x, y, z), 1);
+        if (context) labels.setValueAt(labels.index(x, y, z), 2);
+        if (focus || context) field.setValueAt(field.index(x, y, z), focus ? 1.0f : 0.5f);
+        behindRim += context && z < 15 && std::hypot(x - 12.0, y - 12.0) > 3.0 &&
+                     std::hypot(x - 12.0, y - 12.0) < 5.0;
+      }
+  ASSERT_GT(behindRim, 20) << "context voxels behind the rim, in front of e_max";
+  SceneBuilder b;
+  const int f = b.addField("field", field);
+  const int l = b.addLabels("labels", labels);
+  b.addLabelObject("focus", 10.0, l, {1}, f,
+                   test::rampTf(0.6f, 1.0f, glm::vec3(1.0f, 0.3f, 0.1f), 0.3f));
+  b.addLabelObject("context", 1.0, l, {2}, f,
+                   test::rampTf(0.2f, 0.5f, glm::vec3(0.2f, 0.6f, 1.0f), 0.4f));
+  b.orthographicAlongZ();
+  b.scene().render.sampleDistance = 0.5;
+  b.scene().lights.clear();
+  const auto scene = b.build();
+  const RenderResult dvr = renderMode(scene, CompositingMode::Dvr, false);
+  const RenderResult object = renderMode(scene, CompositingMode::AimcObject);
+  // On the footprint; beside it the countersink around the focus (its cut) thins the context.
+  const Channel& cover = channel(object, "footprint.focus.coverage");
+  int covered = 0;
+  for (int y = 0; y < n; ++y)
+    for (int x = 0; x < n; ++x)
+      if (cover.at(x, y) != 0.0f) {
+        ++covered;
+        ASSERT_EQ(object.image.at(x, y), dvr.image.at(x, y)) << x << "," << y;
+      }
+  EXPECT_GT(covered, 40);
+  // The case happens: image-space AImC, which thins the context wherever the footprints
+  // overlap, differs at the rim.
+  const RenderResult image = renderMode(scene, CompositingMode::AimcImage, false);
+  EXPECT_LT(image.image.at(12 + 4, 12).a, dvr.image.at(12 + 4, 12).a - 0.01);
+}
+
 // VPImC (Eq. 3): whatever the occluder's thickness, its average accumulated opacity over the
 // focus footprint becomes S_o; here S_o = 1 / (1 + 10).
 TEST(ReferenceModes, VisibilityPreservingKeepsAverageOccluderOpacity) {
