@@ -9,12 +9,40 @@
 #include "idvr/phantom.hpp"
 #include "idvr/reference/renderer.hpp"
 #include "reference/frame_context.hpp"
+#include "reference/sampling.hpp"
 #include "support/scene_builder.hpp"
 
 namespace idvr {
 namespace {
 
 using test::SceneBuilder;
+
+// The gradient is taken in index space and mapped to world space by the inverse transpose of the
+X: on a sheared, anisotropic grid holding a field linear in
+// world coordinates, f = a . p, the world gradient is a at every interior point. The inverse
+// alone (right for rotations and scalings only) gives another vector here.
+TEST(ReferenceDvr, WorldGradientOfALinearFieldOnAShearedGrid) {
+  Grid grid;
+  grid.dims = {10, 10, 10};
+  glm::dmat4 m(1.0);
+  m[0] = glm::dvec4(1.0, 0.0, 0.0, 0.0);  // columns: where index steps go in world space
+  m[1] = glm::dvec4(0.5, 1.2, 0.0, 0.0);
+  m[2] = glm::dvec4(0.3, 0.2, 2.0, 0.0);
+  m[3] = glm::dvec4(-4.0, 1.0, 7.0, 1.0);
+  grid.indexToWorld = m;
+  grid.spacing = {1.0, glm::length(glm::dvec3(m[1])), glm::length(glm::dvec3(m[2]))};
+  const glm::dvec3 a(0.3, -0.7, 0.5);
+  Volume field(grid, VoxelType::Float32);
+  for (int k = 0; k < 10; ++k)
+    for (int j = 0; j < 10; ++j)
+      for (int i = 0; i < 10; ++i)
+        field.setValueAt(field.index(i, j, k),
+                         float(glm::dot(a, glm::dvec3(m * glm::dvec4(i, j, k, 1.0)))));
+  for (const glm::dvec3 at : {glm::dvec3(4.5, 4.5, 4.5), glm::dvec3(2.25, 6.5, 3.75)}) {
+    const glm::dvec3 g = reference::worldGradient(field, at);
+    for (int c = 0; c < 3; ++c) EXPECT_NEAR(g[c], a[c], 1e-5) << c;
+  }
+}
 
 // A grid filled with the constant 1: every lattice sample inside has the same opacity, so the
 // accumulated opacity is exactly 1 - (1 - a0)^(N dt/du) with N the number of samples.
