@@ -18,7 +18,7 @@ namespace {
 using test::SceneBuilder;
 
 // The gradient is taken in index space and mapped to world space by the inverse transpose of the
-X: on a sheared, anisotropic grid holding a field linear in
+// grid's linear part (docs/model.md 3): on a sheared, anisotropic grid holding a field linear in
 // world coordinates, f = a . p, the world gradient is a at every interior point. The inverse
 // alone (right for rotations and scalings only) gives another vector here.
 TEST(ReferenceDvr, WorldGradientOfALinearFieldOnAShearedGrid) {
