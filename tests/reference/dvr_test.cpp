@@ -44,6 +44,53 @@ TEST(ReferenceDvr, WorldGradientOfALinearFieldOnAShearedGrid) {
   }
 }
 
+// Two-sided Blinn-Phong (docs/model.md 5), on fields whose gradient is known: with the headlight
+// (l = v = h) a gradient along the view gives c (k_a + k_d) + k_s whether it points towards the
+// eye or away, one across the view gives c k_a, and one at 60 degrees c (k_a + k_d / 2) +
+// k_s / 2^p. Every sample of such a field has one colour, so the pixel's colour over its
+// opacity is that colour.
+TEST(ReferenceDvr, ShadingIsTwoSidedBlinnPhong) {
+  const glm::vec3 c(0.5f, 0.3f, 0.1f);
+  // Opaque only where the samples' central differences stay inside the grid (a face clamps
+  // them, which turns an oblique gradient): values 0.44 .. 0.545, k = 2.4 .. 12.9 on the
+  // oblique field's ray below, and everywhere on the others.
+  auto shadedColour = [&](glm::dvec3 gradientDirection, bool oblique = false) {
+    Grid grid;
+    grid.dims = {9, 9, 16};
+    Volume field(grid, VoxelType::Float32);
+    for (int k = 0; k < 16; ++k)
+      for (int j = 0; j < 9; ++j)
+        for (int i = 0; i < 9; ++i)
+          field.setValueAt(field.index(i, j, k),
+                           float(0.5 + 0.02 * glm::dot(gradientDirection, glm::dvec3(i, j, k))));
+    SceneBuilder b;
+    b.setRest(b.addField("f", field), oblique ? TransferFunction({{0.43f, glm::vec4(c, 0.0f)},
+                                                                  {0.44f, glm::vec4(c, 0.05f)},
+                                                                  {0.545f, glm::vec4(c, 0.05f)},
+                                                                  {0.555f, glm::vec4(c, 0.0f)}})
+                                              : test::constantTf(c, 0.05f));
+    b.orthographicAlongZ();
+    const auto scene = b.build();
+    const glm::vec4 p = reference::makeRenderer(scene)->render({}).image.at(4, 4);
+    return std::pair{glm::dvec3(p) / double(p.a), scene->render.shading};
+  };
+  for (const double towards : {1.0, -1.0}) {
+    const auto [colour, s] = shadedColour({0.0, 0.0, towards});
+    for (int ch = 0; ch < 3; ++ch)
+      EXPECT_NEAR(colour[ch], std::min(1.0, double(c[ch] * (s.ambient + s.diffuse) + s.specular)),
+                  1e-5)
+          << "towards " << towards << " channel " << ch;
+  }
+  const auto [across, s] = shadedColour({1.0, 0.0, 0.0});
+  for (int ch = 0; ch < 3; ++ch) EXPECT_NEAR(across[ch], c[ch] * s.ambient, 1e-5) << ch;
+  const auto [oblique, t] = shadedColour({std::sqrt(3.0) / 2.0, 0.0, -0.5}, true);
+  for (int ch = 0; ch < 3; ++ch)
+    EXPECT_NEAR(oblique[ch],
+                c[ch] * (t.ambient + t.diffuse * 0.5) + t.specular * std::pow(0.5, t.shininess),
+                1e-5)
+        << ch;
+}
+
 // A grid filled with the constant 1: every lattice sample inside has the same opacity, so the
 // accumulated opacity is exactly 1 - (1 - a0)^(N dt/du) with N the number of samples.
 TEST(ReferenceDvr, ConstantSlabFollowsBeerLambert) {
