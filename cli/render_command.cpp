@@ -261,7 +261,8 @@ std::vector<PlannedFrame> planFrames(const Scene& scene, const RenderOptions& o,
     if (orbit) {
       const double azimuth = orbit->azimuth + (turntable ? 360.0 * double(i) / double(count) : 0.0);
       request.camera = orbitCameraAt(scene, o, *orbit, azimuth);
-      frame.azimuth = azimuth;
+      // Reported in [0, 360): a turntable from 15 degrees ends near 375, the same view as 15.
+      frame.azimuth = azimuth - 360.0 * std::floor(azimuth / 360.0);
       frame.elevation = orbit->elevation;
     } else if (seen) {
       frame.azimuth = seen->azimuth;

@@ -352,6 +352,43 @@ Region parseRegion(const Node& node, const SceneParseContext& context,
   return parseProxy(node["proxy"], context, warnings);
 }
 
+const char* styleName(LocalStyle style) {
+  switch (style) {
+    case LocalStyle::Dvr: return "dvr";
+    case LocalStyle::Mip: return "mip";
+    case LocalStyle::Xray: return "xray";
+    case LocalStyle::Contour: return "contour";
+  }
+  return "?";
+}
+
+// Style settings that cannot change the picture: contour settings on an object that never
+// renders a contour, and a style scheme whose sparse style is the object's own (the blend
+// S dense + (1 - S) sparse is then the dense result, docs/model.md 9).
+void warnUnusedStyleSettings(const Node& node, const Object& object,
+                             std::vector<std::string>& warnings) {
+  const Appearance& a = object.appearance;
+  const Sparseness& sp = object.sparseness;
+  const bool styleScheme = sp.scheme == SparsenessScheme::Style;
+  if (const auto contour = node.find("contour");
+      contour && a.style != LocalStyle::Contour &&
+      !(styleScheme && sp.sparseStyle == LocalStyle::Contour))
+    warnings.push_back(
+        node.file() + ": " + contour->path() + ": has no effect: the object renders in the '" +
+        styleName(a.style) + "' style" +
+        (styleScheme ? std::string(" with the sparse style '") + styleName(sp.sparseStyle) + "'"
+                     : std::string()) +
+        ", and only the contour style reads these settings");
+  if (styleScheme && sp.sparseStyle == a.style) {
+    const Node sparseness = node["sparseness"];
+    const auto at = sparseness.find("style");
+    warnings.push_back(node.file() + ": " + (at ? at->path() : sparseness.path() + "/scheme") +
+                       ": has no effect: the sparse style '" + styleName(sp.sparseStyle) +
+                       "' is the object's own style, so the style scheme's blend is its dense "
+                       "result at every level");
+  }
+}
+
 }  // namespace
 
 std::vector<Object> parseObjects(const Node& root, const SceneParseContext& context,
@@ -369,6 +406,7 @@ std::vector<Object> parseObjects(const Node& root, const SceneParseContext& cont
       object.region = parseRegion(node["region"], context, warnings);
       object.appearance = parseAppearance(node, context);
       if (const auto s = node.find("sparseness")) object.sparseness = parseSparseness(*s, warnings);
+      warnUnusedStyleSettings(node, object, warnings);
       objects.push_back(std::move(object));
     }
   }
@@ -382,6 +420,7 @@ std::vector<Object> parseObjects(const Node& root, const SceneParseContext& cont
     rest.importance = node->number("importance", rest.importance);
     rest.appearance = parseAppearance(*node, context);
     if (const auto s = node->find("sparseness")) rest.sparseness = parseSparseness(*s, warnings);
+    warnUnusedStyleSettings(*node, rest, warnings);
   } else {
     // Invisible: an empty transfer function classifies everything as transparent.
     for (std::size_t i = 0; i < context.volumeRoles.size(); ++i) {

@@ -218,6 +218,10 @@ test_binary() {  # test_binary BINARY BACKEND_NAME
   # The scene's own orbit camera (azimuth 30, elevation 20) is reported as such.
   [[ $(json_field "$tmp/out" 0 azimuth 2>/dev/null) == 30.0 ]] && pass || fail "--stats azimuth of the scene camera"
   [[ $(json_field "$tmp/out" 0 elevation 2>/dev/null) == 20.0 ]] && pass || fail "--stats elevation of the scene camera"
+  # A turntable's azimuths are reported in [0, 360): from 300 in two frames, 300 and 120.
+  run "$bin" render "$dir/scene.json" -o "$dir/wrap.png" --frames 2 --azimuth 300 --width 8 \
+    --height 8 --stats
+  [[ $(json_field "$tmp/out" 1 azimuth 2>/dev/null) == 120.0 ]] && pass || fail "--stats azimuth in [0, 360)"
   # A label that occurs nowhere renders (as without the object) but is warned about, naming it.
   sed 's/"values": \[3\]/"values": [9]/' "$dir/scene.json" >"$dir/label9.json"
   run "$bin" render "$dir/label9.json" -o "$dir/label9.png"

@@ -238,6 +238,29 @@ TEST_F(SceneErrors, SettingsThatDoNothingAreWarnedAbout) {
   ASSERT_EQ(parse(scene).warnings.size(), 1u);
   EXPECT_NE(parse(scene).warnings[0].find("coarsest cylinder mesh there is (a triangular prism)"),
             std::string::npos);
+  // Contour settings where no contour is rendered; a style scheme whose sparse style is the
+  // object's own.
+  Json styled = baseScene();
+  styled["objects"][0]["contour"] = Json{{"sharpness", 4}};
+  styled["rest"]["sparseness"] = Json{{"scheme", "style"}, {"style", "dvr"}};
+  EXPECT_EQ(parse(styled).warnings,
+            (std::vector<std::string>{
+                file + "/objects/0/contour: has no effect: the object renders in the 'dvr' style, "
+                       "and only the contour style reads these settings",
+                file + "/rest/sparseness/style: has no effect: the sparse style 'dvr' is the "
+                       "object's own style, so the style scheme's blend is its dense result at "
+                       "every level"}));
+  styled["objects"][0]["sparseness"] = Json{{"scheme", "style"}};  // sparse style contour
+  styled["rest"]["style"] = "mip";
+  EXPECT_TRUE(parse(styled).warnings.empty());
+  styled["objects"][0]["sparseness"] = Json{{"scheme", "style"}, {"style", "xray"}};
+  ASSERT_EQ(parse(styled).warnings.size(), 1u);
+  EXPECT_NE(parse(styled).warnings[0].find("renders in the 'dvr' style with the sparse style "
+                                           "'xray'"),
+            std::string::npos);
+  styled["objects"][0]["style"] = "contour";
+  EXPECT_TRUE(parse(styled).warnings.empty());
+
   proxy = Json::parse(R"({"box": {"min": [1, 1, 1], "max": [6, 6, 6]}, "tolerance": 0.1})");
   EXPECT_EQ(parse(scene).warnings,
             (std::vector<std::string>{file + "/objects/1/region/proxy/tolerance: has no effect: "
