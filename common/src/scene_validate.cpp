@@ -227,12 +227,12 @@ class Checker {
       }
       // Eq. 2 sums importance x footprint over every object in double: 10^300 leaves room for
       // 65533 objects of that importance (10^308 made the sum infinite and every object vanish).
-      require(std::isfinite(object.importance) && object.importance > 0.0 &&
-                  object.importance <= 1e300,
-              path + "/importance",
-              "importance must be positive and finite, and at most 1e300 (only the ratios of "
-              "importances matter), got " +
-                  formatNumber(object.importance));
+      require(
+          std::isfinite(object.importance) && object.importance > 0.0 && object.importance <= 1e300,
+          path + "/importance",
+          "importance must be positive and finite, and at most 1e300 (only the ratios of "
+          "importances matter), got " +
+              formatNumber(object.importance));
       region(object.region, path + "/region");
       appearance(object, path);
     }

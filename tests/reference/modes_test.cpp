@@ -240,6 +240,24 @@ TEST(ReferenceModes, AverageImportanceLevelsFollowEquationTwo) {
 // Two boxes along z, seen along +z: object-space AImC leaves context *behind* the focus dense
 // (the image equals DVR), image-space AImC suppresses it; with the context *in front*, both
 // suppress it alike inside the footprint.
+// Label 1 the focus (importance 10, field values near 1), label 2 the context (importance 1,
+// values near 0.5), seen orthographically along +z, unshaded: the comparisons are about
+// opacity and levels.
+std::shared_ptr<const Scene> focusAndContextScene(const Volume& field, const Volume& labels,
+                                                  float focusAlpha) {
+  SceneBuilder b;
+  const int f = b.addField("field", field);
+  const int l = b.addLabels("labels", labels);
+  b.addLabelObject("focus", 10.0, l, {1}, f,
+                   test::rampTf(0.6f, 1.0f, glm::vec3(1.0f, 0.3f, 0.1f), focusAlpha));
+  b.addLabelObject("context", 1.0, l, {2}, f,
+                   test::rampTf(0.2f, 0.5f, glm::vec3(0.2f, 0.6f, 1.0f), 0.4f));
+  b.orthographicAlongZ();
+  b.scene().render.sampleDistance = 0.5;
+  b.scene().lights.clear();
+  return b.build();
+}
+
 struct Boxes {
   std::shared_ptr<const Scene> scene;
   int n;
@@ -258,17 +276,7 @@ Boxes boxesScene(bool contextInFront) {
         if (context) labels.setValueAt(labels.index(x, y, z), 2);
         if (focus || context) field.setValueAt(field.index(x, y, z), focus ? 1.0f : 0.5f);
       }
-  SceneBuilder b;
-  const int f = b.addField("field", field);
-  const int l = b.addLabels("labels", labels);
-  b.addLabelObject("focus", 10.0, l, {1}, f,
-                   test::rampTf(0.6f, 1.0f, glm::vec3(1.0f, 0.3f, 0.1f), 0.5f));
-  b.addLabelObject("context", 1.0, l, {2}, f,
-                   test::rampTf(0.2f, 0.5f, glm::vec3(0.2f, 0.6f, 1.0f), 0.4f));
-  b.orthographicAlongZ();
-  b.scene().render.sampleDistance = 0.5;
-  b.scene().lights.clear();  // unshaded: the comparison is about opacity only
-  return {b.build(), n};
+  return {focusAndContextScene(field, labels, 0.5f), n};
 }
 
 TEST(ReferenceModes, ObjectSpaceAimcLeavesContextBehindFocusDense) {
@@ -371,17 +379,7 @@ TEST(ReferenceModes, ContextBehindTheFocusRimIsNotOccluding) {
                      std::hypot(x - 12.0, y - 12.0) < 5.0;
       }
   ASSERT_GT(behindRim, 20) << "context voxels behind the rim, in front of e_max";
-  SceneBuilder b;
-  const int f = b.addField("field", field);
-  const int l = b.addLabels("labels", labels);
-  b.addLabelObject("focus", 10.0, l, {1}, f,
-                   test::rampTf(0.6f, 1.0f, glm::vec3(1.0f, 0.3f, 0.1f), 0.3f));
-  b.addLabelObject("context", 1.0, l, {2}, f,
-                   test::rampTf(0.2f, 0.5f, glm::vec3(0.2f, 0.6f, 1.0f), 0.4f));
-  b.orthographicAlongZ();
-  b.scene().render.sampleDistance = 0.5;
-  b.scene().lights.clear();
-  const auto scene = b.build();
+  const auto scene = focusAndContextScene(field, labels, 0.3f);
   const RenderResult dvr = renderMode(scene, CompositingMode::Dvr, false);
   const RenderResult object = renderMode(scene, CompositingMode::AimcObject);
   // On the footprint; beside it the countersink around the focus (its cut) thins the context.
