@@ -110,11 +110,7 @@ void ProxyTracer::prepare(const std::vector<const TriangleMesh*>& meshes,
   meshes_ = meshes;
   boxes_.clear();
   for (const TriangleMesh* mesh : meshes) {
-    glm::dvec3 lo(std::numeric_limits<double>::infinity()), hi(-lo);
-    for (const glm::dvec3& v : mesh->vertices) {
-      lo = glm::min(lo, v);
-      hi = glm::max(hi, v);
-    }
+    const auto [lo, hi] = mesh->bounds();
     // Widened, so that an origin outside the box is outside the mesh beyond any rounding.
     const glm::dvec3 margin = 1e-6 * (glm::abs(lo) + glm::abs(hi) + 1.0);
     boxes_.push_back({lo - margin, hi + margin});
@@ -210,7 +206,7 @@ void ProxyTracer::crossingsOfPacket(const Ray* rays, int count,
   for (int r = 0; r < count; ++r) settle(rays[r], toCrossings(hits[r], out[r]), out[r]);
 }
 
-void ProxyTracer::settle(const Ray& ray, std::vector<bool> trusted,
+void ProxyTracer::settle(const Ray& ray, const std::vector<bool>& trusted,
                          std::vector<std::vector<double>>& out) const {
   for (std::size_t p = 0; p < out.size(); ++p) {
     // A ray from outside a closed mesh's box leaves it again: an odd count lost or added a

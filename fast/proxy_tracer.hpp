@@ -40,7 +40,7 @@ class ProxyTracer {
  private:
   // Replaces the crossings of every proxy whose Embree hits are not trusted (or whose count is
   // odd for a ray from outside its box) with the brute force's.
-  void settle(const Ray& ray, std::vector<bool> trusted,
+  void settle(const Ray& ray, const std::vector<bool>& trusted,
               std::vector<std::vector<double>>& out) const;
 
   RTCDevice device_ = nullptr;

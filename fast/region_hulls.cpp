@@ -87,15 +87,11 @@ void RegionHulls::prepare(int step, const Grid& grid, const OwnerVolume& owners,
     // Robust traversal: rays through edges and vertices are not lost between triangles.
     rtcSetSceneFlags(scene, RTC_SCENE_FLAG_ROBUST | RTC_SCENE_FLAG_COMPACT);
     RTCGeometry geometry = newTriangleGeometry(device_, mesh);
-    glm::dvec3 lo(std::numeric_limits<double>::infinity()), hi(-lo);
-    for (const glm::dvec3& v : mesh.vertices) {
-      lo = glm::min(lo, v);
-      hi = glm::max(hi, v);
-    }
     rtcCommitGeometry(geometry);
     rtcAttachGeometry(scene, geometry);
     rtcReleaseGeometry(geometry);
     rtcCommitScene(scene);
+    const auto [lo, hi] = mesh.bounds();
     built.boxes.push_back({lo, hi});
   }
   if (rtcGetDeviceError(device_) != RTC_ERROR_NONE) {

@@ -38,8 +38,6 @@ namespace idvr::fast {
 
 namespace {
 
-constexpr double kInf = std::numeric_limits<double>::infinity();
-
 double msSince(std::chrono::steady_clock::time_point t) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t).count();
 }
@@ -127,14 +125,7 @@ class FastRenderer final : public Renderer {
     f.walk.proxies = f.proxies;
     f.walk.proxyMeshes = &f.proxyMeshes;
     f.walk.proxyBoxes.clear();
-    for (int o : f.proxies) {
-      std::array<glm::dvec3, 2> box{glm::dvec3(kInf), glm::dvec3(-kInf)};
-      for (const glm::dvec3& v : f.proxyMeshes[o].vertices) {
-        box[0] = glm::min(box[0], v);
-        box[1] = glm::max(box[1], v);
-      }
-      f.walk.proxyBoxes.push_back(box);
-    }
+    for (int o : f.proxies) f.walk.proxyBoxes.push_back(f.proxyMeshes[o].bounds());
     if (options_.embreeProxies && !f.proxies.empty()) {
       std::vector<const TriangleMesh*> meshes;
       std::vector<double> key;

@@ -5,6 +5,7 @@
 #include <array>
 #include <cfloat>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <numbers>
 #include <string>
@@ -178,6 +179,16 @@ TriangleMesh TriangleMesh::transformed(const glm::dmat4& m) const {
   if (glm::determinant(glm::dmat3(m)) < 0.0)
     for (glm::uvec3& t : out.triangles) std::swap(t.y, t.z);
   return out;
+}
+
+std::array<glm::dvec3, 2> TriangleMesh::bounds() const {
+  std::array<glm::dvec3, 2> box{glm::dvec3(std::numeric_limits<double>::infinity()),
+                                glm::dvec3(-std::numeric_limits<double>::infinity())};
+  for (const glm::dvec3& v : vertices) {
+    box[0] = glm::min(box[0], v);
+    box[1] = glm::max(box[1], v);
+  }
+  return box;
 }
 
 void TriangleMesh::append(const TriangleMesh& other) {

@@ -2,6 +2,7 @@
 // geometry (box, sphere, cylinder tessellated here, or read from OBJ/PLY/OFF files).
 #pragma once
 
+#include <array>
 #include <filesystem>
 #include <optional>
 #include <vector>
@@ -19,6 +20,8 @@ struct TriangleMesh {
   bool empty() const { return triangles.empty(); }
   TriangleMesh transformed(const glm::dmat4& m) const;
   void append(const TriangleMesh& other);
+  // The vertices' axis-aligned box: {min, max} (inverted, +inf..-inf, for no vertices).
+  std::array<glm::dvec3, 2> bounds() const;
 };
 
 TriangleMesh tessellateBox(const glm::dvec3& lo, const glm::dvec3& hi);
