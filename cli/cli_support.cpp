@@ -12,6 +12,8 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <string>
+#include <vector>
 
 #include "idvr/error.hpp"
 
@@ -222,6 +224,29 @@ fs::path framePath(const fs::path& path, int frame, int frameCount) {
 fs::path suffixedPath(const fs::path& path, const std::string& suffix) {
   const auto [stem, ext] = splitExtension(path);
   return fs::path(stem + "_" + suffix + ext);
+}
+
+// The volume writers choose the format by extension, and ITK's NIfTI and MetaImage writers
+// refuse an extension that is not lowercase (after the file is staged, with the temporary name
+// in their message): checked here, plainly, before a volume is made.
+void requireVolumeExtension(const fs::path& path, const std::string& option) {
+  const auto [stem, ext] = splitExtension(path);
+  std::string lower = ext;
+  std::transform(lower.begin(), lower.end(), lower.begin(),
+                 [](unsigned char c) { return char(std::tolower(c)); });
+  const std::vector<std::string> anyCase = {".nrrd", ".nhdr", ".raw"};
+  const std::vector<std::string> lowerOnly = {".nii", ".nii.gz", ".mha", ".mhd"};
+  const bool known = std::find(anyCase.begin(), anyCase.end(), lower) != anyCase.end() ||
+                     std::find(lowerOnly.begin(), lowerOnly.end(), lower) != lowerOnly.end();
+  if (!known)
+    throw InputError(path.string(), option,
+                     "unsupported volume format '" + ext +
+                         "' (use .nii, .nii.gz, .nrrd, .nhdr, .mha, .mhd or .raw)");
+  if (lower != ext && std::find(lowerOnly.begin(), lowerOnly.end(), lower) != lowerOnly.end())
+    throw InputError(path.string(), option,
+                     "NIfTI and MetaImage files are written only under a lowercase extension: "
+                     "use '" +
+                         lower + "', not '" + ext + "'");
 }
 
 }  // namespace idvr::cli

@@ -36,6 +36,9 @@ void throwIfInterrupted();
 
 // InputError naming `option` unless `path` ends in .png, .exr, .tif or .tiff (any case).
 void requireImageExtension(const std::filesystem::path& path, const std::string& option);
+// InputError naming `option` unless `path` ends in a volume format the writers know (.nii,
+// .nii.gz, .mha, .mhd lowercase only; .nrrd, .nhdr, .raw any case).
+void requireVolumeExtension(const std::filesystem::path& path, const std::string& option);
 // InputError naming `option` unless `path` ends in .exr.
 void requireExrExtension(const std::filesystem::path& path, const std::string& option);
 // InputError naming `option` unless the folder `path` goes into exists and a file can be created

@@ -17,6 +17,7 @@ Command addRenderCommand(CLI::App& parent);
 Command addInfoCommand(CLI::App& parent);
 Command addPhantomCommand(CLI::App& parent);
 Command addCompareCommand(CLI::App& parent);
+Command addResampleCommand(CLI::App& parent);
 Command addVersionCommand(CLI::App& parent);
 
 }  // namespace idvr::cli

@@ -30,8 +30,8 @@ int main(int argc, char** argv) {
   app.require_subcommand(1, 1);
   app.footer("Run 'idvr SUBCOMMAND --help' for the options of each subcommand.");
   const std::vector<cli::Command> commands = {
-      cli::addRenderCommand(app), cli::addInfoCommand(app), cli::addPhantomCommand(app),
-      cli::addCompareCommand(app), cli::addVersionCommand(app)};
+      cli::addRenderCommand(app),  cli::addInfoCommand(app),     cli::addPhantomCommand(app),
+      cli::addCompareCommand(app), cli::addResampleCommand(app), cli::addVersionCommand(app)};
 
   try {
     app.parse(argc, argv);

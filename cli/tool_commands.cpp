@@ -123,29 +123,6 @@ struct PhantomOptions {
   int size = 64;
 };
 
-// The volume writers choose the format by extension, and ITK's NIfTI and MetaImage writers
-// refuse an extension that is not lowercase (after the file is staged, with the temporary name
-// in their message): checked here, plainly, before a volume is made.
-void requireVolumeExtension(const fs::path& path, const std::string& option) {
-  const auto [stem, ext] = splitExtension(path);
-  std::string lower = ext;
-  std::transform(lower.begin(), lower.end(), lower.begin(),
-                 [](unsigned char c) { return char(std::tolower(c)); });
-  const std::vector<std::string> anyCase = {".nrrd", ".nhdr", ".raw"};
-  const std::vector<std::string> lowerOnly = {".nii", ".nii.gz", ".mha", ".mhd"};
-  const bool known = std::find(anyCase.begin(), anyCase.end(), lower) != anyCase.end() ||
-                     std::find(lowerOnly.begin(), lowerOnly.end(), lower) != lowerOnly.end();
-  if (!known)
-    throw InputError(path.string(), option,
-                     "unsupported volume format '" + ext +
-                         "' (use .nii, .nii.gz, .nrrd, .nhdr, .mha, .mhd or .raw)");
-  if (lower != ext && std::find(lowerOnly.begin(), lowerOnly.end(), lower) != lowerOnly.end())
-    throw InputError(path.string(), option,
-                     "NIfTI and MetaImage files are written only under a lowercase extension: "
-                     "use '" +
-                         lower + "', not '" + ext + "'");
-}
-
 int runPhantom(const PhantomOptions& o) {
   requireVolumeExtension(o.output, "--output");
   requireWritableFolder(o.output, "--output");

@@ -1,6 +1,7 @@
 // The cross-field rules of a scene, on the assembled Scene, so that scenes built in code get the
 // same checks as scene files. Paths in messages are the scene file's JSON paths.
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <map>
 #include <set>
@@ -66,6 +67,36 @@ std::string gridDifference(const Grid& a, const Grid& b) {
          " voxels apart in the two (at most 0.0001 allowed)";
 }
 
+// The command that puts a volume onto the scene's grid, for the "different grid" error.
+std::string resampleHint(const VolumeSeries& series, std::size_t step, const Volume& onto) {
+  const std::string source = series.steps[step]->sourcePath;
+  std::string stem = source, ext;
+  for (const char* known : {".nii.gz", ".nii", ".nrrd", ".nhdr", ".mha", ".mhd"}) {
+    const std::size_t n = std::string(known).size();
+    if (stem.size() > n && stem.compare(stem.size() - n, n, known) == 0) {
+      ext = known;
+      stem.resize(stem.size() - n);
+      break;
+    }
+  }
+  const auto isRaw = [](std::string path) {
+    std::transform(path.begin(), path.end(), path.begin(),
+                   [](unsigned char c) { return char(std::tolower(c)); });
+    return path.size() >= 4 && path.compare(path.size() - 4, 4, ".raw") == 0;
+  };
+  const std::string lead = "every volume of a scene lies on one voxel grid";
+  // A raw file's layout is in the scene, which `idvr resample` does not read.
+  if (isRaw(source) || isRaw(onto.sourcePath))
+    return lead +
+           "; resample it onto the first volume's (idvr resample does, by world position, "
+           "for volumes in files with a header: NIfTI, NRRD, MetaImage)";
+  if (ext.empty() || ext == ".nhdr" || ext == ".mhd") ext = ".nii.gz";
+  return lead + "; to resample it onto the first volume's by world position: idvr resample " +
+         source + " --like " + onto.sourcePath + " --interpolation " +
+         (series.role == VolumeRole::Labels ? "nearest" : "linear") + " -o " + stem + "_resampled" +
+         ext;
+}
+
 std::string describeVolume(const VolumeSeries& series, std::size_t step, bool withRole) {
   std::string text = series.steps.size() > 1 ? "step " + std::to_string(step) + " of " : "";
   if (withRole) text += series.role == VolumeRole::Labels ? "label volume " : "field volume ";
@@ -125,7 +156,8 @@ class Checker {
         if (grid.sameAs(reference)) continue;
         fail(volumePath(v), describeVolume(series, s, true) + " is on a different grid from " +
                                 describeVolume(first, 0, false) + ": " +
-                                gridDifference(grid, reference));
+                                gridDifference(grid, reference) + "; " +
+                                resampleHint(series, s, *first.steps.front()));
       }
     }
   }

@@ -128,7 +128,7 @@ test_binary() {  # test_binary BINARY BACKEND_NAME
   run "$bin" --help
   check_rc "--help" 0
   check_out_contains "--help" "render"
-  for sub in render info phantom compare version; do
+  for sub in render info phantom compare resample version; do
     run "$bin" "$sub" --help
     check_rc "$sub --help" 0
     check_out_contains "$sub --help" "$sub"
@@ -253,6 +253,51 @@ test_binary() {  # test_binary BINARY BACKEND_NAME
   check_rc "render --azimuth" 0
   run "$bin" render "$dir/scene.json" -o "$dir/turned.png" --azimuth 120
   check_rc "render --azimuth 120" 0
+
+  # ---- resample ----------------------------------------------------------------------------
+  # Labels on another grid (a 24^3 phantom's, against the 32^3 field): the scene is refused
+  # with the command that fixes it, and that command, run as printed, makes a scene that renders.
+  run "$bin" phantom spheres -o "$dir/small.nii.gz" --size 24
+  check_rc "phantom spheres 24" 0
+  sed 's/"path": "s_labels.nii.gz"/"path": "small_labels.nii.gz"/' "$dir/scene.json" \
+    >"$dir/other_grid.json"
+  run "$bin" render "$dir/other_grid.json" -o "$dir/other_grid.png"
+  check_rc "render labels on another grid" 2
+  check_err_contains "render labels on another grid" "dims 24x24x24 vs 32x32x32"
+  check_err_contains "render labels on another grid" \
+    "idvr resample $dir/small_labels.nii.gz --like $dir/s_field.nii.gz --interpolation nearest -o $dir/small_labels_resampled.nii.gz"
+  check_no_file "render labels on another grid" "$dir/other_grid.png"
+  read -r -a hinted < <(sed -n 's/.*: idvr resample /resample /p' "$tmp/err")
+  run "$bin" "${hinted[@]}"
+  check_rc "the hinted resample" 0
+  check_out_contains "the hinted resample names its output" "$dir/small_labels_resampled.nii.gz (uint8, 32x32x32"
+  # 32^3 - 24^3 voxels lie beyond the 24^3 grid.
+  check_err_contains "the hinted resample counts the filled voxels" "18944 of 32768 voxels lie outside"
+  run "$bin" info "$dir/small_labels_resampled.nii.gz"
+  check_out_contains "resampled labels stay uint8" "uint8"
+  sed 's/"path": "s_labels.nii.gz"/"path": "small_labels_resampled.nii.gz"/' "$dir/scene.json" \
+    >"$dir/resampled.json"
+  run "$bin" render "$dir/resampled.json" -o "$dir/resampled.png"
+  check_rc "render with resampled labels" 0
+  check_file "render with resampled labels" "$dir/resampled.png"
+  # Cropped to an 8^3 corner, the spheres' labels are gone: named in a warning.
+  run "$bin" phantom slab -o "$dir/corner.nii.gz" --size 8
+  run "$bin" resample "$dir/s_labels.nii.gz" --like "$dir/corner.nii.gz" -o "$dir/cropped.nii.gz"
+  check_rc "resample that drops labels" 0
+  check_err_contains "resample that drops labels" "values in no voxel of the result"
+  check_rejected "resample unknown interpolation" "$dir/r1.nii.gz" "--interpolation" -- \
+    "$bin" resample "$dir/s_labels.nii.gz" --like "$dir/s_field.nii.gz" -o "$dir/r1.nii.gz" \
+    --interpolation cubic
+  check_rejected "resample fill outside uint8" "$dir/r2.nii.gz" "--fill" -- \
+    "$bin" resample "$dir/s_labels.nii.gz" --like "$dir/corner.nii.gz" -o "$dir/r2.nii.gz" \
+    --fill 300
+  check_rejected "resample over its input" "$dir/s_labels.nii.gz.missing" "names the input volume" -- \
+    "$bin" resample "$dir/s_labels.nii.gz" --like "$dir/s_field.nii.gz" -o "$dir/s_labels.nii.gz"
+  check_file "resample over its input leaves the input" "$dir/s_labels.nii.gz"
+  check_rejected "resample missing grid volume" "$dir/r3.nii.gz" "absent.nii.gz" -- \
+    "$bin" resample "$dir/s_labels.nii.gz" --like "$dir/absent.nii.gz" -o "$dir/r3.nii.gz"
+  check_rejected "resample to an image format" "$dir/r4.png" "unsupported volume format" -- \
+    "$bin" resample "$dir/s_labels.nii.gz" --like "$dir/s_field.nii.gz" -o "$dir/r4.png"
 
   # ---- compare -----------------------------------------------------------------------------
   run "$bin" compare "$dir/a.png" "$dir/a.png"

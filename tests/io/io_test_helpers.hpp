@@ -46,7 +46,9 @@ inline std::string readErrorOf(const fs::path& path, const VolumeReadOptions& op
     readVolume(path, options);
   } catch (const InputError& e) {
     EXPECT_EQ(e.file(), path.string()) << e.what();
-    if (field) EXPECT_EQ(e.field(), *field) << e.what();
+    if (field) {
+      EXPECT_EQ(e.field(), *field) << e.what();
+    }
     return e.what();
   } catch (const std::exception& e) {
     ADD_FAILURE() << "not an InputError: " << e.what();

@@ -337,7 +337,9 @@ TEST_F(SceneErrors, VolumesOnDifferentGrids) {
   const std::string seg = (folder_ / "seg9.raw").string(), t1 = (folder_ / "t1.raw").string();
   expectError(scene, "/volumes/seg",
               {"label volume 'seg' (" + seg + ") is on a different grid from 't1' (" + t1 +
-               "): dims 8x8x9 vs 8x8x8"},
+               "): dims 8x8x9 vs 8x8x8; every volume of a scene lies on one voxel grid; "
+               "resample it onto the first volume's (idvr resample does, by world position, for "
+               "volumes in files with a header: NIfTI, NRRD, MetaImage)"},
               true);
 
   scene = baseScene();

@@ -1,0 +1,138 @@
+// `idvr resample`: a volume onto another volume's grid, so that a segmentation made on another
+// grid can join a scene (every volume of a scene lies on one grid; scene validation names the
+// grids' difference and suggests this command).
+#include <cstdio>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "cli_support.hpp"
+#include "commands.hpp"
+#include "idvr/error.hpp"
+#include "idvr/volume_io.hpp"
+#include "idvr/volume_resample.hpp"
+#include "output_files.hpp"
+
+namespace idvr::cli {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct ResampleOptions {
+  std::string source;
+  std::string like;
+  std::string output;
+  std::string interpolation = "nearest";
+  double fill = 0.0;
+};
+
+// The integer values that occur in a volume of at most 65536 distinct ones (8- and 16-bit
+// types), as a presence table indexed by value + 32768.
+std::vector<bool> valuesPresent(const Volume& volume) {
+  std::vector<bool> present(65536, false);
+  const std::size_t count = volume.grid().voxelCount();
+  for (std::size_t i = 0; i < count; ++i)
+    present[std::size_t(int(volume.valueAt(i)) + 32768)] = true;
+  return present;
+}
+
+// Labels that resampling dropped: present in the source, in no voxel of the result (cropped
+// away, or thinner than the target's voxels under nearest sampling). Only for integer volumes.
+std::string lostValues(const Volume& source, const Volume& result) {
+  if (source.type() == VoxelType::Float32) return "";
+  const std::vector<bool> before = valuesPresent(source), after = valuesPresent(result);
+  std::string lost;
+  int listed = 0, total = 0;
+  for (std::size_t v = 0; v < before.size(); ++v) {
+    if (!before[v] || after[v]) continue;
+    ++total;
+    if (listed < 20) {
+      lost += (lost.empty() ? "" : ", ") + std::to_string(int(v) - 32768);
+      ++listed;
+    }
+  }
+  if (total > listed) lost += " and " + std::to_string(total - listed) + " more";
+  return lost;
+}
+
+int runResample(const ResampleOptions& o) {
+  Interpolation interpolation;
+  if (o.interpolation == "nearest") {
+    interpolation = Interpolation::Nearest;
+  } else if (o.interpolation == "linear") {
+    interpolation = Interpolation::Linear;
+  } else {
+    throw InputError("", "--interpolation",
+                     "unknown interpolation '" + o.interpolation +
+                         "' (valid: nearest for labels, linear for fields)");
+  }
+  requireFinite(o.fill, "--fill");
+  requireVolumeExtension(o.output, "--output");
+  requireWritableFolder(o.output, "--output");
+  for (const std::string& input : {o.source, o.like})
+    if (wouldOverwrite(o.output, input))
+      throw InputError(o.output, "--output",
+                       "names the input volume '" + input + "'; write the result to another file");
+
+  const Volume source = readVolume(o.source);
+  const Volume like = readVolume(o.like);
+  ResampleResult result;
+  try {
+    result = resampleOnto(source, like.grid(), interpolation, float(o.fill));
+  } catch (const InputError& e) {
+    throw InputError(o.source, e.field() == "fill" ? "--fill" : e.field(), e.message());
+  }
+  throwIfInterrupted();
+  {
+    WritingSection writing;
+    StagedOutputs outputs;
+    outputs.addVolume(o.output, "--output", result.volume);
+    outputs.commit();
+  }
+  const Grid& g = like.grid();
+  std::printf("%s (%s, %dx%dx%d, the grid of %s)\n", o.output.c_str(), voxelTypeName(source.type()),
+              g.dims[0], g.dims[1], g.dims[2], o.like.c_str());
+  if (result.outsideCount > 0) {
+    std::fprintf(stderr,
+                 "idvr: note: %zu of %zu voxels lie outside %s and were set to %g (--fill)\n",
+                 result.outsideCount, g.voxelCount(), o.source.c_str(), o.fill);
+  }
+  if (interpolation == Interpolation::Nearest) {
+    const std::string lost = lostValues(source, result.volume);
+    if (!lost.empty())
+      std::fprintf(stderr, "idvr: warning: %s: values in no voxel of the result: %s\n",
+                   o.source.c_str(), lost.c_str());
+  }
+  throwIfInterrupted();
+  return kExitOk;
+}
+
+}  // namespace
+
+Command addResampleCommand(CLI::App& parent) {
+  auto options = std::make_shared<ResampleOptions>();
+  ResampleOptions& o = *options;
+  CLI::App* app =
+      parent.add_subcommand("resample", "Resample a volume onto the grid of another volume");
+  app->footer(
+      "Every volume of a scene lies on one voxel grid. A segmentation on another grid (cropped, "
+      "at another resolution or orientation) is resampled onto its image's grid by world "
+      "position (origin, spacing and direction as the files state them): nearest for label "
+      "volumes (labels stay labels), linear for fields. Voxels outside the source get --fill. "
+      "The result keeps the source's voxel type.");
+  app->add_option("volume", o.source, "Volume to resample")->required()->check(nonEmpty());
+  app->add_option("--like", o.like, "Volume whose grid the result takes")
+      ->required()
+      ->check(nonEmpty());
+  app->add_option("-o,--output", o.output, "Output volume: .nii, .nii.gz, .nrrd, .nhdr, .mha, ...")
+      ->required()
+      ->check(nonEmpty());
+  app->add_option("--interpolation", o.interpolation, "nearest (labels) or linear (fields)")
+      ->capture_default_str();
+  app->add_option("--fill", o.fill, "Value of voxels outside the source (default 0)")
+      ->transform(decimalNumber());
+  return {app, [options] { return runResample(*options); }};
+}
+
+}  // namespace idvr::cli
