@@ -36,6 +36,16 @@ using test::SceneBuilder;
 constexpr double kMaxError = 2.0 / 255.0;
 constexpr double kMaxFractionAbove = 0.001;
 constexpr double kMaxRmse = 0.5 / 255.0;
+// No pixel, however isolated, beyond this: the fraction above lets 2 of a 48x48 image's pixels
+// be anything (a pixel left black, or dimmed by a tenth, passed it). The rare discrete flips
+// the fraction allows for stay far below it: the largest error over 4 800 seeded random
+// comparisons (400 seeds, every mode, Embree proxies included) was 1.94/255 (docs/fast.md).
+constexpr double kMaxErrorAnyPixel = 8.0 / 255.0;
+
+bool withinTolerance(const ImageDifference& d) {
+  return d.fractionAbove <= kMaxFractionAbove && d.rmse <= kMaxRmse &&
+         d.maxAbsError <= kMaxErrorAnyPixel;
+}
 
 enum class View { Orthographic, Perspective, Inside };
 const char* viewName(View v) {
@@ -81,7 +91,8 @@ std::string describe(const ImageDifference& d) {
 // One scene's renderers, reused across requests (as a program would: per-scene caches included).
 struct Backends {
   explicit Backends(const std::shared_ptr<const Scene>& scene)
-      : reference(reference::makeRenderer(scene)),
+      : scene(scene),
+        reference(reference::makeRenderer(scene)),
         fast(fast::makeRenderer(scene)),
         exact(hasProxy(*scene) ? fast::makeRenderer(scene, bruteForceProxies()) : nullptr) {}
   // Without proxies, brute-force and Embree crossings are the same code path: nothing to compare.
@@ -95,6 +106,7 @@ struct Backends {
     options.embreeProxies = false;
     return options;
   }
+  std::shared_ptr<const Scene> scene;
   std::unique_ptr<Renderer> reference, fast, exact;  // exact: brute-force proxy crossings, if any
 };
 
@@ -114,13 +126,19 @@ void expectMatch(Backends& backends, const FrameRequest& request, const std::str
             slack)
       << name << ": rays terminated early, reference " << ref.stats.raysTerminatedEarly << ", fast "
       << fast.stats.raysTerminatedEarly;
+  // Such a ray may then run on through transparent samples until the next one with opacity
+  // stops it, so its lattice points left unreached may differ by up to a ray's length (seeds 155
+  // and 229 of SeededRandomScenes: 8 and 10 points, with images equal to 0.002/255).
+  const long longestRay = long(std::ceil(2.0 * gridBoundingRadius(backends.scene->grid()) /
+                                         backends.scene->effectiveSampleDistance())) +
+                          2;
   EXPECT_LE(
       std::labs(long(ref.stats.samplesAfterTermination) - long(fast.stats.samplesAfterTermination)),
-      4 * slack)
+      slack * longestRay)
       << name << ": lattice points after termination, reference "
       << ref.stats.samplesAfterTermination << ", fast " << fast.stats.samplesAfterTermination;
   const ImageDifference d = compareImages(ref.image, fast.image, kMaxError);
-  const bool ok = d.fractionAbove <= kMaxFractionAbove && d.rmse <= kMaxRmse;
+  const bool ok = withinTolerance(d);
   EXPECT_TRUE(ok) << name << ": " << describe(d);
   if (std::getenv("IDVR_DIFF_VERBOSE")) std::printf("%s: %s\n", name.c_str(), describe(d).c_str());
   if (!ok) writeComparisonImages(name, ref.image, fast.image);
@@ -155,8 +173,7 @@ void expectMatch(Backends& backends, const FrameRequest& request, const std::str
       }
     }
     const ImageDifference d2 = compareImages(ref.image, exact.image, kMaxError);
-    EXPECT_TRUE(d2.fractionAbove <= kMaxFractionAbove && d2.rmse <= kMaxRmse)
-        << name << " (brute-force proxies): " << describe(d2);
+    EXPECT_TRUE(withinTolerance(d2)) << name << " (brute-force proxies): " << describe(d2);
     // Without AOVs the fast backend computes only the maps the mode reads and walks less of each
     // ray for its footprints (docs/fast.md); the maps it reads are the same, so is the image.
     FrameRequest plain = request;
@@ -944,6 +961,7 @@ TEST(FastDifferential, EveryHighwayTargetMatchesScalar) {
       std::printf("%s vs EMU128: %s\n", hwy::TargetName(target), describe(d).c_str());
     EXPECT_LE(d.fractionAbove, kMaxFractionAbove) << hwy::TargetName(target) << " " << describe(d);
     EXPECT_LE(d.rmse, kMaxRmse) << hwy::TargetName(target);
+    EXPECT_LE(d.maxAbsError, kMaxErrorAnyPixel) << hwy::TargetName(target) << " " << describe(d);
     ++tested;
   }
   hwy::SetSupportedTargetsForTest(0);
@@ -994,7 +1012,7 @@ TEST(FastDifferential, TimeStepsAndMovingProxy) {
       const Image fast = fastRenderer->render(request).image;
       const ImageDifference d = compareImages(ref, fast, kMaxError);
       const std::string name = "time_" + std::to_string(time) + "_" + compositingModeName(mode);
-      const bool ok = d.fractionAbove <= kMaxFractionAbove && d.rmse <= kMaxRmse;
+      const bool ok = withinTolerance(d);
       EXPECT_TRUE(ok) << name << ": " << describe(d);
       if (!ok) writeComparisonImages(name, ref, fast);
     }
