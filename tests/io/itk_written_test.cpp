@@ -2,6 +2,9 @@
 // them) and NIfTI files of voxel types that idvr does not read.
 #include <gtest/gtest.h>
 
+#include <array>
+#include <cmath>
+
 #include <itkGDCMImageIO.h>
 #include <itkImage.h>
 #include <itkImageFileWriter.h>
@@ -24,7 +27,16 @@ constexpr double kOrigin[3] = {10.0, -20.0, 5.0};
 
 std::int16_t dicomValue(int i, int j, int k) { return std::int16_t(-1000 + 100 * k + 10 * j + i); }
 
-void writeDicomSlice(const fs::path& file, int k, const std::string& seriesUid) {
+// A rotation by `degrees` about z (row, column): not symmetric, so a reader that takes the
+// direction matrix transposed places the volume turned the other way.
+using Direction = std::array<std::array<double, 3>, 3>;
+Direction turnedAboutZ(double degrees) {
+  const double c = std::cos(degrees * M_PI / 180.0), s = std::sin(degrees * M_PI / 180.0);
+  return {{{c, -s, 0.0}, {s, c, 0.0}, {0.0, 0.0, 1.0}}};
+}
+
+void writeDicomSlice(const fs::path& file, int k, const std::string& seriesUid,
+                     const Direction& direction = turnedAboutZ(0.0)) {
   using ImageType = itk::Image<std::int16_t, 3>;
   auto image = ImageType::New();
   ImageType::RegionType region;
@@ -37,9 +49,14 @@ void writeDicomSlice(const fs::path& file, int k, const std::string& seriesUid) 
     spacing[axis] = kSpacing[axis];
     origin[axis] = kOrigin[axis];
   }
-  origin[2] += k * kSpacing[2];
+  ImageType::DirectionType cosines;
+  for (int row = 0; row < 3; ++row)
+    for (int column = 0; column < 3; ++column) cosines[row][column] = direction[row][column];
+  // Slice k lies k spacings along the slice normal, the direction's third column.
+  for (int row = 0; row < 3; ++row) origin[row] += k * kSpacing[2] * direction[row][2];
   image->SetSpacing(spacing);
   image->SetOrigin(origin);
+  image->SetDirection(cosines);
   for (int j = 0; j < kHeight; ++j) {
     for (int i = 0; i < kWidth; ++i) image->SetPixel({i, j, 0}, dicomValue(i, j, k));
   }
@@ -87,6 +104,27 @@ TEST_F(ItkWritten, DicomSeriesReadsBackInPositionOrder) {
   iotest::expectMatricesNear(volume.grid().indexToWorld, expected, 1e-4);
   EXPECT_NEAR(volume.grid().spacing.z, 2.5, 1e-4);
   EXPECT_NE(describeVolume(folder_, volume).find("format: DICOM series"), std::string::npos);
+}
+
+// An oblique series: the placement is ITK's (column `axis` of the direction, times the spacing),
+// so voxel (i, j, k) lies where ITK's TransformIndexToPhysicalPoint puts it.
+TEST_F(ItkWritten, DicomSeriesKeepsAnObliqueDirection) {
+  const Direction direction = turnedAboutZ(30.0);
+  for (int k = 0; k < kSlices; ++k)
+    writeDicomSlice(folder_ / ("img" + std::to_string(k) + ".dcm"), k,
+                    "1.2.826.0.1.3680043.9.7777.4", direction);
+  const Volume volume = readVolume(folder_);
+  ASSERT_EQ(volume.dims(), (std::array<int, 3>{kWidth, kHeight, kSlices}));
+  glm::dmat4 expected(1.0);
+  for (int axis = 0; axis < 3; ++axis) {
+    for (int row = 0; row < 3; ++row) expected[axis][row] = direction[row][axis] * kSpacing[axis];
+    expected[3][axis] = kOrigin[axis];
+  }
+  iotest::expectMatricesNear(volume.grid().indexToWorld, expected, 1e-4);
+  // Voxel (1, 0, 0) lies one x spacing along the rotated x axis: (cos 30, sin 30, 0) * 0.8.
+  const glm::dvec3 p(volume.grid().indexToWorld * glm::dvec4(1, 0, 0, 1));
+  EXPECT_NEAR(p.x - kOrigin[0], 0.8 * std::cos(M_PI / 6.0), 1e-4);
+  EXPECT_NEAR(p.y - kOrigin[1], 0.8 * std::sin(M_PI / 6.0), 1e-4);
 }
 
 TEST_F(ItkWritten, DicomFolderWithTwoSeriesIsAnInputError) {

@@ -219,7 +219,7 @@ class NonFinite : public iotest::TempFolderTest {
  protected:
   fs::path writeWithNonFinite() {
     Grid grid;
-    grid.dims = {3, 3, 2};
+    grid.dims = {4, 3, 2};  // x and y differ, so (i, j, k) cannot come out of the wrong divisor
     Volume volume(grid, VoxelType::Float32);
     for (std::size_t n = 0; n < grid.voxelCount(); ++n) volume.setValueAt(n, float(n) - 4.0f);
     volume.setValueAt(volume.index(1, 2, 0), NAN);
@@ -251,10 +251,10 @@ TEST_F(NonFinite, ReplaceSubstitutesNanAndClampsInfinities) {
   options.replaceWith = -100.0f;
   const Volume volume = readVolume(path, options);
   EXPECT_EQ(volume.value(1, 2, 0), -100.0f);
-  // Finite values run from -4 (voxel 0) to 12 (voxel 16, as voxel 17 was -Inf).
-  EXPECT_EQ(volume.value(0, 0, 1), 12.0f);
+  // Finite values run from -4 (voxel 0) to 19 (voxel 23).
+  EXPECT_EQ(volume.value(0, 0, 1), 19.0f);
   EXPECT_EQ(volume.value(2, 2, 1), -4.0f);
-  EXPECT_EQ(volume.value(1, 1, 1), 9.0f);
+  EXPECT_EQ(volume.value(1, 1, 1), 13.0f);
   for (std::size_t n = 0; n < volume.grid().voxelCount(); ++n) {
     ASSERT_TRUE(std::isfinite(volume.valueAt(n))) << n;
   }
