@@ -98,6 +98,18 @@ TEST(ReadMesh, ObjSeamDuplicatesAreMerged) {
   EXPECT_TRUE(closedAndOriented(mesh, true));
 }
 
+// Welding compares positions, and -0 == 0: a seam copy that an exporter wrote as "-0" is the
+// same corner (its bits differ, so a hash of the bits alone would keep it apart and leave the
+// cube open).
+TEST(ReadMesh, ObjSeamCopiesWrittenAsNegativeZeroAreMerged) {
+  std::string text = std::string(kCubeCorners) +
+                     "v -0 -0 1\nv 1 -0 1\nv 1 1 1\nv -0 1 1\n"
+                     "f 1 4 3 2\nf 9 10 11 12\nf 1 2 6 5\nf 2 3 7 6\nf 3 4 8 7\nf 4 1 5 8\n";
+  const TriangleMesh mesh = readMesh(writeFile("seam_negative_zero.obj", text));
+  EXPECT_EQ(mesh.vertices.size(), 8u);
+  EXPECT_TRUE(closedAndOriented(mesh, true));
+}
+
 std::string plyHeader(const std::string& format, std::size_t vertices, std::size_t faces,
                       const std::string& vertexType) {
   return "ply\nformat " + format + " 1.0\ncomment test\nelement vertex " +
@@ -171,6 +183,36 @@ TEST(ReadMesh, PlyBinaryRoundTrips) {
     }
   SCOPED_TRACE("little endian float");
   expectSameMesh(readMesh(writeFile("sphere_float.ply", binaryPly(mesh, false, true))), rounded);
+}
+
+// Integer coordinates are signed where the type is: a cube of corners -1 and 1 written as
+// char (int8) and short (int16), both byte orders.
+TEST(ReadMesh, PlyBinarySignedIntegerCoordinates) {
+  const TriangleMesh cube = tessellateBox(glm::dvec3(-1.0), glm::dvec3(1.0));
+  for (const std::string type : {"char", "short"}) {
+    for (bool bigEndian : {false, true}) {
+      SCOPED_TRACE(type + (bigEndian ? " big endian" : " little endian"));
+      std::string out = plyHeader(bigEndian ? "binary_big_endian" : "binary_little_endian",
+                                  cube.vertices.size(), cube.triangles.size(), type);
+      for (const glm::dvec3& v : cube.vertices) {
+        for (int a = 0; a < 3; ++a) {
+          if (type == "char")
+            appendBinary(out, std::int8_t(v[a]), bigEndian);
+          else
+            appendBinary(out, std::int16_t(v[a]), bigEndian);
+        }
+        appendBinary(out, std::uint8_t(200), bigEndian);
+      }
+      for (const glm::uvec3& t : cube.triangles) {
+        appendBinary(out, std::uint8_t(3), bigEndian);
+        for (int k = 0; k < 3; ++k) appendBinary(out, std::int32_t(t[k]), bigEndian);
+        appendBinary(out, std::int32_t(-1), bigEndian);
+      }
+      appendBinary(out, std::int32_t(0), bigEndian);
+      appendBinary(out, std::int32_t(1), bigEndian);
+      expectSameMesh(readMesh(writeFile("cube_" + type + ".ply", out)), cube);
+    }
+  }
 }
 
 TEST(ReadMesh, OffRoundTripAndQuads) {

@@ -581,6 +581,41 @@ TEST_F(SceneErrors, SparsenessParametersOutOfRange) {
   expectError(scene, "/objects/0/sparseness/thinning_surface_fraction", {"in [0, 1]", "1.5"});
   scene["objects"][0]["sparseness"] = {{"scheme", "screen-door"}, {"period", 33}};
   expectError(scene, "/objects/0/sparseness/period", {"33"});
+  // The floor of the level of sparseness is a level: above 1 it would make a sparse object
+  // denser than a dense one.
+  for (double minimum : {-0.25, 1.5}) {
+    scene["objects"][0]["sparseness"] = {{"scheme", "opacity"}, {"minimum", minimum}};
+    expectError(scene, "/objects/0/sparseness/minimum", {"minimum must be in [0, 1]"});
+  }
+  scene["objects"][0]["sparseness"] = {{"scheme", "opacity"}, {"minimum", 1}};
+  EXPECT_EQ(parse(scene).objects[0].sparseness.minimum, 1.0f);
+}
+
+TEST_F(SceneErrors, LightColourMustNotBeNegative) {
+  Json scene = baseScene();
+  scene["lights"] = Json::parse(R"([{"type": "headlight", "colour": [1, -0.5, 1]}])");
+  expectError(scene, "/lights/0/colour", {"light colour must be finite and non-negative"});
+  scene["lights"] = Json::parse(R"([{"type": "headlight", "colour": [0, 0, 0]}])");
+  EXPECT_EQ(parse(scene).lights[0].colour, glm::vec3(0.0f));
+}
+
+// The file's parser refuses equal keyframe times where it reads them; a scene built in code
+// meets the same rule in validateScene.
+TEST_F(SceneErrors, AssembledKeyframeTimesMustIncrease) {
+  const Scene good = parse(baseScene());
+  Scene s = good;
+  auto& proxy = std::get<ProxyRegion>(s.objects[1].region);
+  proxy.keyframes = {{0.0, glm::dvec3(0.0), glm::dvec3(0.0), glm::dvec3(1.0)},
+                     {2.0, glm::dvec3(1.0, 0.0, 0.0), glm::dvec3(0.0), glm::dvec3(1.0)},
+                     {2.0, glm::dvec3(2.0, 0.0, 0.0), glm::dvec3(0.0), glm::dvec3(1.0)}};
+  try {
+    validateScene(s);
+    ADD_FAILURE() << "equal keyframe times accepted";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.field(), "/objects/1/region/proxy/keyframes/2/time") << e.what();
+  }
+  proxy.keyframes[2].time = 3.0;
+  EXPECT_NO_THROW(validateScene(s));
 }
 
 TEST_F(SceneErrors, ThinningSurfaceFractionIsRead) {

@@ -259,6 +259,29 @@ TEST_F(SceneParse, TimeSeriesFromPathsAndPattern) {
   EXPECT_EQ(&s.volumes[1].at(2), &s.volumes[1].at(0));
 }
 
+// printf's rules: %3d pads with spaces, %03d with zeros, %d not at all; %% is a percent sign.
+TEST_F(SceneParse, TimeSeriesPatternsPadAsPrintfDoes) {
+  for (const std::string name :
+       {"a  1%.raw", "a  2%.raw", "b001.raw", "b002.raw", "c1.raw", "c2.raw"})
+    writeBytes(folder_ / name, std::vector<std::uint8_t>(512, std::uint8_t(name[0])));
+  Json scene = baseScene();
+  scene["volumes"]["t1"] = Json::parse(R"({"path": "a%3d%%.raw", "steps": 2, "first": 1,
+      "raw": {"dims": [8, 8, 8], "type": "uint8"}})");
+  scene["volumes"]["t1b"] = Json::parse(R"({"path": "b%03d.raw", "steps": 2, "first": 1,
+      "raw": {"dims": [8, 8, 8], "type": "uint8"}})");
+  scene["volumes"]["t1c"] = Json::parse(R"({"path": "c%d.raw", "steps": 2, "first": 1,
+      "raw": {"dims": [8, 8, 8], "type": "uint8"}})");
+  const Scene s = parse(scene);
+  ASSERT_EQ(s.volumes.size(), 4u);
+  for (std::size_t v : {0u, 2u, 3u}) {
+    ASSERT_EQ(s.volumes[v].steps.size(), 2u) << s.volumes[v].name;
+    EXPECT_EQ(fs::path(s.volumes[v].steps[1]->sourcePath).filename().string(),
+              std::string(v == 0   ? "a  2%.raw"
+                          : v == 2 ? "b002.raw"
+                                   : "c2.raw"));
+  }
+}
+
 TEST_F(SceneParse, DataPrefixUsesOptionsThenEnvironmentThenSceneKey) {
   const fs::path data = folder_ / "data";
   fs::create_directories(data / "sub");
