@@ -974,6 +974,52 @@ TEST(FastDifferential, EveryHighwayTargetMatchesScalar) {
 namespace idvr {
 namespace {
 
+// A label object that moves between two time steps, rendered by one renderer at times 0, 1, 0:
+// the footprint pass's Embree hulls (RegionHulls, built per step) must be the step's. With the
+// first step's hulls kept, MImP's footprint and AImC's levels followed the old position at time 1
+// (7.6% and 42% of the pixels wrong, up to 179/255).
+TEST(FastDifferential, RegionHullsFollowTheTimeStep) {
+  const int n = 24;
+  Grid grid;
+  grid.dims = {n, n, n};
+  Volume field(grid, VoxelType::Float32);
+  std::vector<Volume> labels(2, Volume(grid, VoxelType::UInt8));
+  for (int k = 0; k < n; ++k)
+    for (int j = 0; j < n; ++j)
+      for (int i = 0; i < n; ++i) {
+        field.setValueAt(field.index(i, j, k), 0.5f + 0.4f * float(std::sin(0.3 * (i + j + k))));
+        for (int s = 0; s < 2; ++s) {
+          const double d = std::hypot(i - (s == 0 ? 6.0 : 17.0), j - 12.0, k - 12.0);
+          labels[s].setValueAt(labels[s].index(i, j, k), d <= 4.0 ? 1.0f : 0.0f);
+        }
+      }
+  SceneBuilder b;
+  const int f = b.addField("field", field);
+  const int l = b.addLabels("labels", labels[0]);
+  b.addLabelObject("focus", 10.0, l, {1}, f, test::constantTf({1.0f, 0.8f, 0.1f}, 0.6f));
+  b.setRest(f, test::constantTf({0.3f, 0.5f, 0.9f}, 0.15f));
+  b.orbit(20, 15);
+  Scene scene = *b.build();
+  scene.volumes[l].steps.push_back(std::make_shared<const Volume>(labels[1]));
+  scene.volumes[f].steps.push_back(scene.volumes[f].steps[0]);
+  scene.times = {0.0, 1.0};
+  scene.render.width = scene.render.height = 48;
+  validateScene(scene);
+  Backends backends(std::make_shared<const Scene>(scene));
+  for (double time : {0.0, 1.0, 0.0})
+    for (CompositingMode mode :
+         {CompositingMode::MimpCylindrical, CompositingMode::MimpConical,
+          CompositingMode::AimcImage, CompositingMode::AimcObject, CompositingMode::Vpimc}) {
+      FrameRequest request;
+      request.mode = mode;
+      request.time = time;
+      request.auxiliaryOutputs = true;
+      expectMatch(backends, request,
+                  std::string("moving_label_t") + std::to_string(int(time)) + "_" +
+                      compositingModeName(mode));
+    }
+}
+
 // Time series and a keyframed proxy: the step and the proxy's transform follow the frame's time,
 // and the fast renderer's per-step caches and Embree scene must follow them too (one renderer
 // renders every time, in an order that returns to an earlier time).

@@ -805,5 +805,82 @@ TEST(LatticeWalk, LeapsAcrossAgreeingBlocks) {
   }
 }
 
+// A proxy box with faces on half-integer planes of an identity grid, axis-parallel rays
+// placed so that a crossing falls exactly on a lattice point t_k = k·dt, with sample distances
+// (0.37, 0.7, 0.1) for which k·dt / dt rounds below k: a crossing at t_k is not behind sample k
+// (the reference's lower_bound), so the state flips at k + 1. Exact agreement with the
+// per-sample rule, as the random cases demand.
+TEST(LatticeWalk, CrossingsExactlyOnALatticePointFlipAfterIt) {
+  long ties = 0;
+  for (const double dt : {0.37, 0.7, 0.1, 0.5}) {
+    WalkCase c;
+    c.grid.dims = {16, 16, 16};
+    c.objectCount = 2;
+    c.priority = {1, 0};
+    c.rankOf = {1, 0};
+    c.owners.assign(c.grid.voxelCount(), 0);
+    c.cellOwners = computeCellOwners(c.grid.dims, fast::macrocellCounts(c.grid.dims), c.owners);
+    c.contributes.assign(2, nullptr);
+    c.proxyMeshes.resize(2);
+    c.proxyMeshes[1] = tessellateBox({2.5, 2.5, 2.5}, {9.5, 9.5, 9.5});
+    c.proxies = {1};
+    c.coarseLevels = false;
+    finishWalkContext(c, dt);
+    for (int k = 1; k <= 60; ++k)
+      for (int axis = 0; axis < 3; ++axis) {
+        glm::dvec3 o(5.0, 6.0, 7.0), d(0.0);
+        o[axis] = 2.5 - double(k) * dt;
+        d[axis] = 1.0;
+        const Ray ray{o, d};
+        for (const double t : intersectAll(c.proxyMeshes[1], ray))
+          ties += t == double(k) * dt && std::floor(t / dt) < double(k) ? 1 : 0;
+        WalkStats stats;
+        const std::string problem = checkRay(c, ray, stats);
+        EXPECT_TRUE(problem.empty()) << "dt " << dt << ", " << describe(ray) << ": " << problem;
+      }
+  }
+  EXPECT_GT(ties, 0) << "no crossing fell on a lattice point k·dt with k·dt / dt < k";
+}
+
+// After a forward walk stopped at any piece, the reverse walker of the same ray
+// (reverseOnSameRay, as the footprint pass takes it) gives the pieces of a fresh reverse walker.
+TEST(LatticeWalk, ReverseOnSameRayGivesTheFreshReversePieces) {
+  std::mt19937 rng(testSeed());
+  static constexpr double kSampleDistances[] = {0.5, 1.0, 0.37, 2.3};
+  int cases = 0, compared = 0, failures = 0;
+  for (int caseIndex = 0; cases < 150 && caseIndex < 2000 && failures < 10; ++caseIndex) {
+    const std::unique_ptr<WalkCase> c = makeRandomCase(rng, kSampleDistances[caseIndex % 4]);
+    if (!c->proxies.empty()) continue;
+    ++cases;
+    for (int i = 0; i < 100 && failures < 10; ++i) {
+      std::string kind;
+      const Ray ray = randomRay(rng, *c, kind);
+      std::vector<Piece> fresh, reused;
+      Piece piece;
+      LatticeWalker b(c->walk, ray, true);
+      while (b.next(piece)) fresh.push_back(piece);
+      LatticeWalker f(c->walk, ray);
+      const int stopAfter = pick(rng, 0, 6);
+      for (int n = 0; n < stopAfter && f.next(piece); ++n) {
+      }
+      LatticeWalker back = f.reverseOnSameRay(c->walk);
+      while (back.next(piece) && reused.size() <= fresh.size()) reused.push_back(piece);
+      bool same = fresh.size() == reused.size();
+      for (std::size_t n = 0; same && n < fresh.size(); ++n)
+        same = fresh[n].k0 == reused[n].k0 && fresh[n].k1 == reused[n].k1 &&
+               fresh[n].owner == reused[n].owner;
+      ++compared;
+      if (!same) {
+        ++failures;
+        ADD_FAILURE() << "case " << caseIndex << " (" << describe(*c) << "), ray " << i << " ("
+                      << kind << ": " << describe(ray) << "): fresh " << fresh.size()
+                      << " pieces, on the same ray " << reused.size();
+      }
+    }
+  }
+  EXPECT_EQ(cases, 150);
+  EXPECT_GT(compared, 10000);
+}
+
 }  // namespace
 }  // namespace idvr

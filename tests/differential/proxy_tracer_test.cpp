@@ -174,5 +174,37 @@ TEST(ProxyTracer, RaysInTheCapPlaneCountLikeTheBruteForce) {
   EXPECT_EQ(tMismatch, 0);
 }
 
+// Two overlapping closed boxes in one proxy mesh, their entering faces 1e-6 apart: Embree's two
+// entering hits are one crossing to the duplicate rule (same direction, within 1e-5 t), so the
+// count is odd for a ray from outside the mesh's box, and settle must take the brute force's four.
+TEST(ProxyTracer, AnOddCountFromOutsideTheBoxFallsBackToTheBruteForce) {
+  TriangleMesh mesh = tessellateBox({0.0, 0.0, 0.0}, {10.0, 10.0, 10.0});
+  mesh.append(tessellateBox({1e-6, 2.0, 2.0}, {5.0, 8.0, 8.0}));
+  fast::ProxyTracer tracer;
+  tracer.prepare({&mesh}, {0.0});
+  const Ray ray{{-20.0, 5.3, 5.7}, {1.0, 0.0, 0.0}};
+  ASSERT_EQ(intersectAll(mesh, ray).size(), 4u);
+  std::vector<std::vector<double>> single, packet[fast::ProxyTracer::kPacket];
+  tracer.crossings(ray, single);
+  tracer.crossingsOfPacket(&ray, 1, packet);
+  EXPECT_EQ(single[0].size(), 4u);
+  EXPECT_EQ(packet[0][0].size(), 4u);
+}
+
+// From inside the mesh's box (between two disjoint boxes of one proxy), where no odd-count rule
+// applies, a ray through a plate 1e-6 thick enters and leaves it within 1e-5 of t: two
+// crossings, as an entering and a leaving hit are never one.
+TEST(ProxyTracer, EnteringAndLeavingAtAlmostTheSameTAreTwoCrossings) {
+  TriangleMesh mesh = tessellateBox({0.0, 0.0, 0.0}, {10.0, 10.0, 10.0});
+  mesh.append(tessellateBox({12.0, 2.0, 2.0}, {12.0 + 1e-6, 8.0, 8.0}));
+  fast::ProxyTracer tracer;
+  tracer.prepare({&mesh}, {0.0});
+  const Ray ray{{11.0, 5.3, 5.7}, {1.0, 0.0, 0.0}};
+  ASSERT_EQ(intersectAll(mesh, ray).size(), 2u);
+  std::vector<std::vector<double>> single;
+  tracer.crossings(ray, single);
+  EXPECT_EQ(single[0].size(), 2u);
+}
+
 }  // namespace
 }  // namespace idvr

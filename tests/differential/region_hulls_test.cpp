@@ -214,19 +214,21 @@ TEST(RegionHulls, BoxIntervalIsTight) {
   HullInterval out[RegionHulls::kPacket];
   hulls.trace(rays, valid, out);
   const double slack = fast::kHullBlock + 1.0;
+  // region_hulls.hpp: every point the object can own lies 0.4 index units or more inside.
+  const double margin = 0.4;
   // Forward: the box's cells span x in [3.5, 11.5], t = x + 10.
-  EXPECT_LE(out[0].enter, 13.5);
+  EXPECT_LE(out[0].enter, 13.5 - margin);
   EXPECT_GE(out[0].enter, 13.5 - slack);
-  EXPECT_GE(out[0].leave, 21.5);
+  EXPECT_GE(out[0].leave, 21.5 + margin);
   EXPECT_LE(out[0].leave, 21.5 + slack);
   // Backward: t = 30 - x.
-  EXPECT_LE(out[1].enter, 18.5);
+  EXPECT_LE(out[1].enter, 18.5 - margin);
   EXPECT_GE(out[1].enter, 18.5 - slack);
-  EXPECT_GE(out[1].leave, 26.5);
+  EXPECT_GE(out[1].leave, 26.5 + margin);
   EXPECT_LE(out[1].leave, 26.5 + slack);
   // From inside: the stretch starts at the origin and leaves past z = 11.5.
   EXPECT_EQ(out[2].enter, 0.0f);
-  EXPECT_GE(out[2].leave, 11.5 - 7.6);
+  EXPECT_GE(out[2].leave, 11.5 + margin - 7.6);
   EXPECT_LE(out[2].leave, 11.5 - 7.6 + slack);
   EXPECT_FALSE(out[3].meets());
   EXPECT_FALSE(out[4].meets());  // not traced

@@ -206,5 +206,28 @@ TEST(StepCache, ZeroBlocksHoldOnlySamplesThatReadZeros) {
   }
 }
 
+// ownerBoxes gives each object the box of macrocells it owns voxels in, by cell coordinates
+// (x, y, z): on a grid of 3 x 2 x 1 macrocells, an object in the last x cell only.
+TEST(StepCache, OwnerBoxesAreInCellCoordinates) {
+  Grid grid;
+  grid.dims = {24, 16, 8};
+  Volume labels(grid, VoxelType::UInt8);
+  for (int k = 0; k < 8; ++k)
+    for (int j = 0; j < 8; ++j)
+      for (int i = 16; i < 24; ++i) labels.setValueAt(labels.index(i, j, k), 1.0f);
+  test::SceneBuilder b;
+  const int field = b.addField("field", Volume(grid, VoxelType::Float32));
+  const int volume = b.addLabels("labels", std::move(labels));
+  b.addLabelObject("corner", 5.0, volume, {1}, field, test::constantTf({1, 1, 1}, 0.5f));
+  b.orbit(0, 0);
+  const std::shared_ptr<const Scene> scene = b.build();
+  fast::StepCache cache(*scene);
+  ASSERT_EQ(fast::macrocellCounts(grid.dims), (std::array<int, 3>{3, 2, 1}));
+  const std::vector<fast::CellBox>& boxes = cache.ownerBoxes(0, {0, 1});
+  ASSERT_TRUE(boxes[0].any);
+  EXPECT_EQ(boxes[0].lo, (std::array<int, 3>{2, 0, 0}));
+  EXPECT_EQ(boxes[0].hi, (std::array<int, 3>{2, 0, 0}));
+}
+
 }  // namespace
 }  // namespace idvr

@@ -32,6 +32,16 @@ TEST(Tessellation, BoxIsClosedOutwardAndExact) {
   }
 }
 
+// bounds() takes each axis's extremes over all vertices, wherever they are in the list.
+TEST(TriangleMeshBounds, AreTheExtremeCoordinates) {
+  TriangleMesh mesh;
+  mesh.vertices = {{1.0, 5.0, -2.0}, {-3.0, 0.0, 4.0}, {2.0, -1.0, 0.0}};
+  mesh.triangles = {{0, 1, 2}};
+  const auto box = mesh.bounds();
+  EXPECT_EQ(box[0], glm::dvec3(-3.0, -1.0, -2.0));
+  EXPECT_EQ(box[1], glm::dvec3(2.0, 5.0, 4.0));
+}
+
 TEST(Tessellation, BoxRejectsEmptyOrInvertedCorners) {
   EXPECT_THROW(tessellateBox({0, 0, 0}, {1, 0, 1}), InputError);
   EXPECT_THROW(tessellateBox({0, 0, 0}, {1, -1, 1}), InputError);
