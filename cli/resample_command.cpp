@@ -15,8 +15,6 @@
 
 namespace idvr::cli {
 
-namespace fs = std::filesystem;
-
 namespace {
 
 struct ResampleOptions {

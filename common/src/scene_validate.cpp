@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <filesystem>
 #include <map>
 #include <set>
 
@@ -12,6 +13,8 @@
 #include "scene_internal.hpp"
 
 namespace idvr {
+
+namespace fs = std::filesystem;
 
 namespace scene_detail {
 
@@ -67,22 +70,20 @@ std::string gridDifference(const Grid& a, const Grid& b) {
          " voxels apart in the two (at most 0.0001 allowed)";
 }
 
-// The command that puts a volume onto the scene's grid, for the "different grid" error.
-std::string resampleHint(const VolumeSeries& series, std::size_t step, const Volume& onto) {
+// The command that puts a volume onto the scene's grid, for the "different grid" error. The
+// result goes beside the scene file (the volume's own folder may be read-only, as
+// /usr/share is), where the scene can name it by file name alone.
+std::string resampleHint(const VolumeSeries& series, std::size_t step, const Volume& onto,
+                         const fs::path& sceneFile) {
   const std::string source = series.steps[step]->sourcePath;
-  std::string stem = source, ext;
-  for (const char* known : {".nii.gz", ".nii", ".nrrd", ".nhdr", ".mha", ".mhd"}) {
-    const std::size_t n = std::string(known).size();
-    if (stem.size() > n && stem.compare(stem.size() - n, n, known) == 0) {
-      ext = known;
-      stem.resize(stem.size() - n);
-      break;
-    }
-  }
-  const auto isRaw = [](std::string path) {
-    std::transform(path.begin(), path.end(), path.begin(),
+  const auto lower = [](std::string text) {
+    std::transform(text.begin(), text.end(), text.begin(),
                    [](unsigned char c) { return char(std::tolower(c)); });
-    return path.size() >= 4 && path.compare(path.size() - 4, 4, ".raw") == 0;
+    return text;
+  };
+  const auto isRaw = [&](const std::string& path) {
+    const std::string l = lower(path);
+    return l.size() >= 4 && l.compare(l.size() - 4, 4, ".raw") == 0;
   };
   const std::string lead = "every volume of a scene lies on one voxel grid";
   // A raw file's layout is in the scene, which `idvr resample` does not read.
@@ -90,11 +91,30 @@ std::string resampleHint(const VolumeSeries& series, std::size_t step, const Vol
     return lead +
            "; resample it onto the first volume's (idvr resample does, by world position, "
            "for volumes in files with a header: NIfTI, NRRD, MetaImage)";
-  if (ext.empty() || ext == ".nhdr" || ext == ".mhd") ext = ".nii.gz";
+  fs::path named = fs::path(source).lexically_normal();
+  if (named.filename().empty()) named = named.parent_path();  // a folder given as "dicom/"
+  std::string stem = named.filename().string(), ext;
+  for (const char* known : {".nii.gz", ".nii", ".nrrd", ".mha"}) {
+    const std::size_t n = std::string(known).size();
+    if (stem.size() > n && lower(stem).compare(stem.size() - n, n, known) == 0) {
+      ext = stem.substr(stem.size() - n);
+      stem.resize(stem.size() - n);
+      break;
+    }
+  }
+  if (ext.empty()) {  // a detached header, a DICOM folder, a slice stack: NIfTI
+    const std::size_t dot = stem.find_last_of('.');
+    if (dot != std::string::npos && dot > 0) stem.resize(dot);
+    ext = ".nii.gz";
+  }
+  for (char& c : stem)
+    if (c == '%') c = '_';  // a slice pattern's conversion
+  const fs::path output = (sceneFile.empty() ? named.parent_path() : sceneFile.parent_path()) /
+                          (stem + "_resampled" + ext);
   return lead + "; to resample it onto the first volume's by world position: idvr resample " +
          source + " --like " + onto.sourcePath + " --interpolation " +
-         (series.role == VolumeRole::Labels ? "nearest" : "linear") + " -o " + stem + "_resampled" +
-         ext;
+         (series.role == VolumeRole::Labels ? "nearest" : "linear") + " -o " + output.string() +
+         " (then give that file as its path)";
 }
 
 std::string describeVolume(const VolumeSeries& series, std::size_t step, bool withRole) {
@@ -157,7 +177,7 @@ class Checker {
         fail(volumePath(v), describeVolume(series, s, true) + " is on a different grid from " +
                                 describeVolume(first, 0, false) + ": " +
                                 gridDifference(grid, reference) + "; " +
-                                resampleHint(series, s, *first.steps.front()));
+                                resampleHint(series, s, *first.steps.front(), scene_.file));
       }
     }
   }

@@ -257,17 +257,20 @@ test_binary() {  # test_binary BINARY BACKEND_NAME
   # ---- resample ----------------------------------------------------------------------------
   # Labels on another grid (a 24^3 phantom's, against the 32^3 field): the scene is refused
   # with the command that fixes it, and that command, run as printed, makes a scene that renders.
-  run "$bin" phantom spheres -o "$dir/small.nii.gz" --size 24
+  # The labels sit in a folder of their own; the hinted output goes beside the scene.
+  mkdir -p "$dir/other"
+  run "$bin" phantom spheres -o "$dir/other/small.nii.gz" --size 24
   check_rc "phantom spheres 24" 0
-  sed 's/"path": "s_labels.nii.gz"/"path": "small_labels.nii.gz"/' "$dir/scene.json" \
+  sed 's|"path": "s_labels.nii.gz"|"path": "other/small_labels.nii.gz"|' "$dir/scene.json" \
     >"$dir/other_grid.json"
   run "$bin" render "$dir/other_grid.json" -o "$dir/other_grid.png"
   check_rc "render labels on another grid" 2
   check_err_contains "render labels on another grid" "dims 24x24x24 vs 32x32x32"
   check_err_contains "render labels on another grid" \
-    "idvr resample $dir/small_labels.nii.gz --like $dir/s_field.nii.gz --interpolation nearest -o $dir/small_labels_resampled.nii.gz"
+    "idvr resample $dir/other/small_labels.nii.gz --like $dir/s_field.nii.gz --interpolation nearest -o $dir/small_labels_resampled.nii.gz"
   check_no_file "render labels on another grid" "$dir/other_grid.png"
-  read -r -a hinted < <(sed -n 's/.*: idvr resample /resample /p' "$tmp/err")
+  check_err_contains "render labels on another grid" "(then give that file as its path)"
+  read -r -a hinted < <(sed -n 's/.*: idvr resample \(.*\) (then give that file as its path)$/resample \1/p' "$tmp/err")
   run "$bin" "${hinted[@]}"
   check_rc "the hinted resample" 0
   check_out_contains "the hinted resample names its output" "$dir/small_labels_resampled.nii.gz (uint8, 32x32x32"
