@@ -14,6 +14,7 @@
 #include <set>
 #include <string>
 #include <system_error>
+#include <utility>
 #include <vector>
 
 #include "idvr/error.hpp"
@@ -82,9 +83,17 @@ void writeAtomically(const fs::path& path, const detail::ImageFileSpec& spec, co
                    spec.format == detail::PixelFormat::UInt8 && spec.channels == 4;
   const detail::ImageLibrary* library = png ? nullptr : &detail::imageLibrary(path);
   const fs::path temporary = temporaryPathFor(path);
-  auto fail = [&](const std::string& why) {
+  auto fail = [&](std::string why) {
     std::error_code ignored;
     fs::remove(temporary, ignored);
+    // The writers' messages name the file they wrote, the hidden temporary, which is gone now:
+    // they are about `path`.
+    for (const auto& [from, to] :
+         {std::pair{temporary.string(), path.string()},
+          std::pair{temporary.filename().string(), path.filename().string()}})
+      for (std::size_t at = why.find(from); at != std::string::npos;
+           at = why.find(from, at + to.size()))
+        why.replace(at, from.size(), to);
     throw InputError(path.string(), "", "cannot write image: " + why);
   };
   std::string why;

@@ -222,6 +222,15 @@ test_binary() {  # test_binary BINARY BACKEND_NAME
   run "$bin" render "$dir/scene.json" -o "$dir/wrap.png" --frames 2 --azimuth 300 --width 8 \
     --height 8 --stats
   [[ $(json_field "$tmp/out" 1 azimuth 2>/dev/null) == 120.0 ]] && pass || fail "--stats azimuth in [0, 360)"
+  run "$bin" render "$dir/scene.json" -o "$dir/wrap.png" --azimuth -30 --width 8 --height 8 --stats
+  [[ $(json_field "$tmp/out" 0 azimuth 2>/dev/null) == 330.0 ]] && pass || fail "--stats azimuth of -30 is 330"
+  # The scene loader's warnings reach stderr (here: a setting of another sparseness scheme).
+  sed 's/"rest": {/"rest": {"sparseness": {"scheme": "opacity", "period": 4},/' "$dir/scene.json" \
+    >"$dir/warned.json"
+  run "$bin" render "$dir/warned.json" -o "$dir/warned.png"
+  check_rc "render with a setting that does nothing" 0
+  check_err_contains "render with a setting that does nothing" \
+    "idvr: warning: $dir/warned.json: /rest/sparseness/period: "
   # A label that occurs nowhere renders (as without the object) but is warned about, naming it.
   sed 's/"values": \[3\]/"values": [9]/' "$dir/scene.json" >"$dir/label9.json"
   run "$bin" render "$dir/label9.json" -o "$dir/label9.png"
@@ -483,6 +492,11 @@ JSON
     limited "$bin" render "$dir/scene.json" -o "$dir/limit/m.$ext" --width 16 --height 16
     check_rc "$ext output over the file size limit" 2
     check_no_file "$ext output over the file size limit" "$dir/limit/m.$ext"
+    check_err_contains "$ext output over the file size limit names the output" "m.$ext"
+    # The writers' messages named their hidden temporaries, gone by the time the user reads it.
+    if grep -q '\.tmp-' "$tmp/err"; then
+      fail "$ext output over the file size limit: the message names a temporary: $(head -c 300 "$tmp/err")"
+    else pass; fi
   done
   run "$bin" compare "$dir/a.png" "$dir/turned.png" --diff "$dir/limit/d.tif"
   check_file "compare --diff tif" "$dir/limit/d.tif"
@@ -496,6 +510,10 @@ JSON
   check_rejected "a later frame's name is a folder" "$dir/fdir_0000.png" "fdir_0001.png" -- \
     "$bin" render "$dir/scene.json" -o "$dir/fdir.png" --frames 3
   check_err_contains "a later frame's name is a folder" "is a folder"
+  # 10000 frames are 0000..9999: four digits still.
+  mkdir -p "$dir/four_9999.png" "$dir/four_00000.png"
+  check_rejected "names of 10000 frames have four digits" "$dir/four_0000.png" "four_9999.png" -- \
+    "$bin" render "$dir/scene.json" -o "$dir/four.png" --frames 10000
   # Past 10000 frames every name has the last one's five digits, so that the names sort.
   mkdir -p "$dir/long_00007.png"
   check_rejected "names of a long sequence have the last name's digits" "$dir/long_00000.png" \

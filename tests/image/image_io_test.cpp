@@ -397,3 +397,24 @@ TEST(ImageIo, UnreadableFilesAreInputErrors) {
   }
   EXPECT_THROW(idvr::readImage(dir), InputError);  // a folder
 }
+
+// A PNG cut short inside the CRC of its last chunk (IEND) is truncated, and said so, in
+// one line, before OpenImageIO's reader sees it.
+TEST(ImageIo, APngCutInsideItsLastCrcIsTruncated) {
+  const fs::path dir = testOutputDir("image_io/cut_crc");
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const fs::path path = dir / "cut.png";
+  idvr::Image image(3, 2);
+  for (auto& p : image.pixels()) p = glm::vec4(0.5f, 0.25f, 0.125f, 1.0f);
+  idvr::writeImage(path, image);
+  fs::resize_file(path, fs::file_size(path) - 2);  // two of IEND's four CRC bytes gone
+  try {
+    idvr::readImage(path);
+    FAIL() << "read a PNG whose IEND chunk is cut short";
+  } catch (const idvr::InputError& e) {
+    EXPECT_EQ(e.file(), path.string());
+    EXPECT_NE(std::string(e.what()).find("truncated: its chunk 'IEND'"), std::string::npos)
+        << e.what();
+  }
+}

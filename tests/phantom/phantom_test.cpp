@@ -1,5 +1,6 @@
 // Phantom geometry against its stated answers: sphere voxel counts, nesting, exact slab values,
 // and the swirl core where coreCentre says it is.
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -245,4 +246,34 @@ TEST(NamedPhantom, RejectsUnknownKindsAndSizes) {
       EXPECT_EQ(error.field(), "size");
     }
   }
+}
+
+// The tumour sits where phantom.hpp says, (0.06 n, 0.04 n, 0.02 n) from the centre; the
+// existing test only compares the labels with the phantom's own tumourCentre.
+TEST(SpheresPhantom, TumourIsAtTheDocumentedOffset) {
+  const int n = 64;
+  const idvr::SpheresPhantom p = idvr::makeSpheresPhantom(n);
+  const glm::dvec3 expected = glm::dvec3((n - 1) / 2.0) + glm::dvec3(0.06 * n, 0.04 * n, 0.02 * n);
+  EXPECT_NEAR(glm::length(p.tumourCentre - expected), 0.0, 1e-9);
+  glm::dvec3 sum(0.0);
+  double count = 0;
+  for (int k = 0; k < n; ++k)
+    for (int j = 0; j < n; ++j)
+      for (int i = 0; i < n; ++i)
+        if (p.labels.value(i, j, k) == 3.0f) sum += glm::dvec3(i, j, k), ++count;
+  ASSERT_GT(count, 0);
+  EXPECT_NEAR(glm::length(sum / count - expected), 0.0, 0.5);
+}
+
+// The moisture spiral turns with height: slices at heights 1/4 and 3/4 (the same height
+// fade) differ, by the spiral's half turn.
+TEST(SwirlPhantom, MoistureSpiralTurnsWithHeight) {
+  const int n = 49;  // height k / 48: slices 12 and 36 are at 1/4 and 3/4
+  const idvr::SwirlPhantom swirl = idvr::makeSwirlPhantom(n, 1);
+  const idvr::Volume& m = swirl.moisture[0];
+  float largest = 0.0f;
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n; ++i)
+      largest = std::max(largest, std::abs(m.value(i, j, 12) - m.value(i, j, 36)));
+  EXPECT_GT(largest, 0.1f);
 }

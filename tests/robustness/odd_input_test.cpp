@@ -191,6 +191,18 @@ TEST(EmptyObjects, ObjectsThatOwnNothingAreNamedInWarnings) {
   EXPECT_NE(warnings[2].find("outside the volume's box"), std::string::npos) << warnings[2];
 }
 
+// An object of two labels, one of them a typo, is warned about like one of four.
+TEST(EmptyObjects, ATypoAmongTwoLabelsIsNamed) {
+  SceneBuilder b = spheresScene(20, CompositingMode::Dvr);
+  b.addLabelObject("pair", 20.0, 1, {3, 9}, 0, constantTf(glm::vec3(0, 1, 0), 1.0f));
+  const std::vector<std::string> warnings = emptyRegionWarnings(*b.build());
+  ASSERT_EQ(warnings.size(), 1u);
+  EXPECT_NE(warnings[0].find("object 'pair' has label 9, which occurs nowhere in volume "
+                             "'labels' (its values lie in 0..3); it is only its other labels"),
+            std::string::npos)
+      << warnings[0];
+}
+
 TEST(EmptyObjects, ProxyOutsideTheViewRendersLikeNoProxy) {
   for (CompositingMode mode :
        {CompositingMode::Dvr, CompositingMode::MimpConical, CompositingMode::AimcObject}) {
