@@ -140,14 +140,18 @@ void appendBinary(std::string& out, T value, bool bigEndian) {
   out.append(bytes, sizeof(T));
 }
 
-std::string binaryPly(const TriangleMesh& mesh, bool bigEndian, bool useFloat) {
-  std::string out =
-      plyHeader(bigEndian ? "binary_big_endian" : "binary_little_endian", mesh.vertices.size(),
-                mesh.triangles.size(), useFloat ? "float" : "double");
+// A binary PLY of `mesh` with vertex coordinates of `vertexType` (float, double, char, short).
+std::string binaryPly(const TriangleMesh& mesh, bool bigEndian, const std::string& vertexType) {
+  std::string out = plyHeader(bigEndian ? "binary_big_endian" : "binary_little_endian",
+                              mesh.vertices.size(), mesh.triangles.size(), vertexType);
   for (const glm::dvec3& v : mesh.vertices) {
     for (int a = 0; a < 3; ++a) {
-      if (useFloat)
+      if (vertexType == "float")
         appendBinary(out, float(v[a]), bigEndian);
+      else if (vertexType == "char")
+        appendBinary(out, std::int8_t(v[a]), bigEndian);
+      else if (vertexType == "short")
+        appendBinary(out, std::int16_t(v[a]), bigEndian);
       else
         appendBinary(out, v[a], bigEndian);
     }
@@ -167,11 +171,11 @@ TEST(ReadMesh, PlyBinaryRoundTrips) {
   const TriangleMesh mesh = sampleMesh();
   {
     SCOPED_TRACE("little endian double");
-    expectSameMesh(readMesh(writeFile("sphere_le.ply", binaryPly(mesh, false, false))), mesh);
+    expectSameMesh(readMesh(writeFile("sphere_le.ply", binaryPly(mesh, false, "double"))), mesh);
   }
   {
     SCOPED_TRACE("big endian double");
-    expectSameMesh(readMesh(writeFile("sphere_be.ply", binaryPly(mesh, true, false))), mesh);
+    expectSameMesh(readMesh(writeFile("sphere_be.ply", binaryPly(mesh, true, "double"))), mesh);
   }
   TriangleMesh rounded = mesh;
   // Through a volatile: GCC 12.2's SLP vectorizer at -O2 deletes a loop of
@@ -182,7 +186,7 @@ TEST(ReadMesh, PlyBinaryRoundTrips) {
       v[a] = f;
     }
   SCOPED_TRACE("little endian float");
-  expectSameMesh(readMesh(writeFile("sphere_float.ply", binaryPly(mesh, false, true))), rounded);
+  expectSameMesh(readMesh(writeFile("sphere_float.ply", binaryPly(mesh, false, "float"))), rounded);
 }
 
 // Integer coordinates are signed where the type is: a cube of corners -1 and 1 written as
@@ -192,24 +196,7 @@ TEST(ReadMesh, PlyBinarySignedIntegerCoordinates) {
   for (const std::string type : {"char", "short"}) {
     for (bool bigEndian : {false, true}) {
       SCOPED_TRACE(type + (bigEndian ? " big endian" : " little endian"));
-      std::string out = plyHeader(bigEndian ? "binary_big_endian" : "binary_little_endian",
-                                  cube.vertices.size(), cube.triangles.size(), type);
-      for (const glm::dvec3& v : cube.vertices) {
-        for (int a = 0; a < 3; ++a) {
-          if (type == "char")
-            appendBinary(out, std::int8_t(v[a]), bigEndian);
-          else
-            appendBinary(out, std::int16_t(v[a]), bigEndian);
-        }
-        appendBinary(out, std::uint8_t(200), bigEndian);
-      }
-      for (const glm::uvec3& t : cube.triangles) {
-        appendBinary(out, std::uint8_t(3), bigEndian);
-        for (int k = 0; k < 3; ++k) appendBinary(out, std::int32_t(t[k]), bigEndian);
-        appendBinary(out, std::int32_t(-1), bigEndian);
-      }
-      appendBinary(out, std::int32_t(0), bigEndian);
-      appendBinary(out, std::int32_t(1), bigEndian);
+      const std::string out = binaryPly(cube, bigEndian, type);
       expectSameMesh(readMesh(writeFile("cube_" + type + ".ply", out)), cube);
     }
   }
@@ -272,7 +259,7 @@ TEST(ReadMesh, EmptyOpenAndGarbageMeshesAreRejected) {
 
 TEST(ReadMesh, MalformedPlyAndOff) {
   const TriangleMesh mesh = tessellateBox({0, 0, 0}, {1, 1, 1});
-  std::string binary = binaryPly(mesh, false, false);
+  std::string binary = binaryPly(mesh, false, "double");
   // Cut inside the face records: face 5 of 12 is incomplete.
   const std::size_t header = binary.find("end_header\n") + 11;
   const std::size_t vertexBytes = 8 * (3 * 8 + 1);
