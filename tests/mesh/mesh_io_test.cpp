@@ -88,26 +88,21 @@ TEST(ReadMesh, ObjQuadsNegativeIndicesSlashFormsCommentsAndCrlf) {
   EXPECT_NEAR(signedVolume(mesh), 1.0, 1e-15);
 }
 
+// The top face uses its own copies of the corners (as exporters do at texture seams). Welding
+// compares positions, and -0 == 0: a copy written as "-0" is the same corner (its bits differ,
+// so a hash of the bits alone would keep it apart and leave the cube open).
 TEST(ReadMesh, ObjSeamDuplicatesAreMerged) {
-  // The top face uses its own copies of the corners (as exporters do at texture seams).
-  std::string text = std::string(kCubeCorners) +
-                     "v 0 0 1\nv 1 0 1\nv 1 1 1\nv 0 1 1\n"
-                     "f 1 4 3 2\nf 9 10 11 12\nf 1 2 6 5\nf 2 3 7 6\nf 3 4 8 7\nf 4 1 5 8\n";
-  const TriangleMesh mesh = readMesh(writeFile("seam.obj", text));
-  EXPECT_EQ(mesh.vertices.size(), 8u);
-  EXPECT_TRUE(closedAndOriented(mesh, true));
-}
-
-// Welding compares positions, and -0 == 0: a seam copy that an exporter wrote as "-0" is the
-// same corner (its bits differ, so a hash of the bits alone would keep it apart and leave the
-// cube open).
-TEST(ReadMesh, ObjSeamCopiesWrittenAsNegativeZeroAreMerged) {
-  std::string text = std::string(kCubeCorners) +
-                     "v -0 -0 1\nv 1 -0 1\nv 1 1 1\nv -0 1 1\n"
-                     "f 1 4 3 2\nf 9 10 11 12\nf 1 2 6 5\nf 2 3 7 6\nf 3 4 8 7\nf 4 1 5 8\n";
-  const TriangleMesh mesh = readMesh(writeFile("seam_negative_zero.obj", text));
-  EXPECT_EQ(mesh.vertices.size(), 8u);
-  EXPECT_TRUE(closedAndOriented(mesh, true));
+  for (const std::string zero : {"0", "-0"}) {
+    SCOPED_TRACE("seam copies with zeros written as " + zero);
+    const std::string z = zero + " ";
+    const std::string text =
+        std::string(kCubeCorners) + "v " + z + z + "1\nv 1 " + z + "1\nv 1 1 1\nv " + z +
+        "1 1\n"
+        "f 1 4 3 2\nf 9 10 11 12\nf 1 2 6 5\nf 2 3 7 6\nf 3 4 8 7\nf 4 1 5 8\n";
+    const TriangleMesh mesh = readMesh(writeFile("seam" + zero + ".obj", text));
+    EXPECT_EQ(mesh.vertices.size(), 8u);
+    EXPECT_TRUE(closedAndOriented(mesh, true));
+  }
 }
 
 std::string plyHeader(const std::string& format, std::size_t vertices, std::size_t faces,
