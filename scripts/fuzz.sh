@@ -32,7 +32,10 @@ fi
 # Libraries get coverage instrumentation without the fuzzer's main; the targets add
 # -fsanitize=fuzzer themselves (tests/fuzz/CMakeLists.txt).
 sanitize="-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer"
+# -g1 (clang: line tables only; g++ for the ITK file takes it too): enough for the reports'
+# stacks, and the build's compiles are much shorter than with full -g.
 cmake -S "$here" -B "$build_dir" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+  -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O2 -g1 -DNDEBUG" -DCMAKE_C_FLAGS_RELWITHDEBINFO="-O2 -g1 -DNDEBUG" \
   -DCMAKE_C_COMPILER=clang-14 -DCMAKE_CXX_COMPILER=clang++-14 \
   -DCMAKE_C_FLAGS="-fsanitize=fuzzer-no-link $sanitize" \
   -DCMAKE_CXX_FLAGS="-fsanitize=fuzzer-no-link $sanitize" \

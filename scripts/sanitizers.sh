@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Sanitizer stages: the whole test suite under AddressSanitizer + UndefinedBehaviorSanitizer
-# (build-asan, RelWithDebInfo at -O1), then the fast backend's tests (labels differential and
+# (build-asan, RelWithDebInfo at -O1 -g1), then the fast backend's tests (labels differential and
 # robustness) under ThreadSanitizer (build-tsan). Any sanitizer report fails the test that
 # triggered it, and so this script.
 #
@@ -14,6 +14,10 @@
 #                              ASan here) in the binary runner
 #   ASAN_CTEST_ARGS=...        extra ctest arguments for ASAN_RUNNER=ctest (default: every test)
 #   TSAN_LABELS=differential|robustness  the ctest labels (test areas) of the TSan stage
+#   TSAN_EXCLUDE=REGEX         ctest -E for the TSan stage (ctest runner only; default: none),
+#                              e.g. OnRealData: the real-data differential tests run the same
+#                              threaded code as the synthetic ones, on bigger volumes (233 s of
+#                              the 428 s TSan stage at 1059c20)
 #   TSAN_RUNNER=ctest|binary   ctest (default): one process per test; binary: each executable
 #                              once, all its tests in one process (differential here: 33 s, not
 #                              125 s)
@@ -29,11 +33,13 @@ jobs=2
 
 "$here/scripts/setup.sh"
 
+# -g1: line tables and function names, all a sanitizer report and the LSan suppressions need;
+# full -g made the ASan build's compiles about 1.6x as long (fast/kernels.cpp: 219 s against 133 s).
 configure() {
   local dir=$1
   shift
   cmake -S "$here" -B "$dir" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
-    -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g" -DCMAKE_C_FLAGS_RELWITHDEBINFO="-O1 -g" \
+    -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1" -DCMAKE_C_FLAGS_RELWITHDEBINFO="-O1 -g1" \
     -DIDVR_BUILD_BENCHMARKS=OFF "$@" >/dev/null
 }
 
@@ -105,7 +111,8 @@ for stage in $stages; do
       if [ "${TSAN_RUNNER:-ctest}" = binary ]; then
         run_test_binaries "$tsan_dir" 1 $tsan_tests
       else
-        ctest --test-dir "$tsan_dir" --output-on-failure -j 1 --timeout 900 -L "$tsan_labels"
+        ctest --test-dir "$tsan_dir" --output-on-failure -j 1 --timeout 900 -L "$tsan_labels" \
+          ${TSAN_EXCLUDE:+-E "$TSAN_EXCLUDE"}
       fi
       echo "sanitizers: tsan tests $(elapsed "$test_start"), stage $(elapsed "$start")"
       ;;
