@@ -1,8 +1,10 @@
 // `idvr resample`: a volume onto another volume's grid, so that a segmentation made on another
 // grid can join a scene (every volume of a scene lies on one grid; scene validation names the
 // grids' difference and suggests this command).
+#include <algorithm>
 #include <cstdio>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -23,6 +25,8 @@ struct ResampleOptions {
   std::string output;
   std::string interpolation = "nearest";
   double fill = 0.0;
+  std::string nonFinite = "reject";
+  std::optional<double> replaceWith;
 };
 
 // The integer values that occur in a volume of at most 65536 distinct ones (8- and 16-bit
@@ -54,6 +58,48 @@ std::string lostValues(const Volume& source, const Volume& result) {
   return lost;
 }
 
+// An integer volume of at most this many distinct values is taken for a label volume (a CT or
+// MR field holds thousands; atlases such as AAL hold about a hundred labels).
+constexpr long kMostLabels = 128;
+
+// Under linear interpolation of an integer volume that looks like labels: how many voxels of the
+// result hold another value than nearest sampling gives them, the blends of neighbouring labels
+// (a blend of labels 0 and 3 is 1 or 2, another label); empty when the volume does not look
+// like labels or no voxel differs (the same grid, say).
+std::string blendedLabels(const Volume& source, const Grid& target, const Volume& linear,
+                          float fill) {
+  if (source.type() == VoxelType::Float32) return "";
+  const std::vector<bool> present = valuesPresent(source);
+  const long distinct = long(std::count(present.begin(), present.end(), true));
+  if (distinct > kMostLabels) return "";
+  const Volume nearest = resampleOnto(source, target, Interpolation::Nearest, fill).volume;
+  std::size_t differing = 0;
+  for (std::size_t i = 0; i < target.voxelCount(); ++i)
+    differing += nearest.valueAt(i) != linear.valueAt(i) ? 1 : 0;
+  if (differing == 0) return "";
+  return "the source holds only " + std::to_string(distinct) +
+         " distinct values, like a label volume, and " + std::to_string(differing) + " of " +
+         std::to_string(target.voxelCount()) +
+         " voxels of the result hold another value than nearest sampling gives them";
+}
+
+VolumeReadOptions sourceReadOptions(const ResampleOptions& o) {
+  VolumeReadOptions read;
+  if (o.nonFinite == "replace") {
+    read.nonFinite = NonFinitePolicy::Replace;
+  } else if (o.nonFinite != "reject") {
+    throw InputError("", "--non-finite",
+                     "unknown policy '" + o.nonFinite + "' (valid: reject, replace)");
+  }
+  if (o.replaceWith) {
+    if (read.nonFinite != NonFinitePolicy::Replace)
+      throw InputError("", "--replace-with", "needs --non-finite replace");
+    requireFinite(*o.replaceWith, "--replace-with");
+    read.replaceWith = float(*o.replaceWith);
+  }
+  return read;
+}
+
 int runResample(const ResampleOptions& o) {
   Interpolation interpolation;
   if (o.interpolation == "nearest") {
@@ -66,6 +112,7 @@ int runResample(const ResampleOptions& o) {
                          "' (valid: nearest for labels, linear for fields)");
   }
   requireFinite(o.fill, "--fill");
+  const VolumeReadOptions sourceRead = sourceReadOptions(o);
   requireVolumeExtension(o.output, "--output");
   requireWritableFolder(o.output, "--output");
   for (const std::string& input : {o.source, o.like})
@@ -73,8 +120,25 @@ int runResample(const ResampleOptions& o) {
       throw InputError(o.output, "--output",
                        "names the input volume '" + input + "'; write the result to another file");
 
-  const Volume source = readVolume(o.source);
-  const Volume like = readVolume(o.like);
+  Volume source;
+  try {
+    source = readVolume(o.source, sourceRead);
+  } catch (const NonFiniteVoxelsError& e) {
+    throw InputError(e.file(), "voxels",
+                     e.describe() +
+                         "; to substitute them, give --non-finite replace (NaN becomes "
+                         "--replace-with, default 0; +Inf and -Inf the largest and smallest "
+                         "finite voxel)");
+  }
+  if (o.nonFinite == "replace" && source.type() != VoxelType::Float32)
+    std::fprintf(stderr,
+                 "idvr: warning: %s: --non-finite: the volume holds %s voxels, which are never "
+                 "NaN or infinite; the option does nothing here\n",
+                 o.source.c_str(), voxelTypeName(source.type()));
+  // Only the grid of --like is read from it, so its voxels may be anything.
+  VolumeReadOptions likeRead;
+  likeRead.nonFinite = NonFinitePolicy::Replace;
+  const Volume like = readVolume(o.like, likeRead);
   ResampleResult result;
   try {
     result = resampleOnto(source, like.grid(), interpolation, float(o.fill));
@@ -101,6 +165,13 @@ int runResample(const ResampleOptions& o) {
     if (!lost.empty())
       std::fprintf(stderr, "idvr: warning: %s: values in no voxel of the result: %s\n",
                    o.source.c_str(), lost.c_str());
+  } else {
+    const std::string blended = blendedLabels(source, like.grid(), result.volume, float(o.fill));
+    if (!blended.empty())
+      std::fprintf(stderr,
+                   "idvr: warning: %s: --interpolation linear: %s, blends of neighbouring "
+                   "labels; for labels use --interpolation nearest\n",
+                   o.source.c_str(), blended.c_str());
   }
   throwIfInterrupted();
   return kExitOk;
@@ -129,6 +200,13 @@ Command addResampleCommand(CLI::App& parent) {
   app->add_option("--interpolation", o.interpolation, "nearest (labels) or linear (fields)")
       ->capture_default_str();
   app->add_option("--fill", o.fill, "Value of voxels outside the source (default 0)")
+      ->transform(decimalNumber());
+  app->add_option("--non-finite", o.nonFinite,
+                  "NaN and Inf voxels of a float source: reject (an error) or replace")
+      ->capture_default_str();
+  app->add_option("--replace-with", o.replaceWith,
+                  "With --non-finite replace: the value NaN voxels get (default 0; Inf voxels "
+                  "get the largest or smallest finite one)")
       ->transform(decimalNumber());
   return {app, [options] { return runResample(*options); }};
 }

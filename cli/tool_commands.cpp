@@ -84,8 +84,22 @@ int runInfo(const InfoOptions& o) {
     }
     read.raw = raw;
   }
-  const Volume volume = readVolume(o.volume, read);
-  std::fputs(describeVolume(o.volume, volume).c_str(), stdout);
+  try {
+    const Volume volume = readVolume(o.volume, read);
+    std::fputs(describeVolume(o.volume, volume).c_str(), stdout);
+  } catch (const NonFiniteVoxelsError& e) {
+    // Describing the volume is the point of `info`, so NaN voxels (the masked background of
+    // many MR maps) do not stop it: it describes the volume as a scene that replaces them reads
+    // it, and says so.
+    read.nonFinite = NonFinitePolicy::Replace;
+    const Volume volume = readVolume(o.volume, read);
+    std::fputs(describeVolume(o.volume, volume).c_str(), stdout);
+    std::printf(
+        "non-finite voxels: %s; described with NaN as 0 and +Inf and -Inf as the largest "
+        "and smallest finite voxel, as a scene reads it with \"non_finite\": \"replace\" "
+        "(without it, a scene refuses the volume)\n",
+        e.describe().c_str());
+  }
   return kExitOk;
 }
 

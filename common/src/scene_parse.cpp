@@ -373,6 +373,13 @@ void readVolumes(Scene& scene, const std::vector<VolumeSpec>& specs,
       Volume volume;
       try {
         volume = readVolume(spec.files[s], read);
+      } catch (const NonFiniteVoxelsError& e) {
+        throw InputError(file, where,
+                         stepNote + e.file() + ": voxels: " + e.describe() +
+                             "; to substitute them, add \"non_finite\": \"replace\" to " +
+                             spec.jsonPath +
+                             " (NaN becomes \"replace_with\", default 0; +Inf and -Inf the "
+                             "largest and smallest finite voxel)");
       } catch (const InputError& e) {
         std::error_code ec;
         const bool missing = !std::filesystem::exists(spec.files[s], ec);

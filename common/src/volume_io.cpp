@@ -17,6 +17,21 @@
 namespace fs = std::filesystem;
 
 namespace idvr {
+
+NonFiniteVoxelsError::NonFiniteVoxelsError(const std::string& file, std::size_t count,
+                                           const std::array<std::size_t, 3>& first)
+    : InputError(file, "voxels",
+                 describe(count, first) + "; read with the Replace policy to substitute them"),
+      count_(count),
+      first_(first) {}
+
+std::string NonFiniteVoxelsError::describe(std::size_t count,
+                                           const std::array<std::size_t, 3>& first) {
+  return std::to_string(count) + " non-finite voxel" + (count == 1 ? "" : "s") +
+         " (NaN or Inf), the first at (i,j,k) = (" + std::to_string(first[0]) + ", " +
+         std::to_string(first[1]) + ", " + std::to_string(first[2]) + ")";
+}
+
 namespace detail {
 
 void checkClaim(const fs::path& file, const VolumeClaim& claim, const VolumeReadOptions& options) {
@@ -93,11 +108,7 @@ void applyNonFinitePolicy(const fs::path& file, Volume& volume, const VolumeRead
     const std::size_t i = first % std::size_t(d[0]);
     const std::size_t j = (first / std::size_t(d[0])) % std::size_t(d[1]);
     const std::size_t k = first / (std::size_t(d[0]) * std::size_t(d[1]));
-    throw InputError(file.string(), "voxels",
-                     std::to_string(nonFinite) + " non-finite voxel" + (nonFinite == 1 ? "" : "s") +
-                         " (NaN or Inf), the first at (i,j,k) = (" + std::to_string(i) + ", " +
-                         std::to_string(j) + ", " + std::to_string(k) +
-                         "); read with the Replace policy to substitute them");
+    throw NonFiniteVoxelsError(file.string(), nonFinite, {i, j, k});
   }
   // Infinities become the extremes of the finite values, so a transfer function fitted to the
   // value range still covers them; without any finite value there is no extreme to take.

@@ -311,6 +311,53 @@ test_binary() {  # test_binary BINARY BACKEND_NAME
   check_rejected "resample to an image format" "$dir/r4.png" "unsupported volume format" -- \
     "$bin" resample "$dir/s_labels.nii.gz" --like "$dir/s_field.nii.gz" -o "$dir/r4.png"
 
+  # A float volume with a NaN voxel (a 2^3 MetaImage whose cells cover the 32^3 field's grid):
+  # refused with the option that substitutes it, which then works; only the grid of --like is
+  # read, so its NaN voxels do not matter.
+  printf 'ObjectType = Image\nNDims = 3\nDimSize = 2 2 2\nElementType = MET_FLOAT\nElementSpacing = 16 16 16\nOffset = 7.5 7.5 7.5\nElementDataFile = nan.raw\n' \
+    >"$dir/nan.mhd"
+  # Seven voxels of 1.0 (0x3f800000) and one NaN (0x7fc00000), little-endian.
+  printf '\x00\x00\x80\x3f%.0s' 1 2 3 4 5 6 7 >"$dir/nan.raw"
+  printf '\x00\x00\xc0\x7f' >>"$dir/nan.raw"
+  check_rejected "resample NaN voxels" "$dir/r5.nii.gz" "give --non-finite replace" -- \
+    "$bin" resample "$dir/nan.mhd" --like "$dir/s_field.nii.gz" -o "$dir/r5.nii.gz"
+  check_err_contains "resample NaN voxels" "nan.mhd: voxels: 1 non-finite voxel (NaN or Inf), the first at (i,j,k) = (1, 1, 1)"
+  run "$bin" resample "$dir/nan.mhd" --like "$dir/s_field.nii.gz" -o "$dir/r5.nii.gz" \
+    --non-finite replace --replace-with 7
+  check_rc "resample --non-finite replace" 0
+  run "$bin" info "$dir/r5.nii.gz"
+  check_out_contains "resample --replace-with fills the NaN voxel's cell" "value range: 1 .. 7"
+  check_rejected "resample --replace-with alone" "$dir/r6.nii.gz" "--replace-with: needs --non-finite replace" -- \
+    "$bin" resample "$dir/nan.mhd" --like "$dir/s_field.nii.gz" -o "$dir/r6.nii.gz" --replace-with 7
+  check_rejected "resample unknown non-finite policy" "$dir/r6.nii.gz" "--non-finite: unknown policy 'keep'" -- \
+    "$bin" resample "$dir/nan.mhd" --like "$dir/s_field.nii.gz" -o "$dir/r6.nii.gz" --non-finite keep
+  run "$bin" info "$dir/nan.mhd"
+  check_rc "info on NaN voxels" 0
+  check_out_contains "info on NaN voxels" "non-finite voxels: 1 non-finite voxel (NaN or Inf), the first at (i,j,k) = (1, 1, 1); described with NaN as 0"
+  check_out_contains "info on NaN voxels" "value range: 0 .. 1"
+  run "$bin" resample "$dir/s_labels.nii.gz" --like "$dir/nan.mhd" -o "$dir/r7.nii.gz"
+  check_rc "resample like a volume with NaN voxels" 0
+  # Labels (0..3) interpolated linearly onto a grid whose centres fall between theirs (10^3
+  # voxels of 3.1 from 0.3): warned about; nearest, a grid of the same centres (the 24^3 phantom's
+  # lie on the 32^3 one's), or a field, is not.
+  printf 'ObjectType = Image\nNDims = 3\nDimSize = 10 10 10\nElementType = MET_FLOAT\nElementSpacing = 3.1 3.1 3.1\nOffset = 0.3 0.3 0.3\nElementDataFile = between.raw\n' \
+    >"$dir/between.mhd"
+  head -c 4000 /dev/zero >"$dir/between.raw"
+  run "$bin" resample "$dir/s_labels.nii.gz" --like "$dir/between.mhd" -o "$dir/r8.nii.gz" \
+    --interpolation linear
+  check_rc "resample labels linearly" 0
+  check_err_contains "resample labels linearly" "the source holds only 4 distinct values, like a label volume"
+  check_err_contains "resample labels linearly" "for labels use --interpolation nearest"
+  for quiet in "s_labels.nii.gz --like $dir/between.mhd --interpolation nearest" \
+    "s_labels.nii.gz --like $dir/other/small_field.nii.gz --interpolation linear" \
+    "s_field.nii.gz --like $dir/between.mhd --interpolation linear"; do
+    read -r -a args <<<"$quiet"
+    run "$bin" resample "$dir/${args[0]}" "${args[@]:1}" -o "$dir/r9.nii.gz"
+    check_rc "resample $quiet" 0
+    if grep -q "like a label volume" "$tmp/err"; then fail "resample $quiet: warned about labels"; else pass; fi
+    rm -f "$dir/r9.nii.gz"
+  done
+
   # ---- compare -----------------------------------------------------------------------------
   run "$bin" compare "$dir/a.png" "$dir/a.png"
   check_rc "compare identical" 0

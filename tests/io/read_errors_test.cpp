@@ -2,6 +2,7 @@
 // a lying header claims. Also the conversions of foreign voxel types and the raw reader.
 #include <gtest/gtest.h>
 
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstring>
@@ -235,12 +236,17 @@ TEST_F(NonFinite, RejectNamesCountAndFirstVoxel) {
   const auto path = writeWithNonFinite();
   try {
     readVolume(path);
-    FAIL() << "expected InputError";
-  } catch (const InputError& e) {
+    FAIL() << "expected NonFiniteVoxelsError";
+  } catch (const NonFiniteVoxelsError& e) {
     const std::string message = e.what();
     EXPECT_EQ(e.file(), path.string());
+    EXPECT_EQ(e.field(), "voxels");
     EXPECT_NE(message.find("3 non-finite voxels"), std::string::npos) << message;
     EXPECT_NE(message.find("(i,j,k) = (1, 2, 0)"), std::string::npos) << message;
+    // What the scene loader and `idvr resample` put before their own spelling of the policy.
+    EXPECT_EQ(e.count(), 3u);
+    EXPECT_EQ(e.first(), (std::array<std::size_t, 3>{1, 2, 0}));
+    EXPECT_EQ(e.describe(), "3 non-finite voxels (NaN or Inf), the first at (i,j,k) = (1, 2, 0)");
   }
 }
 

@@ -75,6 +75,12 @@ TEST(NonFiniteVoxels, SceneRejectNamesTheVolumeFile) {
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("nan.raw"), std::string::npos) << e.what();
     EXPECT_NE(std::string(e.what()).find("non-finite"), std::string::npos) << e.what();
+    // The way out, in the scene's own terms: the field and the volume it goes into.
+    EXPECT_EQ(e.field(), "/volumes/f/path");
+    EXPECT_NE(std::string(e.what()).find(R"(add "non_finite": "replace" to /volumes/f)"),
+              std::string::npos)
+        << e.what();
+    EXPECT_EQ(std::string(e.what()).find("Replace policy"), std::string::npos) << e.what();
   }
   // The same scene with "non_finite": "replace" loads, and no non-finite value survives.
   const std::string replaced = R"({"version": 1,

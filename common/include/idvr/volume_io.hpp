@@ -4,11 +4,14 @@
 // explicit dimensions and type. Every failure is an InputError naming the file.
 #pragma once
 
+#include <array>
+#include <cstddef>
 #include <cstdint>
 #include <filesystem>
 #include <optional>
 #include <string>
 
+#include "idvr/error.hpp"
 #include "idvr/volume.hpp"
 
 namespace idvr {
@@ -27,6 +30,25 @@ enum class NonFinitePolicy : std::uint8_t {
   Reject,   // InputError naming the file, the count and the first such voxel (the default)
   Replace,  // NaN -> replaceWith, +Inf -> largest finite value, -Inf -> smallest finite value
             // (of the volume's own finite values; replaceWith if it has none)
+};
+
+// What readVolume throws for non-finite voxels under NonFinitePolicy::Reject (field "voxels").
+// Its message asks for the Replace policy in the library's terms; a caller that offers the
+// policy under another name (a scene field, a command-line option) rethrows with describe() and
+// its own spelling of it.
+class NonFiniteVoxelsError : public InputError {
+ public:
+  NonFiniteVoxelsError(const std::string& file, std::size_t count,
+                       const std::array<std::size_t, 3>& first);
+  std::size_t count() const { return count_; }
+  const std::array<std::size_t, 3>& first() const { return first_; }
+  // "3 non-finite voxels (NaN or Inf), the first at (i,j,k) = (1, 2, 3)"
+  std::string describe() const { return describe(count_, first_); }
+
+ private:
+  static std::string describe(std::size_t count, const std::array<std::size_t, 3>& first);
+  std::size_t count_;
+  std::array<std::size_t, 3> first_;
 };
 
 struct VolumeReadOptions {
