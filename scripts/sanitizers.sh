@@ -46,17 +46,24 @@ configure() {
 elapsed() { echo $(( $(date +%s) - $1 ))s; }
 
 # Runs GoogleTest executables of build folder $1 (names $3...), $2 at a time, each once with all
-# its tests in one process; a failing one prints its whole log and fails the stage.
+# its tests in one process; a failing one prints its whole log and fails the stage. A name of the
+# form NAME@K/N runs shard K of N of NAME's tests (GoogleTest's GTEST_SHARD_INDEX and
+# GTEST_TOTAL_SHARDS), so that one long executable keeps both CPUs busy.
 run_test_binaries() {
   local dir=$1 parallel=$2
   shift 2
   mkdir -p "$dir/logs"
   printf '%s\n' "$@" | xargs -P "$parallel" -I{} bash -c '
-    log="$0/logs/{}.log"
-    if (cd "$0/tests" && "./{}" --gtest_brief=1 >"$log" 2>&1); then
-      echo "sanitizers: {} ok"
+    job={}; name=${job%%@*}; log="$0/logs/${job//\//-of-}.log"
+    shard=()
+    if [ "$job" != "$name" ]; then
+      part=${job#*@}
+      shard=(env GTEST_SHARD_INDEX="${part%/*}" GTEST_TOTAL_SHARDS="${part#*/}")
+    fi
+    if (cd "$0/tests" && "${shard[@]}" "./$name" --gtest_brief=1 >"$log" 2>&1); then
+      echo "sanitizers: $job ok"
     else
-      cat "$log"; echo "sanitizers: {} FAILED"; exit 1
+      cat "$log"; echo "sanitizers: $job FAILED"; exit 1
     fi' "$dir"
 }
 
@@ -79,8 +86,11 @@ for stage in $stages; do
         ctest --test-dir "$asan_dir" --output-on-failure -j "$jobs" --timeout 900 \
           ${ASAN_CTEST_ARGS:-}
       else
-        run_test_binaries "$asan_dir" "$jobs" $(cd "$asan_dir/tests" &&
-          find . -maxdepth 1 -type f -executable -name 'idvr_test_*' -printf '%f\n' | sort)
+        # The differential tests take 444 of the 620 CPU-seconds (December 17): in two shards,
+        # started first, beside the rest.
+        run_test_binaries "$asan_dir" "$jobs" idvr_test_differential@0/2 idvr_test_differential@1/2 \
+          $(cd "$asan_dir/tests" && find . -maxdepth 1 -type f -executable -name 'idvr_test_*' \
+            ! -name idvr_test_differential -printf '%f\n' | sort)
         if [ "${ASAN_CLI:-1}" != 0 ]; then
           ctest --test-dir "$asan_dir" --output-on-failure --timeout 900 -L cli
         fi
@@ -111,7 +121,7 @@ for stage in $stages; do
       if [ "${TSAN_RUNNER:-ctest}" = binary ]; then
         run_test_binaries "$tsan_dir" 1 $tsan_tests
       else
-        ctest --test-dir "$tsan_dir" --output-on-failure -j 1 --timeout 900 -L "$tsan_labels" \
+        ctest --test-dir "$tsan_dir" --output-on-failure -j "$jobs" --timeout 900 -L "$tsan_labels" \
           ${TSAN_EXCLUDE:+-E "$TSAN_EXCLUDE"}
       fi
       echo "sanitizers: tsan tests $(elapsed "$test_start"), stage $(elapsed "$start")"
