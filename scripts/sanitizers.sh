@@ -34,7 +34,8 @@ jobs=2
 "$here/scripts/setup.sh"
 
 # -g1: line tables and function names, all a sanitizer report and the LSan suppressions need;
-# full -g made the ASan build's compiles about 1.6x as long (fast/kernels.cpp: 219 s against 133 s).
+# full -g made fast/kernels.cpp's compile 1.6x as long (219 s against 133 s), about 6% of the
+# whole ASan build's compile CPU.
 configure() {
   local dir=$1
   shift
