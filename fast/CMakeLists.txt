@@ -12,6 +12,12 @@ target_include_directories(idvr_fast_impl PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/inc
                                           PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(idvr_fast_impl PUBLIC idvr::common PRIVATE hwy::hwy embree TBB::tbb)
 target_compile_options(idvr_fast_impl PRIVATE ${IDVR_WARNINGS})
+if(IDVR_SIMD_BEST_TARGET_ONLY)
+  # Each Highway target compiles the kernels once more: under clang's fuzzer and sanitizer
+  # instrumentation fast/kernels.cpp took 384 s for all of them, the fuzz build's longest pole.
+  # The kernels then dispatch to AVX3 (AVX-512) or, without it, to the scalar baseline.
+  target_compile_definitions(idvr_fast_impl PRIVATE "HWY_DISABLED_TARGETS=(HWY_SSSE3|HWY_SSE4|HWY_AVX2)")
+endif()
 
 add_library(idvr_fast STATIC entry_point.cpp)
 add_library(idvr::fast ALIAS idvr_fast)

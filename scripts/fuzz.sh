@@ -42,7 +42,7 @@ cmake -S "$here" -B "$build_dir" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
   -DCMAKE_EXE_LINKER_FLAGS="-fuse-ld=lld-14 -fsanitize=address,undefined" \
   -DCMAKE_MODULE_LINKER_FLAGS="-fuse-ld=lld-14 -fsanitize=address,undefined" \
   -DCMAKE_CXX_COMPILER_LAUNCHER="$here/tests/fuzz/itk_gcc_launcher.sh" \
-  -DIDVR_FUZZ=ON -DIDVR_BUILD_BENCHMARKS=OFF >/dev/null
+  -DIDVR_FUZZ=ON -DIDVR_BUILD_BENCHMARKS=OFF -DIDVR_SIMD_BEST_TARGET_ONLY=ON >/dev/null
 cmake --build "$build_dir" -j 2 --target $(for t in $targets; do printf 'idvr_fuzz_%s ' "$t"; done)
 echo "fuzz: build $(( $(date +%s) - build_start ))s"
 run_start=$(date +%s)

@@ -187,5 +187,19 @@ TEST(Chamfer, DistancesFromOnePixelAreTheMaskWeights) {
   EXPECT_FLOAT_EQ(d5711.at(0, 0), d5711.at(20, 16));  // the mask is symmetric
 }
 
+// Plane::clampedAt clamps x to [0, width - 1] and y to [0, height - 1], each axis to its own
+// size: on a tall plane a y beyond the width still reads its own row.
+TEST(Plane, ClampedAtClampsEachAxisToItsOwnSize) {
+  Plane tall(3, 7);
+  for (int y = 0; y < 7; ++y)
+    for (int x = 0; x < 3; ++x) tall.at(x, y) = float(10 * y + x);
+  EXPECT_EQ(tall.clampedAt(-1, -1), tall.at(0, 0));
+  EXPECT_EQ(tall.clampedAt(1, 5), tall.at(1, 5));
+  EXPECT_EQ(tall.clampedAt(1, 6), tall.at(1, 6));
+  EXPECT_EQ(tall.clampedAt(1, 7), tall.at(1, 6));
+  EXPECT_EQ(tall.clampedAt(5, 4), tall.at(2, 4));
+  EXPECT_EQ(tall.clampedAt(-3, 9), tall.at(0, 6));
+}
+
 }  // namespace
 }  // namespace idvr

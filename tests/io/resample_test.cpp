@@ -2,6 +2,7 @@
 // worked out from the grids' placements.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <set>
@@ -193,6 +194,32 @@ TEST(Resample, AFillTheVoxelTypeCannotHoldIsRefused) {
   EXPECT_EQ(r.outsideCount, 27u - 8u);
   EXPECT_TRUE(std::isnan(r.volume.value(2, 2, 2)));
   EXPECT_FALSE(std::isnan(r.volume.value(1, 1, 1)));
+}
+
+// Linear: within the outer half voxel (between an edge voxel's centre and its cell's face) the
+// value is the edge voxel's: trilinear on the coordinates clamped to [0, n - 1], not an
+// extrapolation. A float field linear in the index, f = 1 + 2i + 7j - 5k, is reproduced at every
+// point as f at the clamped index, on each axis's low and high side.
+TEST(Resample, LinearIsClampedToTheEdgeVoxelsWithinTheOuterHalfVoxel) {
+  Volume source(unitGrid(4, 3, 2), VoxelType::Float32);
+  const auto field = [](double i, double j, double k) { return 1.0 + 2.0 * i + 7.0 * j - 5.0 * k; };
+  for (int k = 0; k < 2; ++k)
+    for (int j = 0; j < 3; ++j)
+      for (int i = 0; i < 4; ++i) source.setValueAt(source.index(i, j, k), float(field(i, j, k)));
+  // Centres at x = -0.4, -0.2, ..., 3.4; y = -0.3, 0.2, ..., 2.2; z = -0.45, 0, ..., 1.35: all in
+  // the source's cells, many in an outer half voxel.
+  const Grid target = placedGrid({20, 6, 5}, {0.2, 0.5, 0.45}, 0.0, {0, 0, 1}, {-0.4, -0.3, -0.45});
+  const ResampleResult r = resampleOnto(source, target, Interpolation::Linear);
+  EXPECT_EQ(r.outsideCount, 0u);
+  for (int k = 0; k < 5; ++k)
+    for (int j = 0; j < 6; ++j)
+      for (int i = 0; i < 20; ++i) {
+        const glm::dvec3 u = worldOf(target, i, j, k);
+        const double expected =
+            field(std::clamp(u.x, 0.0, 3.0), std::clamp(u.y, 0.0, 2.0), std::clamp(u.z, 0.0, 1.0));
+        ASSERT_NEAR(r.volume.value(i, j, k), expected, 1e-5)
+            << "at source index " << u.x << "," << u.y << "," << u.z;
+      }
 }
 
 }  // namespace

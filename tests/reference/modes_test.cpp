@@ -497,5 +497,38 @@ TEST(ReferenceModes, VisibilityPreservingOccluderStopsAtTheThreshold) {
     EXPECT_NEAR(before.values[i], 1.0 - std::pow(0.5, 3.5), 1e-6) << "pixel " << i;
 }
 
+// The countersink normal's central differences clamp the pixel index to the image on each axis
+// (docs/model.md 8.5): on a tall 4 x 8 image with d = y, the normal is f - 2u (slope 2) on every
+// row inside and f - u on the top and bottom rows, where the clamped difference is halved.
+TEST(ReferenceModes, CountersinkNormalClampsEachAxisOfANonSquareImage) {
+  const int w = 4, h = 8;
+  Grid grid;
+  grid.dims = {w, h, 4};
+  Volume field(grid, VoxelType::Float32);
+  SceneBuilder b;
+  b.setRest(b.addField("field", field), test::constantTf(glm::vec3(1.0f), 0.1f));
+  b.orthographicAlongZ();
+  b.scene().compositing.countersinkSlope = 2.0;
+  const auto scene = b.build();
+  FrameRequest request;
+  request.mode = CompositingMode::MimpConical;
+  const reference::FrameContext context = reference::makeFrameContext(*scene, request);
+  ASSERT_EQ(context.frame.width, w);
+  ASSERT_EQ(context.frame.height, h);
+  const Camera& cam = context.frame.camera;
+  reference::ImportanceMaps maps;
+  maps.distance.assign(2, Plane(w, h));
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) maps.distance[1].at(x, y) = float(y);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      const double dy = (y == 0 || y == h - 1) ? 0.5 : 1.0;
+      const glm::dvec3 expected = cam.forward() - 2.0 * dy * cam.trueUp();
+      const glm::dvec3 normal = reference::countersinkNormal(context, maps, 1, x, y);
+      for (int a = 0; a < 3; ++a)
+        ASSERT_NEAR(normal[a], expected[a], 1e-12) << a << " at " << x << "," << y;
+    }
+}
+
 }  // namespace
 }  // namespace idvr

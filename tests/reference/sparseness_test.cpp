@@ -349,5 +349,28 @@ TEST(ReferenceStyles, UndrawnSamplesOfAnotherObjectEndASegment) {
   EXPECT_NEAR(alphas[2], alphas[0], 1e-6f) << "thinning";
 }
 
+// g ramps from 0 at gradient_low to 1 at gradient_high (docs/model.md 7); with the two equal it
+// is a step that is already 1 at gradient_high itself. Silhouette gradients (across the view)
+// so that (1 - |n.v|)^k = 1 and the intensity is the window.
+TEST(ReferenceStyles, ContourWindowWithEqualEndsIsOneFromGradientHigh) {
+  ContourSettings step;
+  step.gradientLow = 2.0f;
+  step.gradientHigh = 2.0f;
+  const glm::dvec3 view(0, 0, 1);
+  EXPECT_EQ(reference::contourIntensity(step, glm::dvec3(2, 0, 0), view), 1.0);
+  EXPECT_EQ(reference::contourIntensity(step, glm::dvec3(0, -2, 0), view), 1.0);
+  EXPECT_EQ(reference::contourIntensity(step, glm::dvec3(3, 0, 0), view), 1.0);
+  EXPECT_EQ(reference::contourIntensity(step, glm::dvec3(1.999, 0, 0), view), 0.0);
+  // A ramp's ends: 0 at and below gradient_low (never negative), 1 at and above gradient_high.
+  ContourSettings ramp;
+  ramp.gradientLow = 0.5f;
+  ramp.gradientHigh = 2.5f;
+  EXPECT_EQ(reference::contourIntensity(ramp, glm::dvec3(0.2, 0, 0), view), 0.0);
+  EXPECT_EQ(reference::contourIntensity(ramp, glm::dvec3(0.5, 0, 0), view), 0.0);
+  EXPECT_NEAR(reference::contourIntensity(ramp, glm::dvec3(1.0, 0, 0), view), 0.25, 1e-12);
+  EXPECT_EQ(reference::contourIntensity(ramp, glm::dvec3(2.5, 0, 0), view), 1.0);
+  EXPECT_EQ(reference::contourIntensity(ramp, glm::dvec3(9.0, 0, 0), view), 1.0);
+}
+
 }  // namespace
 }  // namespace idvr
