@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdio>
 #include <map>
+#include <memory>
 #include <numbers>
 
 #include "idvr/image_ops.hpp"
@@ -167,21 +168,33 @@ TEST(ReferenceModes, ConicalCountersinkFollowsEquationOne) {
   EXPECT_GT(cutPixels[0.5], cutPixels[2.0]) << "a steeper countersink must cut fewer pixels";
 }
 
+// A MImP conical frame (countersink slope 2) of a rest object over `field`, seen along z, for
+// countersink normals on hand-made distance planes; the context points into the scene.
+struct CountersinkFrame {
+  std::shared_ptr<const Scene> scene;
+  reference::FrameContext context;
+};
+
+CountersinkFrame countersinkFrame(const Volume& field) {
+  SceneBuilder b;
+  b.setRest(b.addField("field", field), test::constantTf(glm::vec3(1.0f), 0.1f));
+  b.orthographicAlongZ();
+  b.scene().compositing.countersinkSlope = 2.0;
+  CountersinkFrame frame{b.build(), {}};
+  FrameRequest request;
+  request.mode = CompositingMode::MimpConical;
+  frame.context = reference::makeFrameContext(*frame.scene, request);
+  return frame;
+}
+
 // The countersink normal (docs/model.md 8.5): n = f + s_c (dd/dx) r - s_c (dd/dy) u, with the
 // distance field's central differences in pixels and image y growing downwards. On hand-made
 // distance planes d = y and d = x (slope 2) it is exactly f - 2u and f + 2r; d = 3x - y gives
 // f + 6r + 2u. At the image's edge the pixel index is clamped, halving the difference.
 TEST(ReferenceModes, CountersinkNormalFollowsTheDistanceField) {
   const int n = 8;
-  const SpheresPhantom p = makeSpheresPhantom(n);
-  SceneBuilder b;
-  b.setRest(b.addField("field", p.field), test::constantTf(glm::vec3(1.0f), 0.1f));
-  b.orthographicAlongZ();
-  b.scene().compositing.countersinkSlope = 2.0;
-  const auto scene = b.build();
-  FrameRequest request;
-  request.mode = CompositingMode::MimpConical;
-  const reference::FrameContext context = reference::makeFrameContext(*scene, request);
+  const CountersinkFrame f = countersinkFrame(makeSpheresPhantom(n).field);
+  const reference::FrameContext& context = f.context;
   const Camera& cam = context.frame.camera;
   reference::ImportanceMaps maps;
   maps.distance.assign(2, Plane(n, n));
@@ -504,15 +517,8 @@ TEST(ReferenceModes, CountersinkNormalClampsEachAxisOfANonSquareImage) {
   const int w = 4, h = 8;
   Grid grid;
   grid.dims = {w, h, 4};
-  Volume field(grid, VoxelType::Float32);
-  SceneBuilder b;
-  b.setRest(b.addField("field", field), test::constantTf(glm::vec3(1.0f), 0.1f));
-  b.orthographicAlongZ();
-  b.scene().compositing.countersinkSlope = 2.0;
-  const auto scene = b.build();
-  FrameRequest request;
-  request.mode = CompositingMode::MimpConical;
-  const reference::FrameContext context = reference::makeFrameContext(*scene, request);
+  const CountersinkFrame f = countersinkFrame(Volume(grid, VoxelType::Float32));
+  const reference::FrameContext& context = f.context;
   ASSERT_EQ(context.frame.width, w);
   ASSERT_EQ(context.frame.height, h);
   const Camera& cam = context.frame.camera;
