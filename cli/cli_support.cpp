@@ -193,6 +193,13 @@ CLI::Validator nonEmpty() {
       "", "NONEMPTY");
 }
 
+bool isRawPath(const fs::path& path) {
+  std::string ext = path.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char c) { return char(std::tolower(c)); });
+  return ext == ".raw";
+}
+
 void requireFinite(double value, const std::string& option) {
   if (!std::isfinite(value)) throw InputError("", option, "value must be a finite number");
 }

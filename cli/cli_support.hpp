@@ -39,6 +39,8 @@ void requireImageExtension(const std::filesystem::path& path, const std::string&
 // InputError naming `option` unless `path` ends in a volume format the writers know (.nii,
 // .nii.gz, .mha, .mhd lowercase only; .nrrd, .nhdr, .raw any case).
 void requireVolumeExtension(const std::filesystem::path& path, const std::string& option);
+// True when `path` ends in .raw (any case): a headerless volume file.
+bool isRawPath(const std::filesystem::path& path);
 // InputError naming `option` unless `path` ends in .exr.
 void requireExrExtension(const std::filesystem::path& path, const std::string& option);
 // InputError naming `option` unless the folder `path` goes into exists and a file can be created

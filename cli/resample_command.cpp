@@ -14,6 +14,7 @@
 #include "idvr/volume_io.hpp"
 #include "idvr/volume_resample.hpp"
 #include "output_files.hpp"
+#include "raw_layout_options.hpp"
 
 namespace idvr::cli {
 
@@ -27,6 +28,8 @@ struct ResampleOptions {
   double fill = 0.0;
   std::string nonFinite = "reject";
   std::optional<double> replaceWith;
+  RawLayoutOptions raw;               // VOLUME as a headerless file
+  RawLayoutOptions likeRaw{"like-"};  // GRID_VOLUME as a headerless file
 };
 
 // The integer values that occur in a volume of at most 65536 distinct ones (8- and 16-bit
@@ -83,6 +86,17 @@ std::string blendedLabels(const Volume& source, const Grid& target, const Volume
          " voxels of the result hold another value than nearest sampling gives them";
 }
 
+// A raw file keeps the dimensions and the spacing only: read back, it lies at the origin with
+// axis-aligned voxels.
+bool rawKeepsPlacement(const Grid& g) {
+  Grid raw;
+  raw.dims = g.dims;
+  raw.spacing = g.spacing;
+  raw.indexToWorld = glm::dmat4(1.0);
+  for (int a = 0; a < 3; ++a) raw.indexToWorld[a][a] = g.spacing[a];
+  return g.sameAs(raw);
+}
+
 VolumeReadOptions sourceReadOptions(const ResampleOptions& o) {
   VolumeReadOptions read;
   if (o.nonFinite == "replace") {
@@ -112,7 +126,12 @@ int runResample(const ResampleOptions& o) {
                          "' (valid: nearest for labels, linear for fields)");
   }
   requireFinite(o.fill, "--fill");
-  const VolumeReadOptions sourceRead = sourceReadOptions(o);
+  VolumeReadOptions sourceRead = sourceReadOptions(o);
+  sourceRead.raw = rawLayoutFrom(o.raw, o.source, sourceRead.maxDimension);
+  // Only the grid of --like is read from it, so its voxels may be anything.
+  VolumeReadOptions likeRead;
+  likeRead.nonFinite = NonFinitePolicy::Replace;
+  likeRead.raw = rawLayoutFrom(o.likeRaw, o.like, likeRead.maxDimension);
   requireVolumeExtension(o.output, "--output");
   requireWritableFolder(o.output, "--output");
   for (const std::string& input : {o.source, o.like})
@@ -135,9 +154,6 @@ int runResample(const ResampleOptions& o) {
                  "idvr: warning: %s: --non-finite: the volume holds %s voxels, which are never "
                  "NaN or infinite; the option does nothing here\n",
                  o.source.c_str(), voxelTypeName(source.type()));
-  // Only the grid of --like is read from it, so its voxels may be anything.
-  VolumeReadOptions likeRead;
-  likeRead.nonFinite = NonFinitePolicy::Replace;
   const Volume like = readVolume(o.like, likeRead);
   ResampleResult result;
   try {
@@ -153,8 +169,23 @@ int runResample(const ResampleOptions& o) {
     outputs.commit();
   }
   const Grid& g = like.grid();
-  std::printf("%s (%s, %dx%dx%d, the grid of %s)\n", o.output.c_str(), voxelTypeName(source.type()),
-              g.dims[0], g.dims[1], g.dims[2], o.like.c_str());
+  std::string readBack;  // a raw output has no header: what reading it back takes
+  if (isRawPath(o.output)) {
+    RawLayout layout;
+    layout.dims = g.dims;
+    layout.type = source.type();
+    layout.spacing = g.spacing;
+    readBack = "; raw, no header: read it with " + rawLayoutArguments(layout);
+  }
+  std::printf("%s (%s, %dx%dx%d, the grid of %s%s)\n", o.output.c_str(),
+              voxelTypeName(source.type()), g.dims[0], g.dims[1], g.dims[2], o.like.c_str(),
+              readBack.c_str());
+  if (!readBack.empty() && !rawKeepsPlacement(g))
+    std::fprintf(stderr,
+                 "idvr: warning: %s: a raw file keeps no origin or direction: read back, it lies "
+                 "at the origin with axis-aligned voxels, not on the grid of %s; write .nii.gz, "
+                 ".nrrd or .mha to keep that grid\n",
+                 o.output.c_str(), o.like.c_str());
   if (result.outsideCount > 0) {
     std::fprintf(stderr,
                  "idvr: note: %zu of %zu voxels lie outside %s and were set to %g (--fill)\n",
@@ -208,6 +239,8 @@ Command addResampleCommand(CLI::App& parent) {
                   "With --non-finite replace: the value NaN voxels get (default 0; Inf voxels "
                   "get the largest or smallest finite one)")
       ->transform(decimalNumber());
+  addRawLayoutOptions(app, o.raw, "VOLUME");
+  addRawLayoutOptions(app, o.likeRaw, "the --like volume");
   return {app, [options] { return runResample(*options); }};
 }
 

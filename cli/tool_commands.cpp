@@ -1,11 +1,7 @@
 // `idvr info`, `idvr phantom`, `idvr compare`, `idvr version`.
-#include <algorithm>
-#include <cctype>
 #include <cmath>
-#include <cstdint>
 #include <cstdio>
 #include <memory>
-#include <optional>
 #include <string>
 #include <vector>
 
@@ -19,6 +15,7 @@
 #include "idvr/render.hpp"
 #include "idvr/volume_io.hpp"
 #include "output_files.hpp"
+#include "raw_layout_options.hpp"
 
 #ifndef IDVR_VERSION
 #error "IDVR_VERSION must be defined by the build (cli/CMakeLists.txt)"
@@ -34,56 +31,12 @@ namespace {
 
 struct InfoOptions {
   std::string volume;
-  std::vector<int> rawDims;
-  std::string rawType;
-  std::vector<double> rawSpacing;
-  bool rawBigEndian = false;
-  // Signed, so that a negative count is refused rather than wrapped to 2^64 - N.
-  std::optional<std::int64_t> rawHeaderBytes;
+  RawLayoutOptions raw;
 };
-
-VoxelType parseVoxelType(const std::string& name) {
-  std::string valid;
-  for (VoxelType t : {VoxelType::UInt8, VoxelType::Int16, VoxelType::UInt16, VoxelType::Float32}) {
-    if (name == voxelTypeName(t)) return t;
-    valid += std::string(valid.empty() ? "" : ", ") + voxelTypeName(t);
-  }
-  throw InputError("", "--raw-type", "unknown voxel type '" + name + "' (valid: " + valid + ")");
-}
 
 int runInfo(const InfoOptions& o) {
   VolumeReadOptions read;
-  const bool rawGiven = !o.rawDims.empty() || !o.rawType.empty() || !o.rawSpacing.empty() ||
-                        o.rawBigEndian || o.rawHeaderBytes.has_value();
-  if (rawGiven) {
-    if (o.rawDims.empty())
-      throw InputError(o.volume, "--raw-dims", "raw layout options need --raw-dims X Y Z");
-    RawLayout raw;
-    for (int axis = 0; axis < 3; ++axis) {
-      if (o.rawDims[axis] < 1 || o.rawDims[axis] > read.maxDimension)
-        throw InputError(o.volume, "--raw-dims",
-                         "dimension " + std::to_string(o.rawDims[axis]) + " is outside 1.." +
-                             std::to_string(read.maxDimension));
-      raw.dims[axis] = o.rawDims[axis];
-    }
-    if (!o.rawType.empty()) raw.type = parseVoxelType(o.rawType);
-    if (!o.rawSpacing.empty()) {
-      for (int axis = 0; axis < 3; ++axis) {
-        requireFinite(o.rawSpacing[axis], "--raw-spacing");
-        if (!(o.rawSpacing[axis] > 0.0))
-          throw InputError(o.volume, "--raw-spacing", "spacing must be positive");
-        raw.spacing[axis] = o.rawSpacing[axis];
-      }
-    }
-    raw.bigEndian = o.rawBigEndian;
-    if (o.rawHeaderBytes) {
-      if (*o.rawHeaderBytes < 0)
-        throw InputError(o.volume, "--raw-header-bytes",
-                         "must not be negative (got " + std::to_string(*o.rawHeaderBytes) + ")");
-      raw.headerBytes = std::uint64_t(*o.rawHeaderBytes);
-    }
-    read.raw = raw;
-  }
+  read.raw = rawLayoutFrom(o.raw, o.volume, read.maxDimension);
   try {
     const Volume volume = readVolume(o.volume, read);
     std::fputs(describeVolume(o.volume, volume).c_str(), stdout);
@@ -114,18 +67,7 @@ Command makeInfo(CLI::App& parent) {
   app->add_option("volume", o.volume, "Volume file, folder or slice pattern")
       ->required()
       ->check(nonEmpty());
-  app->add_option("--raw-dims", o.rawDims, "X Y Z: dimensions of a raw file")
-      ->expected(3)
-      ->transform(decimalInteger());
-  app->add_option("--raw-type", o.rawType,
-                  "Voxel type of a raw file: uint8, int16, uint16, float32")
-      ->check(nonEmpty());
-  app->add_option("--raw-spacing", o.rawSpacing, "SX SY SZ: voxel spacing of a raw file")
-      ->expected(3)
-      ->transform(decimalNumber());
-  app->add_flag("--raw-big-endian", o.rawBigEndian, "The raw file is big-endian");
-  app->add_option("--raw-header-bytes", o.rawHeaderBytes, "Bytes to skip before the first voxel")
-      ->transform(decimalInteger());
+  addRawLayoutOptions(app, o.raw, "VOLUME");
   return {app, [options] { return runInfo(*options); }};
 }
 
@@ -165,10 +107,7 @@ int runPhantom(const PhantomOptions& o) {
   for (std::size_t i = 0; i < paths.size(); ++i) {
     const fs::path& path = paths[i];
     // A raw file has no header: what reading it back takes.
-    std::string ext = path.extension().string();
-    std::transform(ext.begin(), ext.end(), ext.begin(),
-                   [](unsigned char c) { return char(std::tolower(c)); });
-    if (ext == ".raw") {
+    if (isRawPath(path)) {
       const Volume& v = volumes[i].second;
       std::printf("%s (raw, no header: read it with --raw-dims %d %d %d --raw-type %s)\n",
                   path.string().c_str(), v.dims()[0], v.dims()[1], v.dims()[2],

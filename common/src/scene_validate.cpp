@@ -10,6 +10,7 @@
 #include "idvr/error.hpp"
 #include "idvr/render.hpp"
 #include "idvr/scene_io.hpp"
+#include "idvr/volume_io.hpp"
 #include "scene_internal.hpp"
 
 namespace idvr {
@@ -81,16 +82,7 @@ std::string resampleHint(const VolumeSeries& series, std::size_t step, const Vol
                    [](unsigned char c) { return char(std::tolower(c)); });
     return text;
   };
-  const auto isRaw = [&](const std::string& path) {
-    const std::string l = lower(path);
-    return l.size() >= 4 && l.compare(l.size() - 4, 4, ".raw") == 0;
-  };
   const std::string lead = "every volume of a scene lies on one voxel grid";
-  // A raw file's layout is in the scene, which `idvr resample` does not read.
-  if (isRaw(source) || isRaw(onto.sourcePath))
-    return lead +
-           "; resample it onto the first volume's (idvr resample does, by world position, "
-           "for volumes in files with a header: NIfTI, NRRD, MetaImage)";
   fs::path named = fs::path(source).lexically_normal();
   if (named.filename().empty()) named = named.parent_path();  // a folder given as "dicom/"
   std::string stem = named.filename().string(), ext;
@@ -111,10 +103,18 @@ std::string resampleHint(const VolumeSeries& series, std::size_t step, const Vol
     if (c == '%') c = '_';  // a slice pattern's conversion
   const fs::path output = (sceneFile.empty() ? named.parent_path() : sceneFile.parent_path()) /
                           (stem + "_resampled" + ext);
+  // A headerless file's layout is in the scene: the command states it (and a raw source's
+  // result goes to a NIfTI file, whose header keeps the grid).
+  const Volume& from = *series.steps[step];
+  const std::string sourceLayout =
+      from.rawLayout ? " " + rawLayoutArguments(*from.rawLayout) : std::string();
+  const std::string ontoLayout =
+      onto.rawLayout ? " " + rawLayoutArguments(*onto.rawLayout, "like-") : std::string();
   return lead + "; to resample it onto the first volume's by world position: idvr resample " +
-         source + " --like " + onto.sourcePath + " --interpolation " +
+         source + sourceLayout + " --like " + onto.sourcePath + ontoLayout + " --interpolation " +
          (series.role == VolumeRole::Labels ? "nearest" : "linear") + " -o " + output.string() +
-         " (then give that file as its path)";
+         (from.rawLayout ? " (then give that file as its path, without the \"raw\" block)"
+                         : " (then give that file as its path)");
 }
 
 std::string describeVolume(const VolumeSeries& series, std::size_t step, bool withRole) {

@@ -6,6 +6,7 @@
 #include <cctype>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <limits>
 #include <map>
 #include <sstream>
@@ -261,10 +262,12 @@ Volume readVolume(const fs::path& path, const VolumeReadOptions& options) {
     }
   } else if (options.raw) {
     volume = detail::readRawFile(path, *options.raw, options);
+    volume.rawLayout = *options.raw;
   } else if (detail::lowerExtension(path) == ".raw") {
     throw InputError(path.string(), "raw layout",
                      "a .raw file has no header: give its dimensions (and its voxel type, "
-                     "default uint8): --raw-dims and --raw-type for idvr info, a \"raw\" block "
+                     "default uint8): --raw-dims and --raw-type for idvr info and idvr resample "
+                     "(--like-raw-dims and --like-raw-type for its --like), a \"raw\" block "
                      "in a scene (docs/scene-format.md)");
   } else {
     volume = detail::readItkFile(path, options);
@@ -331,6 +334,30 @@ std::string describeVolume(const fs::path& path, const Volume& volume) {
     for (int column = 0; column < 4; ++column) out << " " << tidy(m[column][row]);
     out << "\n";
   }
+  return out.str();
+}
+
+std::string rawLayoutArguments(const RawLayout& layout, const std::string& prefix) {
+  // The fewest digits that read back as the same double.
+  auto shortest = [](double value) {
+    std::string text;
+    for (int digits = 1; digits <= 17; ++digits) {
+      std::ostringstream trial;
+      trial.precision(digits);
+      trial << value;
+      text = trial.str();
+      if (std::strtod(text.c_str(), nullptr) == value) break;
+    }
+    return text;
+  };
+  std::ostringstream out;
+  out << "--" << prefix << "raw-dims " << layout.dims[0] << " " << layout.dims[1] << " "
+      << layout.dims[2] << " --" << prefix << "raw-type " << voxelTypeName(layout.type);
+  if (layout.spacing != glm::dvec3(1.0))
+    out << " --" << prefix << "raw-spacing " << shortest(layout.spacing[0]) << " "
+        << shortest(layout.spacing[1]) << " " << shortest(layout.spacing[2]);
+  if (layout.bigEndian) out << " --" << prefix << "raw-big-endian";
+  if (layout.headerBytes > 0) out << " --" << prefix << "raw-header-bytes " << layout.headerBytes;
   return out.str();
 }
 

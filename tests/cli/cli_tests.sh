@@ -358,6 +358,51 @@ test_binary() {  # test_binary BINARY BACKEND_NAME
     rm -f "$dir/r9.nii.gz"
   done
 
+  # Raw files: a raw segmentation on another grid makes the scene print a command that states
+  # its layout; run as printed, it writes a NIfTI file that the scene, given it without the
+  # "raw" block, renders. A raw --like, and a raw output (whose read-back options are printed).
+  run "$bin" phantom spheres -o "$dir/other/raw24.raw" --size 24
+  check_rc "phantom spheres 24 raw" 0
+  sed 's|"path": "s_labels.nii.gz"|"path": "other/raw24_labels.raw", "raw": {"dims": [24, 24, 24], "type": "uint8"}|' \
+    "$dir/scene.json" >"$dir/raw_grid.json"
+  run "$bin" render "$dir/raw_grid.json" -o "$dir/raw_grid.png"
+  check_rc "render raw labels on another grid" 2
+  check_err_contains "render raw labels on another grid" \
+    "idvr resample $dir/other/raw24_labels.raw --raw-dims 24 24 24 --raw-type uint8 --like $dir/s_field.nii.gz --interpolation nearest -o $dir/raw24_labels_resampled.nii.gz (then give that file as its path, without the \"raw\" block)"
+  read -r -a hinted < <(sed -n 's/.*: idvr resample \(.*\) (then give that file as its path, without the "raw" block)$/resample \1/p' "$tmp/err")
+  run "$bin" "${hinted[@]}"
+  check_rc "the hinted raw resample" 0
+  check_out_contains "the hinted raw resample" "$dir/raw24_labels_resampled.nii.gz (uint8, 32x32x32, the grid of $dir/s_field.nii.gz)"
+  check_err_contains "the hinted raw resample counts the filled voxels" "18944 of 32768 voxels lie outside"
+  sed 's|"path": "s_labels.nii.gz"|"path": "raw24_labels_resampled.nii.gz"|' "$dir/scene.json" \
+    >"$dir/raw_resampled.json"
+  run "$bin" render "$dir/raw_resampled.json" -o "$dir/raw_resampled.png"
+  check_rc "render with raw labels resampled" 0
+  run "$bin" compare "$dir/raw_resampled.png" "$dir/resampled.png" --threshold 0
+  check_rc "raw and NIfTI labels resample alike" 0
+  run "$bin" resample "$dir/s_labels.nii.gz" --like "$dir/other/raw24_field.raw" \
+    --like-raw-dims 24 24 24 --like-raw-type float32 -o "$dir/r10.nii.gz"
+  check_rc "resample like a raw volume" 0
+  check_out_contains "resample like a raw volume" "(uint8, 24x24x24, the grid of $dir/other/raw24_field.raw)"
+  check_rejected "resample like a raw volume without its layout" "$dir/r11.nii.gz" "--like-raw-dims" -- \
+    "$bin" resample "$dir/s_labels.nii.gz" --like "$dir/other/raw24_field.raw" -o "$dir/r11.nii.gz"
+  check_rejected "resample --like-raw-type alone" "$dir/r11.nii.gz" "--like-raw-dims X Y Z" -- \
+    "$bin" resample "$dir/s_labels.nii.gz" --like "$dir/s_field.nii.gz" --like-raw-type uint8 -o "$dir/r11.nii.gz"
+  check_rejected "resample a raw volume of the wrong size" "$dir/r11.nii.gz" "raw24_labels.raw: size" -- \
+    "$bin" resample "$dir/other/raw24_labels.raw" --raw-dims 24 24 23 --like "$dir/s_field.nii.gz" -o "$dir/r11.nii.gz"
+  check_rejected "resample --raw-spacing 0" "$dir/r11.nii.gz" "--raw-spacing: spacing must be positive" -- \
+    "$bin" resample "$dir/other/raw24_labels.raw" --raw-dims 24 24 24 --raw-spacing 1 0 1 --like "$dir/s_field.nii.gz" -o "$dir/r11.nii.gz"
+  run "$bin" resample "$dir/s_labels.nii.gz" --like "$dir/s_field.nii.gz" -o "$dir/r12.raw"
+  check_rc "resample to raw" 0
+  check_out_contains "resample to raw says how to read it" "$dir/r12.raw (uint8, 32x32x32, the grid of $dir/s_field.nii.gz; raw, no header: read it with --raw-dims 32 32 32 --raw-type uint8)"
+  if grep -q "keeps no origin" "$tmp/err"; then fail "resample to raw on a unit grid: warned about placement"; else pass; fi
+  run "$bin" resample "$dir/s_labels.nii.gz" --like "$dir/between.mhd" -o "$dir/r13.raw"
+  check_rc "resample to raw off the origin" 0
+  check_out_contains "resample to raw states the spacing" "read it with --raw-dims 10 10 10 --raw-type uint8 --raw-spacing 3.1 3.1 3.1)"
+  check_err_contains "resample to raw off the origin" "a raw file keeps no origin or direction"
+  run "$bin" info "$dir/r13.raw" --raw-dims 10 10 10 --raw-type uint8 --raw-spacing 3.1 3.1 3.1
+  check_rc "the raw result reads back as printed" 0
+
   # ---- compare -----------------------------------------------------------------------------
   run "$bin" compare "$dir/a.png" "$dir/a.png"
   check_rc "compare identical" 0

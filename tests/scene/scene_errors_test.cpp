@@ -338,13 +338,27 @@ TEST_F(SceneErrors, VolumesOnDifferentGrids) {
   expectError(scene, "/volumes/seg",
               {"label volume 'seg' (" + seg + ") is on a different grid from 't1' (" + t1 +
                "): dims 8x8x9 vs 8x8x8; every volume of a scene lies on one voxel grid; "
-               "resample it onto the first volume's (idvr resample does, by world position, for "
-               "volumes in files with a header: NIfTI, NRRD, MetaImage)"},
+               "to resample it onto the first volume's by world position: idvr resample " +
+               seg + " --raw-dims 8 8 9 --raw-type uint8 --like " + t1 +
+               " --like-raw-dims 8 8 8 --like-raw-type uint8 --interpolation nearest -o " +
+               (folder_ / "seg9_resampled.nii.gz").string() +
+               " (then give that file as its path, without the \"raw\" block)"},
               true);
 
+  // Every part of a raw layout that is not at its default reaches the command.
   scene = baseScene();
-  scene["volumes"]["seg"]["raw"]["spacing"] = {1, 1, 2};
-  expectError(scene, "/volumes/seg", {"different grid", "spacing (1, 1, 2) vs (1, 1, 1)"}, true);
+  scene["volumes"]["seg"]["raw"]["spacing"] = {1, 1, 2.5};
+  scene["volumes"]["seg"]["raw"]["type"] = "int16";
+  scene["volumes"]["seg"]["raw"]["endian"] = "big";
+  scene["volumes"]["seg"]["raw"]["header_bytes"] = 3;
+  std::vector<std::uint8_t> bytes(3 + 2 * 512, 0);
+  writeBytes(folder_ / "seg16.raw", bytes);
+  scene["volumes"]["seg"]["path"] = "seg16.raw";
+  expectError(scene, "/volumes/seg",
+              {"different grid", "spacing (1, 1, 2.5) vs (1, 1, 1)",
+               " --raw-dims 8 8 8 --raw-type int16 --raw-spacing 1 1 2.5 --raw-big-endian "
+               "--raw-header-bytes 3 --like "},
+              true);
 
   // Within 1e-4 per axis, yet 3.5e-4 voxel apart at the far corner: named as a spacing
   // difference, with the voxel and the distance (it was "placement (origin (0, 0, 0) vs

@@ -5,6 +5,7 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -17,6 +18,15 @@ enum class VoxelType : std::uint8_t { UInt8, Int16, UInt16, Float32 };
 
 std::size_t voxelSize(VoxelType type);
 const char* voxelTypeName(VoxelType type);
+
+// A raw file has no header: the caller states its layout.
+struct RawLayout {
+  std::array<int, 3> dims{0, 0, 0};
+  VoxelType type = VoxelType::UInt8;
+  glm::dvec3 spacing{1.0, 1.0, 1.0};
+  bool bigEndian = false;
+  std::uint64_t headerBytes = 0;  // bytes to skip before the first voxel
+};
 
 // Placement of a voxel grid. Voxel (i,j,k) has its centre at indexToWorld * (i,j,k,1); the grid
 // covers index space [-0.5, dims-0.5] on each axis (nearest-voxel cells). indexToWorld includes
@@ -88,6 +98,9 @@ class Volume {
 
   // Where it came from, for messages ("../shared/data/brats/t1c.nii.gz").
   std::string sourcePath;
+  // The layout it was read with, when it came from a headerless file: what reading it again
+  // takes (a message that prints a command for the file states it).
+  std::optional<RawLayout> rawLayout;
 
  private:
   Grid grid_;

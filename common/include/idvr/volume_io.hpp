@@ -16,15 +16,6 @@
 
 namespace idvr {
 
-// A raw file has no header: the caller states its layout.
-struct RawLayout {
-  std::array<int, 3> dims{0, 0, 0};
-  VoxelType type = VoxelType::UInt8;
-  glm::dvec3 spacing{1.0, 1.0, 1.0};
-  bool bigEndian = false;
-  std::uint64_t headerBytes = 0;  // bytes to skip before the first voxel
-};
-
 // What to do with NaN and ±Inf voxels of a float volume.
 enum class NonFinitePolicy : std::uint8_t {
   Reject,   // InputError naming the file, the count and the first such voxel (the default)
@@ -81,5 +72,11 @@ void writeVolume(const std::filesystem::path& path, const Volume& volume);
 // One-line-per-fact description for `idvr info`: format, dimensions, voxel type, spacing, value
 // range, and the index-to-world transform.
 std::string describeVolume(const std::filesystem::path& path, const Volume& volume);
+
+// The idvr command-line options that read a headerless file of this layout
+// ("--raw-dims 4 3 2 --raw-type uint8 --raw-spacing 0.5 0.5 2"; `prefix` "like-" gives
+// --like-raw-dims ...), leaving out the spacing, byte order and header at their defaults.
+// Spacings are written in the fewest digits that read back as the same double.
+std::string rawLayoutArguments(const RawLayout& layout, const std::string& prefix = "");
 
 }  // namespace idvr
