@@ -271,6 +271,37 @@ TEST(FastDifferential, EveryModeEverySparsenessScheme) {
       }
 }
 
+// The context's own style other than DVR at levels below 1 (AImC gives them; docs/model.md 7
+// and 9): MIP, x-ray and contour segments, levelled under the opacity scheme (with saturation)
+// and left whole under the screen door, thinning and the style scheme (whose sparse style is
+// x-ray or contour). DvrEveryLocalStyleEveryCamera sees these styles at level 1 only, and the
+// test above gives the context DVR as its own style.
+TEST(FastDifferential, EveryLocalStyleUnderEverySparsenessScheme) {
+  const SparsenessScheme schemes[] = {SparsenessScheme::Opacity, SparsenessScheme::ScreenDoor,
+                                      SparsenessScheme::Thinning, SparsenessScheme::Style};
+  for (LocalStyle style : {LocalStyle::Mip, LocalStyle::Xray, LocalStyle::Contour})
+    for (SparsenessScheme scheme : schemes) {
+      SceneBuilder b = spheresBuilder();
+      Scene scene = *b.build();
+      for (Object& o : scene.objects) {
+        if (o.name == "tumour") continue;
+        o.appearance.style = style;
+        o.appearance.contour.gradientHigh = 0.1f;
+        o.sparseness.scheme = scheme;
+        o.sparseness.saturation = true;
+        o.sparseness.sparseStyle =
+            style == LocalStyle::Contour ? LocalStyle::Xray : LocalStyle::Contour;
+      }
+      setView(scene, View::Perspective, 48);
+      FrameRequest request;
+      request.mode = CompositingMode::AimcImage;
+      request.auxiliaryOutputs = true;
+      expectMatch(std::make_shared<const Scene>(scene), request,
+                  std::string("style") + std::to_string(int(style)) + "_scheme" +
+                      std::to_string(int(scheme)));
+    }
+}
+
 // Every compositing mode with AOVs, fast against reference; `prefix` + the mode names each.
 void expectMatchInEveryMode(const Scene& scene, const std::string& prefix) {
   const auto shared = std::make_shared<const Scene>(scene);
@@ -293,6 +324,23 @@ TEST(FastDifferential, ARestAboveTheObjectsOwnsOnlyWhatTheyLeave) {
   scene.objects.back().importance = 20.0;
   setView(scene, View::Perspective, 48);
   expectMatchInEveryMode(scene, "rest_above_");
+}
+
+// Images wider than high and higher than wide, in every mode and both projections: the
+// footprint maps, the countersink's pixel size (2 e_max tan(fov/2) / H at the focus depth, fov
+// vertical), its normal's clamped differences and every per-pixel index must keep the two axes
+// apart. Every other differential scene is square.
+TEST(FastDifferential, NonSquareImagesInEveryMode) {
+  for (View view : {View::Perspective, View::Orthographic})
+    for (const auto& [width, height] : {std::pair{56, 34}, std::pair{30, 50}}) {
+      SceneBuilder b = spheresBuilder();
+      Scene scene = *b.build();
+      setView(scene, view, width);
+      scene.render.height = height;
+      scene.compositing.countersinkSlope = 0.8;
+      expectMatchInEveryMode(scene, std::string(viewName(view)) + "_" + std::to_string(width) +
+                                        "x" + std::to_string(height) + "_");
+    }
 }
 
 // An eye inside a proxy starts inside it (docs/model.md 4): the crossings behind the ray's

@@ -132,33 +132,36 @@ TEST(ReferenceModes, ConicalCountersinkFollowsEquationOne) {
     const SpheresScene s = spheresScene(n, p.labels);
     auto scene = std::make_shared<Scene>(*s.scene);
     scene->compositing.countersinkSlope = slope;
-    // Perspective too (a second pass below): there a pixel spans 2 e_max tan(fov/2) / H world
-    // units at the focus depth.
+    // Perspective too (a second pass below), on an image wider than it is high: there a pixel
+    // spans 2 e_max tan(fov/2) / H world units at the focus depth (fov is vertical), not / W.
     for (const bool perspective : {false, true}) {
       if (perspective) {
         scene->camera.projection = Projection::Perspective;
         scene->camera.fovYDegrees = 24.0;
+        scene->render.width = n + 12;
       }
+      const int w = scene->render.width, h = scene->render.height;
+      ASSERT_EQ(h, n);
       const RenderResult r = renderMode(scene, CompositingMode::MimpConical);
       const Channel& cover = channel(r, "footprint.tumour.coverage");
       const Channel& last = channel(r, "footprint.tumour.last");
       const Channel& depth = channel(r, "countersink.depth");
       const Channel& distance = channel(r, "countersink.distance");
       double eMax = -1e30;
-      for (int i = 0; i < n * n; ++i)
+      for (int i = 0; i < w * h; ++i)
         if (cover.values[i] != 0.0f) eMax = std::max(eMax, double(last.values[i]));
       const double pixel =
           perspective
-              ? 2.0 * eMax * std::tan(scene->camera.fovYDegrees * std::numbers::pi / 360.0) / n
-              : scene->camera.orthoHeight / n;
-      for (int y = 0; y < n; ++y)
-        for (int x = 0; x < n; ++x) {
+              ? 2.0 * eMax * std::tan(scene->camera.fovYDegrees * std::numbers::pi / 360.0) / h
+              : scene->camera.orthoHeight / h;
+      for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) {
           ASSERT_NEAR(depth.at(x, y), eMax - distance.at(x, y) * pixel * slope, 1e-4)
-              << x << "," << y << " slope " << slope;
+              << x << "," << y << " slope " << slope << (perspective ? " perspective" : "");
           // The chamfer distance is 0 on the footprint and within 8% + 1 px of the Euclidean one.
           double euclid = 1e30;
-          for (int v = 0; v < n; ++v)
-            for (int u = 0; u < n; ++u)
+          for (int v = 0; v < h; ++v)
+            for (int u = 0; u < w; ++u)
               if (cover.at(u, v) != 0.0f) euclid = std::min(euclid, std::hypot(u - x, v - y));
           ASSERT_NEAR(distance.at(x, y), euclid, 0.08 * euclid + 1.0) << x << "," << y;
           if (!perspective && depth.at(x, y) > eMax - 4.0) ++cutPixels[slope];

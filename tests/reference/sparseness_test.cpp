@@ -4,7 +4,10 @@
 #include <array>
 #include <cmath>
 #include <map>
+#include <optional>
 #include <random>
+#include <string>
+#include <vector>
 
 #include "idvr/phantom.hpp"
 #include "idvr/reference/renderer.hpp"
@@ -309,6 +312,79 @@ TEST(ReferenceStyles, MipTakesTheLargestValueAndXrayTheMeanAlongARisingField) {
   EXPECT_GT(mip.b, 30.0 * mip.r) << "MIP's colour is the transfer function's at the maximum";
   EXPECT_NEAR(xray.a, 0.25, 0.01);
   EXPECT_NEAR(xray.b / xray.r, 2.0, 0.1);
+}
+
+// A segment of a non-DVR style at sparseness level S (docs/model.md 7 and 9): under the opacity
+// scheme its opacity is S times its opacity at S = 1 (MIP with saturation also moves its colour
+// S of the way from grey); under the screen door, thinning and the style scheme the level does
+// not scale it (those schemes thin or blend whole samples and segments instead). The field
+// rises along x + z: across the view, so that the contour style sees a contour at 45°, and
+// along the segment, so that MIP's maximum and x-ray's mean differ.
+TEST(ReferenceStyles, SegmentsAreLevelledUnderTheOpacitySchemeOnly) {
+  const int n = 16;
+  Grid grid;
+  grid.dims = {n, 8, n};
+  Volume field(grid, VoxelType::Float32);
+  for (int z = 0; z < n; ++z)
+    for (int y = 0; y < 8; ++y)
+      for (int x = 0; x < n; ++x)
+        field.setValueAt(field.index(x, y, z), float(x + z) / float(2 * (n - 1)));
+  const TransferFunction redToBlue(
+      {{0.0f, {1.0f, 0.0f, 0.0f, 0.0f}}, {1.0f, {0.0f, 0.2f, 1.0f, 0.8f}}});
+  const Ray ray{glm::dvec3(5.0, 4.0, -1.0), glm::dvec3(0.0, 0.0, 1.0)};
+  const double level = 0.4;
+  for (LocalStyle style : {LocalStyle::Mip, LocalStyle::Xray, LocalStyle::Contour}) {
+    for (SparsenessScheme scheme : {SparsenessScheme::Opacity, SparsenessScheme::ScreenDoor,
+                                    SparsenessScheme::Thinning, SparsenessScheme::Style}) {
+      for (bool saturation : {false, true}) {
+        if (saturation && scheme != SparsenessScheme::Opacity) continue;
+        test::SceneBuilder b;
+        b.setRest(b.addField("f", field), redToBlue);
+        b.orthographicAlongZ();
+        auto scene = std::make_shared<Scene>(*b.build());
+        Object& rest = scene->objects.back();
+        rest.appearance.style = style;
+        rest.appearance.shading = false;
+        rest.appearance.contour.gradientLow = 0.0f;
+        rest.appearance.contour.gradientHigh = 0.01f;  // |grad| = √2/30 per voxel: window 1
+        rest.appearance.contour.sharpness = 1.0f;      // (1 - |n.v|) = 1 - 1/√2 at 45°
+        rest.appearance.contour.colour = glm::vec3(0.2f, 0.9f, 0.4f);
+        rest.sparseness.scheme = scheme;
+        rest.sparseness.saturation = saturation;
+        const reference::FrameContext context = reference::makeFrameContext(*scene, {});
+        std::vector<reference::RaySample> samples(std::size_t(n - 4));
+        std::vector<reference::SegmentSample> segment;
+        for (std::size_t i = 0; i < samples.size(); ++i) {
+          samples[i].indexPos = glm::dvec3(5.0, 4.0, 2.0 + double(i));
+          samples[i].owner = int(scene->objects.size()) - 1;
+          segment.push_back({&samples[i], std::nullopt});
+        }
+        const int object = samples.front().owner;
+        std::uint64_t classified = 0;
+        const glm::dvec4 dense =
+            reference::compositeStyle(style, context, object, segment, ray, 1.0, classified);
+        const glm::dvec4 sparse =
+            reference::compositeStyle(style, context, object, segment, ray, level, classified);
+        const std::string what = "style " + std::to_string(int(style)) + ", scheme " +
+                                 std::to_string(int(scheme)) + ", saturation " +
+                                 std::to_string(saturation);
+        ASSERT_GT(dense.a, 0.05) << what;
+        if (scheme != SparsenessScheme::Opacity) {
+          EXPECT_EQ(sparse, dense) << what;
+          continue;
+        }
+        EXPECT_NEAR(sparse.a, level * dense.a, 1e-12) << what;
+        if (style == LocalStyle::Mip) {
+          // The colour (un-premultiplied): the same, or S of the way from its grey.
+          const glm::dvec3 c1 = glm::dvec3(dense) / dense.a, cs = glm::dvec3(sparse) / sparse.a;
+          const double grey = 0.2126 * c1.r + 0.7152 * c1.g + 0.0722 * c1.b;
+          for (int ch = 0; ch < 3; ++ch)
+            EXPECT_NEAR(cs[ch], saturation ? grey + level * (c1[ch] - grey) : c1[ch], 1e-6)
+                << what << ", channel " << ch;
+        }
+      }
+    }
+  }
 }
 
 // A segment is a run of the ray through one object (docs/model.md 7), whatever the sparseness of
