@@ -23,10 +23,9 @@ void addRawLayoutOptions(CLI::App* app, RawLayoutOptions& o, const std::string& 
   app->add_option(o.option("dims"), o.dims, "X Y Z: dimensions of " + whose + " as a raw file")
       ->expected(3)
       ->transform(decimalInteger());
-  app->add_option(o.option("type"), o.type,
-                  "Voxel type of " + whose +
-                      " as a raw file: uint8 (default), int16, uint16, "
-                      "float32")
+  app->add_option(
+         o.option("type"), o.type,
+         "Voxel type of " + whose + " as a raw file: uint8 (default), int16, uint16 or float32")
       ->check(nonEmpty());
   app->add_option(o.option("spacing"), o.spacing,
                   "SX SY SZ: voxel spacing of " + whose + " as a raw file (default 1 1 1)")

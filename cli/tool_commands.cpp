@@ -109,9 +109,12 @@ int runPhantom(const PhantomOptions& o) {
     // A raw file has no header: what reading it back takes.
     if (isRawPath(path)) {
       const Volume& v = volumes[i].second;
-      std::printf("%s (raw, no header: read it with --raw-dims %d %d %d --raw-type %s)\n",
-                  path.string().c_str(), v.dims()[0], v.dims()[1], v.dims()[2],
-                  voxelTypeName(v.type()));
+      RawLayout layout;
+      layout.dims = v.dims();
+      layout.type = v.type();
+      layout.spacing = v.grid().spacing;
+      std::printf("%s (raw, no header: read it with %s)\n", path.string().c_str(),
+                  rawLayoutArguments(layout).c_str());
     } else {
       std::printf("%s\n", path.string().c_str());
     }
