@@ -19,8 +19,8 @@ option(IDVR_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer
 option(IDVR_TSAN "Build with ThreadSanitizer" OFF)
 option(IDVR_FUZZ "Build the libFuzzer targets of tests/fuzz (clang; see scripts/fuzz.sh)" OFF)
 option(IDVR_SIMD_BEST_TARGET_ONLY
-       "Compile the SIMD kernels for AVX-512 and the scalar baseline only, not SSSE3/SSE4/AVX2 \
-(a faster build; scripts/fuzz.sh)" OFF)
+       "Compile the SIMD kernels for the build machine's best target (AVX-512 or AVX2) and the \
+scalar baseline only (a faster build; scripts/fuzz.sh)" OFF)
 set(IDVR_DATA_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../shared/data" CACHE PATH
     "Folder of the real volumes that tests and examples read")
 
