@@ -174,12 +174,16 @@ struct WalkState {
   // VPImC: the occluding part reached the termination threshold in an earlier chunk, so its
   // later samples are not drawn and need no events.
   bool occluderDone = false;
+  // The last event ends a segment: its flush may make the ray opaque, and only a later sample's
+  // event tests termination (the reference tests it at the next drawn sample, whoever owns it).
+  bool segmentEndUntested = false;
 };
 
 // Appends event e, which carries the points skipped since the last one.
 void pushEvent(WalkState& state, Scratch& sc, Event e) {
   e.skipped = state.pendingSkipped;
   state.pendingSkipped = 0;
+  state.segmentEndUntested = e.kind == Event::kEndSegment;
   sc.events.push_back(e);
 }
 
@@ -284,11 +288,12 @@ long emitEvents(const Frame& f, int x, int y, const LatticeWalker& walker, const
       addNothing(k, end);
       return end + 1;
     }
-    // Some of them are drawn (screen door, thinning). If no segment is open (or was ended just
-    // before the run, which may have raised the opacity) and the run ends before VPImC's front
-    // depth, whichever are drawn can neither end a segment nor newly stop the ray (opacity does
-    // not change within the run), so they need no event at all.
-    if (!state.segmentOpen && !endsSegment &&
+    // Some of them are drawn (screen door, thinning). If no segment is open, no segment end
+    // since the last termination test may have raised the opacity (here, or in an earlier piece
+    // whose samples were all undrawn), and the run ends before VPImC's front depth, whichever
+    // are drawn can neither end a segment nor newly stop the ray (opacity does not change
+    // within the run), so they need no event at all.
+    if (!state.segmentOpen && !endsSegment && !state.segmentEndUntested &&
         (state.occludingUntil == -kInf || r.depth(end) < state.occludingUntil))
       return end + 1;
     // One of them is enough: the reference tests termination at drawn samples only, so the

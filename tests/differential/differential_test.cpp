@@ -1251,5 +1251,238 @@ TEST(FastDifferential, FootprintShortcutsOnRealData) {
   if (compared == 0) GTEST_SKIP() << "no example scene's volumes are on this machine";
 }
 
+// ---- gaps that the December 17 mutation audit of fast/ found (docs/fast.md, "Tests") ----
+
+// A grid turned in world space (an oblique acquisition): the kernel takes the gradient to
+// world space by the inverse transpose of the grid's linear part, which every other test has
+// diagonal, so a transposed matrix went unseen. Shading under a directional light and the
+// contour style read the world gradient.
+TEST(FastDifferential, ObliqueGridsShadeByTheWorldGradient) {
+  const SpheresPhantom& p = spheres().phantom;
+  const double c = std::cos(0.6), s = std::sin(0.6);
+  glm::dmat4 turn(1.0);  // 0.6 rad about z
+  turn[0][0] = c, turn[0][1] = s, turn[1][0] = -s, turn[1][1] = c;
+  Volume field = p.field, labels = p.labels;
+  field.grid().indexToWorld = turn * field.grid().indexToWorld;
+  labels.grid().indexToWorld = field.grid().indexToWorld;
+  SceneBuilder b;
+  const int f = b.addField("field", std::move(field));
+  const int l = b.addLabels("labels", std::move(labels));
+  b.addLabelObject("tumour", 10.0, l, {3}, f,
+                   test::rampTf(0.7f, 1.0f, glm::vec3(1.0f, 0.85f, 0.1f), 0.9f));
+  b.addRangeObject("organ", 4.0, f, 0.5f, 0.7f, contextTf(0.25f));
+  b.setRest(f, contextTf(0.12f));
+  b.scene().render.sampleDistance = 0.5;
+  Scene scene = *b.build();
+  Light light;
+  light.headlight = false;
+  light.direction = glm::dvec3(0.3, -0.5, -1.0);
+  scene.lights.push_back(light);
+  scene.objects[1].appearance.style = LocalStyle::Contour;
+  scene.objects[1].appearance.contour.gradientHigh = 0.1f;
+  setView(scene, View::Perspective, 48);
+  FrameRequest request;
+  request.mode = CompositingMode::Dvr;
+  expectMatch(std::make_shared<const Scene>(scene), request, "oblique_grid");
+}
+
+// VPImC's termination test at the front depth itself. Orthographic along z with Δt = 1/2,
+// every depth is exact in float, so the focus' first sample lies exactly at the front depth; an
+// opaque focus (alpha 1) makes that sample the one that stops the ray, in the reference and so in
+// the fast backend. The images cannot tell (nothing is added past opacity 1): the counters must.
+TEST(FastDifferential, VisibilityPreservingRayStopsAtTheFrontDepthItself) {
+  SceneBuilder b;
+  const int field = b.addField("field", makeSlabPhantom(8, 8, 40, 30, 34));
+  b.addRangeObject("focus", 10.0, field, 0.9f, 1.1f,
+                   test::constantTf(glm::vec3(1.0f, 0.8f, 0.2f), 1.0f));
+  b.setRest(field, test::constantTf(glm::vec3(0.5f), 0.5f));
+  b.orthographicAlongZ();
+  b.scene().render.sampleDistance = 0.5;
+  b.scene().render.opacityUnitDistance = 1.0;
+  b.scene().render.earlyTermination = 0.9;
+  const auto scene = b.build();
+  FrameRequest request;
+  request.mode = CompositingMode::Vpimc;
+  const RenderResult ref = reference::makeRenderer(scene)->render(request);
+  const RenderResult fast = fast::makeRenderer(scene)->render(request);
+  ASSERT_EQ(ref.stats.raysTerminatedEarly, 64u);
+  EXPECT_EQ(fast.stats.raysTerminatedEarly, ref.stats.raysTerminatedEarly);
+  EXPECT_EQ(fast.stats.samples, ref.stats.samples);
+  EXPECT_EQ(fast.stats.samplesAfterTermination, ref.stats.samplesAfterTermination);
+}
+
+// The context's own non-DVR styles under a screen door or thinning in AImC object space,
+// where the level changes along a ray (S in front of the focus, 1 behind it): screen-door and
+// thinning samples are composited at level 1, so a MIP, x-ray or contour segment must not end
+// where the ray passes the front depth.
+TEST(FastDifferential, EveryLocalStyleUnderEveryDrawnSchemeInObjectSpace) {
+  for (LocalStyle style : {LocalStyle::Mip, LocalStyle::Xray, LocalStyle::Contour})
+    for (SparsenessScheme scheme : {SparsenessScheme::ScreenDoor, SparsenessScheme::Thinning}) {
+      SceneBuilder b = spheresBuilder();
+      Scene scene = *b.build();
+      for (Object& o : scene.objects) {
+        if (o.name == "tumour") continue;
+        o.appearance.style = style;
+        o.appearance.contour.gradientHigh = 0.1f;
+        o.sparseness.scheme = scheme;
+      }
+      setView(scene, View::Perspective, 48);
+      FrameRequest request;
+      request.mode = CompositingMode::AimcObject;
+      request.auxiliaryOutputs = true;
+      expectMatch(std::make_shared<const Scene>(scene), request,
+                  std::string("object_space_style") + std::to_string(int(style)) + "_scheme" +
+                      std::to_string(int(scheme)));
+    }
+}
+
+// A conical cut that ends in skipped space (a macrocell where the rest's transfer function
+// is 0 throughout) hands its countersink normal to nothing: the first sample past the cut, drawn
+// or not, consumes it. Air in front (z <= 8), the rest's context from z = 9, a cube of focus deep
+// inside; Δt = 1 with the samples at z = 8.25, 9.25, ..., so that the first sample of the
+// macrocell after the air already shows the context. A steep countersink puts the cut into the
+// air on a ring of pixels around the focus' footprint.
+TEST(FastDifferential, ACutEndingInSkippedSpaceLeavesNoNormalForLaterSamples) {
+  const int n = 32;
+  Grid grid;
+  grid.dims = {n, n, n};
+  Volume field(grid, VoxelType::Float32);
+  for (int z = 0; z < n; ++z)
+    for (int y = 0; y < n; ++y)
+      for (int x = 0; x < n; ++x) {
+        const bool cube = x >= 12 && x < 20 && y >= 12 && y < 20 && z >= 20 && z < 26;
+        field.setValueAt(field.index(x, y, z), cube ? 1.0f : z >= 9 ? 0.5f : 0.0f);
+      }
+  SceneBuilder b;
+  const int f = b.addField("field", std::move(field));
+  b.addRangeObject("focus", 10.0, f, 0.9f, 1.1f,
+                   test::constantTf(glm::vec3(1.0f, 0.8f, 0.2f), 0.8f));
+  b.setRest(f, test::rampTf(0.05f, 0.5f, glm::vec3(0.6f, 0.7f, 0.9f), 0.6f));
+  b.orthographicAlongZ();
+  b.scene().camera.eye.z += 0.75;  // samples at z = k + 1/4
+  b.scene().camera.target.z += 0.75;
+  b.scene().render.sampleDistance = 1.0;
+  b.scene().render.opacityUnitDistance = 1.0;
+  b.scene().compositing.countersinkSlope = 3.0;
+  FrameRequest request;
+  request.mode = CompositingMode::MimpConical;
+  request.auxiliaryOutputs = true;
+  expectMatch(b.build(), request, "cut_ending_in_skipped_space");
+}
+
+// Eq. 3's weight is 1 on the focus' footprint, whatever the smoothed footprint there: with
+// the defaults (dilation 6 >= smoothing 4 · √2) the smoothed footprint is 1 on the footprint
+// anyway, so no test could see the rule. A dilation smaller than the smoothing radius leaves the
+// smoothed footprint below 1 near the footprint's edge.
+TEST(FastDifferential, VisibilityCorrectionIsWholeOnTheFootprintWhateverTheSmoothing) {
+  for (View view : {View::Orthographic, View::Perspective}) {
+    SceneBuilder b = spheresBuilder();
+    Scene scene = *b.build();
+    scene.compositing.footprintDilationPixels = 1.0;
+    scene.compositing.footprintSmoothingPixels = 4.0;
+    setView(scene, view, 48);
+    FrameRequest request;
+    request.mode = CompositingMode::Vpimc;
+    request.auxiliaryOutputs = true;
+    expectMatch(std::make_shared<const Scene>(scene), request,
+                std::string("vpimc_small_dilation_") + viewName(view));
+  }
+}
+
+// Where a non-DVR segment's end makes the ray opaque, the reference stops it at the next
+// drawn sample, so a screen-doored object whose samples add nothing (invisible, every macrocell
+// skipped) decides by its drawn samples alone where the ray stops. A MIP rest of opacity 1 (at
+// level 1: its floor) in front of such an organ, screen doors of power-of-two periods (the
+// table's mask path), AImC image space: the counters must be the reference's.
+TEST(FastDifferential, ARayMadeOpaqueByASegmentStopsAtTheNextDrawnSample) {
+  for (int period : {2, 4}) {
+    SceneBuilder b = spheresBuilder();
+    b.object(1).sparseness.scheme = SparsenessScheme::ScreenDoor;
+    b.object(1).sparseness.screenDoorPeriod = period;
+    b.object(1).appearance.transferFunction = test::constantTf(glm::vec3(1.0f), 0.0f);
+    Scene scene = *b.build();
+    Object& rest = scene.objects.back();
+    rest.appearance.style = LocalStyle::Mip;
+    rest.appearance.transferFunction = test::constantTf(glm::vec3(0.5f), 1.0f);
+    rest.sparseness.minimum = 1.0f;
+    validateScene(scene);
+    setView(scene, View::Perspective, 48);
+    const auto shared = std::make_shared<const Scene>(scene);
+    FrameRequest request;
+    request.mode = CompositingMode::AimcImage;
+    const RenderResult ref = reference::makeRenderer(shared)->render(request);
+    const RenderResult fast = fast::makeRenderer(shared)->render(request);
+    ASSERT_GT(ref.stats.raysTerminatedEarly, 0u);
+    EXPECT_EQ(fast.stats.raysTerminatedEarly, ref.stats.raysTerminatedEarly) << period;
+    EXPECT_EQ(fast.stats.samplesAfterTermination, ref.stats.samplesAfterTermination) << period;
+  }
+}
+
+// The live region keeps a style-scheme object's macrocells where its transfer function is
+// 0: below level 1 its samples blend in the sparse style (contour, which reads the gradient, not
+// the opacity). A field ramp along x; a focus filling macrocell (2, 2, 2) and a side object
+// filling macrocell (0, 0, 0), both single-owner cells, the side object of opacity 0 in the
+// style scheme with the contour as its sparse style; a rest without a field. Without the side
+// object's cell the live region's box would be the focus' cell alone.
+TEST(FastDifferential, StyleSchemeCellsOfZeroOpacityStayInTheLiveRegion) {
+  const int n = 32;
+  Grid grid;
+  grid.dims = {n, n, n};
+  Volume field(grid, VoxelType::Float32), labels(grid, VoxelType::UInt8);
+  for (int z = 0; z < n; ++z)
+    for (int y = 0; y < n; ++y)
+      for (int x = 0; x < n; ++x) {
+        field.setValueAt(field.index(x, y, z), float(x) / float(n - 1));
+        const bool side = x < 8 && y < 8 && z < 8;
+        const bool focus = x >= 16 && x < 24 && y >= 16 && y < 24 && z >= 16 && z < 24;
+        labels.setValueAt(labels.index(x, y, z), side ? 1.0f : focus ? 2.0f : 0.0f);
+      }
+  SceneBuilder b;
+  const int f = b.addField("field", std::move(field));
+  const int l = b.addLabels("labels", std::move(labels));
+  b.addLabelObject("focus", 10.0, l, {2}, f, test::constantTf(glm::vec3(1.0f, 0.8f, 0.2f), 0.5f));
+  b.addLabelObject("side", 4.0, l, {1}, f, test::constantTf(glm::vec3(1.0f), 0.0f));
+  b.object(1).sparseness.scheme = SparsenessScheme::Style;
+  b.object(1).sparseness.sparseStyle = LocalStyle::Contour;
+  b.object(1).appearance.contour.gradientHigh = 0.01f;
+  b.object(1).appearance.contour.sharpness = 1.0f;
+  b.setRest(-1, TransferFunction());
+  Scene scene = *b.build();
+  for (View view : {View::Orthographic, View::Perspective}) {
+    setView(scene, view, 48);
+    FrameRequest request;
+    request.mode = CompositingMode::AimcImage;
+    request.auxiliaryOutputs = true;
+    expectMatch(std::make_shared<const Scene>(scene), request,
+                std::string("style_scheme_cell_live_") + viewName(view));
+  }
+}
+
+// The same scene with an early-termination threshold of 0.5 and a MIP rest of opacity 0.6: once
+// the rest's segment ends (at the organ's first sample, drawn or not), the ray is opaque and the
+// reference stops it at the next drawn sample; the image shows what lies behind only if the fast
+// backend walks on. Before December 17 it did, where the organ's first piece held no drawn
+// sample (up to 61/255 on 2.5-4.3% of the pixels; at the default threshold of 0.99, under 1%).
+TEST(FastDifferential, ARayMadeOpaqueByASegmentEndShowsNothingBehindIt) {
+  for (int period : {3, 4}) {
+    SceneBuilder b = spheresBuilder();
+    b.object(1).sparseness.scheme = SparsenessScheme::ScreenDoor;
+    b.object(1).sparseness.screenDoorPeriod = period;
+    b.object(1).appearance.transferFunction = test::constantTf(glm::vec3(1.0f), 0.0f);
+    Scene scene = *b.build();
+    Object& rest = scene.objects.back();
+    rest.appearance.style = LocalStyle::Mip;
+    rest.appearance.transferFunction = test::constantTf(glm::vec3(0.2f, 0.2f, 0.9f), 0.6f);
+    rest.sparseness.minimum = 1.0f;
+    scene.render.earlyTermination = 0.5;
+    validateScene(scene);
+    setView(scene, View::Perspective, 48);
+    FrameRequest request;
+    request.mode = CompositingMode::AimcImage;
+    expectMatch(std::make_shared<const Scene>(scene), request,
+                "opaque_after_segment_p" + std::to_string(period));
+  }
+}
+
 }  // namespace
 }  // namespace idvr
