@@ -1389,25 +1389,33 @@ TEST(FastDifferential, VisibilityCorrectionIsWholeOnTheFootprintWhateverTheSmoot
   }
 }
 
-// Where a non-DVR segment's end makes the ray opaque, the reference stops it at the next
-// drawn sample, so a screen-doored object whose samples add nothing (invisible, every macrocell
-// skipped) decides by its drawn samples alone where the ray stops. A MIP rest of opacity 1 (at
-// level 1: its floor) in front of such an organ, screen doors of power-of-two periods (the
-// table's mask path), AImC image space: the counters must be the reference's.
+// A MIP rest of `opacity` (at level 1: its floor) in front of the spheres' organ, invisible and
+// screen-doored at `period`, in perspective at 48²: where the rest's segment ends at the organ,
+// the ray may be opaque, and the reference stops it at the organ's next drawn sample.
+Scene opaqueAfterSegmentScene(int period, const glm::vec3& colour, float opacity,
+                              double earlyTermination) {
+  SceneBuilder b = spheresBuilder();
+  b.object(1).sparseness.scheme = SparsenessScheme::ScreenDoor;
+  b.object(1).sparseness.screenDoorPeriod = period;
+  b.object(1).appearance.transferFunction = test::constantTf(glm::vec3(1.0f), 0.0f);
+  Scene scene = *b.build();
+  Object& rest = scene.objects.back();
+  rest.appearance.style = LocalStyle::Mip;
+  rest.appearance.transferFunction = test::constantTf(colour, opacity);
+  rest.sparseness.minimum = 1.0f;
+  scene.render.earlyTermination = earlyTermination;
+  validateScene(scene);
+  setView(scene, View::Perspective, 48);
+  return scene;
+}
+
+// The organ's samples add nothing (every macrocell skipped), so its drawn samples alone decide
+// where the ray stops: with a rest of opacity 1 and power-of-two periods (the screen-door
+// table's mask path), AImC image space, the termination counters must be the reference's.
 TEST(FastDifferential, ARayMadeOpaqueByASegmentStopsAtTheNextDrawnSample) {
   for (int period : {2, 4}) {
-    SceneBuilder b = spheresBuilder();
-    b.object(1).sparseness.scheme = SparsenessScheme::ScreenDoor;
-    b.object(1).sparseness.screenDoorPeriod = period;
-    b.object(1).appearance.transferFunction = test::constantTf(glm::vec3(1.0f), 0.0f);
-    Scene scene = *b.build();
-    Object& rest = scene.objects.back();
-    rest.appearance.style = LocalStyle::Mip;
-    rest.appearance.transferFunction = test::constantTf(glm::vec3(0.5f), 1.0f);
-    rest.sparseness.minimum = 1.0f;
-    validateScene(scene);
-    setView(scene, View::Perspective, 48);
-    const auto shared = std::make_shared<const Scene>(scene);
+    const auto shared = std::make_shared<const Scene>(
+        opaqueAfterSegmentScene(period, glm::vec3(0.5f), 1.0f, Scene().render.earlyTermination));
     FrameRequest request;
     request.mode = CompositingMode::AimcImage;
     const RenderResult ref = reference::makeRenderer(shared)->render(request);
@@ -1415,6 +1423,20 @@ TEST(FastDifferential, ARayMadeOpaqueByASegmentStopsAtTheNextDrawnSample) {
     ASSERT_GT(ref.stats.raysTerminatedEarly, 0u);
     EXPECT_EQ(fast.stats.raysTerminatedEarly, ref.stats.raysTerminatedEarly) << period;
     EXPECT_EQ(fast.stats.samplesAfterTermination, ref.stats.samplesAfterTermination) << period;
+  }
+}
+
+// With early termination at 0.5 and a rest of opacity 0.6 the image shows what lies behind only
+// if the fast backend walks on. Before December 17 it did, where the organ's first piece held no
+// drawn sample (up to 61/255 on 2.5-4.3% of the pixels; at the default threshold of 0.99, under
+// 1%, within the other tests' tolerances).
+TEST(FastDifferential, ARayMadeOpaqueByASegmentEndShowsNothingBehindIt) {
+  for (int period : {3, 4}) {
+    const Scene scene = opaqueAfterSegmentScene(period, glm::vec3(0.2f, 0.2f, 0.9f), 0.6f, 0.5);
+    FrameRequest request;
+    request.mode = CompositingMode::AimcImage;
+    expectMatch(std::make_shared<const Scene>(scene), request,
+                "opaque_after_segment_p" + std::to_string(period));
   }
 }
 
@@ -1455,32 +1477,6 @@ TEST(FastDifferential, StyleSchemeCellsOfZeroOpacityStayInTheLiveRegion) {
     request.auxiliaryOutputs = true;
     expectMatch(std::make_shared<const Scene>(scene), request,
                 std::string("style_scheme_cell_live_") + viewName(view));
-  }
-}
-
-// The same scene with an early-termination threshold of 0.5 and a MIP rest of opacity 0.6: once
-// the rest's segment ends (at the organ's first sample, drawn or not), the ray is opaque and the
-// reference stops it at the next drawn sample; the image shows what lies behind only if the fast
-// backend walks on. Before December 17 it did, where the organ's first piece held no drawn
-// sample (up to 61/255 on 2.5-4.3% of the pixels; at the default threshold of 0.99, under 1%).
-TEST(FastDifferential, ARayMadeOpaqueByASegmentEndShowsNothingBehindIt) {
-  for (int period : {3, 4}) {
-    SceneBuilder b = spheresBuilder();
-    b.object(1).sparseness.scheme = SparsenessScheme::ScreenDoor;
-    b.object(1).sparseness.screenDoorPeriod = period;
-    b.object(1).appearance.transferFunction = test::constantTf(glm::vec3(1.0f), 0.0f);
-    Scene scene = *b.build();
-    Object& rest = scene.objects.back();
-    rest.appearance.style = LocalStyle::Mip;
-    rest.appearance.transferFunction = test::constantTf(glm::vec3(0.2f, 0.2f, 0.9f), 0.6f);
-    rest.sparseness.minimum = 1.0f;
-    scene.render.earlyTermination = 0.5;
-    validateScene(scene);
-    setView(scene, View::Perspective, 48);
-    FrameRequest request;
-    request.mode = CompositingMode::AimcImage;
-    expectMatch(std::make_shared<const Scene>(scene), request,
-                "opaque_after_segment_p" + std::to_string(period));
   }
 }
 
