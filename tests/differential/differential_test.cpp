@@ -275,31 +275,34 @@ TEST(FastDifferential, EveryModeEverySparsenessScheme) {
 // and 9): MIP, x-ray and contour segments, levelled under the opacity scheme (with saturation)
 // and left whole under the screen door, thinning and the style scheme (whose sparse style is
 // x-ray or contour). DvrEveryLocalStyleEveryCamera sees these styles at level 1 only, and the
-// test above gives the context DVR as its own style.
+// test above gives the context DVR as its own style. In object space the level changes along a
+// ray (S in front of the focus, 1 behind it), but screen-door and thinning samples are
+// composited at level 1, so a segment must not end where the ray passes the front depth.
 TEST(FastDifferential, EveryLocalStyleUnderEverySparsenessScheme) {
   const SparsenessScheme schemes[] = {SparsenessScheme::Opacity, SparsenessScheme::ScreenDoor,
                                       SparsenessScheme::Thinning, SparsenessScheme::Style};
-  for (LocalStyle style : {LocalStyle::Mip, LocalStyle::Xray, LocalStyle::Contour})
-    for (SparsenessScheme scheme : schemes) {
-      SceneBuilder b = spheresBuilder();
-      Scene scene = *b.build();
-      for (Object& o : scene.objects) {
-        if (o.name == "tumour") continue;
-        o.appearance.style = style;
-        o.appearance.contour.gradientHigh = 0.1f;
-        o.sparseness.scheme = scheme;
-        o.sparseness.saturation = true;
-        o.sparseness.sparseStyle =
-            style == LocalStyle::Contour ? LocalStyle::Xray : LocalStyle::Contour;
+  for (CompositingMode mode : {CompositingMode::AimcImage, CompositingMode::AimcObject})
+    for (LocalStyle style : {LocalStyle::Mip, LocalStyle::Xray, LocalStyle::Contour})
+      for (SparsenessScheme scheme : schemes) {
+        SceneBuilder b = spheresBuilder();
+        Scene scene = *b.build();
+        for (Object& o : scene.objects) {
+          if (o.name == "tumour") continue;
+          o.appearance.style = style;
+          o.appearance.contour.gradientHigh = 0.1f;
+          o.sparseness.scheme = scheme;
+          o.sparseness.saturation = true;
+          o.sparseness.sparseStyle =
+              style == LocalStyle::Contour ? LocalStyle::Xray : LocalStyle::Contour;
+        }
+        setView(scene, View::Perspective, 48);
+        FrameRequest request;
+        request.mode = mode;
+        request.auxiliaryOutputs = true;
+        expectMatch(std::make_shared<const Scene>(scene), request,
+                    std::string(compositingModeName(mode)) + "_style" + std::to_string(int(style)) +
+                        "_scheme" + std::to_string(int(scheme)));
       }
-      setView(scene, View::Perspective, 48);
-      FrameRequest request;
-      request.mode = CompositingMode::AimcImage;
-      request.auxiliaryOutputs = true;
-      expectMatch(std::make_shared<const Scene>(scene), request,
-                  std::string("style") + std::to_string(int(style)) + "_scheme" +
-                      std::to_string(int(scheme)));
-    }
 }
 
 // Every compositing mode with AOVs, fast against reference; `prefix` + the mode names each.
@@ -1309,31 +1312,6 @@ TEST(FastDifferential, VisibilityPreservingRayStopsAtTheFrontDepthItself) {
   EXPECT_EQ(fast.stats.raysTerminatedEarly, ref.stats.raysTerminatedEarly);
   EXPECT_EQ(fast.stats.samples, ref.stats.samples);
   EXPECT_EQ(fast.stats.samplesAfterTermination, ref.stats.samplesAfterTermination);
-}
-
-// The context's own non-DVR styles under a screen door or thinning in AImC object space,
-// where the level changes along a ray (S in front of the focus, 1 behind it): screen-door and
-// thinning samples are composited at level 1, so a MIP, x-ray or contour segment must not end
-// where the ray passes the front depth.
-TEST(FastDifferential, EveryLocalStyleUnderEveryDrawnSchemeInObjectSpace) {
-  for (LocalStyle style : {LocalStyle::Mip, LocalStyle::Xray, LocalStyle::Contour})
-    for (SparsenessScheme scheme : {SparsenessScheme::ScreenDoor, SparsenessScheme::Thinning}) {
-      SceneBuilder b = spheresBuilder();
-      Scene scene = *b.build();
-      for (Object& o : scene.objects) {
-        if (o.name == "tumour") continue;
-        o.appearance.style = style;
-        o.appearance.contour.gradientHigh = 0.1f;
-        o.sparseness.scheme = scheme;
-      }
-      setView(scene, View::Perspective, 48);
-      FrameRequest request;
-      request.mode = CompositingMode::AimcObject;
-      request.auxiliaryOutputs = true;
-      expectMatch(std::make_shared<const Scene>(scene), request,
-                  std::string("object_space_style") + std::to_string(int(style)) + "_scheme" +
-                      std::to_string(int(scheme)));
-    }
 }
 
 // A conical cut that ends in skipped space (a macrocell where the rest's transfer function
