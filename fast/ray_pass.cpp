@@ -289,11 +289,11 @@ long emitEvents(const Frame& f, int x, int y, const LatticeWalker& walker, const
       return end + 1;
     }
     // Some of them are drawn (screen door, thinning). If no segment is open, no segment end
-    // since the last termination test may have raised the opacity (here, or in an earlier piece
-    // whose samples were all undrawn), and the run ends before VPImC's front depth, whichever
-    // are drawn can neither end a segment nor newly stop the ray (opacity does not change
-    // within the run), so they need no event at all.
-    if (!state.segmentOpen && !endsSegment && !state.segmentEndUntested &&
+    // since the last termination test may have raised the opacity (just before this run, as
+    // endsSegment, or in an earlier piece whose samples were all undrawn), and the run ends
+    // before VPImC's front depth, whichever are drawn can neither end a segment nor newly stop
+    // the ray (opacity does not change within the run), so they need no event at all.
+    if (!state.segmentOpen && !state.segmentEndUntested &&
         (state.occludingUntil == -kInf || r.depth(end) < state.occludingUntil))
       return end + 1;
     // One of them is enough: the reference tests termination at drawn samples only, so the
