@@ -11,7 +11,7 @@ set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
 build_dir=${BUILD_DIR:-"$here/build-fuzz"}
 seconds=${FUZZ_SECONDS:-45}
-targets=${FUZZ_TARGETS:-"scene raw image_stack preset mesh nhdr render"}
+targets=${FUZZ_TARGETS:-"scene raw image_stack preset mesh nhdr render differential"}
 
 build_start=$(date +%s)
 "$here/scripts/setup.sh"

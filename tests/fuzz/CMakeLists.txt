@@ -5,7 +5,7 @@ if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
   message(FATAL_ERROR "IDVR_FUZZ needs clang (-DCMAKE_CXX_COMPILER=clang++-14)")
 endif()
 
-set(IDVR_FUZZ_TARGETS scene raw image_stack preset mesh nhdr render)
+set(IDVR_FUZZ_TARGETS scene raw image_stack preset mesh nhdr render differential)
 foreach(target IN LISTS IDVR_FUZZ_TARGETS)
   add_executable(idvr_fuzz_${target} fuzz_${target}.cpp)
   target_include_directories(idvr_fuzz_${target} PRIVATE ${PROJECT_SOURCE_DIR}/tests)

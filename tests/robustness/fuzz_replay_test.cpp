@@ -10,6 +10,7 @@
 
 #include <gtest/gtest.h>
 
+#include "fuzz/differential_target.hpp"
 #include "fuzz/fuzz_targets.hpp"
 
 namespace fs = std::filesystem;
@@ -31,6 +32,9 @@ const Target kTargets[] = {
     {"mesh", idvr::fuzz::fuzzMesh},
     {"nhdr", idvr::fuzz::fuzzNhdr},
     {"render", idvr::fuzz::fuzzRender},
+#if defined(IDVR_FUZZ_HAVE_FAST)
+    {"differential", idvr::fuzz::fuzzDifferential},
+#endif
 };
 
 std::vector<fs::path> inputsUnder(const fs::path& folder) {

@@ -1,0 +1,458 @@
+// The differential fuzz target: the input bytes choose a small scene (grid, field and labels,
+// objects with their regions, importances, transfer functions, styles and sparseness schemes,
+// lights, sampling, compositing mode, camera, image size), which both backends render. What
+// must hold, as the differential suite demands it of its hand-made and seeded scenes
+// (tests/differential, docs/fast.md "Tolerances and why"):
+//
+//   * every pixel of the fast image (brute-force proxy crossings, so that membership is decided
+//     in the reference's double arithmetic) within 8/255 of the reference's;
+//   * the rays terminated early the same, up to one ray (a ray whose opacity reaches the
+//     threshold within float rounding may stop a sample apart);
+//   * every footprint and importance AOV the same bit for bit, VPImC's rendered opacities within
+//     2/255;
+//   * the fast image the same bit for bit with AOVs off, with two threads, and with empty-space
+//     skipping off;
+//   * the fast backend with Embree proxies gives a finite image in [0, 1].
+//
+// A broken promise prints what differs to stderr and aborts: libFuzzer keeps the input, and
+// tests/robustness replays tests/fuzz/corpus/differential/ and tests/fuzz/regressions/differential/
+// through this body in every build.
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <cstdlib>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "fuzz/fuzz_targets.hpp"
+#include "idvr/camera.hpp"
+#include "idvr/frame.hpp"
+#include "idvr/image.hpp"
+#include "idvr/mesh.hpp"
+#include "idvr/scene.hpp"
+#include "idvr/scene_io.hpp"
+#include "idvr/volume.hpp"
+
+#if defined(IDVR_FUZZ_HAVE_FAST)
+
+namespace idvr::fuzz {
+
+// The input as a stream of choices; past its end every choice is 0 (the first option).
+class ByteChoices {
+ public:
+  ByteChoices(const std::uint8_t* data, std::size_t size) : data_(data), size_(size) {}
+  std::uint8_t byte() { return at_ < size_ ? data_[at_++] : 0; }
+  int pick(int n) { return int(byte() % unsigned(n)); }  // 0 .. n-1, n <= 256
+  bool chance(int percent) { return pick(100) < percent; }
+  double unit() { return double(byte() << 8 | byte()) / 65535.0; }  // [0, 1]
+  double range(double lo, double hi) { return lo + (hi - lo) * unit(); }
+
+ private:
+  const std::uint8_t* data_;
+  std::size_t size_;
+  std::size_t at_ = 0;
+};
+
+namespace differential {
+
+// Where a shape holds voxel index point p (index space).
+struct Shape {
+  int kind = 0;  // 0 box, 1 ball
+  glm::dvec3 lo{0.0}, hi{0.0};
+  bool holds(const glm::dvec3& p) const {
+    if (kind == 0)
+      return p.x >= lo.x && p.x <= hi.x && p.y >= lo.y && p.y <= hi.y && p.z >= lo.z && p.z <= hi.z;
+    const glm::dvec3 c = 0.5 * (lo + hi), r = glm::max(0.5 * (hi - lo), glm::dvec3(0.5));
+    const glm::dvec3 q = (p - c) / r;
+    return glm::dot(q, q) <= 1.0;
+  }
+};
+
+inline Shape randomShape(ByteChoices& in, const std::array<int, 3>& dims) {
+  Shape s;
+  s.kind = in.pick(2);
+  for (int a = 0; a < 3; ++a) {
+    const double n = dims[a] - 1;
+    double x0 = in.range(-0.5, n + 0.5), x1 = in.range(-0.5, n + 0.5);
+    if (x1 < x0) std::swap(x0, x1);
+    s.lo[a] = x0;
+    s.hi[a] = x1;
+  }
+  return s;
+}
+
+// The field: noise, smooth blobs over a ramp, or plateaus (exact equalities, zero gradients).
+inline Volume randomField(ByteChoices& in, const Grid& grid) {
+  const VoxelType types[] = {VoxelType::UInt8, VoxelType::Int16, VoxelType::UInt16,
+                             VoxelType::Float32};
+  const VoxelType type = types[in.pick(4)];
+  Volume v(grid, type);
+  const double scale = type == VoxelType::UInt8     ? 255.0
+                       : type == VoxelType::Float32 ? in.range(0.01, 1000.0)
+                                                    : in.range(10.0, 4000.0);
+  const double offset =
+      type == VoxelType::Int16 || type == VoxelType::Float32 ? -in.range(0.0, 0.5) * scale : 0.0;
+  const int kind = in.pick(3);
+  // Noise from a seed the input gives: one choice per voxel would use up the input.
+  std::uint32_t noise = std::uint32_t(in.byte()) << 8 | in.byte();
+  Shape plateaus[3];
+  double plateauValue[4];
+  for (int i = 0; i < 3; ++i) plateaus[i] = randomShape(in, grid.dims);
+  for (double& p : plateauValue) p = in.unit();
+  glm::dvec3 centre[2], ramp;
+  double width[2], weight[2];
+  for (int i = 0; i < 2; ++i) {
+    for (int a = 0; a < 3; ++a) centre[i][a] = in.range(0.0, grid.dims[a] - 1);
+    width[i] = in.range(0.7, 6.0);
+    weight[i] = in.range(-0.6, 1.0);
+  }
+  for (int a = 0; a < 3; ++a) ramp[a] = in.range(-0.1, 0.1);
+  for (int k = 0; k < grid.dims[2]; ++k)
+    for (int j = 0; j < grid.dims[1]; ++j)
+      for (int i = 0; i < grid.dims[0]; ++i) {
+        const glm::dvec3 p(i, j, k);
+        double u = 0.0;
+        if (kind == 0) {
+          noise = noise * 1664525u + 1013904223u;
+          u = double(noise >> 24) / 255.0;
+        } else if (kind == 1) {
+          u = 0.3 + glm::dot(ramp, p);
+          for (int b = 0; b < 2; ++b) {
+            const glm::dvec3 d = (p - centre[b]) / width[b];
+            u += weight[b] * std::exp(-glm::dot(d, d));
+          }
+        } else {
+          u = plateauValue[3];
+          for (int s = 2; s >= 0; --s)
+            if (plateaus[s].holds(p)) u = plateauValue[s];
+        }
+        v.setValueAt(v.index(i, j, k), float(offset + scale * std::clamp(u, 0.0, 1.0)));
+      }
+  return v;
+}
+
+// Labels 0..3: the first of three shapes that holds the voxel, or noise.
+inline Volume randomLabels(ByteChoices& in, const Grid& grid) {
+  Volume v(grid, VoxelType::UInt8);
+  const bool noise = in.chance(20);
+  std::uint32_t state = std::uint32_t(in.byte()) << 8 | in.byte();
+  Shape shapes[3];
+  for (Shape& s : shapes) s = randomShape(in, grid.dims);
+  for (int k = 0; k < grid.dims[2]; ++k)
+    for (int j = 0; j < grid.dims[1]; ++j)
+      for (int i = 0; i < grid.dims[0]; ++i) {
+        int label = 0;
+        if (noise) {
+          state = state * 1664525u + 1013904223u;
+          label = int(state >> 30);
+        } else {
+          for (int s = 2; s >= 0; --s)
+            if (shapes[s].holds(glm::dvec3(i, j, k))) label = s + 1;
+        }
+        v.setValueAt(v.index(i, j, k), float(label));
+      }
+  return v;
+}
+
+// 2 to 6 points over the field's values and a little beyond, at least 4% of the span apart (a
+// steeper function would turn the kernel's float rounding of the value into more than the
+// images' bound).
+inline TransferFunction randomTf(ByteChoices& in, float lo, float hi) {
+  // A floor of 1e-3 of the values' magnitude keeps the points apart in float.
+  const float span = std::max(hi - lo, 1e-3f * std::max({1.0f, std::abs(lo), std::abs(hi)}));
+  std::vector<ControlPoint> points;
+  const int count = 2 + in.pick(5);
+  float v = lo - 0.1f * span + float(in.range(0.0, 0.3)) * span;
+  for (int i = 0; i < count; ++i) {
+    const float alpha = in.chance(30) ? 0.0f : float(in.unit());
+    points.push_back({v, {float(in.unit()), float(in.unit()), float(in.unit()), alpha}});
+    v += span * float(in.range(0.04, 0.5));
+  }
+  return TransferFunction(points);
+}
+
+inline LocalStyle randomStyle(ByteChoices& in, bool dvrAllowed) {
+  const LocalStyle styles[] = {LocalStyle::Mip, LocalStyle::Xray, LocalStyle::Contour};
+  if (dvrAllowed && in.chance(50)) return LocalStyle::Dvr;
+  return styles[in.pick(3)];
+}
+
+inline void randomAppearance(ByteChoices& in, Object& o, int field, float lo, float hi,
+                             double gradientScale) {
+  o.appearance.field = field;
+  o.appearance.transferFunction = randomTf(in, lo, hi);
+  if (field < 0) o.appearance.transferFunction = TransferFunction();  // nothing to classify
+  o.appearance.shading = in.chance(70);
+  o.appearance.style = randomStyle(in, true);
+  ContourSettings& c = o.appearance.contour;
+  c.sharpness = float(in.range(1.0, 16.0));
+  c.gradientHigh = float(gradientScale * in.range(0.02, 0.6));
+  c.gradientLow = float(double(c.gradientHigh) * in.range(0.0, 0.9));
+  Sparseness& s = o.sparseness;
+  s.scheme = SparsenessScheme(in.pick(4));
+  s.saturation = in.chance(50);
+  s.sparseStyle = randomStyle(in, false);
+  s.screenDoorPeriod = 1 + in.pick(6);
+  s.minimum = in.chance(30) ? float(in.range(0.0, 0.6)) : 0.0f;
+  s.thinningSurfaceFraction = in.range(0.05, 0.9);
+}
+
+inline std::shared_ptr<const Scene> randomScene(ByteChoices& in) {
+  Grid grid;
+  for (int a = 0; a < 3; ++a) {
+    grid.dims[a] = 2 + in.pick(11);
+    grid.spacing[a] = in.chance(50) ? 1.0 : in.range(0.4, 2.5);
+  }
+  glm::dmat4 placement(1.0);
+  for (int a = 0; a < 3; ++a) placement[a][a] = grid.spacing[a];
+  placement[3] =
+      glm::dvec4(in.range(-20.0, 20.0), in.range(-20.0, 20.0), in.range(-20.0, 20.0), 1.0);
+  if (in.chance(25)) {  // an oblique grid: turned about a random axis
+    const double angle = in.range(-3.14159, 3.14159);
+    glm::dvec3 axis(in.range(-1.0, 1.0), in.range(-1.0, 1.0), in.range(-1.0, 1.0));
+    if (glm::length(axis) < 1e-3) axis = glm::dvec3(0.0, 0.0, 1.0);
+    axis = glm::normalize(axis);
+    const double c = std::cos(angle), s = std::sin(angle), t = 1.0 - c;
+    glm::dmat4 turn(1.0);
+    turn[0] = glm::dvec4(t * axis.x * axis.x + c, t * axis.x * axis.y + s * axis.z,
+                         t * axis.x * axis.z - s * axis.y, 0.0);
+    turn[1] = glm::dvec4(t * axis.x * axis.y - s * axis.z, t * axis.y * axis.y + c,
+                         t * axis.y * axis.z + s * axis.x, 0.0);
+    turn[2] = glm::dvec4(t * axis.x * axis.z + s * axis.y, t * axis.y * axis.z - s * axis.x,
+                         t * axis.z * axis.z + c, 0.0);
+    const glm::dvec4 origin = placement[3];
+    placement[3] = glm::dvec4(0.0, 0.0, 0.0, 1.0);
+    placement = turn * placement;
+    placement[3] = origin;
+  }
+  grid.indexToWorld = placement;
+
+  Scene scene;
+  scene.file = "fuzz-differential";
+  scene.times = {0.0};
+  auto addVolume = [&](const std::string& name, Volume volume, VolumeRole role) {
+    VolumeSeries series;
+    series.name = name;
+    series.role = role;
+    series.steps.push_back(std::make_shared<const Volume>(std::move(volume)));
+    scene.volumes.push_back(std::move(series));
+    return int(scene.volumes.size()) - 1;
+  };
+  Volume fieldVolume = randomField(in, grid);
+  const auto [lo, hi] = fieldVolume.valueRange();
+  const double minSpacing = std::min({grid.spacing.x, grid.spacing.y, grid.spacing.z});
+  const double gradientScale = double(std::max(hi - lo, 1e-3f)) / minSpacing;
+  const int field = addVolume("field", std::move(fieldVolume), VolumeRole::Field);
+  const int labels = addVolume("labels", randomLabels(in, grid), VolumeRole::Labels);
+
+  const glm::dvec3 centre = gridCentre(grid);
+  const double radius = gridBoundingRadius(grid);
+  const int objectCount = 1 + in.pick(3);
+  bool proxyTaken = false;
+  for (int i = 0; i < objectCount; ++i) {
+    Object o;
+    o.name = "object" + std::to_string(i);
+    const double importances[] = {1.0, 2.0, 5.0, 10.0};
+    o.importance = importances[in.pick(4)];
+    const int region = in.pick(proxyTaken ? 2 : 3);
+    if (region == 0) {
+      std::vector<int> chosen;
+      for (int label = 1; label <= 3; ++label)
+        if (in.chance(50)) chosen.push_back(label);
+      if (chosen.empty()) chosen.push_back(1 + in.pick(3));
+      o.region = LabelRegion{labels, chosen};
+    } else if (region == 1) {
+      float a = lo + float(in.unit()) * (hi - lo), b = lo + float(in.unit()) * (hi - lo);
+      if (b < a) std::swap(a, b);
+      o.region = ValueRangeRegion{{ValueRange{field, a, b}}};
+    } else {
+      proxyTaken = true;
+      ProxyRegion proxy;
+      const glm::dvec3 c = centre + radius * glm::dvec3(in.range(-0.6, 0.6), in.range(-0.6, 0.6),
+                                                        in.range(-0.6, 0.6));
+      const double r = radius * in.range(0.1, 0.6);
+      const int shape = in.pick(3);
+      if (shape == 0) {
+        proxy.mesh = tessellateBox(
+            c - r * glm::dvec3(in.range(0.3, 1.0), in.range(0.3, 1.0), in.range(0.3, 1.0)),
+            c + r * glm::dvec3(in.range(0.3, 1.0), in.range(0.3, 1.0), in.range(0.3, 1.0)));
+      } else if (shape == 1) {
+        proxy.mesh = tessellateSphere(c, r, 0.05 * r);
+      } else {
+        const glm::dvec3 axis(in.range(-1.0, 1.0), in.range(-1.0, 1.0), in.range(0.1, 1.0));
+        proxy.mesh = tessellateCylinder(c - radius * axis, c + radius * axis, r, 0.05 * r);
+      }
+      proxy.description = "fuzz proxy";
+      o.region = std::move(proxy);
+    }
+    randomAppearance(in, o, field, lo, hi, gradientScale);  // only the rest may go without
+    scene.objects.push_back(std::move(o));
+  }
+  Object rest;
+  rest.name = "rest";
+  rest.region = RestRegion{};
+  rest.importance = in.chance(80) ? 1.0 : 2.0;
+  const int restKind = in.pick(4);
+  randomAppearance(in, rest, field, lo, hi, gradientScale);
+  if (restKind == 0) {
+    rest.appearance.field = -1;
+    rest.appearance.transferFunction = TransferFunction();
+  } else if (restKind == 1) {
+    const float below = lo - 0.01f * std::max(1.0f, std::abs(lo)),
+                above = hi + 0.01f * std::max(1.0f, std::abs(hi));
+    rest.appearance.transferFunction = TransferFunction(std::vector<ControlPoint>{
+        {below, {1.0f, 1.0f, 1.0f, 0.0f}}, {above, {1.0f, 1.0f, 1.0f, 0.0f}}});
+  }
+  scene.objects.push_back(std::move(rest));
+
+  scene.lights = {Light{}};
+  if (in.chance(50)) {
+    Light directional;
+    directional.headlight = false;
+    directional.direction = glm::dvec3(in.range(-1.0, 1.0), in.range(-1.0, 1.0), -1.0);
+    directional.colour = glm::vec3(float(in.range(0.2, 1.0)));
+    if (in.chance(30)) scene.lights.clear();
+    scene.lights.push_back(directional);
+  }
+  ShadingSettings& sh = scene.render.shading;
+  sh.ambient = float(in.unit());
+  sh.diffuse = float(in.unit());
+  sh.specular = float(in.unit());
+  const float shininess[] = {1.0f, 8.0f, 32.0f, 100.0f};
+  sh.shininess = in.chance(75) ? shininess[in.pick(4)] : float(in.range(0.5, 64.0));
+  scene.render.sampleDistance = minSpacing * in.range(0.3, 1.2);
+  scene.render.opacityUnitDistance = in.chance(50) ? 0.0 : minSpacing * in.range(0.5, 2.0);
+  // At most 1% of a pixel left for a ray that stops a sample apart: within the bound.
+  scene.render.earlyTermination = in.chance(80) ? 0.99 : 1.0;
+
+  CompositingSettings& comp = scene.compositing;
+  comp.mode = CompositingMode(in.pick(6));
+  comp.countersinkSlope = in.range(0.2, 3.0);
+  comp.chamferMask = in.chance(50) ? ChamferMask::ThreeFour : ChamferMask::FiveSevenEleven;
+  comp.footprintDilationPixels = in.range(1.5, 8.0);
+  comp.footprintSmoothingPixels = in.range(0.0, comp.footprintDilationPixels / std::sqrt(2.0));
+
+  scene.render.width = 3 + in.pick(14);
+  scene.render.height = 3 + in.pick(14);
+  const int view = in.pick(3);
+  if (view < 2) {
+    scene.camera =
+        orbitCamera(centre, radius * in.range(1.2, 4.0), in.range(0.0, 360.0),
+                    in.range(-89.0, 89.0), glm::dvec3(0.0, 0.0, 1.0), glm::dvec3(0.0, -1.0, 0.0),
+                    view == 0 ? Projection::Orthographic : Projection::Perspective,
+                    in.range(10.0, 90.0), radius * in.range(0.5, 2.5));
+  } else {  // from inside the grid
+    Camera cam;
+    cam.projection = Projection::Perspective;
+    cam.eye =
+        centre + radius * glm::dvec3(in.range(-0.5, 0.5), in.range(-0.5, 0.5), in.range(-0.5, 0.5));
+    cam.target = cam.eye + glm::dvec3(in.range(-1.0, 1.0), in.range(-1.0, 1.0), 0.5);
+    cam.up = glm::dvec3(0.0, 0.0, 1.0);
+    cam.fovYDegrees = in.range(20.0, 120.0);
+    scene.camera = cam;
+  }
+  validateScene(scene);
+  return std::make_shared<const Scene>(std::move(scene));
+}
+
+[[noreturn]] inline void fail(const std::string& what) {
+  std::fprintf(stderr, "differential: %s\n", what.c_str());
+  std::abort();
+}
+
+inline void expectSameImage(const Image& a, const Image& b, const std::string& what) {
+  if (a.pixels() != b.pixels()) {
+    const ImageDifference d = compareImages(a, b, 0.0);
+    fail(what + " changed the image (max " + std::to_string(d.maxAbsError * 255.0) + "/255)");
+  }
+}
+
+inline void expectUnitImage(const Image& image, const std::string& what) {
+  for (const glm::vec4& p : image.pixels())
+    for (int c = 0; c < 4; ++c)
+      if (!(p[c] >= -1e-4f && p[c] <= 1.0f + 1e-4f))
+        fail(what + ": a channel outside [0, 1]: " + std::to_string(p[c]));
+}
+
+}  // namespace differential
+
+inline int fuzzDifferential(const std::uint8_t* data, std::size_t size) {
+  using namespace differential;
+  ByteChoices in(data, size);
+  std::shared_ptr<const Scene> scene;
+  try {
+    scene = randomScene(in);
+  } catch (const InputError& e) {
+    // A scene the generator should not have made: nothing to compare. IDVR_FUZZ_VERBOSE says why.
+    if (std::getenv("IDVR_FUZZ_VERBOSE")) std::fprintf(stderr, "differential: %s\n", e.what());
+    return 0;
+  }
+  if (std::getenv("IDVR_FUZZ_VERBOSE"))
+    std::fprintf(stderr, "differential: %s, %zu objects, %dx%d\n",
+                 compositingModeName(scene->compositing.mode), scene->objects.size(),
+                 scene->render.width, scene->render.height);
+  {
+    FrameRequest request;
+    request.threads = 1;
+    request.auxiliaryOutputs = true;
+    fast::FastOptions exactProxies;
+    exactProxies.embreeProxies = false;
+    const RenderResult ref = reference::makeRenderer(scene)->render(request);
+    const auto fastRenderer = fast::makeRenderer(scene, exactProxies);
+    const RenderResult fastResult = fastRenderer->render(request);
+    const std::string mode = compositingModeName(scene->compositing.mode);
+
+    // The image: every pixel within the differential suite's bound for any single pixel.
+    const ImageDifference d = compareImages(ref.image, fastResult.image, 2.0 / 255.0);
+    if (!(d.maxAbsError <= 8.0 / 255.0))
+      fail(mode + ": fast vs reference, max " + std::to_string(d.maxAbsError * 255.0) + "/255 on " +
+           std::to_string(d.fractionAbove * 100.0) + "% of the pixels above 2/255");
+    const long terminatedApart =
+        std::labs(long(ref.stats.raysTerminatedEarly) - long(fastResult.stats.raysTerminatedEarly));
+    if (terminatedApart > 1)
+      fail(mode + ": rays terminated early, reference " +
+           std::to_string(ref.stats.raysTerminatedEarly) + ", fast " +
+           std::to_string(fastResult.stats.raysTerminatedEarly));
+
+    // The AOVs: footprints and the maps derived from them are exact.
+    if (ref.aovs.size() != fastResult.aovs.size())
+      fail(mode + ": " + std::to_string(ref.aovs.size()) + " AOVs vs " +
+           std::to_string(fastResult.aovs.size()));
+    for (std::size_t i = 0; i < ref.aovs.size(); ++i) {
+      const Channel &a = ref.aovs[i], &b = fastResult.aovs[i];
+      if (a.name != b.name || a.values.size() != b.values.size())
+        fail(mode + ": AOV " + a.name + " vs " + b.name);
+      const bool rendered = a.name.rfind("vpimc.", 0) == 0;
+      for (std::size_t p = 0; p < a.values.size(); ++p) {
+        const float x = a.values[p], y = b.values[p];
+        if (std::isnan(x) && std::isnan(y)) continue;
+        if (rendered ? !(std::abs(x - y) <= 2.0f / 255.0f) : x != y)
+          fail(mode + ": AOV " + a.name + " pixel " + std::to_string(p) + ": reference " +
+               std::to_string(x) + ", fast " + std::to_string(y));
+      }
+    }
+
+    // The fast backend's own shortcuts change no pixel.
+    FrameRequest plain = request;
+    plain.auxiliaryOutputs = false;
+    expectSameImage(fastResult.image, fastRenderer->render(plain).image, mode + ": AOVs off");
+    FrameRequest twoThreads = plain;
+    twoThreads.threads = 2;
+    expectSameImage(fastResult.image, fastRenderer->render(twoThreads).image,
+                    mode + ": two threads");
+    fast::FastOptions dense = exactProxies;
+    dense.emptySpaceSkipping = false;
+    expectSameImage(fastResult.image, fast::makeRenderer(scene, dense)->render(plain).image,
+                    mode + ": empty-space skipping off");
+    expectUnitImage(fast::makeRenderer(scene)->render(plain).image, mode + ": Embree proxies");
+  }
+  return 0;
+}
+
+}  // namespace idvr::fuzz
+
+#endif  // IDVR_FUZZ_HAVE_FAST
