@@ -440,11 +440,12 @@ void ClassifyBatchImpl(const ClassifyParams& P, const ClassifyBatch& B, std::siz
     const VF value = Trilinear(d, P.field, x, y, z, &stencil, rows);
     hn::StoreU(value, d, B.value + i);
     VF g[3] = {zero, zero, zero};
+    auto override = hn::FirstN(d, 0);
     // World gradient by central differences of the trilinear field, or the override normal.
     auto gradient = [&] {
       VF gi[3];
       CentralGradient(d, P.field, x, y, z, stencil, gi);
-      const auto override = hn::RebindMask(d, hn::LoadU(di, B.hasNormal + i) != hn::Zero(di));
+      override = hn::RebindMask(d, hn::LoadU(di, B.hasNormal + i) != hn::Zero(di));
       for (int r = 0; r < 3; ++r) {
         VF w = gi[0] * hn::Set(d, P.gradientToWorld[3 * r]);
         w = hn::MulAdd(gi[1], hn::Set(d, P.gradientToWorld[3 * r + 1]), w);
@@ -487,6 +488,12 @@ void ClassifyBatchImpl(const ClassifyParams& P, const ClassifyBatch& B, std::siz
       const VF len2 = hn::MulAdd(g[2], g[2], hn::MulAdd(g[1], g[1], g[0] * g[0]));
       const auto lit = len2 > zero;
       const VF inv = one / hn::Sqrt(hn::IfThenElse(lit, len2, one));
+      // The share of the shaded colour: |g| / g_flat below g_flat (shadingWeight), 1 for a
+      // given normal.
+      VF weight = one;
+      if (P.shadingFadeInverse > 0.0f)
+        weight = hn::IfThenElse(override, one,
+                                hn::Min(one, len2 * inv * hn::Set(d, P.shadingFadeInverse)));
       const VF n[3] = {g[0] * inv, g[1] * inv, g[2] * inv};
       VF diffuse[3] = {zero, zero, zero}, specular[3] = {zero, zero, zero};
       for (int l = 0; l < L.count; ++l) {
@@ -507,7 +514,8 @@ void ClassifyBatchImpl(const ClassifyParams& P, const ClassifyBatch& B, std::siz
             hn::Set(d, P.specular), specular[c],
             colour[c] * hn::MulAdd(hn::Set(d, P.diffuse), diffuse[c], hn::Set(d, P.ambient)));
         shaded = hn::Min(hn::Max(shaded, zero), one);
-        colour[c] = hn::IfThenElse(lit, shaded, colour[c]);
+        colour[c] =
+            hn::IfThenElse(lit, hn::MulAdd(weight, shaded - colour[c], colour[c]), colour[c]);
       }
     }
     for (int c = 0; c < 3; ++c) hn::StoreU(colour[c] * alpha, d, B.premultiplied[c] + i);

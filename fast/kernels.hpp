@@ -56,6 +56,9 @@ struct ClassifyParams {
   bool gradient = false;  // world gradient (or the given normal) into the outputs
   bool shading = false;   // Blinn–Phong with the gradient (classify must be on)
   float ambient = 0, diffuse = 0, specular = 0, shininess = 0;
+  // 1 / g_flat (shadingFadeGradient; 0: none): a gradient's shading fades in over lengths 0 ..
+  // g_flat (docs/model.md 5); a given normal's is whole.
+  float shadingFadeInverse = 0;
   const RayLights* lights = nullptr;  // with shading
 };
 

@@ -167,6 +167,8 @@ class FastRenderer final : public Renderer {
       p.diffuse = sh.diffuse;
       p.specular = sh.specular;
       p.shininess = sh.shininess;
+      p.shadingFadeInverse =
+          f.field[o] && f.field[o]->shadingFade > 0.0 ? float(1.0 / f.field[o]->shadingFade) : 0.0f;
       if (obj.sparseness.scheme == SparsenessScheme::Thinning)
         f.thinning[o] = &cache_.thinning(o, f.frame.step, f.priority);
       if (obj.sparseness.scheme == SparsenessScheme::ScreenDoor)

@@ -9,6 +9,7 @@
 
 #include <tbb/parallel_for.h>
 
+#include "idvr/frame.hpp"
 #include "idvr/region_mesh.hpp"
 #include "lattice_walk.hpp"
 #include "sparseness.hpp"
@@ -27,6 +28,7 @@ FieldData makeFieldData(const Volume& volume) {
   // kernel's 32-bit gathers. The scene (and so the volume) outlives the renderer's use of it.
   static_assert(Volume::kReadSlack >= 3);
   f.view.bytes = volume.data<std::uint8_t>();
+  f.shadingFade = shadingFadeGradient(volume);
   switch (volume.type()) {
     case VoxelType::UInt8: f.view.type = FieldView::kUInt8; break;
     case VoxelType::Int16: f.view.type = FieldView::kInt16; break;

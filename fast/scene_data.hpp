@@ -28,6 +28,7 @@ struct FieldData {
   FieldView view;
   std::array<int, 3> cells{0, 0, 0};
   std::vector<float> cellMin, cellMax;
+  double shadingFade = 0.0;  // g_flat of the volume (shadingFadeGradient)
 };
 FieldData makeFieldData(const Volume& volume);
 

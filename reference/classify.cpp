@@ -56,8 +56,13 @@ Classified classifySample(const FrameContext& c, int object, const RaySample& sa
   if (look.shading) {
     glm::dvec3 n = normal ? *normal : worldGradient(field, sample.indexPos);
     const double length = glm::length(n);
-    // A flat neighbourhood has no normal: such samples are left unshaded.
-    if (length > 0.0) colour = shade(c, colour, n / length, ray.direction);
+    // A flat neighbourhood has no normal: such samples are left unshaded. Shading fades in with
+    // the gradient's length up to g_flat, so that one whose length is rounding is hardly shaded;
+    // a given normal (the countersink's) is whole.
+    if (length > 0.0) {
+      const double weight = normal ? 1.0 : shadingWeight(length, c.shadingFade[look.field]);
+      colour += weight * (shade(c, colour, n / length, ray.direction) - colour);
+    }
   }
   out.premultiplied = glm::dvec4(colour * out.alpha, out.alpha);
   return out;

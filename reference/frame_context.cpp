@@ -26,6 +26,12 @@ FrameContext makeFrameContext(const Scene& scene, const FrameRequest& request) {
   for (const Object& object : scene.objects)
     c.levelOf.push_back(int(std::lower_bound(c.levels.begin(), c.levels.end(), object.importance) -
                             c.levels.begin()));
+  c.shadingFade.assign(scene.volumes.size(), 0.0);
+  for (const Object& object : scene.objects) {
+    const int field = object.appearance.field;
+    if (field >= 0 && object.appearance.shading && c.shadingFade[field] == 0.0)
+      c.shadingFade[field] = shadingFadeGradient(c.volume(field));
+  }
   return c;
 }
 

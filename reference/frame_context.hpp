@@ -22,6 +22,8 @@ struct FrameContext {
   std::vector<double> levels;
   std::vector<int> levelOf;
   glm::dmat3 gradientToWorld{1.0};
+  // Per volume: g_flat of its step at this frame (shadingFadeGradient), for fields that shade.
+  std::vector<double> shadingFade;
 
   const Object& object(int o) const { return scene->objects[o]; }
   const Volume& volume(int index) const { return scene->volumes[index].at(frame.step); }

@@ -61,4 +61,14 @@ double gridBoundingRadius(const Grid& grid) {
   return radius;
 }
 
+double shadingFadeGradient(const Volume& field) {
+  const auto [lo, hi] = field.valueRange();
+  // The world length of one index step along each axis (the grid's spacing, turned or not).
+  const glm::dmat4& m = field.grid().indexToWorld;
+  const double spacing = std::min({glm::length(glm::dvec3(m[0])), glm::length(glm::dvec3(m[1])),
+                                   glm::length(glm::dvec3(m[2]))});
+  const double magnitude = std::max(std::abs(double(lo)), std::abs(double(hi)));
+  return spacing > 0.0 ? kShadingFadeFraction * magnitude / spacing : 0.0;
+}
+
 }  // namespace idvr

@@ -1260,6 +1260,36 @@ TEST(FastDifferential, FootprintShortcutsOnRealData) {
 // world space by the inverse transpose of the grid's linear part, which every other test has
 // diagonal, so a transposed matrix went unseen. Shading under a directional light and the
 // contour style read the world gradient.
+// Shading fades in over gradient lengths 0 .. g_flat (docs/model.md 5): on 1000 + s·z with
+// s = g_flat / 2, seen in perspective with a directional light besides the headlight, every
+// shaded sample takes half its shading in both backends.
+TEST(FastDifferential, ShadingFadesInBelowTheFlatGradient) {
+  Grid grid;
+  grid.dims = {12, 12, 16};
+  grid.spacing = glm::dvec3(1.0, 1.5, 1.0);
+  grid.indexToWorld[1][1] = 1.5;
+  Volume field(grid, VoxelType::Float32);
+  const double slope = 0.5 * 1e-4 * 1001.0;  // the largest value is about 1000 + 15 s
+  for (int k = 0; k < 16; ++k)
+    for (int j = 0; j < 12; ++j)
+      for (int i = 0; i < 12; ++i)
+        field.setValueAt(field.index(i, j, k), float(1000.0 + slope * (k + 0.3 * i)));
+  SceneBuilder b;
+  b.setRest(b.addField("f", field),
+            TransferFunction({{1000.0f, glm::vec4(0.9f, 0.5f, 0.2f, 0.0f)},
+                              {1000.4f, glm::vec4(0.9f, 0.5f, 0.2f, 0.3f)},
+                              {1001.0f, glm::vec4(0.2f, 0.6f, 0.9f, 0.3f)}}));
+  Scene scene = *b.build();
+  Light light;
+  light.headlight = false;
+  light.direction = glm::dvec3(0.4, -0.3, -1.0);
+  scene.lights.push_back(light);
+  setView(scene, View::Perspective, 32);
+  FrameRequest request;
+  request.mode = CompositingMode::Dvr;
+  expectMatch(std::make_shared<const Scene>(scene), request, "shading_fade");
+}
+
 TEST(FastDifferential, ObliqueGridsShadeByTheWorldGradient) {
   const SpheresPhantom& p = spheres().phantom;
   const double c = std::cos(0.6), s = std::sin(0.6);

@@ -91,6 +91,42 @@ TEST(ReferenceDvr, ShadingIsTwoSidedBlinnPhong) {
         << ch;
 }
 
+// Shading fades in over gradient lengths 0 .. g_flat = 1e-4 × the field's largest magnitude per
+// voxel spacing (docs/model.md 5): on 1000 + s·z seen along z with the headlight, the colour is
+// c + w (c (k_a + k_d) + k_s - c) with w = s / g_flat below g_flat and 1 above. Opaque only
+// where the central differences stay inside the grid (a face halves the gradient).
+TEST(ReferenceDvr, ShadingFadesInBelowTheFlatGradient) {
+  const glm::vec3 c(0.5f, 0.3f, 0.1f);
+  for (const double slope : {0.02, 0.05, 0.08, 0.3}) {
+    Grid grid;
+    grid.dims = {9, 9, 16};
+    Volume field(grid, VoxelType::Float32);
+    for (int k = 0; k < 16; ++k)
+      for (int j = 0; j < 9; ++j)
+        for (int i = 0; i < 9; ++i)
+          field.setValueAt(field.index(i, j, k), float(1000.0 + slope * k));
+    const float lo = float(1000.0 + slope * 2), hi = float(1000.0 + slope * 13);
+    const float ramp = float(slope * 0.5);
+    SceneBuilder b;
+    b.setRest(b.addField("f", field), TransferFunction({{lo - ramp, glm::vec4(c, 0.0f)},
+                                                        {lo, glm::vec4(c, 0.05f)},
+                                                        {hi, glm::vec4(c, 0.05f)},
+                                                        {hi + ramp, glm::vec4(c, 0.0f)}}));
+    b.orthographicAlongZ();
+    const auto scene = b.build();
+    const glm::vec4 p = reference::makeRenderer(scene)->render({}).image.at(4, 4);
+    ASSERT_GT(p.a, 0.1f) << slope;
+    const ShadingSettings& s = scene->render.shading;
+    const double flat = 1e-4 * (1000.0 + slope * 15);
+    const double weight = std::min(1.0, slope / flat);
+    for (int ch = 0; ch < 3; ++ch) {
+      const double lit = std::min(1.0, double(c[ch] * (s.ambient + s.diffuse) + s.specular));
+      EXPECT_NEAR(double(p[ch]) / double(p.a), c[ch] + weight * (lit - c[ch]), 1e-3)
+          << "slope " << slope << " channel " << ch;
+    }
+  }
+}
+
 // A grid filled with the constant 1: every lattice sample inside has the same opacity, so the
 // accumulated opacity is exactly 1 - (1 - a0)^(N dt/du) with N the number of samples.
 TEST(ReferenceDvr, ConstantSlabFollowsBeerLambert) {

@@ -32,4 +32,16 @@ double gridBoundingRadius(const Grid& grid);
 // The eight corners of that index box in world space.
 std::array<glm::dvec3, 8> gridWorldCorners(const Grid& grid);
 
+// Shading fades in over world gradient magnitudes 0 .. g_flat (docs/model.md, section 5), so that
+// a sample whose gradient vanishes but for rounding is shaded as little as that gradient is long,
+// not fully, with a normal that rounding picked. g_flat = kShadingFadeFraction × the field's
+// largest voxel magnitude (finite voxels) / its grid's smallest voxel spacing (world length): about
+// what the rounding of a float field value to single precision can make of a gradient, times 10³.
+inline constexpr double kShadingFadeFraction = 1e-4;
+double shadingFadeGradient(const Volume& field);
+// The share of the shaded colour at world gradient length `length` (> 0) for g_flat `fade`.
+inline double shadingWeight(double length, double fade) {
+  return fade > 0.0 && length < fade ? length / fade : 1.0;
+}
+
 }  // namespace idvr
