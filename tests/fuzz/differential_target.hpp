@@ -1,6 +1,7 @@
 // The differential fuzz target: the input bytes choose a small scene (grid, field and labels,
 // objects with their regions, importances, transfer functions, styles and sparseness schemes,
-// lights, sampling, compositing mode, camera, image size), which both backends render. What
+// lights, sampling, compositing mode, camera, image size; a second field, a second time step
+// with a moving proxy, more lights), which both backends render. What
 // must hold, as the differential suite demands it of its hand-made and seeded scenes
 // (tests/differential, docs/fast.md "Tolerances and why"):
 //
@@ -25,6 +26,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -41,13 +43,15 @@
 
 namespace idvr::fuzz {
 
-// The input as a stream of choices; past its end every choice is 0 (the first option).
+// The input as a stream of choices; past its end every byte is 0: the first option, and
+// chance() true, extra() false.
 class ByteChoices {
  public:
   ByteChoices(const std::uint8_t* data, std::size_t size) : data_(data), size_(size) {}
   std::uint8_t byte() { return at_ < size_ ? data_[at_++] : 0; }
-  int pick(int n) { return int(byte() % unsigned(n)); }  // 0 .. n-1, n <= 256
-  bool chance(int percent) { return pick(100) < percent; }
+  int pick(int n) { return int(byte() % unsigned(n)); }             // 0 .. n-1, n <= 256
+  bool chance(int percent) { return pick(100) < percent; }          // true past the end
+  bool extra(int percent) { return pick(100) >= 100 - percent; }    // false past the end
   double unit() { return double(byte() << 8 | byte()) / 65535.0; }  // [0, 1]
   double range(double lo, double hi) { return lo + (hi - lo) * unit(); }
 
@@ -86,10 +90,11 @@ inline Shape randomShape(ByteChoices& in, const std::array<int, 3>& dims) {
 }
 
 // The field: noise, smooth blobs over a ramp, or plateaus (exact equalities, zero gradients).
-inline Volume randomField(ByteChoices& in, const Grid& grid) {
+inline Volume randomField(ByteChoices& in, const Grid& grid,
+                          std::optional<VoxelType> sameType = std::nullopt) {
   const VoxelType types[] = {VoxelType::UInt8, VoxelType::Int16, VoxelType::UInt16,
                              VoxelType::Float32};
-  const VoxelType type = types[in.pick(4)];
+  const VoxelType type = sameType ? *sameType : types[in.pick(4)];
   Volume v(grid, type);
   const double scale = type == VoxelType::UInt8     ? 255.0
                        : type == VoxelType::Float32 ? in.range(0.01, 1000.0)
@@ -355,6 +360,51 @@ inline std::shared_ptr<const Scene> randomScene(ByteChoices& in) {
     cam.fovYDegrees = in.range(20.0, 120.0);
     scene.camera = cam;
   }
+  // Choices added since the first regression input come last and are off past the input's end,
+  // so that every earlier input keeps its scene.
+  if (in.extra(30)) {  // a second field, for some objects
+    Volume second = randomField(in, grid);
+    const auto [lo2, hi2] = second.valueRange();
+    const int field2 = addVolume("field2", std::move(second), VolumeRole::Field);
+    for (Object& o : scene.objects)
+      if (o.appearance.field >= 0 && in.extra(50)) {
+        o.appearance.field = field2;
+        o.appearance.transferFunction = randomTf(in, lo2, hi2);
+      }
+  }
+  if (in.extra(30)) {  // a second time step: new field values and labels, a moving proxy
+    scene.times = {0.0, 1.0};
+    for (VolumeSeries& series : scene.volumes) {
+      const Volume& first = *series.steps.front();
+      if (series.role == VolumeRole::Field)
+        series.steps.push_back(std::make_shared<const Volume>(randomField(in, grid, first.type())));
+      else if (in.extra(50))
+        series.steps.push_back(std::make_shared<const Volume>(randomLabels(in, grid)));
+    }
+    for (Object& o : scene.objects)
+      if (auto* proxy = std::get_if<ProxyRegion>(&o.region); proxy && in.extra(70)) {
+        ProxyKeyframe moved;
+        moved.time = 1.0;
+        moved.translate =
+            radius * glm::dvec3(in.range(-0.3, 0.3), in.range(-0.3, 0.3), in.range(-0.3, 0.3));
+        moved.rotateDegrees = glm::dvec3(in.range(-40.0, 40.0), 0.0, in.range(-40.0, 40.0));
+        moved.scale = glm::dvec3(in.range(0.7, 1.3));
+        proxy->keyframes = {ProxyKeyframe{}, moved};
+      }
+  }
+  for (int extraLights = 0; extraLights < 2 && in.extra(30); ++extraLights) {
+    Light directional;
+    directional.headlight = false;
+    directional.direction =
+        glm::dvec3(in.range(-1.0, 1.0), in.range(-1.0, 1.0), in.range(-1.0, 1.0));
+    if (glm::length(directional.direction) < 1e-3)
+      directional.direction = glm::dvec3(0.0, 0.0, 1.0);
+    directional.colour = glm::vec3(float(in.unit()), float(in.unit()), float(in.unit()));
+    scene.lights.push_back(directional);
+  }
+  for (Object& o : scene.objects)
+    if (in.extra(20))
+      o.appearance.contour.colour = glm::vec3(float(in.unit()), float(in.unit()), float(in.unit()));
   validateScene(scene);
   return std::make_shared<const Scene>(std::move(scene));
 }
@@ -399,10 +449,16 @@ inline int fuzzDifferential(const std::uint8_t* data, std::size_t size) {
     FrameRequest request;
     request.threads = 1;
     request.auxiliaryOutputs = true;
+    request.time = scene->times.back();
     fast::FastOptions exactProxies;
     exactProxies.embreeProxies = false;
     const RenderResult ref = reference::makeRenderer(scene)->render(request);
     const auto fastRenderer = fast::makeRenderer(scene, exactProxies);
+    if (scene->times.size() > 1) {  // the first step's caches first, as a player would
+      FrameRequest first = request;
+      first.time = scene->times.front();
+      fastRenderer->render(first);
+    }
     const RenderResult fastResult = fastRenderer->render(request);
     const std::string mode = compositingModeName(scene->compositing.mode);
 
