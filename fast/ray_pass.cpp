@@ -319,10 +319,14 @@ long emitEvents(const Frame& f, int x, int y, const LatticeWalker& walker, const
   }
   // Samples of a non-DVR segment in a block where they read only +0 voxels: what the kernel
   // would give them is known exactly (ZeroBlocks), so they only join their segment. Not under a
-  // screen door or thinning, whose drawn samples alone belong to a segment.
-  if (!proto.plain && proto.needs && !perSampleDrawn && f.zeroBlocks[o] &&
+  // screen door or thinning, whose drawn samples alone belong to a segment, and not when the
+  // first sample takes a countersink normal (MImP conical): a contour reads that normal, not
+  // the zero gradient, and its intensity is not 0 (found by the differential fuzz target).
+  const bool takesNormal =
+      pendingCut >= 0 && mode == CompositingMode::MimpConical && f.levelOf[o] < pendingCut;
+  if (!proto.plain && proto.needs && !perSampleDrawn && !takesNormal && f.zeroBlocks[o] &&
       f.zeroBlocks[o]->marked(piece.blockLevel, piece.cellCoordinate)) {
-    pendingCut = -1;  // consumed by the first sample; its normal would shade opacity 0
+    pendingCut = -1;  // consumed by the first sample, which takes no normal
     state.segmentOpen = true;
     state.segmentOwner = o;
     const int count = int(end - k + 1);

@@ -543,6 +543,51 @@ void expectBitwiseEqual(const Image& a, const Image& b, const std::string& what)
   EXPECT_EQ(differ, 0u) << what;
 }
 
+// MImP conical hands the first sample past a cut the countersink normal (docs/model.md 8.5). A
+// contour context reads that normal, not the field's gradient, so its intensity there is not 0
+// even where every voxel the sample reads is 0. The fast backend's zero blocks (non-DVR
+// segments over +0 voxels, known to add nothing) took such samples as zero: the contour's
+// rim along the cut went missing with skipping on (found by the differential fuzz target, in a
+// time step whose field had zeros). Here the field is 0 in front of a focus box, so the cut's
+// cone lies in zero voxels over most of its rim.
+TEST(FastDifferential, ContourPastAConicalCutReadsTheCountersinkNormalInZeroBlocks) {
+  Grid grid;
+  grid.dims = {24, 24, 40};
+  Volume field(grid, VoxelType::UInt8), labels(grid, VoxelType::UInt8);
+  for (int k = 0; k < 40; ++k)
+    for (int j = 0; j < 24; ++j)
+      for (int i = 0; i < 24; ++i) {
+        const bool focus = i >= 9 && i <= 14 && j >= 9 && j <= 14 && k >= 30 && k <= 34;
+        field.setValueAt(field.index(i, j, k), k < 26 ? 0.0f : float(60 + 5 * ((i + j) % 7)));
+        labels.setValueAt(labels.index(i, j, k), focus ? 1.0f : 0.0f);
+      }
+  SceneBuilder b;
+  const int f = b.addField("field", std::move(field));
+  const int l = b.addLabels("labels", std::move(labels));
+  b.addLabelObject("focus", 10.0, l, {1}, f, test::constantTf(glm::vec3(1.0f, 0.8f, 0.2f), 0.8f));
+  b.setRest(f, test::rampTf(10.0f, 100.0f, glm::vec3(0.3f, 0.5f, 0.9f), 0.05f));
+  b.orthographicAlongZ();
+  Scene scene = *b.build();
+  Object& rest = scene.objects.back();
+  rest.appearance.style = LocalStyle::Contour;
+  rest.appearance.contour.sharpness = 1.0f;
+  rest.appearance.contour.gradientLow = 0.0f;
+  rest.appearance.contour.gradientHigh = 0.5f;
+  scene.compositing.countersinkSlope = 1.0;
+  scene.render.sampleDistance = 0.5;
+  setView(scene, View::Perspective, 40);
+  const auto shared = std::make_shared<const Scene>(scene);
+  FrameRequest request;
+  request.mode = CompositingMode::MimpConical;
+  request.threads = 1;
+  expectMatch(shared, request, "contour_past_conical_cut_in_zero_blocks");
+  fast::FastOptions noSkip;
+  noSkip.emptySpaceSkipping = false;
+  expectBitwiseEqual(fast::makeRenderer(shared)->render(request).image,
+                     fast::makeRenderer(shared, noSkip)->render(request).image,
+                     "contour past a conical cut, skipping on vs off");
+}
+
 TEST(FastDifferential, SkippingAndThreadCountChangeNoPixel) {
   const std::uint32_t seed = testSeed();
   std::mt19937 rng(seed + 17);
