@@ -98,4 +98,13 @@ std::vector<int> Scene::ownershipOrder() const {
   return order;
 }
 
+int Scene::addVolume(const std::string& name, Volume volume, VolumeRole role) {
+  VolumeSeries series;
+  series.name = name;
+  series.role = role;
+  series.steps.push_back(std::make_shared<const Volume>(std::move(volume)));
+  volumes.push_back(std::move(series));
+  return int(volumes.size()) - 1;
+}
+
 }  // namespace idvr

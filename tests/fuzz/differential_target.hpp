@@ -239,20 +239,12 @@ inline std::shared_ptr<const Scene> randomScene(ByteChoices& in) {
   Scene scene;
   scene.file = "fuzz-differential";
   scene.times = {0.0};
-  auto addVolume = [&](const std::string& name, Volume volume, VolumeRole role) {
-    VolumeSeries series;
-    series.name = name;
-    series.role = role;
-    series.steps.push_back(std::make_shared<const Volume>(std::move(volume)));
-    scene.volumes.push_back(std::move(series));
-    return int(scene.volumes.size()) - 1;
-  };
   Volume fieldVolume = randomField(in, grid);
   const auto [lo, hi] = fieldVolume.valueRange();
   const double minSpacing = std::min({grid.spacing.x, grid.spacing.y, grid.spacing.z});
   const double gradientScale = double(std::max(hi - lo, 1e-3f)) / minSpacing;
-  const int field = addVolume("field", std::move(fieldVolume), VolumeRole::Field);
-  const int labels = addVolume("labels", randomLabels(in, grid), VolumeRole::Labels);
+  const int field = scene.addVolume("field", std::move(fieldVolume), VolumeRole::Field);
+  const int labels = scene.addVolume("labels", randomLabels(in, grid), VolumeRole::Labels);
 
   const glm::dvec3 centre = gridCentre(grid);
   const double radius = gridBoundingRadius(grid);
@@ -365,7 +357,7 @@ inline std::shared_ptr<const Scene> randomScene(ByteChoices& in) {
   if (in.extra(30)) {  // a second field, for some objects
     Volume second = randomField(in, grid);
     const auto [lo2, hi2] = second.valueRange();
-    const int field2 = addVolume("field2", std::move(second), VolumeRole::Field);
+    const int field2 = scene.addVolume("field2", std::move(second), VolumeRole::Field);
     for (Object& o : scene.objects)
       if (o.appearance.field >= 0 && in.extra(50)) {
         o.appearance.field = field2;

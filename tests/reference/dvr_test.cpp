@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <functional>
 
 #include "idvr/frame.hpp"
 #include "idvr/mesh.hpp"
@@ -44,6 +45,18 @@ TEST(ReferenceDvr, WorldGradientOfALinearFieldOnAShearedGrid) {
   }
 }
 
+// A 9 x 9 x 16 float field of value(voxel index).
+Volume floatField9x9x16(const std::function<double(const glm::dvec3&)>& value) {
+  Grid grid;
+  grid.dims = {9, 9, 16};
+  Volume field(grid, VoxelType::Float32);
+  for (int k = 0; k < 16; ++k)
+    for (int j = 0; j < 9; ++j)
+      for (int i = 0; i < 9; ++i)
+        field.setValueAt(field.index(i, j, k), float(value(glm::dvec3(i, j, k))));
+  return field;
+}
+
 // Two-sided Blinn-Phong (docs/model.md 5), on fields whose gradient is known: with the headlight
 // (l = v = h) a gradient along the view gives c (k_a + k_d) + k_s whether it points towards the
 // eye or away, one across the view gives c k_a, and one at 60 degrees c (k_a + k_d / 2) +
@@ -55,14 +68,8 @@ TEST(ReferenceDvr, ShadingIsTwoSidedBlinnPhong) {
   // them, which turns an oblique gradient): values 0.44 .. 0.545, k = 2.4 .. 12.9 on the
   // oblique field's ray below, and everywhere on the others.
   auto shadedColour = [&](glm::dvec3 gradientDirection, bool oblique = false) {
-    Grid grid;
-    grid.dims = {9, 9, 16};
-    Volume field(grid, VoxelType::Float32);
-    for (int k = 0; k < 16; ++k)
-      for (int j = 0; j < 9; ++j)
-        for (int i = 0; i < 9; ++i)
-          field.setValueAt(field.index(i, j, k),
-                           float(0.5 + 0.02 * glm::dot(gradientDirection, glm::dvec3(i, j, k))));
+    const Volume field = floatField9x9x16(
+        [&](const glm::dvec3& p) { return 0.5 + 0.02 * glm::dot(gradientDirection, p); });
     SceneBuilder b;
     b.setRest(b.addField("f", field), oblique ? TransferFunction({{0.43f, glm::vec4(c, 0.0f)},
                                                                   {0.44f, glm::vec4(c, 0.05f)},
@@ -98,13 +105,8 @@ TEST(ReferenceDvr, ShadingIsTwoSidedBlinnPhong) {
 TEST(ReferenceDvr, ShadingFadesInBelowTheFlatGradient) {
   const glm::vec3 c(0.5f, 0.3f, 0.1f);
   for (const double slope : {0.02, 0.05, 0.08, 0.3}) {
-    Grid grid;
-    grid.dims = {9, 9, 16};
-    Volume field(grid, VoxelType::Float32);
-    for (int k = 0; k < 16; ++k)
-      for (int j = 0; j < 9; ++j)
-        for (int i = 0; i < 9; ++i)
-          field.setValueAt(field.index(i, j, k), float(1000.0 + slope * k));
+    const Volume field =
+        floatField9x9x16([&](const glm::dvec3& p) { return 1000.0 + slope * p.z; });
     const float lo = float(1000.0 + slope * 2), hi = float(1000.0 + slope * 13);
     const float ramp = float(slope * 0.5);
     SceneBuilder b;

@@ -15,22 +15,11 @@ SceneBuilder::SceneBuilder() {
   rest_.region = RestRegion{};
 }
 
-namespace {
-int addVolume(Scene& scene, const std::string& name, Volume volume, VolumeRole role) {
-  VolumeSeries series;
-  series.name = name;
-  series.role = role;
-  series.steps.push_back(std::make_shared<const Volume>(std::move(volume)));
-  scene.volumes.push_back(std::move(series));
-  return int(scene.volumes.size()) - 1;
-}
-}  // namespace
-
 int SceneBuilder::addField(const std::string& name, Volume volume) {
-  return addVolume(scene_, name, std::move(volume), VolumeRole::Field);
+  return scene_.addVolume(name, std::move(volume), VolumeRole::Field);
 }
 int SceneBuilder::addLabels(const std::string& name, Volume volume) {
-  return addVolume(scene_, name, std::move(volume), VolumeRole::Labels);
+  return scene_.addVolume(name, std::move(volume), VolumeRole::Labels);
 }
 
 int SceneBuilder::addLabelObject(const std::string& name, double importance, int labelVolume,

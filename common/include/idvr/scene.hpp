@@ -205,6 +205,9 @@ struct Scene {
   // whatever its importance, since it contains everything and would leave nothing to an object
   // behind it.
   std::vector<int> ownershipOrder() const;
+  // Appends a one-step volume series (scenes built in code: tests, fuzzing, programs) and
+  // returns its index; the first one sets the grid.
+  int addVolume(const std::string& name, Volume volume, VolumeRole role);
 };
 
 }  // namespace idvr
