@@ -1299,22 +1299,16 @@ TEST(FastDifferential, FootprintShortcutsOnRealData) {
   if (compared == 0) GTEST_SKIP() << "no example scene's volumes are on this machine";
 }
 
-// ---- gaps that the December 17 mutation audit of fast/ found (docs/fast.md, "Tests") ----
-
-// A grid turned in world space (an oblique acquisition): the kernel takes the gradient to
-// world space by the inverse transpose of the grid's linear part, which every other test has
-// diagonal, so a transposed matrix went unseen. Shading under a directional light and the
-// contour style read the world gradient.
-// Shading fades in over gradient lengths 0 .. g_flat (docs/model.md 5): on 1000 + s·z with
-// s = g_flat / 2, seen in perspective with a directional light besides the headlight, every
-// shaded sample takes half its shading in both backends.
+// Shading fades in over gradient lengths 0 .. g_flat (docs/model.md 5): on 1000 + s·(z + 0.3 x),
+// |g| ≈ 1.04 s ≈ g_flat / 2, seen in perspective with a directional light besides the headlight,
+// every shaded sample takes about half its shading in both backends.
 TEST(FastDifferential, ShadingFadesInBelowTheFlatGradient) {
   Grid grid;
   grid.dims = {12, 12, 16};
   grid.spacing = glm::dvec3(1.0, 1.5, 1.0);
   grid.indexToWorld[1][1] = 1.5;
   Volume field(grid, VoxelType::Float32);
-  const double slope = 0.5 * 1e-4 * 1001.0;  // the largest value is about 1000 + 15 s
+  const double slope = 0.5 * 1e-4 * 1001.0;  // the largest value is about 1000 + 18 s
   for (int k = 0; k < 16; ++k)
     for (int j = 0; j < 12; ++j)
       for (int i = 0; i < 12; ++i)
@@ -1335,6 +1329,12 @@ TEST(FastDifferential, ShadingFadesInBelowTheFlatGradient) {
   expectMatch(std::make_shared<const Scene>(scene), request, "shading_fade");
 }
 
+// ---- gaps that the December 17 mutation audit of fast/ found (docs/fast.md, "Tests") ----
+
+// A grid turned in world space (an oblique acquisition): the kernel takes the gradient to
+// world space by the inverse transpose of the grid's linear part, which every other test has
+// diagonal, so a transposed matrix went unseen. Shading under a directional light and the
+// contour style read the world gradient.
 TEST(FastDifferential, ObliqueGridsShadeByTheWorldGradient) {
   const SpheresPhantom& p = spheres().phantom;
   const double c = std::cos(0.6), s = std::sin(0.6);
