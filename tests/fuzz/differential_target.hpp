@@ -28,6 +28,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include "fuzz/fuzz_targets.hpp"
@@ -44,16 +45,33 @@
 namespace idvr::fuzz {
 
 // The input as a stream of choices; past its end every byte is 0: the first option, and
-// chance() true, extra() false.
+// chance() true, extra() false. Each choice is a statement of its own, or one of the sequenced
+// helpers below: the order in which a function's arguments are evaluated is unspecified (GCC goes
+// from the last, Clang from the first), and the scene must not depend on the compiler.
 class ByteChoices {
  public:
   ByteChoices(const std::uint8_t* data, std::size_t size) : data_(data), size_(size) {}
   std::uint8_t byte() { return at_ < size_ ? data_[at_++] : 0; }
-  int pick(int n) { return int(byte() % unsigned(n)); }             // 0 .. n-1, n <= 256
-  bool chance(int percent) { return pick(100) < percent; }          // true past the end
-  bool extra(int percent) { return pick(100) >= 100 - percent; }    // false past the end
-  double unit() { return double(byte() << 8 | byte()) / 65535.0; }  // [0, 1]
+  int pick(int n) { return int(byte() % unsigned(n)); }           // 0 .. n-1, n <= 256
+  bool chance(int percent) { return pick(100) < percent; }        // true past the end
+  bool extra(int percent) { return pick(100) >= 100 - percent; }  // false past the end
+  double unit() {                                                 // [0, 1]
+    const int high = byte();
+    return double(high << 8 | byte()) / 65535.0;
+  }
   double range(double lo, double hi) { return lo + (hi - lo) * unit(); }
+  std::uint32_t seed() {  // 16 bits
+    const std::uint32_t high = byte();
+    return high << 8 | byte();
+  }
+  // A vector of three ranges, z drawn first: the order of the constructor calls that GCC compiled
+  // when the first inputs were found, kept so that they still make their scenes.
+  glm::dvec3 vector(const glm::dvec3& lo, const glm::dvec3& hi) {
+    const double z = range(lo.z, hi.z), y = range(lo.y, hi.y), x = range(lo.x, hi.x);
+    return {x, y, z};
+  }
+  glm::dvec3 vector(double lo, double hi) { return vector(glm::dvec3(lo), glm::dvec3(hi)); }
+  glm::vec3 colour() { return glm::vec3(vector(0.0, 1.0)); }  // float(unit()) per channel
 
  private:
   const std::uint8_t* data_;
@@ -103,7 +121,7 @@ inline Volume randomField(ByteChoices& in, const Grid& grid,
       type == VoxelType::Int16 || type == VoxelType::Float32 ? -in.range(0.0, 0.5) * scale : 0.0;
   const int kind = in.pick(3);
   // Noise from a seed the input gives: one choice per voxel would use up the input.
-  std::uint32_t noise = std::uint32_t(in.byte()) << 8 | in.byte();
+  std::uint32_t noise = in.seed();
   Shape plateaus[3];
   double plateauValue[4];
   for (int i = 0; i < 3; ++i) plateaus[i] = randomShape(in, grid.dims);
@@ -144,7 +162,7 @@ inline Volume randomField(ByteChoices& in, const Grid& grid,
 inline Volume randomLabels(ByteChoices& in, const Grid& grid) {
   Volume v(grid, VoxelType::UInt8);
   const bool noise = in.chance(20);
-  std::uint32_t state = std::uint32_t(in.byte()) << 8 | in.byte();
+  std::uint32_t state = in.seed();
   Shape shapes[3];
   for (Shape& s : shapes) s = randomShape(in, grid.dims);
   for (int k = 0; k < grid.dims[2]; ++k)
@@ -206,6 +224,120 @@ inline void randomAppearance(ByteChoices& in, Object& o, int field, float lo, fl
   s.thinningSurfaceFraction = in.range(0.05, 0.9);
 }
 
+// A value range over the span lo .. hi of a field's values.
+inline ValueRange randomRange(ByteChoices& in, int field, float lo, float hi) {
+  float a = lo + float(in.unit()) * (hi - lo), b = lo + float(in.unit()) * (hi - lo);
+  if (b < a) std::swap(a, b);
+  return ValueRange{field, a, b};
+}
+
+// Volume v on a grid m times as fine: the same world box, (n - 1)·m + 1 voxels per axis. A field
+// is interpolated trilinearly (its new voxels lie on the old trilinear field), labels take the
+// nearest old voxel; so the objects, proxies and camera of the scene stay where they were, and
+// the walk gets several macrocells per axis and blocks of agreeing macrocells.
+inline Volume refined(const Volume& v, int m, bool labels) {
+  Grid grid = v.grid();
+  for (int a = 0; a < 3; ++a) {
+    grid.dims[a] = (v.dims()[a] - 1) * m + 1;
+    grid.spacing[a] /= m;
+    grid.indexToWorld[a] /= double(m);
+  }
+  Volume out(grid, v.type());
+  for (int k = 0; k < grid.dims[2]; ++k)
+    for (int j = 0; j < grid.dims[1]; ++j)
+      for (int i = 0; i < grid.dims[0]; ++i) {
+        const int ijk[3] = {i, j, k};
+        int low[3], high[3];
+        double w[3];
+        for (int a = 0; a < 3; ++a) {
+          low[a] = ijk[a] / m;
+          high[a] = std::min(low[a] + 1, v.dims()[a] - 1);
+          w[a] = double(ijk[a] % m) / m;
+          if (labels && w[a] >= 0.5) low[a] = high[a];
+        }
+        double value = 0.0;
+        if (labels) {
+          value = v.value(low[0], low[1], low[2]);
+        } else {
+          for (int c = 0; c < 8; ++c) {
+            const int x = c & 1 ? high[0] : low[0], y = c & 2 ? high[1] : low[1],
+                      z = c & 4 ? high[2] : low[2];
+            const double weight = (c & 1 ? w[0] : 1.0 - w[0]) * (c & 2 ? w[1] : 1.0 - w[1]) *
+                                  (c & 4 ? w[2] : 1.0 - w[2]);
+            value += weight * v.value(x, y, z);
+          }
+        }
+        out.setValueAt(out.index(i, j, k), float(value));
+      }
+  return out;
+}
+
+// Choices added after the zero-block fix (251e1b9), off past the input's end like the ones
+// before them: more objects than a chunk has kernel slots (and more levels of importance),
+// value-range regions of several ranges and fields, a finer grid (several macrocells per axis,
+// coarser blocks of the walk's pyramid), larger images, a background colour and proxies of two
+// parts.
+inline void addedSince251e1b9(ByteChoices& in, Scene& scene, int labels, int field, float lo,
+                              float hi, int field2, float lo2, float hi2, double gradientScale) {
+  if (in.extra(25)) {
+    const int more = 1 + in.pick(3);
+    for (int i = 0; i < more; ++i) {
+      Object o;
+      o.name = "more" + std::to_string(i);
+      const double importances[] = {1.0, 2.0, 3.0, 5.0, 10.0, 20.0};
+      o.importance = importances[in.pick(6)];
+      const bool second = field2 >= 0 && in.chance(40);
+      const int f = second ? field2 : field;
+      const float flo = second ? lo2 : lo, fhi = second ? hi2 : hi;
+      if (in.chance(50)) {
+        std::vector<int> chosen;
+        for (int label = 1; label <= 3; ++label)
+          if (in.chance(40)) chosen.push_back(label);
+        if (chosen.empty()) chosen.push_back(1 + in.pick(3));
+        o.region = LabelRegion{labels, chosen};
+      } else {
+        o.region = ValueRangeRegion{{randomRange(in, f, flo, fhi)}};
+      }
+      randomAppearance(in, o, f, flo, fhi, gradientScale);
+      scene.objects.insert(scene.objects.end() - 1, std::move(o));  // the rest stays last
+    }
+  }
+  for (Object& o : scene.objects)
+    if (auto* region = std::get_if<ValueRangeRegion>(&o.region))
+      for (int extraRanges = 0; extraRanges < 2 && in.extra(30); ++extraRanges) {
+        const bool second = field2 >= 0 && in.chance(50);
+        region->ranges.push_back(
+            randomRange(in, second ? field2 : field, second ? lo2 : lo, second ? hi2 : hi));
+      }
+  if (in.extra(15)) {
+    const int m = 2 + in.pick(2);
+    for (VolumeSeries& series : scene.volumes)
+      for (auto& step : series.steps)
+        step = std::make_shared<const Volume>(refined(*step, m, series.role == VolumeRole::Labels));
+    if (in.chance(50)) {  // the same samples per voxel as before, or per world unit
+      scene.render.sampleDistance /= m;
+      scene.render.opacityUnitDistance /= m;
+    }
+  }
+  if (in.extra(10)) {
+    scene.render.width = 17 + in.pick(32);
+    scene.render.height = 17 + in.pick(32);
+  }
+  if (in.extra(20)) scene.render.background = in.colour();
+  // A proxy of two closed parts, apart or overlapping (where they overlap, the crossings' parity
+  // says outside): a ray crosses it four times, as it would a mesh read from a file.
+  const Grid& grid = scene.volumes[0].steps[0]->grid();
+  const glm::dvec3 centre = gridCentre(grid);
+  const double radius = gridBoundingRadius(grid);
+  for (Object& o : scene.objects)
+    if (auto* proxy = std::get_if<ProxyRegion>(&o.region); proxy && in.extra(30)) {
+      const glm::dvec3 c = centre + radius * in.vector(-0.6, 0.6);
+      const double r = radius * in.range(0.1, 0.5);
+      proxy->mesh.append(in.chance(50) ? tessellateSphere(c, r, 0.05 * r)
+                                       : tessellateBox(c - r, c + r * in.range(0.3, 1.5)));
+    }
+}
+
 inline std::shared_ptr<const Scene> randomScene(ByteChoices& in) {
   Grid grid;
   for (int a = 0; a < 3; ++a) {
@@ -214,11 +346,10 @@ inline std::shared_ptr<const Scene> randomScene(ByteChoices& in) {
   }
   glm::dmat4 placement(1.0);
   for (int a = 0; a < 3; ++a) placement[a][a] = grid.spacing[a];
-  placement[3] =
-      glm::dvec4(in.range(-20.0, 20.0), in.range(-20.0, 20.0), in.range(-20.0, 20.0), 1.0);
+  placement[3] = glm::dvec4(in.vector(-20.0, 20.0), 1.0);
   if (in.chance(25)) {  // an oblique grid: turned about a random axis
     const double angle = in.range(-3.14159, 3.14159);
-    glm::dvec3 axis(in.range(-1.0, 1.0), in.range(-1.0, 1.0), in.range(-1.0, 1.0));
+    glm::dvec3 axis = in.vector(-1.0, 1.0);
     if (glm::length(axis) < 1e-3) axis = glm::dvec3(0.0, 0.0, 1.0);
     axis = glm::normalize(axis);
     const double c = std::cos(angle), s = std::sin(angle), t = 1.0 - c;
@@ -263,24 +394,20 @@ inline std::shared_ptr<const Scene> randomScene(ByteChoices& in) {
       if (chosen.empty()) chosen.push_back(1 + in.pick(3));
       o.region = LabelRegion{labels, chosen};
     } else if (region == 1) {
-      float a = lo + float(in.unit()) * (hi - lo), b = lo + float(in.unit()) * (hi - lo);
-      if (b < a) std::swap(a, b);
-      o.region = ValueRangeRegion{{ValueRange{field, a, b}}};
+      o.region = ValueRangeRegion{{randomRange(in, field, lo, hi)}};
     } else {
       proxyTaken = true;
       ProxyRegion proxy;
-      const glm::dvec3 c = centre + radius * glm::dvec3(in.range(-0.6, 0.6), in.range(-0.6, 0.6),
-                                                        in.range(-0.6, 0.6));
+      const glm::dvec3 c = centre + radius * in.vector(-0.6, 0.6);
       const double r = radius * in.range(0.1, 0.6);
       const int shape = in.pick(3);
       if (shape == 0) {
-        proxy.mesh = tessellateBox(
-            c - r * glm::dvec3(in.range(0.3, 1.0), in.range(0.3, 1.0), in.range(0.3, 1.0)),
-            c + r * glm::dvec3(in.range(0.3, 1.0), in.range(0.3, 1.0), in.range(0.3, 1.0)));
+        const glm::dvec3 above = in.vector(0.3, 1.0), below = in.vector(0.3, 1.0);  // as GCC did
+        proxy.mesh = tessellateBox(c - r * below, c + r * above);
       } else if (shape == 1) {
         proxy.mesh = tessellateSphere(c, r, 0.05 * r);
       } else {
-        const glm::dvec3 axis(in.range(-1.0, 1.0), in.range(-1.0, 1.0), in.range(0.1, 1.0));
+        const glm::dvec3 axis = in.vector({-1.0, -1.0, 0.1}, {1.0, 1.0, 1.0});
         proxy.mesh = tessellateCylinder(c - radius * axis, c + radius * axis, r, 0.05 * r);
       }
       proxy.description = "fuzz proxy";
@@ -310,7 +437,8 @@ inline std::shared_ptr<const Scene> randomScene(ByteChoices& in) {
   if (in.chance(50)) {
     Light directional;
     directional.headlight = false;
-    directional.direction = glm::dvec3(in.range(-1.0, 1.0), in.range(-1.0, 1.0), -1.0);
+    const double y = in.range(-1.0, 1.0), x = in.range(-1.0, 1.0);
+    directional.direction = glm::dvec3(x, y, -1.0);
     directional.colour = glm::vec3(float(in.range(0.2, 1.0)));
     if (in.chance(30)) scene.lights.clear();
     scene.lights.push_back(directional);
@@ -337,27 +465,31 @@ inline std::shared_ptr<const Scene> randomScene(ByteChoices& in) {
   scene.render.height = 3 + in.pick(14);
   const int view = in.pick(3);
   if (view < 2) {
-    scene.camera =
-        orbitCamera(centre, radius * in.range(1.2, 4.0), in.range(0.0, 360.0),
-                    in.range(-89.0, 89.0), glm::dvec3(0.0, 0.0, 1.0), glm::dvec3(0.0, -1.0, 0.0),
-                    view == 0 ? Projection::Orthographic : Projection::Perspective,
-                    in.range(10.0, 90.0), radius * in.range(0.5, 2.5));
+    // Drawn from the last argument to the first, as GCC did.
+    const double orthoHeight = radius * in.range(0.5, 2.5), fov = in.range(10.0, 90.0);
+    const double elevation = in.range(-89.0, 89.0), azimuth = in.range(0.0, 360.0);
+    const double distance = radius * in.range(1.2, 4.0);
+    scene.camera = orbitCamera(
+        centre, distance, azimuth, elevation, glm::dvec3(0.0, 0.0, 1.0), glm::dvec3(0.0, -1.0, 0.0),
+        view == 0 ? Projection::Orthographic : Projection::Perspective, fov, orthoHeight);
   } else {  // from inside the grid
     Camera cam;
     cam.projection = Projection::Perspective;
-    cam.eye =
-        centre + radius * glm::dvec3(in.range(-0.5, 0.5), in.range(-0.5, 0.5), in.range(-0.5, 0.5));
-    cam.target = cam.eye + glm::dvec3(in.range(-1.0, 1.0), in.range(-1.0, 1.0), 0.5);
+    cam.eye = centre + radius * in.vector(-0.5, 0.5);
+    const double y = in.range(-1.0, 1.0), x = in.range(-1.0, 1.0);
+    cam.target = cam.eye + glm::dvec3(x, y, 0.5);
     cam.up = glm::dvec3(0.0, 0.0, 1.0);
     cam.fovYDegrees = in.range(20.0, 120.0);
     scene.camera = cam;
   }
   // Choices added since the first regression input come last and are off past the input's end,
   // so that every earlier input keeps its scene.
+  int field2 = -1;
+  float lo2 = 0.0f, hi2 = 0.0f;
   if (in.extra(30)) {  // a second field, for some objects
     Volume second = randomField(in, grid);
-    const auto [lo2, hi2] = second.valueRange();
-    const int field2 = scene.addVolume("field2", std::move(second), VolumeRole::Field);
+    std::tie(lo2, hi2) = second.valueRange();
+    field2 = scene.addVolume("field2", std::move(second), VolumeRole::Field);
     for (Object& o : scene.objects)
       if (o.appearance.field >= 0 && in.extra(50)) {
         o.appearance.field = field2;
@@ -377,9 +509,9 @@ inline std::shared_ptr<const Scene> randomScene(ByteChoices& in) {
       if (auto* proxy = std::get_if<ProxyRegion>(&o.region); proxy && in.extra(70)) {
         ProxyKeyframe moved;
         moved.time = 1.0;
-        moved.translate =
-            radius * glm::dvec3(in.range(-0.3, 0.3), in.range(-0.3, 0.3), in.range(-0.3, 0.3));
-        moved.rotateDegrees = glm::dvec3(in.range(-40.0, 40.0), 0.0, in.range(-40.0, 40.0));
+        moved.translate = radius * in.vector(-0.3, 0.3);
+        const double turnZ = in.range(-40.0, 40.0), turnX = in.range(-40.0, 40.0);
+        moved.rotateDegrees = glm::dvec3(turnX, 0.0, turnZ);
         moved.scale = glm::dvec3(in.range(0.7, 1.3));
         proxy->keyframes = {ProxyKeyframe{}, moved};
       }
@@ -387,16 +519,15 @@ inline std::shared_ptr<const Scene> randomScene(ByteChoices& in) {
   for (int extraLights = 0; extraLights < 2 && in.extra(30); ++extraLights) {
     Light directional;
     directional.headlight = false;
-    directional.direction =
-        glm::dvec3(in.range(-1.0, 1.0), in.range(-1.0, 1.0), in.range(-1.0, 1.0));
+    directional.direction = in.vector(-1.0, 1.0);
     if (glm::length(directional.direction) < 1e-3)
       directional.direction = glm::dvec3(0.0, 0.0, 1.0);
-    directional.colour = glm::vec3(float(in.unit()), float(in.unit()), float(in.unit()));
+    directional.colour = in.colour();
     scene.lights.push_back(directional);
   }
   for (Object& o : scene.objects)
-    if (in.extra(20))
-      o.appearance.contour.colour = glm::vec3(float(in.unit()), float(in.unit()), float(in.unit()));
+    if (in.extra(20)) o.appearance.contour.colour = in.colour();
+  addedSince251e1b9(in, scene, labels, field, lo, hi, field2, lo2, hi2, gradientScale);
   validateScene(scene);
   return std::make_shared<const Scene>(std::move(scene));
 }
@@ -434,9 +565,10 @@ inline int fuzzDifferential(const std::uint8_t* data, std::size_t size) {
     return 0;
   }
   if (std::getenv("IDVR_FUZZ_VERBOSE"))
-    std::fprintf(stderr, "differential: %s, %zu objects, %dx%d\n",
+    std::fprintf(stderr, "differential: %s, %zu objects, %dx%d, grid %dx%dx%d\n",
                  compositingModeName(scene->compositing.mode), scene->objects.size(),
-                 scene->render.width, scene->render.height);
+                 scene->render.width, scene->render.height, scene->volumes[0].steps[0]->dims()[0],
+                 scene->volumes[0].steps[0]->dims()[1], scene->volumes[0].steps[0]->dims()[2]);
   {
     FrameRequest request;
     request.threads = 1;

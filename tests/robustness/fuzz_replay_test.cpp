@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -102,5 +103,59 @@ TEST(FuzzReplay, ValidSeedsReachTheReaders) {
   idvr::fuzz::writeBytes(off, mesh.data() + 1, mesh.size() - 1);
   EXPECT_EQ(idvr::readMesh(off).triangles.size(), 4u);
 }
+
+#if defined(IDVR_FUZZ_HAVE_FAST)
+std::uint64_t fnv1a(const std::uint8_t* bytes, std::size_t size) {
+  std::uint64_t h = 1469598103934665603ull;
+  for (std::size_t i = 0; i < size; ++i) h = (h ^ bytes[i]) * 1099511628211ull;
+  return h;
+}
+
+std::shared_ptr<const idvr::Scene> differentialScene(const std::string& regression) {
+  const auto bytes =
+      readAll(fs::path(IDVR_SOURCE_DIR) / "tests/fuzz/regressions/differential" / regression);
+  idvr::fuzz::ByteChoices in(bytes.data(), bytes.size());
+  return idvr::fuzz::differential::randomScene(in);
+}
+
+// The differential target's regression inputs still make the scenes they were found in (by a
+// GCC build): choices added to the generator since are off past an input's end, and every choice
+// is sequenced, so that neither a new choice nor the compiler's order of evaluating arguments
+// changes an old input's scene. The values are those the inputs gave when they were found.
+TEST(DifferentialFuzzScenes, RegressionInputsMakeTheScenesTheyWereFoundIn) {
+  using idvr::CompositingMode;
+  {
+    const auto scene = differentialScene("lit-by-a-rounding-gradient-zero-shading-coefficients");
+    const idvr::Volume& field = *scene->volumes[0].steps[0];
+    EXPECT_EQ(field.dims(), (std::array<int, 3>{3, 6, 8}));
+    EXPECT_EQ(field.type(), idvr::VoxelType::UInt8);
+    EXPECT_EQ(fnv1a(field.data<std::uint8_t>(), field.byteCount()), 17231429744238038922ull);
+    EXPECT_EQ(scene->objects.size(), 3u);
+    EXPECT_EQ(scene->compositing.mode, CompositingMode::Dvr);
+    EXPECT_EQ(scene->render.shading.ambient + scene->render.shading.diffuse +
+                  scene->render.shading.specular,
+              0.0f);
+    EXPECT_EQ(scene->render.width * 100 + scene->render.height, 303);
+    EXPECT_NEAR(scene->camera.eye.x, -1.2205325398641942, 1e-9);
+    EXPECT_NEAR(scene->camera.eye.z, 13.695629973663717, 1e-9);
+    EXPECT_NEAR(scene->camera.target.y, -1.2753871976806295, 1e-9);
+  }
+  {
+    const auto scene = differentialScene("contour-past-a-conical-cut-in-zero-voxels");
+    ASSERT_EQ(scene->volumes[0].steps.size(), 2u);
+    const idvr::Volume& later = *scene->volumes[0].steps[1];
+    EXPECT_EQ(later.dims(), (std::array<int, 3>{5, 7, 4}));
+    EXPECT_EQ(fnv1a(later.data<std::uint8_t>(), later.byteCount()), 11313563269842647955ull);
+    EXPECT_EQ(scene->objects.size(), 4u);
+    EXPECT_EQ(scene->objects.back().appearance.style, idvr::LocalStyle::Contour);
+    EXPECT_EQ(scene->compositing.mode, CompositingMode::MimpConical);
+    EXPECT_NEAR(scene->compositing.countersinkSlope, 2.8256809338521403, 1e-12);
+    EXPECT_EQ(scene->render.width * 100 + scene->render.height, 1513);
+    EXPECT_NEAR(scene->camera.eye.x, -12.020143058873227, 1e-9);
+    EXPECT_NEAR(scene->camera.eye.y, 12.425140854144981, 1e-9);
+    EXPECT_NEAR(scene->camera.orthoHeight, 2.5783187359247846, 1e-9);
+  }
+}
+#endif
 
 }  // namespace
