@@ -272,11 +272,28 @@ inline Volume refined(const Volume& v, int m, bool labels) {
   return out;
 }
 
+// The slice `index` of axis `axis` of v: one voxel along that axis (its step is 0 in the kernel,
+// and the grid's slab one voxel thin), where it was.
+inline Volume slice(const Volume& v, int axis, int index) {
+  Grid grid = v.grid();
+  grid.dims[axis] = 1;
+  grid.indexToWorld[3] += double(index) * grid.indexToWorld[axis];
+  Volume out(grid, v.type());
+  for (int k = 0; k < grid.dims[2]; ++k)
+    for (int j = 0; j < grid.dims[1]; ++j)
+      for (int i = 0; i < grid.dims[0]; ++i) {
+        int from[3] = {i, j, k};
+        from[axis] = index;
+        out.setValueAt(out.index(i, j, k), v.value(from[0], from[1], from[2]));
+      }
+  return out;
+}
+
 // Choices added after the zero-block fix (251e1b9), off past the input's end like the ones
 // before them: more objects than a chunk has kernel slots (and more levels of importance),
 // value-range regions of several ranges and fields, a finer grid (several macrocells per axis,
-// coarser blocks of the walk's pyramid), larger images, a background colour and proxies of two
-// parts.
+// coarser blocks of the walk's pyramid), a grid one voxel thin along an axis, larger images, a
+// background colour and proxies of two parts.
 inline void addedSince251e1b9(ByteChoices& in, Scene& scene, int labels, int field, float lo,
                               float hi, int field2, float lo2, float hi2, double gradientScale) {
   if (in.extra(25)) {
@@ -318,6 +335,13 @@ inline void addedSince251e1b9(ByteChoices& in, Scene& scene, int labels, int fie
       scene.render.sampleDistance /= m;
       scene.render.opacityUnitDistance /= m;
     }
+  }
+  if (in.extra(10)) {
+    const int axis = in.pick(3);
+    const int index = in.pick(scene.volumes[0].steps[0]->dims()[axis]);
+    for (VolumeSeries& series : scene.volumes)
+      for (auto& step : series.steps)
+        step = std::make_shared<const Volume>(slice(*step, axis, index));
   }
   if (in.extra(10)) {
     scene.render.width = 17 + in.pick(32);
