@@ -183,17 +183,18 @@ inline Volume randomLabels(ByteChoices& in, const Grid& grid) {
 
 // 2 to 6 points over the field's values and a little beyond, at least 4% of the span apart (a
 // steeper function would turn the kernel's float rounding of the value into more than the
-// images' bound).
-inline TransferFunction randomTf(ByteChoices& in, float lo, float hi) {
+// images' bound); or `count` points, closer together when there are more than 6.
+inline TransferFunction randomTf(ByteChoices& in, float lo, float hi, int count = 0) {
   // A floor of 1e-3 of the values' magnitude keeps the points apart in float.
   const float span = std::max(hi - lo, 1e-3f * std::max({1.0f, std::abs(lo), std::abs(hi)}));
   std::vector<ControlPoint> points;
-  const int count = 2 + in.pick(5);
+  if (count == 0) count = 2 + in.pick(5);
+  const double widest = count > 6 ? 0.07 : 0.5;
   float v = lo - 0.1f * span + float(in.range(0.0, 0.3)) * span;
   for (int i = 0; i < count; ++i) {
     const float alpha = in.chance(30) ? 0.0f : float(in.unit());
     points.push_back({v, {float(in.unit()), float(in.unit()), float(in.unit()), alpha}});
-    v += span * float(in.range(0.04, 0.5));
+    v += span * float(in.range(0.04, widest));
   }
   return TransferFunction(points);
 }
@@ -293,7 +294,9 @@ inline Volume slice(const Volume& v, int axis, int index) {
 // before them: more objects than a chunk has kernel slots (and more levels of importance),
 // value-range regions of several ranges and fields, a finer grid (several macrocells per axis,
 // coarser blocks of the walk's pyramid), a grid one voxel thin along an axis, larger images, a
-// background colour and proxies of two parts.
+// background colour, proxies of two parts, transfer functions of one point or of more points
+// than a vector has lanes (the kernel's table search, not its register-held function), and an
+// orthographic camera inside the grid.
 inline void addedSince251e1b9(ByteChoices& in, Scene& scene, int labels, int field, float lo,
                               float hi, int field2, float lo2, float hi2, double gradientScale) {
   if (in.extra(25)) {
@@ -360,6 +363,27 @@ inline void addedSince251e1b9(ByteChoices& in, Scene& scene, int labels, int fie
       proxy->mesh.append(in.chance(50) ? tessellateSphere(c, r, 0.05 * r)
                                        : tessellateBox(c - r, c + r * in.range(0.3, 1.5)));
     }
+  for (Object& o : scene.objects)
+    if (o.appearance.field >= 0 && !o.appearance.transferFunction.empty() && in.extra(15)) {
+      const auto [flo, fhi] = scene.volumes[std::size_t(o.appearance.field)].steps[0]->valueRange();
+      if (in.chance(20)) {
+        const float alpha = float(in.unit());
+        const glm::vec3 rgb = in.colour();
+        o.appearance.transferFunction =
+            TransferFunction({ControlPoint{flo + float(in.unit()) * (fhi - flo), {rgb, alpha}}});
+      } else {
+        o.appearance.transferFunction = randomTf(in, flo, fhi, 9 + in.pick(24));
+      }
+    }
+  if (in.extra(10)) {
+    Camera cam;
+    cam.projection = Projection::Orthographic;
+    cam.eye = centre + radius * in.vector(-0.5, 0.5);
+    cam.target = cam.eye + in.vector({-1.0, -1.0, 0.2}, {1.0, 1.0, 1.0});
+    cam.up = glm::dvec3(0.0, 0.0, 1.0);
+    cam.orthoHeight = radius * in.range(0.2, 2.0);
+    scene.camera = cam;
+  }
 }
 
 inline std::shared_ptr<const Scene> randomScene(ByteChoices& in) {
