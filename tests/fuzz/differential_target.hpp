@@ -12,7 +12,7 @@
 //   * every footprint and importance AOV the same bit for bit, VPImC's rendered opacities within
 //     2/255;
 //   * the fast image the same bit for bit with AOVs off, with two threads, and with empty-space
-//     skipping off;
+//     skipping off; image, AOVs and rays terminated early the same with every shortcut off;
 //   * the fast backend with Embree proxies gives a finite image in [0, 1].
 //
 // A broken promise prints what differs to stderr and aborts: libFuzzer keeps the input, and
@@ -676,6 +676,29 @@ inline int fuzzDifferential(const std::uint8_t* data, std::size_t size) {
     dense.emptySpaceSkipping = false;
     expectSameImage(fastResult.image, fast::makeRenderer(scene, dense)->render(plain).image,
                     mode + ": empty-space skipping off");
+    // Every shortcut off (skipping, the live-region clip, sample skipping, region hulls, the
+    // cut-zone walk, the greatest-last-depth search, settled coverage): the same image, AOVs and
+    // rays terminated early, bit for bit, as each shortcut claims (docs/fast.md).
+    fast::FastOptions plainest = dense;
+    plainest.liveRegionClip = false;
+    plainest.sampleSkipping = false;
+    plainest.embreeRegionHulls = false;
+    plainest.cutZoneWalk = false;
+    plainest.greatestLastDepthSearch = false;
+    plainest.settleCoverage = false;
+    const RenderResult everyStep = fast::makeRenderer(scene, plainest)->render(request);
+    expectSameImage(fastResult.image, everyStep.image, mode + ": every shortcut off");
+    if (everyStep.stats.raysTerminatedEarly != fastResult.stats.raysTerminatedEarly)
+      fail(mode + ": every shortcut off changed the rays terminated early");
+    if (everyStep.aovs.size() != fastResult.aovs.size())
+      fail(mode + ": every shortcut off changed the number of AOVs");
+    for (std::size_t i = 0; i < fastResult.aovs.size(); ++i)
+      for (std::size_t p = 0; p < fastResult.aovs[i].values.size(); ++p) {
+        const float x = fastResult.aovs[i].values[p], y = everyStep.aovs[i].values[p];
+        if (!(x == y || (std::isnan(x) && std::isnan(y))))
+          fail(mode + ": every shortcut off changed AOV " + fastResult.aovs[i].name + " pixel " +
+               std::to_string(p));
+      }
     expectUnitImage(fast::makeRenderer(scene)->render(plain).image, mode + ": Embree proxies");
   }
   return 0;
