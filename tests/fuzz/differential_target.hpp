@@ -13,6 +13,9 @@
 //     2/255;
 //   * the fast image the same bit for bit with AOVs off, with two threads, and with empty-space
 //     skipping off; image, AOVs and rays terminated early the same with every shortcut off;
+//   * a second frame of the same fast renderer (another view, mode, size or step, when the input
+//     asks for one) the same bit for bit, AOVs included, as a fresh renderer's, and within the
+//     bounds above of the reference's;
 //   * the fast backend with Embree proxies gives a finite image in [0, 1].
 //
 // A broken promise prints what differs to stderr and aborts: libFuzzer keeps the input, and
@@ -36,6 +39,7 @@
 #include "idvr/frame.hpp"
 #include "idvr/image.hpp"
 #include "idvr/mesh.hpp"
+#include "idvr/render.hpp"
 #include "idvr/scene.hpp"
 #include "idvr/scene_io.hpp"
 #include "idvr/volume.hpp"
@@ -386,7 +390,10 @@ inline void addedSince251e1b9(ByteChoices& in, Scene& scene, int labels, int fie
   }
 }
 
-inline std::shared_ptr<const Scene> randomScene(ByteChoices& in) {
+// `another`: a second frame for the same renderer (another view, mode, size or step), when the
+// input asks for one; its choices are drawn whether or not the caller wants it.
+inline std::shared_ptr<const Scene> randomScene(ByteChoices& in,
+                                                std::optional<FrameRequest>* another = nullptr) {
   Grid grid;
   for (int a = 0; a < 3; ++a) {
     grid.dims[a] = 2 + in.pick(11);
@@ -577,6 +584,24 @@ inline std::shared_ptr<const Scene> randomScene(ByteChoices& in) {
     if (in.extra(20)) o.appearance.contour.colour = in.colour();
   addedSince251e1b9(in, scene, labels, field, lo, hi, field2, lo2, hi2, gradientScale);
   validateScene(scene);
+  if (in.extra(30)) {
+    FrameRequest second;
+    const double orthoHeight = radius * in.range(0.5, 2.5), fov = in.range(10.0, 90.0);
+    const double elevation = in.range(-89.0, 89.0), azimuth = in.range(0.0, 360.0);
+    const double distance = radius * in.range(1.2, 4.0);
+    const bool orthographic = in.chance(50);
+    second.camera = orbitCamera(
+        centre, distance, azimuth, elevation, glm::dvec3(0.0, 0.0, 1.0), glm::dvec3(0.0, -1.0, 0.0),
+        orthographic ? Projection::Orthographic : Projection::Perspective, fov, orthoHeight);
+    second.camera->validate();
+    if (in.chance(50)) second.mode = CompositingMode(in.pick(6));
+    if (in.chance(30)) {
+      second.width = 3 + in.pick(20);
+      second.height = 3 + in.pick(20);
+    }
+    second.time = in.chance(50) ? scene.times.front() : scene.times.back();
+    if (another) *another = second;
+  }
   return std::make_shared<const Scene>(std::move(scene));
 }
 
@@ -592,6 +617,16 @@ inline void expectSameImage(const Image& a, const Image& b, const std::string& w
   }
 }
 
+inline void expectSameAovs(const RenderResult& a, const RenderResult& b, const std::string& what) {
+  if (a.aovs.size() != b.aovs.size()) fail(what + " changed the number of AOVs");
+  for (std::size_t i = 0; i < a.aovs.size(); ++i)
+    for (std::size_t p = 0; p < a.aovs[i].values.size(); ++p) {
+      const float x = a.aovs[i].values[p], y = b.aovs[i].values[p];
+      if (!(x == y || (std::isnan(x) && std::isnan(y))))
+        fail(what + " changed AOV " + a.aovs[i].name + " pixel " + std::to_string(p));
+    }
+}
+
 inline void expectUnitImage(const Image& image, const std::string& what) {
   for (const glm::vec4& p : image.pixels())
     for (int c = 0; c < 4; ++c)
@@ -605,8 +640,9 @@ inline int fuzzDifferential(const std::uint8_t* data, std::size_t size) {
   using namespace differential;
   ByteChoices in(data, size);
   std::shared_ptr<const Scene> scene;
+  std::optional<FrameRequest> another;
   try {
-    scene = randomScene(in);
+    scene = randomScene(in, &another);
   } catch (const InputError& e) {
     // A scene the generator should not have made: nothing to compare. IDVR_FUZZ_VERBOSE says why.
     if (std::getenv("IDVR_FUZZ_VERBOSE")) std::fprintf(stderr, "differential: %s\n", e.what());
@@ -690,16 +726,31 @@ inline int fuzzDifferential(const std::uint8_t* data, std::size_t size) {
     expectSameImage(fastResult.image, everyStep.image, mode + ": every shortcut off");
     if (everyStep.stats.raysTerminatedEarly != fastResult.stats.raysTerminatedEarly)
       fail(mode + ": every shortcut off changed the rays terminated early");
-    if (everyStep.aovs.size() != fastResult.aovs.size())
-      fail(mode + ": every shortcut off changed the number of AOVs");
-    for (std::size_t i = 0; i < fastResult.aovs.size(); ++i)
-      for (std::size_t p = 0; p < fastResult.aovs[i].values.size(); ++p) {
-        const float x = fastResult.aovs[i].values[p], y = everyStep.aovs[i].values[p];
-        if (!(x == y || (std::isnan(x) && std::isnan(y))))
-          fail(mode + ": every shortcut off changed AOV " + fastResult.aovs[i].name + " pixel " +
-               std::to_string(p));
-      }
+    expectSameAovs(fastResult, everyStep, mode + ": every shortcut off");
     expectUnitImage(fast::makeRenderer(scene)->render(plain).image, mode + ": Embree proxies");
+
+    // A second frame of the same renderer (another view, mode, size or step) is the frame a fresh
+    // renderer draws, bit for bit, AOVs included: nothing of the first frame's caches is stale.
+    // And it agrees with the reference as the first one does.
+    if (another) {
+      FrameRequest next = *another;
+      next.threads = 1;
+      next.auxiliaryOutputs = true;
+      const RenderResult again = fastRenderer->render(next);
+      const RenderResult fresh = fast::makeRenderer(scene, exactProxies)->render(next);
+      const std::string what =
+          mode + ", then " + compositingModeName(next.mode.value_or(scene->compositing.mode));
+      expectSameImage(fresh.image, again.image, what + ": the renderer's earlier frames");
+      expectSameAovs(fresh, again, what + ": the renderer's earlier frames");
+      const RenderResult ref2 = reference::makeRenderer(scene)->render(next);
+      const ImageDifference d2 = compareImages(ref2.image, again.image, 2.0 / 255.0);
+      if (!(d2.maxAbsError <= 8.0 / 255.0))
+        fail(what + ": fast vs reference in the second frame, max " +
+             std::to_string(d2.maxAbsError * 255.0) + "/255");
+      if (std::labs(long(ref2.stats.raysTerminatedEarly) - long(again.stats.raysTerminatedEarly)) >
+          1)
+        fail(what + ": rays terminated early in the second frame");
+    }
   }
   return 0;
 }
