@@ -49,6 +49,17 @@ inline glm::dvec4 modulate(const glm::dvec4& rgba, double level, bool saturation
 
 inline void over(glm::dvec4& acc, const glm::dvec4& s) { acc += (1.0 - acc.a) * s; }
 
+// `over` for the classified sample in lane i of slot r. An opacity of 1/2 or more goes in through
+// the kernel's transmittance, (1 - A)·τ left: float's 1 - α has lost those digits (to exactly 0
+// below 2^-25), and the reference's double keeps them, so that its ray stops at an
+// early-termination threshold of 1 only where the fast one does (found by the differential fuzz
+// target).
+inline void overSample(glm::dvec4& acc, const Slot& r, int i) {
+  const double keep = 1.0 - acc.a, alpha = r.pre[3][i];
+  for (int c = 0; c < 3; ++c) acc[c] += keep * double(r.pre[c][i]);
+  acc.a = alpha < 0.5 ? acc.a + keep * alpha : 1.0 - keep * double(r.transmittance[i]);
+}
+
 // The accumulators of one ray, with the pending segment of a non-DVR style reduced as its
 // samples arrive (each style's reduction in sample order, as the reference's loops).
 class Compositor {
@@ -63,7 +74,7 @@ class Compositor {
       flush();
       if (!e.needs) return;  // skipped or invisible: adds exactly zero, is not classified
       ++result.classified;
-      over(target(e.occluding), glm::dvec4(r->pre[0][i], r->pre[1][i], r->pre[2][i], r->pre[3][i]));
+      overSample(target(e.occluding), *r, i);
       return;
     }
     if (count_ > 0 && (e.owner != object_ || e.level != level_ || e.occluding != occluding_))
@@ -82,7 +93,7 @@ class Compositor {
       return;
     }
     if (!(e.needs & kNeedValue)) return;  // no field: every style gives zero
-    over(seg_.dvr, glm::dvec4(r->pre[0][i], r->pre[1][i], r->pre[2][i], r->pre[3][i]));
+    overSample(seg_.dvr, *r, i);
     seg_.maxValue = std::max(seg_.maxValue, r->value[i]);
     const double a = r->tf[3][i];
     seg_.weighted += glm::dvec3(r->tf[0][i], r->tf[1][i], r->tf[2][i]) * a;
@@ -107,7 +118,7 @@ class Compositor {
     for (int i = 0; i < e.count; ++i) {
       const int lane = e.lane + i;
       ++result.classified;
-      over(acc, glm::dvec4(r.pre[0][lane], r.pre[1][lane], r.pre[2][lane], r.pre[3][lane]));
+      overSample(acc, r, lane);
       if (result.colour.a >= threshold && ray.depth(e.k + i) >= occludingUntil) {
         result.terminated = true;
         return e.k + i;
@@ -126,7 +137,7 @@ class Compositor {
     for (int i = 0; i < e.count; ++i) {
       const int lane = e.lane + i;
       ++result.classified;
-      over(acc, glm::dvec4(r.pre[0][lane], r.pre[1][lane], r.pre[2][lane], r.pre[3][lane]));
+      overSample(acc, r, lane);
       if (acc.a >= threshold) return;
     }
   }

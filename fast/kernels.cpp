@@ -405,21 +405,31 @@ HWY_INLINE VF PowUnit(DF d, VF x, float e) {
   return hn::IfThenElseZero(x > hn::Zero(d), r);
 }
 
-// 1 - (1 - a)^e for a in [0, 1), without cancellation for the small opacities of thin steps.
+// 1 - (1 - a)^e for a in [0, 1), without cancellation for the small opacities of thin steps,
+// and the step's transmittance (1 - a)^e itself, without cancellation for the opacities near 1
+// of thick ones (in float, 1 - alpha would round a transmittance below 2^-25 to 0, and the ray's
+// opacity to exactly 1, where the reference's double leaves it below: a ray that stops at an
+// early-termination threshold of 1 in one backend and not in the other).
 // e = 2^-m (the default Δt/Δu is 1/2): with r_j = (1 - a)^(2^-j), 1 - r_m = a / Π_j (1 + r_j),
-// square roots only. Otherwise -expm1(e · log1p(-a)).
-HWY_INLINE VF OpacityCorrection(DF d, VF a, float e) {
-  if (e == 1.0f) return a;
+// square roots only. Otherwise -expm1(e · log1p(-a)) and exp(e · log1p(-a)).
+HWY_INLINE VF OpacityCorrection(DF d, VF a, float e, VF& transmittance) {
+  const VF one = hn::Set(d, 1.0f);
+  if (e == 1.0f) {
+    transmittance = one - a;
+    return a;
+  }
   if (e == 0.5f || e == 0.25f || e == 0.125f) {
-    const VF one = hn::Set(d, 1.0f);
     VF r = one - a, denominator = one;
     for (float f = 1.0f; f > e; f *= 0.5f) {
       r = hn::Sqrt(r);
       denominator = denominator * (one + r);
     }
+    transmittance = r;
     return a / denominator;
   }
-  return hn::Zero(d) - hn::Expm1(d, hn::Set(d, e) * hn::Log1p(d, hn::Zero(d) - a));
+  const VF exponent = hn::Set(d, e) * hn::Log1p(d, hn::Zero(d) - a);
+  transmittance = hn::Exp(d, exponent);
+  return hn::Zero(d) - hn::Expm1(d, exponent);
 }
 
 void ClassifyBatchImpl(const ClassifyParams& P, const ClassifyBatch& B, std::size_t count) {
@@ -475,10 +485,15 @@ void ClassifyBatchImpl(const ClassifyParams& P, const ClassifyBatch& B, std::siz
     }
     for (int c = 0; c < 4; ++c) hn::StoreU(rgba[c], d, B.tf[c] + i);
     const VF a0 = rgba[3];
+    VF transmittance;
     VF alpha = OpacityCorrection(d, hn::Min(hn::Max(a0, zero), hn::Set(d, 0.99999994f)),
-                                 P.opacityExponent);
+                                 P.opacityExponent, transmittance);
     alpha = hn::IfThenElse(a0 >= one, one, alpha);
     alpha = hn::IfThenElseZero(a0 > zero, alpha);
+    if (B.transmittance) {
+      transmittance = hn::IfThenElseZero(a0 < one, transmittance);
+      hn::StoreU(hn::IfThenElse(a0 > zero, transmittance, one), d, B.transmittance + i);
+    }
     VF colour[3] = {rgba[0], rgba[1], rgba[2]};
     // Shading only changes lanes that have opacity: colour · 0 is 0 either way.
     const bool shade = P.shading && !hn::AllFalse(d, alpha > zero);

@@ -71,7 +71,9 @@ struct ClassifyBatch {
   float* value;             // interpolated field value
   float* tf[4];             // transfer function RGBA after the opacity/saturation level
   float* premultiplied[4];  // shaded colour · alpha, alpha (alpha step-corrected)
-  float* gradient[3];       // world gradient, or the override normal
+  // 1 - alpha, computed without its cancellation near alpha = 1 (null: not written)
+  float* transmittance = nullptr;
+  float* gradient[3];  // world gradient, or the override normal
 };
 
 void classifyBatch(const ClassifyParams& params, const ClassifyBatch& batch, std::size_t count);

@@ -22,7 +22,7 @@ struct Slot {
   int object = -1;
   std::uint8_t needs = 0;
   std::size_t count = 0;
-  std::vector<float> pos[3], level, normal[3], value, tf[4], pre[4], grad[3];
+  std::vector<float> pos[3], level, normal[3], value, tf[4], pre[4], transmittance, grad[3];
   std::vector<std::int32_t> hasNormal;
 
   void allocate(std::size_t lanes) {
@@ -30,6 +30,7 @@ struct Slot {
          {&pos[0], &pos[1], &pos[2], &level, &normal[0], &normal[1], &normal[2], &value, &tf[0],
           &tf[1], &tf[2], &tf[3], &pre[0], &pre[1], &pre[2], &pre[3], &grad[0], &grad[1], &grad[2]})
       v->assign(lanes, 0.0f);
+    transmittance.assign(lanes, 1.0f);
     hasNormal.assign(lanes, 0);
   }
   int push(const glm::dvec3& p, float lvl) {

@@ -142,16 +142,19 @@ void runKernels(const Frame& f, Scratch& sc) {
       io.tf[c] = slot.tf[c].data();
       io.premultiplied[c] = slot.pre[c].data();
     }
+    io.transmittance = slot.transmittance.data();
     classifyBatch(p, io, padded);
     for (int pass = 1; pass < f.kernelPasses; ++pass) classifyBatch(p, io, padded);  // to price it
     // Colours the kernel did not write are zero, as the styles expect of samples that need
     // only the value. Gradients it did not write are never read: an event whose samples need
     // the gradient has put kNeedGradient into its slot's needs.
-    if (!p.classify)
+    if (!p.classify) {
       for (int c = 0; c < 4; ++c) {
         std::fill_n(slot.tf[c].begin(), n, 0.0f);
         std::fill_n(slot.pre[c].begin(), n, 0.0f);
       }
+      std::fill_n(slot.transmittance.begin(), n, 1.0f);
+    }
   }
 }
 

@@ -169,5 +169,60 @@ TEST(ClassifyKernel, ValuesAndGradientsMatchDoublePrecisionOnEveryTargetAndType)
   EXPECT_GE(targets, 2);
 }
 
+// The step-corrected opacity α = 1 - (1 - a)^e and the transmittance τ = (1 - a)^e against
+// double precision, for each of the kernel's three ways (e = 1, e = 2^-m by square roots, any
+// other e by log1p and exp), opacities from 10^-4 to the largest float below 1. α within float
+// rounding, and τ within 10^-5 of itself: where float's 1 - α has lost every digit (a = 0.99988
+// and e = 1.93 give τ = 2.8·10^-8, and α rounds to exactly 1), the compositor takes τ
+// (fast/compositor.hpp, overSample). Fails with τ computed as 1 - α.
+TEST(ClassifyKernel, OpacityAndTransmittanceMatchDoublePrecisionOnEveryTarget) {
+  std::mt19937 rng(1);
+  const TestField field = makeField(fast::FieldView::kUInt8, {4, 4, 4}, rng);
+  const float values[2] = {-1.0f, 1000.0f};
+  const std::int32_t binStart[1] = {1};
+  constexpr std::size_t kCount = 4 * fast::kMaxLanes;
+  std::vector<float> pos(kCount, 1.5f), level(kCount, 1.0f), zeros(kCount, 0.0f), out[14];
+  for (auto& o : out) o.assign(kCount, -1.0f);
+  std::vector<std::int32_t> hasNormal(kCount, 0);
+  const int targets = forEachHighwayTarget([&](std::int64_t target) {
+    for (const float e : {1.0f, 0.5f, 0.25f, 1.93f, 3.0f, 0.3f})
+      for (const float a : {1e-4f, 0.3f, 0.5f, 0.9f, 0.9998779f, 0.99999994f}) {
+        float alpha[2] = {a, a}, grey[2] = {0.5f, 0.5f};
+        fast::ClassifyParams params;
+        params.field = field.view;
+        params.tf.values = values;
+        params.tf.rgba[0] = params.tf.rgba[1] = params.tf.rgba[2] = grey;
+        params.tf.rgba[3] = alpha;
+        params.tf.count = 2;
+        params.tf.binStart = binStart;
+        params.tf.bins = 1;
+        params.tf.binScale = 0.0f;
+        params.opacityExponent = e;
+        fast::ClassifyBatch io{};
+        for (int axis = 0; axis < 3; ++axis) {
+          io.position[axis] = pos.data();
+          io.normal[axis] = zeros.data();
+          io.gradient[axis] = out[axis].data();
+        }
+        io.level = level.data();
+        io.hasNormal = hasNormal.data();
+        io.value = out[3].data();
+        for (int c = 0; c < 4; ++c) {
+          io.tf[c] = out[4 + c].data();
+          io.premultiplied[c] = out[8 + c].data();
+        }
+        io.transmittance = out[12].data();
+        fast::classifyBatch(params, io, kCount);
+        const double tau = std::pow(1.0 - double(a), double(e));
+        const float gotAlpha = out[11][kCount - 1], gotTau = out[12][kCount - 1];
+        EXPECT_NEAR(gotAlpha, 1.0 - tau, 4e-7 * (1.0 - tau) + 1e-7)
+            << hwy::TargetName(target) << " a " << a << " e " << e;
+        EXPECT_NEAR(gotTau, tau, 1e-5 * tau)
+            << hwy::TargetName(target) << " a " << a << " e " << e << ": alpha " << gotAlpha;
+      }
+  });
+  EXPECT_GE(targets, 2);
+}
+
 }  // namespace
 }  // namespace idvr
