@@ -299,8 +299,9 @@ inline Volume slice(const Volume& v, int axis, int index) {
 // value-range regions of several ranges and fields, a finer grid (several macrocells per axis,
 // coarser blocks of the walk's pyramid), a grid one voxel thin along an axis, larger images, a
 // background colour, proxies of two parts, transfer functions of one point or of more points
-// than a vector has lanes (the kernel's table search, not its register-held function), and an
-// orthographic camera inside the grid.
+// than a vector has lanes (the kernel's table search, not its register-held function), the
+// default sample distance and its power-of-two fractions, and an orthographic camera inside the
+// grid.
 inline void addedSince251e1b9(ByteChoices& in, Scene& scene, int labels, int field, float lo,
                               float hi, int field2, float lo2, float hi2, double gradientScale) {
   if (in.extra(25)) {
@@ -379,6 +380,17 @@ inline void addedSince251e1b9(ByteChoices& in, Scene& scene, int labels, int fie
         o.appearance.transferFunction = randomTf(in, flo, fhi, 9 + in.pick(24));
       }
     }
+  // The sample distance the scene format defaults to (half the smallest spacing) or another
+  // power-of-two fraction of it, over the default opacity unit (the smallest spacing) or that
+  // spacing given: Δt/Δu = 1, 1/2, 1/4 or 1/8 exactly, the kernel's square-root opacity
+  // correction, which random distances never reach.
+  if (in.extra(40)) {
+    const glm::dvec3 spacing = scene.volumes[0].steps[0]->grid().spacing;
+    const double smallest = std::min({spacing.x, spacing.y, spacing.z});
+    const double fractions[] = {0.0, 1.0, 0.5, 0.25, 0.125};
+    scene.render.sampleDistance = smallest * fractions[in.pick(5)];
+    scene.render.opacityUnitDistance = in.chance(50) ? 0.0 : smallest;
+  }
   if (in.extra(10)) {
     Camera cam;
     cam.projection = Projection::Orthographic;
