@@ -611,7 +611,12 @@ inline std::shared_ptr<const Scene> randomScene(ByteChoices& in,
       second.width = 3 + in.pick(20);
       second.height = 3 + in.pick(20);
     }
-    second.time = in.chance(50) ? scene.times.front() : scene.times.back();
+    // A step's own time, or any time from before the first to after the last (the step that
+    // holds it, the proxies' keyframes interpolated or held).
+    const int when = in.pick(3);
+    second.time = when == 0   ? scene.times.front()
+                  : when == 1 ? scene.times.back()
+                              : in.range(scene.times.front() - 0.5, scene.times.back() + 0.5);
     if (another) *another = second;
   }
   return std::make_shared<const Scene>(std::move(scene));
