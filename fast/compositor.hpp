@@ -50,10 +50,10 @@ inline glm::dvec4 modulate(const glm::dvec4& rgba, double level, bool saturation
 inline void over(glm::dvec4& acc, const glm::dvec4& s) { acc += (1.0 - acc.a) * s; }
 
 // `over` for the classified sample in lane i of slot r. An opacity of 1/2 or more goes in through
-// the kernel's transmittance, (1 - A)·τ left: float's 1 - α has lost those digits (to exactly 0
-// below 2^-25), and the reference's double keeps them, so that its ray stops at an
-// early-termination threshold of 1 only where the fast one does (found by the differential fuzz
-// target).
+// the kernel's transmittance τ, 1 - A ← (1 - A)·τ: float's 1 - α has lost τ's digits (to exactly
+// 0 below 2^-25) where the reference's double α keeps them, and a ray would become exactly opaque,
+// and stop at an early-termination threshold of 1, where the reference's runs on (found by the
+// differential fuzz target). Below 1/2, α itself has the more digits.
 inline void overSample(glm::dvec4& acc, const Slot& r, int i) {
   const double keep = 1.0 - acc.a, alpha = r.pre[3][i];
   for (int c = 0; c < 3; ++c) acc[c] += keep * double(r.pre[c][i]);
