@@ -634,6 +634,20 @@ inline void expectSameImage(const Image& a, const Image& b, const std::string& w
   }
 }
 
+// Every pixel within the differential suite's bound for any single pixel, and the rays
+// terminated early the same up to one.
+inline void expectAgreement(const RenderResult& ref, const RenderResult& fast,
+                            const std::string& what) {
+  const ImageDifference d = compareImages(ref.image, fast.image, 2.0 / 255.0);
+  if (!(d.maxAbsError <= 8.0 / 255.0))
+    fail(what + ": fast vs reference, max " + std::to_string(d.maxAbsError * 255.0) + "/255 on " +
+         std::to_string(d.fractionAbove * 100.0) + "% of the pixels above 2/255");
+  if (std::labs(long(ref.stats.raysTerminatedEarly) - long(fast.stats.raysTerminatedEarly)) > 1)
+    fail(what + ": rays terminated early, reference " +
+         std::to_string(ref.stats.raysTerminatedEarly) + ", fast " +
+         std::to_string(fast.stats.raysTerminatedEarly));
+}
+
 inline void expectSameAovs(const RenderResult& a, const RenderResult& b, const std::string& what) {
   if (a.aovs.size() != b.aovs.size()) fail(what + " changed the number of AOVs");
   for (std::size_t i = 0; i < a.aovs.size(); ++i)
@@ -687,17 +701,7 @@ inline int fuzzDifferential(const std::uint8_t* data, std::size_t size) {
     const RenderResult fastResult = fastRenderer->render(request);
     const std::string mode = compositingModeName(scene->compositing.mode);
 
-    // The image: every pixel within the differential suite's bound for any single pixel.
-    const ImageDifference d = compareImages(ref.image, fastResult.image, 2.0 / 255.0);
-    if (!(d.maxAbsError <= 8.0 / 255.0))
-      fail(mode + ": fast vs reference, max " + std::to_string(d.maxAbsError * 255.0) + "/255 on " +
-           std::to_string(d.fractionAbove * 100.0) + "% of the pixels above 2/255");
-    const long terminatedApart =
-        std::labs(long(ref.stats.raysTerminatedEarly) - long(fastResult.stats.raysTerminatedEarly));
-    if (terminatedApart > 1)
-      fail(mode + ": rays terminated early, reference " +
-           std::to_string(ref.stats.raysTerminatedEarly) + ", fast " +
-           std::to_string(fastResult.stats.raysTerminatedEarly));
+    expectAgreement(ref, fastResult, mode);
 
     // The AOVs: footprints and the maps derived from them are exact.
     if (ref.aovs.size() != fastResult.aovs.size())
@@ -759,14 +763,8 @@ inline int fuzzDifferential(const std::uint8_t* data, std::size_t size) {
           mode + ", then " + compositingModeName(next.mode.value_or(scene->compositing.mode));
       expectSameImage(fresh.image, again.image, what + ": the renderer's earlier frames");
       expectSameAovs(fresh, again, what + ": the renderer's earlier frames");
-      const RenderResult ref2 = reference::makeRenderer(scene)->render(next);
-      const ImageDifference d2 = compareImages(ref2.image, again.image, 2.0 / 255.0);
-      if (!(d2.maxAbsError <= 8.0 / 255.0))
-        fail(what + ": fast vs reference in the second frame, max " +
-             std::to_string(d2.maxAbsError * 255.0) + "/255");
-      if (std::labs(long(ref2.stats.raysTerminatedEarly) - long(again.stats.raysTerminatedEarly)) >
-          1)
-        fail(what + ": rays terminated early in the second frame");
+      expectAgreement(reference::makeRenderer(scene)->render(next), again,
+                      what + " (the second frame)");
     }
   }
   return 0;
