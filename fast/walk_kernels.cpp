@@ -78,16 +78,18 @@ int DrawnSamplesImpl(const DrawnQuery& q, long k0, int count, std::int64_t* draw
   return written;
 }
 
-std::uint64_t LiveSamplesImpl(const LiveQuery& q, long k0, int count) {
+// The cell indices of LiveSamplesImpl's points relative to the box's first cell, as Index
+// (int32_t where the box has fewer than 2^31 cells: AVX2 converts double to int32 in one
+// instruction and to int64 in about twenty).
+template <typename Index>
+void LiveCellIndices(const LiveQuery& q, long k0, int count, Index* cellIndex) {
   const hn::ScalableTag<double> d;
-  const hn::RebindToSigned<decltype(d)> di;
+  const hn::Rebind<Index, decltype(d)> di;
   const hn::Rebind<float, decltype(d)> df;
   const int N = int(hn::Lanes(d));
   const auto dt = hn::Set(d, q.dt);
   // The box's first cell as an index offset: exact in double, as every integer below.
   const double first = q.lo[0] + q.cells[0] * (q.lo[1] + q.cells[1] * q.lo[2]);
-  std::uint64_t live = 0;
-  HWY_ALIGN std::int64_t cellIndex[64 + hn::MaxLanes(d)];
   for (int j = 0; j < count; j += N) {
     // k is an integer below 2^53: exact in double, as double(k) in the scalar renderer.
     const auto t = (hn::Set(d, double(k0 + j)) + hn::Iota(d, 0.0)) * dt;
@@ -102,15 +104,34 @@ std::uint64_t LiveSamplesImpl(const LiveQuery& q, long k0, int count) {
     const auto index =
         (cell[0] + hn::Set(d, q.cells[0]) * (cell[1] + hn::Set(d, q.cells[1]) * cell[2])) -
         hn::Set(d, first);
-    hn::StoreU(hn::ConvertTo(di, index), di, cellIndex + j);
+    if constexpr (sizeof(Index) == 8)
+      hn::StoreU(hn::ConvertTo(di, index), di, cellIndex + j);
+    else
+      hn::StoreU(hn::DemoteTo(di, index), di, cellIndex + j);
   }
+}
+
+std::uint64_t LiveSamplesImpl(const LiveQuery& q, long k0, int count) {
+  constexpr std::size_t kSlack = hn::MaxLanes(hn::ScalableTag<double>());
   // The bits by scalar loads: a ray's consecutive points mostly share a word, which the loads
   // find in L1, where a gather per vector cost more (docs/fast.md, "Performance").
-  for (int j = 0; j < count; ++j) {
-    const std::int64_t i = cellIndex[j];
-    live |= ((q.bits[i >> 6] >> (i & 63)) & 1u) << j;
+  auto gather = [&](const auto* cellIndex) {
+    std::uint64_t live = 0;
+    for (int j = 0; j < count; ++j) {
+      const std::int64_t i = cellIndex[j];
+      live |= ((q.bits[i >> 6] >> (i & 63)) & 1u) << j;
+    }
+    return live;
+  };
+  const double boxCells = q.cells[0] * q.cells[1] * (q.hi[2] - q.lo[2] + 1.0);
+  if (boxCells < 2147483648.0) {
+    HWY_ALIGN std::int32_t cellIndex[64 + kSlack];
+    LiveCellIndices(q, k0, count, cellIndex);
+    return gather(cellIndex);
   }
-  return live;
+  HWY_ALIGN std::int64_t cellIndex[64 + kSlack];
+  LiveCellIndices(q, k0, count, cellIndex);
+  return gather(cellIndex);
 }
 
 }  // namespace HWY_NAMESPACE

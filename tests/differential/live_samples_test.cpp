@@ -5,8 +5,10 @@
 // kept at most n - 2, and that trilinear cell's bit. Seeded random rays (through the grid, outside
 // it where the clamp decides, and landing a hair from a voxel plane where only the float rounding
 // decides), grids with axes of one voxel, boxes of cells smaller than the grid (cells outside
-// read at the box's faces), and random bits, on every Highway target this CPU has.
+// read at the box's faces), and random bits, on every Highway target this CPU has. A box of
+// more than 2^31 cells takes the kernel's 64-bit cell indices.
 #include <gtest/gtest.h>
+#include <sys/mman.h>
 
 #include <algorithm>
 #include <array>
@@ -46,7 +48,7 @@ std::uint64_t expectedLive(const Case& c) {
     }
     const std::size_t cell =
         corner[0] + std::size_t(c.cells[0]) * (corner[1] + std::size_t(c.cells[1]) * corner[2]);
-    if ((c.bits[cell / 64] >> (cell % 64)) & 1) live |= std::uint64_t(1) << j;
+    if ((q.bits[cell / 64] >> (cell % 64)) & 1) live |= std::uint64_t(1) << j;
   }
   return live;
 }
@@ -132,5 +134,65 @@ TEST(LiveSamples, MatchesTheKernelsTrilinearCellRule) {
     // The float rounding is exercised, not only the cells' interiors.
     EXPECT_GT(roundedOnly, 100);
   });
+  EXPECT_GT(targets, 0);
+}
+
+// Cell indices of 2^31 and more do not fit the 32-bit indices that smaller boxes use. The box is
+// 65536 x 65536 x 1 cells, its bits 512 MiB of zero pages that only the words a ray reads touch.
+TEST(LiveSamples, BoxesOfMoreThan2To31CellsIndexTheirBitsIn64Bits) {
+  const std::uint32_t seed = testSeed();
+  std::printf("seed=%u\n", seed);
+  constexpr int kCellsPerSide = 65536;
+  const std::size_t words = std::size_t(kCellsPerSide) * kCellsPerSide / 64;
+  void* mapped = mmap(nullptr, words * 8, PROT_READ | PROT_WRITE,
+                      MAP_PRIVATE | MAP_ANONYMOUS | MAP_NORESERVE, -1, 0);
+  ASSERT_NE(mapped, MAP_FAILED);
+  auto* bits = static_cast<std::uint64_t*>(mapped);
+  int targets = forEachHighwayTarget([&](std::int64_t target) {
+    std::mt19937 rng(seed);
+    std::uniform_real_distribution<double> unit(0.0, 1.0);
+    int failures = 0, liveTotal = 0, deadTotal = 0;
+    for (int caseIndex = 0; caseIndex < 200 && failures < 5; ++caseIndex) {
+      Case c;
+      c.dims = {kCellsPerSide + 1, kCellsPerSide + 1, 2};
+      c.lo = {0, 0, 0};
+      c.cells = {kCellsPerSide, kCellsPerSide, 1};
+      LiveQuery& q = c.query;
+      for (int a = 0; a < 3; ++a) {
+        q.lo[a] = 0.0;
+        q.hi[a] = double(c.cells[a] - 1);
+      }
+      q.cells[0] = q.cells[1] = double(kCellsPerSide);
+      // Rows above y = 32768 have cell indices of 2^31 and more.
+      const double y = 32768.0 + unit(rng) * 30000.0;
+      q.origin[0] = unit(rng) * 60000.0;
+      q.origin[1] = y;
+      q.origin[2] = unit(rng);
+      q.direction[0] = 0.8 + 0.2 * unit(rng);
+      q.direction[1] = 0.01 * (unit(rng) - 0.5);
+      q.direction[2] = 0.0;
+      q.dt = 0.3 + 0.7 * unit(rng);
+      c.k0 = std::uniform_int_distribution<long>(0, 300)(rng);
+      c.count = std::uniform_int_distribution<int>(1, 64)(rng);
+      // Random bits over the rows the run can reach (and their neighbours).
+      const std::size_t row = std::size_t(y), x0 = std::size_t(q.origin[0]);
+      for (std::size_t r = row - 3; r <= row + 3; ++r)
+        for (std::size_t w = (r * kCellsPerSide + x0) / 64, n = 0; n < 8; ++w, ++n)
+          bits[w] = (std::uint64_t(rng()) << 32) ^ rng();
+      q.bits = bits;
+      const std::uint64_t expected = expectedLive(c);
+      const std::uint64_t got = idvr::fast::liveSamples(q, c.k0, c.count);
+      liveTotal += __builtin_popcountll(expected);
+      deadTotal += c.count - __builtin_popcountll(expected);
+      if (got != expected) {
+        ++failures;
+        ADD_FAILURE() << "seed " << seed << ", target " << target << ", case " << caseIndex
+                      << ": got 0x" << std::hex << got << ", expected 0x" << expected << std::dec;
+      }
+    }
+    EXPECT_GT(liveTotal, 1000);
+    EXPECT_GT(deadTotal, 1000);
+  });
+  munmap(mapped, words * 8);
   EXPECT_GT(targets, 0);
 }
