@@ -62,7 +62,10 @@ struct ClassifyParams {
   const RayLights* lights = nullptr;  // with shading
 };
 
-// Structure-of-arrays batch; every array holds `count` rounded up to kMaxLanes entries.
+// Structure-of-arrays batch; every array holds `count` rounded up to kMaxLanes entries. The
+// kernel computes `count` rounded up to its target's lanes: the lanes past `count` read the
+// padding (which must hold finite inputs) and write outputs that mean nothing; no lane's outputs
+// depend on the other lanes of its vector.
 struct ClassifyBatch {
   const float* position[3];  // continuous index-space position
   const float* level;        // level of sparseness S used by the opacity scheme

@@ -143,8 +143,10 @@ void runKernels(const Frame& f, Scratch& sc) {
       io.premultiplied[c] = slot.pre[c].data();
     }
     io.transmittance = slot.transmittance.data();
-    classifyBatch(p, io, padded);
-    for (int pass = 1; pass < f.kernelPasses; ++pass) classifyBatch(p, io, padded);  // to price it
+    // The kernel rounds n up to its own target's vector (8 lanes on AVX2, 16 on AVX-512), not
+    // to the widest: a lane's outputs do not depend on the others in its vector.
+    classifyBatch(p, io, n);
+    for (int pass = 1; pass < f.kernelPasses; ++pass) classifyBatch(p, io, n);  // to price it
     // Colours the kernel did not write are zero, as the styles expect of samples that need
     // only the value. Gradients it did not write are never read: an event whose samples need
     // the gradient has put kNeedGradient into its slot's needs.

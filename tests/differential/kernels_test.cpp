@@ -9,6 +9,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <cstring>
 #include <random>
 #include <vector>
@@ -16,6 +17,8 @@
 #include <hwy/highway.h>
 
 #include "fast/kernels.hpp"
+#include "fast/scene_data.hpp"
+#include "idvr/transfer_function.hpp"
 #include "support/test_support.hpp"
 
 namespace idvr {
@@ -222,6 +225,133 @@ TEST(ClassifyKernel, OpacityAndTransmittanceMatchDoublePrecisionOnEveryTarget) {
       }
   });
   EXPECT_GE(targets, 2);
+}
+
+// The ray pass hands the kernel a slot's true sample count, which the kernel rounds up to its own
+// target's vector (fast/ray_pass.cpp, runKernels), so which samples share a vector depends on
+// the target. That is exact only if a lane's outputs do not depend on the other lanes of its
+// vector: every sample classified (value, gradient, the level's TF, shading, opacity
+// correction, transmittance) within a random batch, and alone in a batch of its own copies,
+// gives the same bits. Interior and face lanes mixed in one vector (the row gathers against the
+// clamped samples), lanes of opacity 0 beside shaded ones, a given normal in some lanes, a
+// register-held and a table transfer function, on every target.
+TEST(ClassifyKernel, ALanesOutputsDoNotDependOnTheOtherLanesOfItsVector) {
+  const std::uint32_t seed = testSeed();
+  std::printf("seed=%u\n", seed);
+  std::mt19937 rng(seed);
+  const std::array<int, 3> dims{13, 11, 9};
+  const TestField field = makeField(fast::FieldView::kInt16, dims, rng);
+  auto randomTf = [&](int count) {
+    std::vector<ControlPoint> points;
+    for (int i = 0; i < count; ++i) {
+      ControlPoint p;
+      p.value = -30000.0f + 60000.0f * float(i) / float(count - 1);
+      std::uniform_real_distribution<float> unit(0.0f, 1.0f);
+      p.rgba = {unit(rng), unit(rng), unit(rng), i % 3 == 0 ? 0.0f : unit(rng)};
+      points.push_back(p);
+    }
+    return fast::makeTransferData(TransferFunction(points));
+  };
+  const fast::TransferData tfs[2] = {randomTf(5), randomTf(24)};
+  fast::RayLights lights;
+  lights.count = 2;
+  const float directions[2][3] = {{0.0f, 0.6f, 0.8f}, {1.0f, 0.0f, 0.0f}};
+  for (int l = 0; l < 2; ++l)
+    for (int c = 0; c < 3; ++c) {
+      lights.direction[l][c] = directions[l][c];
+      lights.halfway[l][c] = directions[1 - l][c];
+      lights.colour[l][c] = 0.5f + 0.2f * float(c);
+    }
+  constexpr std::size_t kCount = 8 * fast::kMaxLanes;
+  constexpr int kOutputs = 13;  // value, gradient 3, tf 4, premultiplied 4, transmittance
+  struct Batch {
+    std::vector<float> pos[3], level, normal[3], out[kOutputs];
+    std::vector<std::int32_t> hasNormal;
+    Batch() {
+      for (auto* v : {&pos[0], &pos[1], &pos[2], &level, &normal[0], &normal[1], &normal[2]})
+        v->assign(kCount, 0.0f);
+      for (auto& o : out) o.assign(kCount, 0.0f);
+      hasNormal.assign(kCount, 0);
+    }
+    fast::ClassifyBatch io() {
+      fast::ClassifyBatch b{};
+      for (int a = 0; a < 3; ++a) {
+        b.position[a] = pos[a].data();
+        b.normal[a] = normal[a].data();
+        b.gradient[a] = out[1 + a].data();
+      }
+      b.level = level.data();
+      b.hasNormal = hasNormal.data();
+      b.value = out[0].data();
+      for (int c = 0; c < 4; ++c) {
+        b.tf[c] = out[4 + c].data();
+        b.premultiplied[c] = out[8 + c].data();
+      }
+      b.transmittance = out[12].data();
+      return b;
+    }
+  };
+  Batch all;
+  std::uniform_real_distribution<float> unit(0.0f, 1.0f);
+  for (std::size_t i = 0; i < kCount; ++i) {
+    // Mostly the interior, some lanes at and beyond the faces.
+    const bool face = unit(rng) < 0.15f;
+    for (int a = 0; a < 3; ++a)
+      all.pos[a][i] =
+          face ? -0.5f + unit(rng) * float(dims[a]) : 1.0f + unit(rng) * (float(dims[a]) - 3.01f);
+    all.level[i] = unit(rng);
+    all.hasNormal[i] = unit(rng) < 0.1f ? 1 : 0;
+    for (int a = 0; a < 3; ++a) all.normal[a][i] = unit(rng) - 0.5f;
+  }
+  int compared = 0;
+  const int targets = forEachHighwayTarget([&](std::int64_t target) {
+    for (const fast::TransferData& tf : tfs)
+      for (const float exponent : {1.0f, 0.5f, 0.7f}) {
+        fast::ClassifyParams params;
+        params.field = field.view;
+        params.tf = tf.table;
+        for (int r = 0; r < 3; ++r)
+          for (int c = 0; c < 3; ++c) params.gradientToWorld[3 * r + c] = r == c ? 0.5f : 0.1f;
+        params.opacityExponent = exponent;
+        params.opacityScheme = true;
+        params.saturation = exponent == 0.5f;
+        params.gradient = true;
+        params.shading = true;
+        params.ambient = 0.3f, params.diffuse = 0.6f, params.specular = 0.4f;
+        params.shininess = exponent == 0.7f ? 10.5f : 32.0f;
+        params.shadingFadeInverse = exponent == 1.0f ? 0.0f : 1e-3f;
+        params.lights = &lights;
+        fast::ClassifyBatch io = all.io();
+        fast::classifyBatch(params, io, kCount);
+        int failures = 0;
+        for (std::size_t i = 0; i < kCount && failures < 5; ++i) {
+          Batch alone;
+          for (std::size_t j = 0; j < kCount; ++j) {
+            for (int a = 0; a < 3; ++a) {
+              alone.pos[a][j] = all.pos[a][i];
+              alone.normal[a][j] = all.normal[a][i];
+            }
+            alone.level[j] = all.level[i];
+            alone.hasNormal[j] = all.hasNormal[i];
+          }
+          fast::ClassifyBatch one = alone.io();
+          fast::classifyBatch(params, one, 1);
+          for (int o = 0; o < kOutputs; ++o) {
+            ++compared;
+            if (std::memcmp(&alone.out[o][0], &all.out[o][i], sizeof(float)) != 0) {
+              ++failures;
+              ADD_FAILURE() << hwy::TargetName(target) << " seed " << seed << " TF of "
+                            << tf.table.count << " points, exponent " << exponent << ": lane " << i
+                            << " output " << o << " is " << all.out[o][i] << " in the batch and "
+                            << alone.out[o][0] << " alone";
+              break;
+            }
+          }
+        }
+      }
+  });
+  EXPECT_GE(targets, 2);
+  EXPECT_GT(compared, 1000);
 }
 
 }  // namespace
