@@ -48,6 +48,7 @@ void NearestVoxelsInCellImpl(const CellRunQuery& q, long k0, int dir, int count,
 int DrawnSamplesImpl(const DrawnQuery& q, long k0, int count, std::int64_t* drawn) {
   const hn::ScalableTag<double> d;
   const hn::RebindToSigned<decltype(d)> di;
+  const hn::Rebind<std::int32_t, decltype(d)> d32;
   const int N = int(hn::Lanes(d));
   const auto half = hn::Set(d, 0.5), dt = hn::Set(d, q.dt), level = hn::Set(d, q.level);
   const auto period = hn::Set(d, q.period);
@@ -68,8 +69,13 @@ int DrawnSamplesImpl(const DrawnQuery& q, long k0, int count, std::int64_t* draw
       index = voxel[0] + period * (voxel[1] + period * voxel[2]);
     }
     const auto inRun = hn::FirstN(d, std::size_t(count - j));
+    // The index as int64 through int32 where it fits (AVX2 converts double to int32 in one
+    // instruction and to int64 in about twenty).
+    const auto wide = hn::AllTrue(d, index < hn::Set(d, 2147483648.0))
+                          ? hn::PromoteTo(di, hn::DemoteTo(d32, index))
+                          : hn::ConvertTo(di, index);
     // Lanes past the run read entry 0, which exists.
-    const auto safe = hn::IfThenElseZero(hn::RebindMask(di, inRun), hn::ConvertTo(di, index));
+    const auto safe = hn::IfThenElseZero(hn::RebindMask(di, inRun), wide);
     const auto threshold = hn::GatherIndex(d, q.thresholds, safe);
     const auto isDrawn = hn::And(inRun, hn::Lt(threshold, level));
     const auto k = hn::Set(di, std::int64_t(k0 + j)) + hn::Iota(di, 0);
