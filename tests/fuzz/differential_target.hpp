@@ -1,6 +1,6 @@
 // The differential fuzz target: the input bytes choose a small scene (grid, field and labels,
 // objects with their regions, importances, transfer functions, styles and sparseness schemes,
-// lights, sampling, compositing mode, camera, image size; a second field, a second time step
+// lights, sampling, compositing mode, camera, image size; a second field, up to four time steps
 // with a moving proxy, more lights), which both backends render. What
 // must hold, as the differential suite demands it of its hand-made and seeded scenes
 // (tests/differential, docs/fast.md "Tolerances and why"):
@@ -402,6 +402,47 @@ inline void addedSince251e1b9(ByteChoices& in, Scene& scene, int labels, int fie
   }
 }
 
+// Choices added after 6aacc2b (December 17), drawn after every earlier one and off past an
+// input's end: a scene of two time steps gets one or two more (new field values, new labels
+// where the labels vary, a proxy keyframe at the new time), so that a step's caches are looked
+// up among more than two and the renderer steps through a middle one; the second frame, if
+// any, may then ask for any time over the longer series.
+inline void addedSince6aacc2b(ByteChoices& in, Scene& scene, std::optional<FrameRequest>& second) {
+  if (scene.times.size() == 2 && in.extra(25)) {
+    const int more = 1 + in.pick(2);
+    for (int step = 0; step < more; ++step) {
+      const double time = scene.times.back() + in.range(0.25, 2.0);
+      scene.times.push_back(time);
+      for (VolumeSeries& series : scene.volumes) {
+        if (series.steps.size() < 2) continue;  // one step: the same volume at every time
+        const Volume& first = *series.steps.front();
+        series.steps.push_back(std::make_shared<const Volume>(
+            series.role == VolumeRole::Field ? randomField(in, first.grid(), first.type())
+                                             : randomLabels(in, first.grid())));
+      }
+      const Grid& grid = scene.volumes[0].steps[0]->grid();
+      const double radius = gridBoundingRadius(grid);
+      for (Object& o : scene.objects)
+        if (auto* proxy = std::get_if<ProxyRegion>(&o.region); proxy && in.extra(60)) {
+          ProxyKeyframe moved;
+          moved.time = time;
+          moved.translate = radius * in.vector(-0.3, 0.3);
+          const double turnZ = in.range(-40.0, 40.0), turnX = in.range(-40.0, 40.0);
+          moved.rotateDegrees = glm::dvec3(turnX, 0.0, turnZ);
+          moved.scale = glm::dvec3(in.range(0.7, 1.3));
+          if (proxy->keyframes.empty()) proxy->keyframes.push_back(ProxyKeyframe{});
+          proxy->keyframes.push_back(moved);
+        }
+    }
+    if (second && in.chance(50)) {
+      const int when = in.pick(3);
+      second->time = when == 0 ? scene.times[std::size_t(1 + in.pick(int(scene.times.size()) - 1))]
+                     : when == 1 ? scene.times.back()
+                                 : in.range(scene.times.front() - 0.5, scene.times.back() + 0.5);
+    }
+  }
+}
+
 // `another`: a second frame for the same renderer (another view, mode, size or step), when the
 // input asks for one; its choices are drawn whether or not the caller wants it.
 inline std::shared_ptr<const Scene> randomScene(ByteChoices& in,
@@ -596,6 +637,7 @@ inline std::shared_ptr<const Scene> randomScene(ByteChoices& in,
     if (in.extra(20)) o.appearance.contour.colour = in.colour();
   addedSince251e1b9(in, scene, labels, field, lo, hi, field2, lo2, hi2, gradientScale);
   validateScene(scene);
+  std::optional<FrameRequest> secondFrame;
   if (in.extra(30)) {
     FrameRequest second;
     const double orthoHeight = radius * in.range(0.5, 2.5), fov = in.range(10.0, 90.0);
@@ -617,8 +659,11 @@ inline std::shared_ptr<const Scene> randomScene(ByteChoices& in,
     second.time = when == 0   ? scene.times.front()
                   : when == 1 ? scene.times.back()
                               : in.range(scene.times.front() - 0.5, scene.times.back() + 0.5);
-    if (another) *another = second;
+    secondFrame = second;
   }
+  addedSince6aacc2b(in, scene, secondFrame);
+  validateScene(scene);
+  if (another) *another = secondFrame;
   return std::make_shared<const Scene>(std::move(scene));
 }
 
