@@ -166,6 +166,16 @@ class Checker {
               "time series '" + series.name + "' has " + std::to_string(series.steps.size()) +
                   " steps but the scene has " + std::to_string(scene_.stepCount()) +
                   " times; every time series needs the same number of steps (or 1)");
+      // The readers refuse or replace such voxels (docs/model.md 4); a scene built in code must
+      // not bring them either: no sample may see one, and the backends would treat them apart.
+      for (std::size_t s = 0; s < series.steps.size(); ++s) {
+        const Volume::NonFiniteVoxels bad = series.steps[s]->nonFiniteVoxels();
+        require(bad.count == 0, volumePath(v),
+                "volume '" + series.name + "'" +
+                    (series.steps.size() > 1 ? " step " + std::to_string(s) : std::string()) +
+                    " has " + NonFiniteVoxelsError::describe(bad.count, bad.first) +
+                    "; a renderer takes finite voxels only");
+      }
     }
     const VolumeSeries& first = scene_.volumes.front();
     const Grid& reference = first.steps.front()->grid();

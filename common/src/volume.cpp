@@ -134,4 +134,19 @@ std::pair<float, float> Volume::valueRange() const {
   return {0.0f, 0.0f};
 }
 
+Volume::NonFiniteVoxels Volume::nonFiniteVoxels() const {
+  NonFiniteVoxels result;
+  if (type_ != VoxelType::Float32) return result;
+  const float* values = data<float>();
+  const std::size_t count = grid_.voxelCount();
+  std::size_t firstIndex = 0;
+  for (std::size_t n = 0; n < count; ++n)
+    if (!std::isfinite(values[n]) && result.count++ == 0) firstIndex = n;
+  if (result.count > 0) {
+    const std::size_t nx = std::size_t(grid_.dims[0]), ny = std::size_t(grid_.dims[1]);
+    result.first = {firstIndex % nx, (firstIndex / nx) % ny, firstIndex / (nx * ny)};
+  }
+  return result;
+}
+
 }  // namespace idvr

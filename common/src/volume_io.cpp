@@ -97,20 +97,11 @@ void applyNonFinitePolicy(const fs::path& file, Volume& volume, const VolumeRead
   if (volume.type() != VoxelType::Float32) return;
   float* values = volume.data<float>();
   const std::size_t count = volume.grid().voxelCount();
-  std::size_t nonFinite = 0, first = 0;
-  for (std::size_t n = 0; n < count; ++n) {
-    if (!std::isfinite(values[n])) {
-      if (nonFinite++ == 0) first = n;
-    }
-  }
+  const Volume::NonFiniteVoxels bad = volume.nonFiniteVoxels();
+  const std::size_t nonFinite = bad.count;
   if (nonFinite == 0) return;
-  if (options.nonFinite == NonFinitePolicy::Reject) {
-    const auto& d = volume.dims();
-    const std::size_t i = first % std::size_t(d[0]);
-    const std::size_t j = (first / std::size_t(d[0])) % std::size_t(d[1]);
-    const std::size_t k = first / (std::size_t(d[0]) * std::size_t(d[1]));
-    throw NonFiniteVoxelsError(file.string(), nonFinite, {i, j, k});
-  }
+  if (options.nonFinite == NonFinitePolicy::Reject)
+    throw NonFiniteVoxelsError(file.string(), nonFinite, bad.first);
   // Infinities become the extremes of the finite values, so a transfer function fitted to the
   // value range still covers them; without any finite value there is no extreme to take.
   const auto [lo, hi] = volume.valueRange();

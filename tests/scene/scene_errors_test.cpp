@@ -581,6 +581,31 @@ TEST_F(SceneErrors, ValidateSceneChecksAssembledScenes) {
   s.volumes[0].steps.push_back(s.volumes[0].steps[0]);
   s.volumes[0].steps.push_back(s.volumes[0].steps[0]);
   expectInvalid(s, "/volumes/t1", "3 steps but the scene has 2");
+  // Non-finite voxels, which the readers refuse or replace, in a volume built in code: any
+  // role, any step, NaN or infinite.
+  auto withVoxel = [&](const Volume& from, std::array<int, 3> at, float value) {
+    Volume v(from.grid(), VoxelType::Float32);
+    for (std::size_t n = 0; n < v.grid().voxelCount(); ++n) v.data<float>()[n] = from.valueAt(n);
+    v.data<float>()[v.index(at[0], at[1], at[2])] = value;
+    return std::make_shared<const Volume>(std::move(v));
+  };
+  s = good;
+  s.volumes[0].steps[0] = withVoxel(*good.volumes[0].steps[0], {3, 1, 2}, std::nanf(""));
+  expectInvalid(s, "/volumes/t1",
+                "1 non-finite voxel (NaN or Inf), the first at (i,j,k) = (3, 1, 2)");
+  s = good;
+  s.volumes[1].steps[0] =
+      withVoxel(*good.volumes[1].steps[0], {0, 7, 5}, -std::numeric_limits<float>::infinity());
+  expectInvalid(s, "/volumes/seg", "volume 'seg' has 1 non-finite voxel");
+  s = good;
+  s.times = {0.0, 1.0};
+  s.volumes[0].steps.push_back(
+      withVoxel(*good.volumes[0].steps[0], {1, 1, 1}, std::numeric_limits<float>::infinity()));
+  expectInvalid(s, "/volumes/t1", "volume 't1' step 1 has 1 non-finite voxel");
+  // A float volume of finite values passes.
+  s = good;
+  s.volumes[0].steps[0] = withVoxel(*good.volumes[0].steps[0], {3, 1, 2}, 1e30f);
+  EXPECT_NO_THROW(validateScene(s));
 }
 
 }  // namespace

@@ -96,6 +96,14 @@ class Volume {
   // when there is none.
   std::pair<float, float> valueRange() const;
 
+  // The voxels that are NaN or infinite (float volumes only: integer voxels always are finite),
+  // and the first of them in i, j, k.
+  struct NonFiniteVoxels {
+    std::size_t count = 0;
+    std::array<std::size_t, 3> first{0, 0, 0};
+  };
+  NonFiniteVoxels nonFiniteVoxels() const;
+
   // Where it came from, for messages ("../shared/data/brats/t1c.nii.gz").
   std::string sourcePath;
   // The layout it was read with, when it came from a headerless file: what reading it again

@@ -35,9 +35,9 @@ class NonFiniteVoxelsError : public InputError {
   const std::array<std::size_t, 3>& first() const { return first_; }
   // "3 non-finite voxels (NaN or Inf), the first at (i,j,k) = (1, 2, 3)"
   std::string describe() const { return describe(count_, first_); }
+  static std::string describe(std::size_t count, const std::array<std::size_t, 3>& first);
 
  private:
-  static std::string describe(std::size_t count, const std::array<std::size_t, 3>& first);
   std::size_t count_;
   std::array<std::size_t, 3> first_;
 };
