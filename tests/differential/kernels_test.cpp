@@ -172,6 +172,30 @@ TEST(ClassifyKernel, ValuesAndGradientsMatchDoublePrecisionOnEveryTargetAndType)
   EXPECT_GE(targets, 2);
 }
 
+// A batch reading positions, normals, levels and flags from the given arrays and writing every
+// output into `out`: the gradient's three axes (0-2), the value (3), the TF's RGBA (4-7), the
+// premultiplied colour and opacity (8-11) and the transmittance (12).
+constexpr int kBatchOutputs = 13;
+fast::ClassifyBatch wiredBatch(const float* const position[3], const float* const normal[3],
+                               const float* level, const std::int32_t* hasNormal,
+                               std::vector<float>* out) {
+  fast::ClassifyBatch io{};
+  for (int axis = 0; axis < 3; ++axis) {
+    io.position[axis] = position[axis];
+    io.normal[axis] = normal[axis];
+    io.gradient[axis] = out[axis].data();
+  }
+  io.level = level;
+  io.hasNormal = hasNormal;
+  io.value = out[3].data();
+  for (int c = 0; c < 4; ++c) {
+    io.tf[c] = out[4 + c].data();
+    io.premultiplied[c] = out[8 + c].data();
+  }
+  io.transmittance = out[12].data();
+  return io;
+}
+
 // The step-corrected opacity α = 1 - (1 - a)^e and the transmittance τ = (1 - a)^e against
 // double precision, for each of the kernel's three ways (e = 1, e = 2^-m by square roots, any
 // other e by log1p and exp), opacities from 10^-4 to the largest float below 1. α within float
@@ -201,20 +225,10 @@ TEST(ClassifyKernel, OpacityAndTransmittanceMatchDoublePrecisionOnEveryTarget) {
         params.tf.bins = 1;
         params.tf.binScale = 0.0f;
         params.opacityExponent = e;
-        fast::ClassifyBatch io{};
-        for (int axis = 0; axis < 3; ++axis) {
-          io.position[axis] = pos.data();
-          io.normal[axis] = zeros.data();
-          io.gradient[axis] = out[axis].data();
-        }
-        io.level = level.data();
-        io.hasNormal = hasNormal.data();
-        io.value = out[3].data();
-        for (int c = 0; c < 4; ++c) {
-          io.tf[c] = out[4 + c].data();
-          io.premultiplied[c] = out[8 + c].data();
-        }
-        io.transmittance = out[12].data();
+        const float* positions[3] = {pos.data(), pos.data(), pos.data()};
+        const float* normals[3] = {zeros.data(), zeros.data(), zeros.data()};
+        const fast::ClassifyBatch io =
+            wiredBatch(positions, normals, level.data(), hasNormal.data(), out);
         fast::classifyBatch(params, io, kCount);
         const double tau = std::pow(1.0 - double(a), double(e));
         const float gotAlpha = out[11][kCount - 1], gotTau = out[12][kCount - 1];
@@ -263,7 +277,7 @@ TEST(ClassifyKernel, ALanesOutputsDoNotDependOnTheOtherLanesOfItsVector) {
       lights.colour[l][c] = 0.5f + 0.2f * float(c);
     }
   constexpr std::size_t kCount = 8 * fast::kMaxLanes;
-  constexpr int kOutputs = 13;  // value, gradient 3, tf 4, premultiplied 4, transmittance
+  constexpr int kOutputs = kBatchOutputs;
   struct Batch {
     std::vector<float> pos[3], level, normal[3], out[kOutputs];
     std::vector<std::int32_t> hasNormal;
@@ -274,21 +288,9 @@ TEST(ClassifyKernel, ALanesOutputsDoNotDependOnTheOtherLanesOfItsVector) {
       hasNormal.assign(kCount, 0);
     }
     fast::ClassifyBatch io() {
-      fast::ClassifyBatch b{};
-      for (int a = 0; a < 3; ++a) {
-        b.position[a] = pos[a].data();
-        b.normal[a] = normal[a].data();
-        b.gradient[a] = out[1 + a].data();
-      }
-      b.level = level.data();
-      b.hasNormal = hasNormal.data();
-      b.value = out[0].data();
-      for (int c = 0; c < 4; ++c) {
-        b.tf[c] = out[4 + c].data();
-        b.premultiplied[c] = out[8 + c].data();
-      }
-      b.transmittance = out[12].data();
-      return b;
+      const float* positions[3] = {pos[0].data(), pos[1].data(), pos[2].data()};
+      const float* normals[3] = {normal[0].data(), normal[1].data(), normal[2].data()};
+      return wiredBatch(positions, normals, level.data(), hasNormal.data(), out);
     }
   };
   Batch all;
