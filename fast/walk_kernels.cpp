@@ -69,11 +69,16 @@ int DrawnSamplesImpl(const DrawnQuery& q, long k0, int count, std::int64_t* draw
       index = voxel[0] + period * (voxel[1] + period * voxel[2]);
     }
     const auto inRun = hn::FirstN(d, std::size_t(count - j));
-    // The index as int64 through int32 where it fits (AVX2 converts double to int32 in one
-    // instruction and to int64 in about twenty).
+    // The index as int64. Below AVX-512 through int32 where it fits: AVX2 converts double to
+    // int32 in one instruction and to int64 in about twenty (AVX-512 in one).
+#if HWY_TARGET <= HWY_AVX3
+    (void)d32;
+    const auto wide = hn::ConvertTo(di, index);
+#else
     const auto wide = hn::AllTrue(d, index < hn::Set(d, 2147483648.0))
                           ? hn::PromoteTo(di, hn::DemoteTo(d32, index))
                           : hn::ConvertTo(di, index);
+#endif
     // Lanes past the run read entry 0, which exists.
     const auto safe = hn::IfThenElseZero(hn::RebindMask(di, inRun), wide);
     const auto threshold = hn::GatherIndex(d, q.thresholds, safe);
