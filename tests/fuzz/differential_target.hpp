@@ -402,6 +402,18 @@ inline void addedSince251e1b9(ByteChoices& in, Scene& scene, int labels, int fie
   }
 }
 
+// A proxy's pose at `time`: moved by up to 0.3 of the grid's radius, turned up to 40 degrees
+// about z and x, scaled by 0.7 to 1.3 (choices in this order).
+inline ProxyKeyframe randomKeyframe(ByteChoices& in, double time, double radius) {
+  ProxyKeyframe moved;
+  moved.time = time;
+  moved.translate = radius * in.vector(-0.3, 0.3);
+  const double turnZ = in.range(-40.0, 40.0), turnX = in.range(-40.0, 40.0);
+  moved.rotateDegrees = glm::dvec3(turnX, 0.0, turnZ);
+  moved.scale = glm::dvec3(in.range(0.7, 1.3));
+  return moved;
+}
+
 // Choices added after 6aacc2b (December 17), drawn after every earlier one and off past an
 // input's end: a scene of two time steps gets one or two more (new field values, new labels
 // where the labels vary, a proxy keyframe at the new time), so that a step's caches are looked
@@ -424,14 +436,8 @@ inline void addedSince6aacc2b(ByteChoices& in, Scene& scene, std::optional<Frame
       const double radius = gridBoundingRadius(grid);
       for (Object& o : scene.objects)
         if (auto* proxy = std::get_if<ProxyRegion>(&o.region); proxy && in.extra(60)) {
-          ProxyKeyframe moved;
-          moved.time = time;
-          moved.translate = radius * in.vector(-0.3, 0.3);
-          const double turnZ = in.range(-40.0, 40.0), turnX = in.range(-40.0, 40.0);
-          moved.rotateDegrees = glm::dvec3(turnX, 0.0, turnZ);
-          moved.scale = glm::dvec3(in.range(0.7, 1.3));
           if (proxy->keyframes.empty()) proxy->keyframes.push_back(ProxyKeyframe{});
-          proxy->keyframes.push_back(moved);
+          proxy->keyframes.push_back(randomKeyframe(in, time, radius));
         }
     }
     if (second && in.chance(50)) {
@@ -615,13 +621,7 @@ inline std::shared_ptr<const Scene> randomScene(ByteChoices& in,
     }
     for (Object& o : scene.objects)
       if (auto* proxy = std::get_if<ProxyRegion>(&o.region); proxy && in.extra(70)) {
-        ProxyKeyframe moved;
-        moved.time = 1.0;
-        moved.translate = radius * in.vector(-0.3, 0.3);
-        const double turnZ = in.range(-40.0, 40.0), turnX = in.range(-40.0, 40.0);
-        moved.rotateDegrees = glm::dvec3(turnX, 0.0, turnZ);
-        moved.scale = glm::dvec3(in.range(0.7, 1.3));
-        proxy->keyframes = {ProxyKeyframe{}, moved};
+        proxy->keyframes = {ProxyKeyframe{}, randomKeyframe(in, 1.0, radius)};
       }
   }
   for (int extraLights = 0; extraLights < 2 && in.extra(30); ++extraLights) {
