@@ -51,7 +51,7 @@ int DrawnSamplesImpl(const DrawnQuery& q, long k0, int count, std::int64_t* draw
   const hn::Rebind<std::int32_t, decltype(d)> d32;
   const int N = int(hn::Lanes(d));
   const auto half = hn::Set(d, 0.5), dt = hn::Set(d, q.dt), level = hn::Set(d, q.level);
-  const auto period = hn::Set(d, q.period);
+  const auto period = hn::Set(d, q.period), perPeriod = hn::Set(d, 1.0 / q.period);
   int written = 0;
   for (int j = 0; j < count; j += N) {
     // k is an integer below 2^53: exact in double, as double(k) in the scalar renderer.
@@ -63,9 +63,12 @@ int DrawnSamplesImpl(const DrawnQuery& q, long k0, int count, std::int64_t* draw
     if (q.thinning) {
       index = voxel[0] + hn::Set(d, q.nx) * (voxel[1] + hn::Set(d, q.ny) * voxel[2]);
     } else {
-      // v mod P = v − P·floor(v / P), exact for these small non-negative integers: v / P rounds
-      // to an integer only when it is one.
-      for (int a = 0; a < 3; ++a) voxel[a] = voxel[a] - period * hn::Floor(voxel[a] / period);
+      // v mod P = v − P·floor((v + ½)·(1/P)), exact for these non-negative integers v below
+      // 2^51: (v + ½)/P lies at least ½/P from an integer, and the product's two roundings move
+      // it by less than (v + ½)/P · 2^-52. A multiplication, where v / P was a division per axis
+      // (a fifth of the function's time on AVX2).
+      for (int a = 0; a < 3; ++a)
+        voxel[a] = voxel[a] - period * hn::Floor((voxel[a] + half) * perPeriod);
       index = voxel[0] + period * (voxel[1] + period * voxel[2]);
     }
     const auto inRun = hn::FirstN(d, std::size_t(count - j));
@@ -83,8 +86,22 @@ int DrawnSamplesImpl(const DrawnQuery& q, long k0, int count, std::int64_t* draw
     const auto safe = hn::IfThenElseZero(hn::RebindMask(di, inRun), wide);
     const auto threshold = hn::GatherIndex(d, q.thresholds, safe);
     const auto isDrawn = hn::And(inRun, hn::Lt(threshold, level));
+#if HWY_TARGET <= HWY_AVX3
     const auto k = hn::Set(di, std::int64_t(k0 + j)) + hn::Iota(di, 0);
     written += int(hn::CompressStore(k, hn::RebindMask(di, isDrawn), di, drawn + written));
+#else
+    // Highway 1.0.3's Compress of 64-bit lanes below AVX-512 builds its 512-byte index table on
+    // the stack in every call (GCC 12 emits a `rep movsq` per vector, about a fifth of this
+    // function's time on AVX2). The drawn lanes' k by the mask's bits instead, without branches:
+    // every lane writes its k at the next free place, and only a drawn one moves that place on
+    // (the caller's buffer has room for the N − 1 writes past the run, as for CompressStore).
+    std::uint8_t bits[(hn::MaxLanes(d) + 7) / 8] = {};
+    hn::StoreMaskBits(d, isDrawn, bits);
+    for (int i = 0; i < N; ++i) {
+      drawn[written] = std::int64_t(k0 + j + i);
+      written += (bits[i >> 3] >> (i & 7)) & 1;
+    }
+#endif
   }
   return written;
 }
