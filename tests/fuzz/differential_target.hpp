@@ -1,7 +1,7 @@
 // The differential fuzz target: the input bytes choose a small scene (grid, field and labels,
 // objects with their regions, importances, transfer functions, styles and sparseness schemes,
 // lights, sampling, compositing mode, camera, image size; a second field, up to four time steps
-// with a moving proxy, more lights), which both backends render. What
+// with a moving proxy, more lights, labels other than 0..3), which both backends render. What
 // must hold, as the differential suite demands it of its hand-made and seeded scenes
 // (tests/differential, docs/fast.md "Tolerances and why"):
 //
@@ -449,6 +449,53 @@ inline void addedSince6aacc2b(ByteChoices& in, Scene& scene, std::optional<Frame
   }
 }
 
+// Choices added after 23dc0be (December 18), drawn after every earlier one and off past an
+// input's end: the label volume's labels 0..3 become four other distinct labels, in an 8-bit,
+// 16-bit (signed or not) or float volume, and every label region's labels with them, so that
+// the label test (the reference's lround of the voxel; the fast backend's regionVoxels, each its
+// own code) sees large, negative and, in floats, fractional values: up to 0.49 off the label, or
+// exactly half-way to the next one, which lround takes away from zero (to a label that no object
+// may hold).
+inline void addedSince23dc0be(ByteChoices& in, Scene& scene) {
+  int labels = -1;
+  for (const Object& o : scene.objects)
+    if (const auto* region = std::get_if<LabelRegion>(&o.region)) labels = region->volume;
+  if (labels < 0 || !in.extra(20)) return;  // no object has labels to move
+  const VoxelType types[4] = {VoxelType::UInt8, VoxelType::UInt16, VoxelType::Int16,
+                              VoxelType::Float32};
+  const VoxelType type = types[in.pick(4)];
+  const double lo = type == VoxelType::Int16     ? -32768.0
+                    : type == VoxelType::Float32 ? -100000.0
+                                                 : 0.0;
+  const double hi = type == VoxelType::UInt8    ? 255.0
+                    : type == VoxelType::UInt16 ? 65535.0
+                    : type == VoxelType::Int16  ? 32767.0
+                                                : 100000.0;
+  int relabel[4];
+  for (int l = 0; l < 4; ++l) {
+    relabel[l] = int(std::floor(in.range(lo, hi)));
+    while (std::find(relabel, relabel + l, relabel[l]) != relabel + l)
+      relabel[l] = relabel[l] < int(hi) ? relabel[l] + 1 : int(lo);
+  }
+  const int offsets = type == VoxelType::Float32 ? in.pick(3) : 0;  // none, within 0.49, halves
+  std::uint32_t state = in.seed();
+  for (std::shared_ptr<const Volume>& step : scene.volumes[std::size_t(labels)].steps) {
+    Volume moved(step->grid(), type);
+    for (std::size_t v = 0; v < moved.grid().voxelCount(); ++v) {
+      double value = relabel[std::clamp(int(std::lround(step->valueAt(v))), 0, 3)];
+      state = state * 1664525u + 1013904223u;
+      const double u = double(state >> 8) / double(1u << 24);  // [0, 1)
+      if (offsets == 1) value += 0.98 * u - 0.49;
+      if (offsets == 2 && u < 0.3) value += u < 0.15 ? 0.5 : -0.5;
+      moved.setValueAt(v, float(value));
+    }
+    step = std::make_shared<const Volume>(std::move(moved));
+  }
+  for (Object& o : scene.objects)
+    if (auto* region = std::get_if<LabelRegion>(&o.region); region && region->volume == labels)
+      for (int& label : region->labels) label = relabel[std::clamp(label, 0, 3)];
+}
+
 // `another`: a second frame for the same renderer (another view, mode, size or step), when the
 // input asks for one; its choices are drawn whether or not the caller wants it.
 inline std::shared_ptr<const Scene> randomScene(ByteChoices& in,
@@ -662,6 +709,7 @@ inline std::shared_ptr<const Scene> randomScene(ByteChoices& in,
     secondFrame = second;
   }
   addedSince6aacc2b(in, scene, secondFrame);
+  addedSince23dc0be(in, scene);
   validateScene(scene);
   if (another) *another = secondFrame;
   return std::make_shared<const Scene>(std::move(scene));
