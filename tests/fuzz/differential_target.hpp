@@ -6,7 +6,9 @@
 // (tests/differential, docs/fast.md "Tolerances and why"):
 //
 //   * every pixel of the fast image (brute-force proxy crossings, so that membership is decided
-//     in the reference's double arithmetic) within 8/255 of the reference's;
+//     in the reference's double arithmetic) within 8/255 of the reference's (below an
+//     early-termination threshold of 0.99 all but one, and VPImC's unbounded:
+//     lowerThresholdSince23dc0be);
 //   * the rays terminated early the same, up to one ray (a ray whose opacity reaches the
 //     threshold within float rounding may stop a sample apart);
 //   * every footprint and importance AOV the same bit for bit, VPImC's rendered opacities within
@@ -496,6 +498,17 @@ inline void addedSince23dc0be(ByteChoices& in, Scene& scene) {
       for (int& label : region->labels) label = relabel[std::clamp(label, 0, 3)];
 }
 
+// Also since 23dc0be: an early-termination threshold from 0.3 to 0.99. A ray whose opacity
+// reaches such a threshold within float rounding may stop a sample apart in the two backends and
+// move its pixel by far more than the images' bound, so fuzzDifferential then lets one pixel
+// exceed it, and under VPImC (whose Eq. 3 spreads that ray's occluding opacity over its
+// footprint) does not bound the image nor the rendered AOVs; every other promise holds at any
+// threshold: the fast backend's own shortcuts, threads and second frames bit for bit, the
+// footprint AOVs bit for bit, the rays terminated early within one.
+inline void lowerThresholdSince23dc0be(ByteChoices& in, Scene& scene) {
+  if (in.extra(15)) scene.render.earlyTermination = in.range(0.3, 0.99);
+}
+
 // `another`: a second frame for the same renderer (another view, mode, size or step), when the
 // input asks for one; its choices are drawn whether or not the caller wants it.
 inline std::shared_ptr<const Scene> randomScene(ByteChoices& in,
@@ -710,6 +723,7 @@ inline std::shared_ptr<const Scene> randomScene(ByteChoices& in,
   }
   addedSince6aacc2b(in, scene, secondFrame);
   addedSince23dc0be(in, scene);
+  lowerThresholdSince23dc0be(in, scene);
   validateScene(scene);
   if (another) *another = secondFrame;
   return std::make_shared<const Scene>(std::move(scene));
@@ -729,12 +743,17 @@ inline void expectSameImage(const Image& a, const Image& b, const std::string& w
 
 // Every pixel within the differential suite's bound for any single pixel, and the rays
 // terminated early the same up to one.
+// `outliers`: how many pixels may exceed the bound (0; 1 where a ray may stop a sample apart and
+// its pixel is its own; -1: no bound, where that ray's opacity enters other pixels too).
 inline void expectAgreement(const RenderResult& ref, const RenderResult& fast,
-                            const std::string& what) {
+                            const std::string& what, int outliers = 0) {
   const ImageDifference d = compareImages(ref.image, fast.image, 2.0 / 255.0);
-  if (!(d.maxAbsError <= 8.0 / 255.0))
+  const double pixels = double(ref.image.width()) * double(ref.image.height());
+  const double above = compareImages(ref.image, fast.image, 8.0 / 255.0).fractionAbove * pixels;
+  if (outliers >= 0 && !(std::lround(above) <= outliers))
     fail(what + ": fast vs reference, max " + std::to_string(d.maxAbsError * 255.0) + "/255 on " +
-         std::to_string(d.fractionAbove * 100.0) + "% of the pixels above 2/255");
+         std::to_string(d.fractionAbove * 100.0) + "% of the pixels above 2/255, " +
+         std::to_string(std::lround(above)) + " above 8/255");
   if (std::labs(long(ref.stats.raysTerminatedEarly) - long(fast.stats.raysTerminatedEarly)) > 1)
     fail(what + ": rays terminated early, reference " +
          std::to_string(ref.stats.raysTerminatedEarly) + ", fast " +
@@ -794,7 +813,13 @@ inline int fuzzDifferential(const std::uint8_t* data, std::size_t size) {
     const RenderResult fastResult = fastRenderer->render(request);
     const std::string mode = compositingModeName(scene->compositing.mode);
 
-    expectAgreement(ref, fastResult, mode);
+    // Below 0.99 a ray may stop a sample apart by rounding (lowerThresholdSince23dc0be): its
+    // pixel may be off, and under VPImC its occluding opacity enters Eq. 3 for every pixel.
+    const bool bounded = scene->render.earlyTermination >= 0.99;
+    auto outliersFor = [&](CompositingMode m) {
+      return bounded ? 0 : m == CompositingMode::Vpimc ? -1 : 1;
+    };
+    expectAgreement(ref, fastResult, mode, outliersFor(scene->compositing.mode));
 
     // The AOVs: footprints and the maps derived from them are exact.
     if (ref.aovs.size() != fastResult.aovs.size())
@@ -808,6 +833,7 @@ inline int fuzzDifferential(const std::uint8_t* data, std::size_t size) {
       for (std::size_t p = 0; p < a.values.size(); ++p) {
         const float x = a.values[p], y = b.values[p];
         if (std::isnan(x) && std::isnan(y)) continue;
+        if (rendered && !bounded) continue;
         if (rendered ? !(std::abs(x - y) <= 2.0f / 255.0f) : x != y)
           fail(mode + ": AOV " + a.name + " pixel " + std::to_string(p) + ": reference " +
                std::to_string(x) + ", fast " + std::to_string(y));
@@ -857,7 +883,8 @@ inline int fuzzDifferential(const std::uint8_t* data, std::size_t size) {
       expectSameImage(fresh.image, again.image, what + ": the renderer's earlier frames");
       expectSameAovs(fresh, again, what + ": the renderer's earlier frames");
       expectAgreement(reference::makeRenderer(scene)->render(next), again,
-                      what + " (the second frame)");
+                      what + " (the second frame)",
+                      outliersFor(next.mode.value_or(scene->compositing.mode)));
     }
   }
   return 0;
