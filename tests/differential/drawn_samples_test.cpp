@@ -2,7 +2,8 @@
 // lattice points, against the per-sample rule written out here in scalar code: the nearest
 // voxel floor(origin + k·Δt·direction + ½), its screen-door cell entry or its thinning rank, and
 // "drawn when the threshold is below the level". Seeded random rays, grids, periods (powers of
-// two and not) and levels, on every Highway target this CPU has.
+// two and not, a few above 32 on grids of 100 to 260 voxels) and levels, on every Highway target
+// this CPU has.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -67,6 +68,14 @@ bool makeCase(std::mt19937& rng, Case& c) {
   q = DrawnQuery{};
   q.thinning = unit(rng) < 0.5;
   q.period = double(periods(rng));
+  // Now and then a screen door of a period above the parser's 32 (drawnSamples takes any) on a
+  // grid that reaches several of its multiples: at 49, floor(v·(1/P)) without the kernel's half
+  // is already wrong at v = 49, 98 and 147 (the smallest period where it is).
+  if (!q.thinning && unit(rng) < 0.1) {
+    const int large[] = {33, 40, 48, 49};
+    q.period = double(large[std::uniform_int_distribution<int>(0, 3)(rng)]);
+    for (int a = 0; a < 3; ++a) c.dims[a] = std::uniform_int_distribution<int>(100, 260)(rng);
+  }
   q.nx = double(c.dims[0]);
   q.ny = double(c.dims[1]);
   q.dt = 0.2 + 0.9 * unit(rng);
