@@ -456,8 +456,8 @@ inline void addedSince6aacc2b(ByteChoices& in, Scene& scene, std::optional<Frame
 // 16-bit (signed or not) or float volume, and every label region's labels with them, so that
 // the label test (the reference's lround of the voxel; the fast backend's regionVoxels, each its
 // own code) sees large, negative and, in floats, fractional values: up to 0.49 off the label, or
-// exactly half-way to the next one, which lround takes away from zero (to a label that no object
-// may hold).
+// exactly half-way to the next integer, which lround takes away from zero (mostly to a value
+// that no object holds).
 inline void addedSince23dc0be(ByteChoices& in, Scene& scene) {
   int labels = -1;
   for (const Object& o : scene.objects)
