@@ -458,7 +458,7 @@ inline void addedSince6aacc2b(ByteChoices& in, Scene& scene, std::optional<Frame
 // own code) sees large, negative and, in floats, fractional values: up to 0.49 off the label, or
 // exactly half-way to the next integer, which lround takes away from zero (mostly to a value
 // that no object holds).
-inline void addedSince23dc0be(ByteChoices& in, Scene& scene) {
+inline void relabelSince23dc0be(ByteChoices& in, Scene& scene) {
   int labels = -1;
   for (const Object& o : scene.objects)
     if (const auto* region = std::get_if<LabelRegion>(&o.region)) labels = region->volume;
@@ -722,7 +722,7 @@ inline std::shared_ptr<const Scene> randomScene(ByteChoices& in,
     secondFrame = second;
   }
   addedSince6aacc2b(in, scene, secondFrame);
-  addedSince23dc0be(in, scene);
+  relabelSince23dc0be(in, scene);
   lowerThresholdSince23dc0be(in, scene);
   validateScene(scene);
   if (another) *another = secondFrame;
