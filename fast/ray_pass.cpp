@@ -20,6 +20,8 @@ namespace idvr::fast {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
+// The fewest lattice points a refresh of a ray's sample bits covers (liveSamples).
+constexpr long kLiveWindowMin = 32;
 
 // The first lattice index of from .. to whose depth is at least `depth` (depth grows along the
 // ray), or to + 1.
@@ -166,10 +168,10 @@ struct WalkState {
   bool segmentOpen = false;  // the last event was part of a non-DVR segment (not yet flushed)
   int segmentOwner = -1;     // whose segment, while segmentOpen
   double occludingUntil = -kInf;
-  // The sample bits of lattice points liveFrom .. liveFrom + 63 (liveSamples), kept across
-  // pieces and chunks of the ray: a point's bit depends on its position only.
-  bool liveKnown = false;
+  // The sample bits of lattice points liveFrom .. liveFrom + liveCount - 1 (liveSamples), kept
+  // across pieces and chunks of the ray: a point's bit depends on its position only.
   long liveFrom = 0;
+  int liveCount = 0;
   std::uint64_t live = 0;
   // Points skipped since the last event, for the next one (Event::skipped).
   std::uint32_t pendingSkipped = 0;
@@ -400,14 +402,17 @@ long emitEvents(const Frame& f, int x, int y, const LatticeWalker& walker, const
   if (bulk && proto.plain && f.sampleBits && f.sampleSkippable[o] &&
       !f.sampleBits->blockAllLive(piece.blockLevel, piece.cellCoordinate)) {
     while (j <= end && work < budget) {
-      if (!state.liveKnown || j < state.liveFrom || j - state.liveFrom >= 64) {
-        // Points past the piece (or the ray) have positions too: the kernel would clamp them.
-        state.live = liveSamples(liveQuery(f, r), j, 64);
+      if (j < state.liveFrom || j - state.liveFrom >= state.liveCount) {
+        // The piece's points, and a few past it for the pieces that follow in the next block
+        // (a refresh costs per point, and most pieces are short). Points past the piece (or
+        // the ray) have positions too: the kernel would clamp them.
+        const long wanted = std::max<long>(end - j + 1, kLiveWindowMin);
+        state.liveCount = int(std::min<long>(64, (wanted + 7) / 8 * 8));
+        state.live = liveSamples(liveQuery(f, r), j, state.liveCount);
         state.liveFrom = j;
-        state.liveKnown = true;
       }
       const int offset = int(j - state.liveFrom);
-      const int count = int(std::min<long>(end - j + 1, 64 - offset));
+      const int count = int(std::min<long>(end - j + 1, state.liveCount - offset));
       std::uint64_t live = state.live >> offset;
       if (count < 64) live &= (std::uint64_t(1) << count) - 1;
       long next = j;  // the first sample of the run not yet accounted for
