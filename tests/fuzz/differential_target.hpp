@@ -1,9 +1,9 @@
 // The differential fuzz target: the input bytes choose a small scene (grid, field and labels,
 // objects with their regions, importances, transfer functions, styles and sparseness schemes,
 // lights, sampling, compositing mode, camera, image size; a second field, up to four time steps
-// with a moving proxy, more lights, labels other than 0..3), which both backends render. What
-// must hold, as the differential suite demands it of its hand-made and seeded scenes
-// (tests/differential, docs/fast.md "Tolerances and why"):
+// with a moving proxy, more lights, labels other than 0..3, non-convex proxies), which both
+// backends render. What must hold, as the differential suite demands it of its hand-made and
+// seeded scenes (tests/differential, docs/fast.md "Tolerances and why"):
 //
 //   * every pixel of the fast image (brute-force proxy crossings, so that membership is decided
 //     in the reference's double arithmetic) within 8/255 of the reference's (below an
@@ -509,6 +509,37 @@ inline void lowerThresholdSince23dc0be(ByteChoices& in, Scene& scene) {
   if (in.extra(15)) scene.render.earlyTermination = in.range(0.3, 0.99);
 }
 
+// Since 89c45ba, drawn after everything else and off past the input's end: a proxy becomes a
+// star-shaped closed mesh with lobes and dents, a sphere whose vertices move along their
+// directions from the centre by a smooth function of that direction (so shared vertices stay
+// shared and the mesh stays closed). Such a mesh is not convex, as a segmentation's surface read
+// from a file is not: one ray may cross it four, six or more times, in and out of one part, where
+// the generator's spheres, boxes and cylinders give two (and its two-part proxies four, from
+// separate parts).
+inline void lobedProxySince89c45ba(ByteChoices& in, Scene& scene) {
+  const Grid& grid = scene.volumes[0].steps[0]->grid();
+  const glm::dvec3 centre = gridCentre(grid);
+  const double radius = gridBoundingRadius(grid);
+  for (Object& o : scene.objects) {
+    auto* proxy = std::get_if<ProxyRegion>(&o.region);
+    if (!proxy || !in.extra(25)) continue;
+    const glm::dvec3 c = centre + radius * in.vector(-0.4, 0.4);
+    const double r = radius * in.range(0.2, 0.7);
+    const double amplitude = in.range(0.2, 0.6);
+    const glm::dvec3 frequency = in.vector(1.0, 7.0), phase = in.vector(0.0, 6.2832);
+    TriangleMesh mesh = tessellateSphere(c, r, r * in.range(0.01, 0.08));
+    for (glm::dvec3& v : mesh.vertices) {
+      const glm::dvec3 u = glm::normalize(v - c);
+      const double bump = std::sin(frequency.x * u.x + phase.x) *
+                          std::sin(frequency.y * u.y + phase.y) *
+                          std::sin(frequency.z * u.z + phase.z);
+      v = c + (v - c) * (1.0 + amplitude * bump);  // radius in [0.4 r, 1.6 r]: star-shaped
+    }
+    proxy->mesh = std::move(mesh);
+    proxy->description = "fuzz lobed proxy";
+  }
+}
+
 // `another`: a second frame for the same renderer (another view, mode, size or step), when the
 // input asks for one; its choices are drawn whether or not the caller wants it.
 inline std::shared_ptr<const Scene> randomScene(ByteChoices& in,
@@ -724,6 +755,7 @@ inline std::shared_ptr<const Scene> randomScene(ByteChoices& in,
   addedSince6aacc2b(in, scene, secondFrame);
   relabelSince23dc0be(in, scene);
   lowerThresholdSince23dc0be(in, scene);
+  lobedProxySince89c45ba(in, scene);
   validateScene(scene);
   if (another) *another = secondFrame;
   return std::make_shared<const Scene>(std::move(scene));
