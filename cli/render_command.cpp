@@ -294,6 +294,7 @@ nlohmann::json statsJson(const PlannedFrame& frame, const RenderResult& result,
   j["samples_skipped"] = s.samplesSkipped;
   j["rays_terminated_early"] = s.raysTerminatedEarly;
   j["samples_after_termination"] = s.samplesAfterTermination;
+  j["cached_steps"] = s.cachedSteps;
   return j;
 }
 

@@ -56,6 +56,24 @@ RegionHulls::~RegionHulls() {
   if (device_) rtcReleaseDevice(device_);
 }
 
+void RegionHulls::retainOnly(const std::vector<int>& keep) {
+  for (auto it = steps_.begin(); it != steps_.end();) {
+    if (std::find(keep.begin(), keep.end(), it->first) != keep.end()) {
+      ++it;
+      continue;
+    }
+    if (current_ == &it->second) current_ = nullptr;
+    for (RTCScene scene : it->second.scenes) rtcReleaseScene(scene);
+    it = steps_.erase(it);
+  }
+}
+
+std::vector<int> RegionHulls::heldSteps() const {
+  std::vector<int> steps;
+  for (const auto& entry : steps_) steps.push_back(entry.first);
+  return steps;
+}
+
 void RegionHulls::prepare(int step, const Grid& grid, const OwnerVolume& owners,
                           const std::vector<CellBox>& cells,
                           const std::vector<std::uint8_t>& hulled) {

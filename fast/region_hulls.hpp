@@ -54,6 +54,13 @@ class RegionHulls {
   void prepare(int step, const Grid& grid, const OwnerVolume& owners,
                const std::vector<CellBox>& cells, const std::vector<std::uint8_t>& hulled);
 
+  // Releases the hull scenes of every step not in `keep`. Not thread-safe; no step's scenes may
+  // be traced meanwhile (the renderer calls it between frames). The current step, when dropped,
+  // must be prepared again before tracing.
+  void retainOnly(const std::vector<int>& keep);
+  // The steps whose hull scenes are held, ascending.
+  std::vector<int> heldSteps() const;
+
   // Per object of the current step, its hull's index (-1: none), and the number of hulls.
   const std::vector<int>& hullOf() const { return current_->hullOf; }
   int hullCount() const { return current_->count; }

@@ -64,7 +64,7 @@ class FastRenderer final : public Renderer {
                         " lights; the scene has " + std::to_string(scene_->lights.size()));
     if (scene_->objects.size() >= kMixedCell)
       throw RenderError("the fast backend renders at most 65533 objects");
-    // Padded float copies and macrocells of every field some object renders, every step.
+    // Views and macrocell ranges of every field some object renders, every step.
     fields_.resize(scene_->volumes.size());
     for (const Object& obj : scene_->objects) {
       const int v = obj.appearance.field;
@@ -89,6 +89,7 @@ class FastRenderer final : public Renderer {
     Frame f;
     f.scene = &scene;
     f.frame = resolveFrame(scene, request);
+    retainRecentSteps(f.frame.step);
     f.rays = PixelRays(f.frame.camera, f.frame.width, f.frame.height);
     f.grid = scene.grid();
     f.worldToIndex = f.grid.worldToIndex();
@@ -361,6 +362,14 @@ class FastRenderer final : public Renderer {
     result.stats.backend = "fast";
     result.stats.rays = std::uint64_t(w) * h;
     result.stats.footprintMilliseconds = footprintMs;
+    {
+      std::vector<int> held = cache_.heldSteps();
+      const std::vector<int> hulled = hulls_.heldSteps();
+      held.insert(held.end(), hulled.begin(), hulled.end());
+      std::sort(held.begin(), held.end());
+      result.stats.cachedSteps =
+          std::uint64_t(std::unique(held.begin(), held.end()) - held.begin());
+    }
     if (request.auxiliaryOutputs)
       result.aovs =
           auxiliaryChannels(scene, maps, vpimc ? &before : nullptr, vpimc ? &after : nullptr);
@@ -369,6 +378,21 @@ class FastRenderer final : public Renderer {
   }
 
  private:
+  // The per-step caches and hulls are kept for the steps of the last kRetainedSteps frames and
+  // for step 0 (also the key of fields with one step): a time sequence through a long series
+  // would otherwise hold every step's (the owners 1 B per voxel, thinning ranks 8 B).
+  static constexpr std::size_t kRetainedSteps = 2;
+  void retainRecentSteps(int step) {
+    recentSteps_.erase(std::remove(recentSteps_.begin(), recentSteps_.end(), step),
+                       recentSteps_.end());
+    recentSteps_.insert(recentSteps_.begin(), step);
+    if (recentSteps_.size() > kRetainedSteps) recentSteps_.resize(kRetainedSteps);
+    std::vector<int> keep = recentSteps_;
+    keep.push_back(0);
+    cache_.retainOnly(keep);
+    hulls_.retainOnly(keep);
+  }
+
   std::shared_ptr<const Scene> scene_;
   FastOptions options_;
   StepCache cache_;
@@ -379,6 +403,7 @@ class FastRenderer final : public Renderer {
   RegionHulls hulls_;
   std::mutex frameMutex_;
   std::vector<glm::vec4> vpimcOccluders_;
+  std::vector<int> recentSteps_;  // most recent first
 };
 
 }  // namespace

@@ -1,6 +1,7 @@
-// What the fast renderer precomputes per scene: padded float32 copies of the fields, macrocell
-// value ranges, transfer-function tables, and per time step the voxel owner volume, the
-// "may contribute" bit of every (object, macrocell) and the thinning ranks (docs/fast.md).
+// What the fast renderer precomputes per scene: views of the fields with their macrocell value
+// ranges, transfer-function tables, and per time step the voxel owner volume, the "may
+// contribute" bit of every (object, macrocell), the sample bits and the thinning ranks
+// (docs/fast.md).
 #pragma once
 
 #include <array>
@@ -140,6 +141,13 @@ class StepCache {
   const ZeroBlocks& zeroBlocks(int volume, int step, const FieldData& field);
   // The reference's thinning order for the object at the step (reproduced in sparseness.cpp).
   const std::vector<double>& thinning(int object, int step, const std::vector<int>& priority);
+
+  // Drops what is held for every step not in `keep` (a step is the `step` argument above). The
+  // references handed out for a dropped step die with it, so no one may hold them: the renderer
+  // calls this between frames.
+  void retainOnly(const std::vector<int>& keep);
+  // The steps something is held for, ascending.
+  std::vector<int> heldSteps();
 
  private:
   const Scene& scene_;

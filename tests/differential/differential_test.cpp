@@ -1167,6 +1167,53 @@ TEST(FastDifferential, TimeStepsAndMovingProxy) {
   EXPECT_GT(change.maxAbsError, 0.05);
 }
 
+// A time sequence through more steps than the fast renderer keeps: it holds the per-step data
+// (owners, sample bits, thinning ranks, region hulls) of the last two frames' steps and step 0
+// only, builds a dropped step's again when a frame returns to it, and renders every frame as the
+// reference does. Keeping every step (as before December 18) holds 4 steps after the fourth
+// frame here.
+TEST(FastDifferential, TimeSequenceKeepsAFewStepsCaches) {
+  const int steps = 5;
+  const SwirlPhantom swirl = makeSwirlPhantom(24, steps);
+  SceneBuilder b;
+  const int pressure = b.addField("pressure", swirl.pressure[0]);
+  const int moisture = b.addField("moisture", swirl.moisture[0]);
+  b.addRangeObject("core", 6.0, moisture, 0.6f, 1.0f, contextTf(0.5f));
+  b.setRest(pressure, test::rampTf(0.2f, 0.8f, glm::vec3(0.9f, 0.7f, 0.5f), 0.08f));
+  Scene scene = *b.build();
+  for (int s = 1; s < steps; ++s) {
+    scene.volumes[pressure].steps.push_back(std::make_shared<const Volume>(swirl.pressure[s]));
+    scene.volumes[moisture].steps.push_back(std::make_shared<const Volume>(swirl.moisture[s]));
+    scene.times.push_back(double(s));
+  }
+  scene.objects[1].sparseness.scheme = SparsenessScheme::Thinning;
+  setView(scene, View::Perspective, 40);
+  validateScene(scene);
+  const auto shared = std::make_shared<const Scene>(scene);
+  const auto fastRenderer = fast::makeRenderer(shared);
+  const auto referenceRenderer = reference::makeRenderer(shared);
+  std::uint64_t mostHeld = 0;
+  for (double time : {1.0, 2.0, 3.0, 4.0, 1.0, 0.0, 4.0}) {
+    for (CompositingMode mode : {CompositingMode::AimcObject, CompositingMode::Dvr}) {
+      FrameRequest request;
+      request.time = time;
+      request.mode = mode;
+      const RenderResult ref = referenceRenderer->render(request);
+      const RenderResult fast = fastRenderer->render(request);
+      EXPECT_EQ(ref.stats.cachedSteps, 0u);
+      EXPECT_GE(fast.stats.cachedSteps, 1u) << "the frame's own step is kept";
+      EXPECT_LE(fast.stats.cachedSteps, 3u) << "time " << time;
+      mostHeld = std::max(mostHeld, fast.stats.cachedSteps);
+      const ImageDifference d = compareImages(ref.image, fast.image, kMaxError);
+      const std::string name = "sequence_" + std::to_string(time) + "_" + compositingModeName(mode);
+      const bool ok = withinTolerance(d);
+      EXPECT_TRUE(ok) << name << ": " << describe(d);
+      if (!ok) writeComparisonImages(name, ref.image, fast.image);
+    }
+  }
+  EXPECT_GE(mostHeld, 2u) << "a step before the current one is kept";
+}
+
 // Screen-door periods other than the default 4: a power of two takes the cell position by masks,
 // any other period by division (fast/renderer.cpp, ScreenDoorTable); both against the reference.
 TEST(FastDifferential, ScreenDoorPeriods) {

@@ -36,6 +36,9 @@ struct RenderStats {
   // Samples that terminated rays never reached: each such ray's lattice points inside the grid
   // after the sample that ended it.
   std::uint64_t samplesAfterTermination = 0;
+  // Time steps whose per-step data (owners, sample bits, thinning ranks, hulls) the renderer
+  // keeps after the frame for later frames; the reference keeps none.
+  std::uint64_t cachedSteps = 0;
 };
 
 struct RenderResult {
