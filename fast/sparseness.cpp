@@ -32,69 +32,145 @@ long dispersedKey(int a, int b, int c, int bits) {
   return key;
 }
 
-struct ThinningKeys {
-  double gradientMagnitude = 0.0;
-  double curvatureMagnitude = 0.0;
-};
-
 glm::dmat3 gradientToWorld(const Grid& grid) {
   return glm::transpose(glm::inverse(glm::dmat3(grid.indexToWorld)));
 }
 
-// Central differences of voxel values (one-sided at the grid's faces), the Hessian from the
-// nearest three voxels per axis, world-space keys: the reference's arithmetic, term for term.
-ThinningKeys thinningKeys(const Volume& field, const glm::dmat3& A, int i, int j, int k) {
-  const auto& dims = field.dims();
-  const int voxel[3] = {i, j, k};
-  auto f = [&](const int(&o)[3]) { return double(field.value(i + o[0], j + o[1], k + o[2])); };
-  int below[3], above[3];
-  for (int a = 0; a < 3; ++a) {
-    below[a] = voxel[a] > 0 ? 1 : 0;
-    above[a] = voxel[a] < dims[a] - 1 ? 1 : 0;
+// A voxel's value as the reference reads it (Volume::value: float, then double), from storage
+// of a known type: the per-read type switch of Volume::value cost a third of the keys' time.
+template <typename T>
+struct VoxelReader {
+  const T* data;
+  std::size_t nx, nxy;
+  double operator()(int i, int j, int k) const {
+    return double(float(data[std::size_t(i) + nx * std::size_t(j) + nxy * std::size_t(k)]));
   }
+};
+
+// The stencil offsets of a voxel: one step below and above along each axis where the grid has
+// one (central differences, one-sided at the faces), as the reference takes them.
+struct Stencil {
+  int voxel[3], below[3], above[3];
+  Stencil(const std::array<int, 3>& dims, int i, int j, int k) : voxel{i, j, k} {
+    for (int a = 0; a < 3; ++a) {
+      below[a] = voxel[a] > 0 ? 1 : 0;
+      above[a] = voxel[a] < dims[a] - 1 ? 1 : 0;
+    }
+  }
+};
+
+// The world-space gradient: the reference's arithmetic, term for term.
+template <typename Reader>
+glm::dvec3 worldGradient(const Reader& f, const glm::dmat3& A, const Stencil& s) {
+  const int i = s.voxel[0], j = s.voxel[1], k = s.voxel[2];
   glm::dvec3 g(0.0);
-  glm::dmat3 h(0.0);
   for (int a = 0; a < 3; ++a) {
     int p[3] = {0, 0, 0}, m[3] = {0, 0, 0};
-    p[a] = above[a];
-    m[a] = -below[a];
-    const int span = above[a] + below[a];
-    if (span > 0) g[a] = (f(p) - f(m)) / span;
+    p[a] = s.above[a];
+    m[a] = -s.below[a];
+    const int span = s.above[a] + s.below[a];
+    if (span > 0) g[a] = (f(i + p[0], j + p[1], k + p[2]) - f(i + m[0], j + m[1], k + m[2])) / span;
+  }
+  return A * g;
+}
+
+// The curvature magnitude ||G||_F from the Hessian of the nearest three voxels per axis, given
+// the world gradient gw of magnitude > 0: the reference's arithmetic, term for term.
+template <typename Reader>
+double curvatureMagnitude(const Reader& f, const std::array<int, 3>& dims, const glm::dmat3& A,
+                          const Stencil& s, const glm::dvec3& gw, double gradientMagnitude) {
+  const int i = s.voxel[0], j = s.voxel[1], k = s.voxel[2];
+  auto at = [&](const int(&o)[3]) { return f(i + o[0], j + o[1], k + o[2]); };
+  glm::dmat3 h(0.0);
+  for (int a = 0; a < 3; ++a) {
+    const int span = s.above[a] + s.below[a];
     if (dims[a] >= 3) {
-      const int centre = std::clamp(voxel[a], 1, dims[a] - 2) - voxel[a];
+      const int centre = std::clamp(s.voxel[a], 1, dims[a] - 2) - s.voxel[a];
       int lo[3] = {0, 0, 0}, mid[3] = {0, 0, 0}, hi[3] = {0, 0, 0};
       lo[a] = centre - 1;
       mid[a] = centre;
       hi[a] = centre + 1;
-      h[a][a] = f(hi) - 2.0 * f(mid) + f(lo);
+      h[a][a] = at(hi) - 2.0 * at(mid) + at(lo);
     }
     for (int b = a + 1; b < 3; ++b) {
-      const int spanB = above[b] + below[b];
+      const int spanB = s.above[b] + s.below[b];
       if (span == 0 || spanB == 0) continue;
-      auto at = [&](int sa, int sb) {
+      auto corner = [&](int sa, int sb) {
         int o[3] = {0, 0, 0};
         o[a] = sa;
         o[b] = sb;
-        return f(o);
+        return at(o);
       };
-      h[a][b] = h[b][a] = (at(above[a], above[b]) - at(above[a], -below[b]) -
-                           at(-below[a], above[b]) + at(-below[a], -below[b])) /
+      h[a][b] = h[b][a] = (corner(s.above[a], s.above[b]) - corner(s.above[a], -s.below[b]) -
+                           corner(-s.below[a], s.above[b]) + corner(-s.below[a], -s.below[b])) /
                           (span * spanB);
     }
   }
-  const glm::dvec3 gw = A * g;
   const glm::dmat3 hw = A * h * glm::transpose(A);
-  ThinningKeys keys;
-  keys.gradientMagnitude = glm::length(gw);
-  if (keys.gradientMagnitude <= 0.0) return keys;
-  const glm::dvec3 n = -gw / keys.gradientMagnitude;
+  const glm::dvec3 n = -gw / gradientMagnitude;
   const glm::dmat3 P = glm::dmat3(1.0) - glm::outerProduct(n, n);
-  const glm::dmat3 G = -(P * hw * P) / keys.gradientMagnitude;
+  const glm::dmat3 G = -(P * hw * P) / gradientMagnitude;
   double frob = 0.0;
   for (int r = 0; r < 3; ++r)
     for (int c = 0; c < 3; ++c) frob += G[r][c] * G[r][c];
-  keys.curvatureMagnitude = std::sqrt(frob);
-  return keys;
+  return std::sqrt(frob);
+}
+
+// Calls body(reader) with the field's typed reader.
+template <typename Body>
+void withReader(const Volume& field, const Body& body) {
+  const auto& d = field.dims();
+  const std::size_t nx = std::size_t(d[0]), nxy = nx * std::size_t(d[1]);
+  switch (field.type()) {
+    case VoxelType::UInt8:
+      body(VoxelReader<std::uint8_t>{field.data<std::uint8_t>(), nx, nxy});
+      break;
+    case VoxelType::Int16:
+      body(VoxelReader<std::int16_t>{field.data<std::int16_t>(), nx, nxy});
+      break;
+    case VoxelType::UInt16:
+      body(VoxelReader<std::uint16_t>{field.data<std::uint16_t>(), nx, nxy});
+      break;
+    case VoxelType::Float32: body(VoxelReader<float>{field.data<float>(), nx, nxy}); break;
+  }
+}
+
+// A voxel in a thinning order: its sort key (gradient, later curvature, magnitude), its tie key
+// (dispersedKey of its coordinates over the grid: unique per voxel) and its index.
+struct RankedVoxel {
+  double key;
+  long tie;
+  std::size_t index;
+  bool operator<(const RankedVoxel& other) const {  // descending key, then ascending tie
+    return key != other.key ? key > other.key : tie < other.tie;
+  }
+};
+
+// Sorts by RankedVoxel's total order: chunks sorted in parallel, then merged pairwise in
+// parallel rounds. The order is total, so the result is std::sort's whatever the chunks.
+void parallelSort(std::vector<RankedVoxel>& v, std::size_t count) {
+  const std::size_t chunks = std::clamp<std::size_t>(count / 4096, 1, 16);
+  std::vector<std::size_t> bounds(chunks + 1);
+  for (std::size_t c = 0; c <= chunks; ++c) bounds[c] = count * c / chunks;
+  parallelFor(0, int(chunks), [&](int c) {
+    std::sort(v.begin() + std::ptrdiff_t(bounds[std::size_t(c)]),
+              v.begin() + std::ptrdiff_t(bounds[std::size_t(c) + 1]));
+  });
+  std::vector<RankedVoxel> buffer(chunks > 1 ? count : 0);
+  std::vector<RankedVoxel>*from = &v, *to = &buffer;
+  for (std::size_t width = 1; width < chunks; width *= 2) {
+    const int pairs = int((chunks + 2 * width - 1) / (2 * width));
+    parallelFor(0, pairs, [&](int p) {
+      const std::size_t lo = bounds[std::size_t(p) * 2 * width];
+      const std::size_t mid = bounds[std::min(chunks, std::size_t(p) * 2 * width + width)];
+      const std::size_t hi = bounds[std::min(chunks, std::size_t(p + 1) * 2 * width)];
+      std::merge(from->begin() + std::ptrdiff_t(lo), from->begin() + std::ptrdiff_t(mid),
+                 from->begin() + std::ptrdiff_t(mid), from->begin() + std::ptrdiff_t(hi),
+                 to->begin() + std::ptrdiff_t(lo));
+    });
+    std::swap(from, to);
+  }
+  if (from != &v) std::copy(from->begin(), from->begin() + std::ptrdiff_t(count), v.begin());
 }
 
 }  // namespace
@@ -125,41 +201,65 @@ std::vector<int> screenDoorRanks(int period) {
 std::vector<double> thinningRanks(const Volume& field, const std::vector<std::uint8_t>& inside,
                                   double surfaceFraction) {
   std::vector<double> rank(inside.size(), 1.0);
-  struct Voxel {
-    std::size_t index;
-    ThinningKeys keys;
-    long tie;  // dispersedKey of the voxel's coordinates over the grid: unique per voxel
-  };
   const auto& dims = field.dims();
   const glm::dmat3 A = gradientToWorld(field.grid());
   const int bits = bitsFor(std::max({dims[0], dims[1], dims[2]}));
-  // Keys per slice in parallel (each slice's list in order), then concatenated in voxel order.
-  std::vector<std::vector<Voxel>> slices(dims[2]);
-  parallelFor(0, dims[2], [&](int k) {
-    for (int j = 0; j < dims[1]; ++j)
-      for (int i = 0; i < dims[0]; ++i) {
-        const std::size_t v = field.index(i, j, k);
-        if (inside[v])
-          slices[k].push_back({v, thinningKeys(field, A, i, j, k), dispersedKey(i, j, k, bits)});
-      }
+  // dispersedKey(i, j, k) = spread(i) << 2 | spread(j) << 1 | spread(k), spread(x) being x's
+  // bits reversed and placed at every third bit: a table per coordinate value.
+  std::vector<long> spread(std::size_t(std::max({dims[0], dims[1], dims[2]})));
+  for (std::size_t x = 0; x < spread.size(); ++x) spread[x] = dispersedKey(0, 0, int(x), bits);
+  // Gradient keys per slice in parallel (each slice's list in voxel order), then concatenated.
+  // The curvature is computed only for the voxels the second sort orders (the strongest
+  // gradients): the rest never read it.
+  std::vector<std::vector<RankedVoxel>> slices(static_cast<std::size_t>(dims[2]));
+  withReader(field, [&](const auto& f) {
+    parallelFor(0, dims[2], [&](int k) {
+      std::vector<RankedVoxel>& slice = slices[std::size_t(k)];
+      for (int j = 0; j < dims[1]; ++j)
+        for (int i = 0; i < dims[0]; ++i) {
+          const std::size_t v = field.index(i, j, k);
+          if (!inside[v]) continue;
+          const glm::dvec3 gw = worldGradient(f, A, Stencil(dims, i, j, k));
+          slice.push_back(
+              {glm::length(gw),
+               spread[std::size_t(i)] << 2 | spread[std::size_t(j)] << 1 | spread[std::size_t(k)],
+               v});
+        }
+    });
   });
-  std::vector<Voxel> voxels;
-  for (auto& s : slices) voxels.insert(voxels.end(), s.begin(), s.end());
+  std::vector<RankedVoxel> voxels;
+  std::size_t total = 0;
+  for (const auto& s : slices) total += s.size();
+  voxels.reserve(total);
+  for (auto& s : slices) {
+    voxels.insert(voxels.end(), s.begin(), s.end());
+    std::vector<RankedVoxel>().swap(s);
+  }
   if (voxels.empty()) return rank;
-  // Both comparators are total orders (the tie key is unique per voxel), so any sort gives the
-  // reference's order.
-  std::sort(voxels.begin(), voxels.end(), [](const Voxel& a, const Voxel& b) {
-    if (a.keys.gradientMagnitude != b.keys.gradientMagnitude)
-      return a.keys.gradientMagnitude > b.keys.gradientMagnitude;
-    return a.tie < b.tie;
-  });
+  parallelSort(voxels, voxels.size());
   const std::size_t surface =
       std::size_t(std::llround(std::clamp(surfaceFraction, 0.0, 1.0) * double(voxels.size())));
-  std::sort(voxels.begin(), voxels.begin() + surface, [](const Voxel& a, const Voxel& b) {
-    if (a.keys.curvatureMagnitude != b.keys.curvatureMagnitude)
-      return a.keys.curvatureMagnitude > b.keys.curvatureMagnitude;
-    return a.tie < b.tie;
-  });
+  if (surface > 0) {
+    withReader(field, [&](const auto& f) {
+      const int blocks = int((surface + 4095) / 4096);
+      parallelFor(0, blocks, [&](int b) {
+        const std::size_t end = std::min(surface, std::size_t(b + 1) * 4096);
+        for (std::size_t r = std::size_t(b) * 4096; r < end; ++r) {
+          RankedVoxel& voxel = voxels[r];
+          const std::size_t v = voxel.index;
+          const int i = int(v % std::size_t(dims[0]));
+          const int j = int(v / std::size_t(dims[0]) % std::size_t(dims[1]));
+          const int k = int(v / (std::size_t(dims[0]) * std::size_t(dims[1])));
+          const Stencil s(dims, i, j, k);
+          const double gradient = voxel.key;
+          voxel.key = gradient <= 0.0
+                          ? 0.0
+                          : curvatureMagnitude(f, dims, A, s, worldGradient(f, A, s), gradient);
+        }
+      });
+    });
+    parallelSort(voxels, surface);
+  }
   const double count = double(voxels.size());
   for (std::size_t r = 0; r < voxels.size(); ++r) rank[voxels[r].index] = double(r) / count;
   return rank;
