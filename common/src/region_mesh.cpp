@@ -303,6 +303,39 @@ const Volume& regionVolume(const Scene& scene, int index, int step, const char* 
   return volume;
 }
 
+// Sets result[v] = keep(value) for every voxel v (value as Volume::valueAt gives it), or, with
+// `intersect`, clears result[v] where keep(value) is false. Integer voxels take the answer from a
+// table over their type's values (keep runs once per possible value, not once per voxel), in
+// parallel z slices: the labels of a 7 M-voxel atlas took 0.1 s of a frame voxel by voxel.
+template <typename Keep>
+void decideVoxels(const Volume& volume, bool intersect, const Keep& keep,
+                  std::vector<std::uint8_t>& result) {
+  const auto& dims = volume.dims();
+  const std::size_t slice = std::size_t(dims[0]) * std::size_t(dims[1]);
+  auto each = [&](const auto& decide) {
+    parallelFor(0, dims[2], [&](int k) {
+      const std::size_t end = (std::size_t(k) + 1) * slice;
+      for (std::size_t v = std::size_t(k) * slice; v < end; ++v) {
+        const std::uint8_t in = decide(v);
+        result[v] = intersect ? std::uint8_t(result[v] & in) : in;
+      }
+    });
+  };
+  auto byTable = [&](const auto* data, int lowest, int values) {
+    std::vector<std::uint8_t> table(static_cast<std::size_t>(values));
+    for (int i = 0; i < values; ++i) table[std::size_t(i)] = keep(float(lowest + i)) ? 1 : 0;
+    each([&](std::size_t v) { return table[std::size_t(int(data[v]) - lowest)]; });
+  };
+  switch (volume.type()) {
+    case VoxelType::UInt8: byTable(volume.data<std::uint8_t>(), 0, 256); break;
+    case VoxelType::Int16: byTable(volume.data<std::int16_t>(), -32768, 65536); break;
+    case VoxelType::UInt16: byTable(volume.data<std::uint16_t>(), 0, 65536); break;
+    case VoxelType::Float32:
+      each([&](std::size_t v) { return std::uint8_t(keep(volume.valueAt(v)) ? 1 : 0); });
+      break;
+  }
+}
+
 }  // namespace
 
 std::vector<std::uint8_t> regionVoxels(const Scene& scene, const Region& region, int step) {
@@ -321,22 +354,24 @@ std::vector<std::uint8_t> regionVoxels(const Scene& scene, const Region& region,
             std::vector<int> sorted = labels.labels;
             std::sort(sorted.begin(), sorted.end());
             std::vector<std::uint8_t> result(count, 0);
-            for (std::size_t v = 0; v < count; ++v) {
-              const float value = volume.valueAt(v);
-              if (!(std::fabs(value) < 2.0e9f)) continue;  // also NaN; no label is that large
-              result[v] =
-                  std::binary_search(sorted.begin(), sorted.end(), int(std::lround(double(value))));
-            }
+            decideVoxels(
+                volume, false,
+                [&](float value) {
+                  if (!(std::fabs(value) < 2.0e9f))
+                    return false;  // also NaN; no label is that large
+                  return std::binary_search(sorted.begin(), sorted.end(),
+                                            int(std::lround(double(value))));
+                },
+                result);
             return result;
           },
           [&](const ValueRangeRegion& ranges) {
             std::vector<std::uint8_t> result(count, 1);
             for (const ValueRange& range : ranges.ranges) {
               const Volume& volume = regionVolume(scene, range.volume, step, "ranges");
-              for (std::size_t v = 0; v < count; ++v) {
-                const float value = volume.valueAt(v);
-                if (!(range.lo <= value && value <= range.hi)) result[v] = 0;
-              }
+              decideVoxels(
+                  volume, true, [&](float value) { return range.lo <= value && value <= range.hi; },
+                  result);
             }
             return result;
           },

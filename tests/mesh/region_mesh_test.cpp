@@ -394,6 +394,70 @@ TEST(RegionVoxels, LabelValueRangeAndRest) {
   EXPECT_THROW(regionVoxels(scene, LabelRegion{0, {1}}, 5), InputError);
 }
 
+// regionVoxels answers integer voxels from a table over the type's values and float voxels one
+// by one, in parallel slices: both must give the voxel-by-voxel definition (a label is the
+// voxel's value rounded half away from zero, |value| < 2e9; a range holds lo <= value <= hi),
+// here over every voxel type with values across the whole type (its extremes included),
+// negative and large labels, fractional and half-way float values, and fractional bounds.
+TEST(RegionVoxels, EveryVoxelTypeGivesTheVoxelByVoxelAnswer) {
+  const std::uint32_t seed = testSeed();
+  std::mt19937 rng(seed);
+  Grid grid;
+  grid.dims = {23, 17, 9};
+  for (VoxelType type :
+       {VoxelType::UInt8, VoxelType::Int16, VoxelType::UInt16, VoxelType::Float32}) {
+    const double lo = type == VoxelType::Int16     ? -32768.0
+                      : type == VoxelType::Float32 ? -70000.0
+                                                   : 0.0;
+    const double hi = type == VoxelType::UInt8    ? 255.0
+                      : type == VoxelType::Int16  ? 32767.0
+                      : type == VoxelType::UInt16 ? 65535.0
+                                                  : 70000.0;
+    // A few values, so that labels and range ends hit voxels; the type's extremes among them.
+    std::vector<float> values{float(lo), float(hi)};
+    std::uniform_real_distribution<double> anywhere(lo, hi);
+    for (int n = 0; n < 10; ++n) {
+      double v = std::round(anywhere(rng));
+      if (type == VoxelType::Float32) v += n % 3 == 0 ? 0.5 : n % 3 == 1 ? -0.3 : 0.0;
+      values.push_back(float(v));
+    }
+    Scene scene;
+    scene.file = "types.json";
+    std::uniform_int_distribution<std::size_t> pick(0, values.size() - 1);
+    scene.volumes.push_back({"v", VolumeRole::Field, {makeVolume(grid, type, [&](int, int, int) {
+                               return values[pick(rng)];
+                             })}});
+    const Volume& volume = *scene.volumes[0].steps[0];
+    LabelRegion labels{0, {}};
+    for (int n = 0; n < 4; ++n)
+      labels.labels.push_back(int(std::lround(double(values[pick(rng)]))));
+    labels.labels.push_back(int(lo) - 1);  // a label no voxel holds
+    ValueRangeRegion ranges;
+    const float a = values[pick(rng)], b = values[pick(rng)];
+    ranges.ranges = {{0, std::min(a, b) - 0.25f, std::max(a, b)}};
+    const auto inLabels = regionVoxels(scene, labels, 0);
+    const auto inRanges = regionVoxels(scene, ranges, 0);
+    std::size_t labelCount = 0, rangeCount = 0, rangeMisses = 0;
+    for (std::size_t v = 0; v < grid.voxelCount(); ++v) {
+      const float value = volume.valueAt(v);
+      const bool label =
+          std::fabs(value) < 2.0e9f && std::count(labels.labels.begin(), labels.labels.end(),
+                                                  int(std::lround(double(value)))) > 0;
+      const bool range = ranges.ranges[0].lo <= value && value <= ranges.ranges[0].hi;
+      ASSERT_EQ(inLabels[v] != 0, label)
+          << "seed " << seed << " " << voxelTypeName(type) << " voxel " << v << " value " << value;
+      ASSERT_EQ(inRanges[v] != 0, range)
+          << "seed " << seed << " " << voxelTypeName(type) << " voxel " << v << " value " << value;
+      labelCount += label;
+      rangeCount += range;
+      rangeMisses += !range;
+    }
+    EXPECT_GT(labelCount, 0u) << voxelTypeName(type);
+    EXPECT_GT(rangeCount, 0u) << voxelTypeName(type);
+    EXPECT_GT(rangeMisses, 0u) << voxelTypeName(type);
+  }
+}
+
 TEST(RegionVoxels, MovingProxySphereMatchesTheAnalyticSphere) {
   const Scene scene = testScene();
   const Grid& grid = scene.grid();
