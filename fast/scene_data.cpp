@@ -22,6 +22,64 @@ std::array<int, 3> macrocellCounts(const std::array<int, 3>& dims) {
   return {(dims[0] + cell - 1) / cell, (dims[1] + cell - 1) / cell, (dims[2] + cell - 1) / cell};
 }
 
+namespace {
+
+// The min and max of every macrocell's voxels plus one voxel on each side, in two separable
+// stages per z slab of cells: each row's stretch of 10 voxels per cell column, then each cell's
+// 10 x 10 of those (a tenth of the reads of visiting every cell's 10^3 voxels). Min and max of
+// voxels are exact, and converting to float keeps their order, so the order of the visits
+// changes no result (but the sign of a zero, which no use of the ranges reads).
+template <typename T>
+void cellRanges(const T* data, const std::array<int, 3>& n, FieldData& f) {
+  const int side = 1 << kMacrocellShift;
+  const auto& cells = f.cells;
+  const std::size_t nx = std::size_t(n[0]), ny = std::size_t(n[1]);
+  auto span = [&](int c, int a) {
+    return std::pair{std::max(0, c * side - 1), std::min(n[a] - 1, c * side + side)};
+  };
+  parallelFor(0, cells[2], [&](int cz) {
+    const auto [k0, k1] = span(cz, 2);
+    const std::size_t slices = std::size_t(k1 - k0 + 1), columns = std::size_t(cells[0]);
+    // rowMin[c + columns * (j + ny * (k - k0))]: row (j, k)'s stretch for cell column c.
+    std::vector<T> rowMin(columns * ny * slices), rowMax(rowMin.size());
+    for (int k = k0; k <= k1; ++k)
+      for (std::size_t j = 0; j < ny; ++j) {
+        const T* row = data + nx * (j + ny * std::size_t(k));
+        for (int c = 0; c < cells[0]; ++c) {
+          const auto [i0, i1] = span(c, 0);
+          T mn = row[i0], mx = row[i0];
+          for (int i = i0 + 1; i <= i1; ++i) {
+            mn = std::min(mn, row[i]);
+            mx = std::max(mx, row[i]);
+          }
+          const std::size_t r = std::size_t(c) + columns * (j + ny * std::size_t(k - k0));
+          rowMin[r] = mn;
+          rowMax[r] = mx;
+        }
+      }
+    for (int cy = 0; cy < cells[1]; ++cy) {
+      const auto [j0, j1] = span(cy, 1);
+      for (int cx = 0; cx < cells[0]; ++cx) {
+        T mn = rowMin[std::size_t(cx) + columns * std::size_t(j0)],
+          mx = rowMax[std::size_t(cx) + columns * std::size_t(j0)];
+        for (std::size_t k = 0; k < slices; ++k)
+          for (int j = j0; j <= j1; ++j) {
+            const std::size_t r = std::size_t(cx) + columns * (std::size_t(j) + ny * k);
+            mn = std::min(mn, rowMin[r]);
+            mx = std::max(mx, rowMax[r]);
+          }
+        const std::size_t index =
+            std::size_t(cx) +
+            std::size_t(cells[0]) * (std::size_t(cy) + std::size_t(cells[1]) * std::size_t(cz));
+        f.cellMin[index] = float(mn);
+        f.cellMax[index] = float(mx);
+      }
+    }
+  });
+}
+
+}  // namespace
+
 FieldData makeFieldData(const Volume& volume) {
   FieldData f;
   const auto& n = volume.dims();
@@ -42,34 +100,16 @@ FieldData makeFieldData(const Volume& volume) {
     f.view.step[a] = n[a] > 1 ? stride[a] : 0;
   }
 
-  const int cell = 1 << kMacrocellShift;
   f.cells = macrocellCounts(n);
   const std::size_t cellCount = std::size_t(f.cells[0]) * f.cells[1] * f.cells[2];
   f.cellMin.assign(cellCount, 0.0f);
   f.cellMax.assign(cellCount, 0.0f);
-  parallelFor(0, f.cells[2], [&](int cz) {
-    for (int cy = 0; cy < f.cells[1]; ++cy)
-      for (int cx = 0; cx < f.cells[0]; ++cx) {
-        const int c[3] = {cx, cy, cz};
-        int lo[3], hi[3];
-        for (int a = 0; a < 3; ++a) {
-          lo[a] = std::max(0, c[a] * cell - 1);
-          hi[a] = std::min(n[a] - 1, c[a] * cell + cell);
-        }
-        float mn = INFINITY, mx = -INFINITY;
-        for (int k = lo[2]; k <= hi[2]; ++k)
-          for (int j = lo[1]; j <= hi[1]; ++j)
-            for (int i = lo[0]; i <= hi[0]; ++i) {
-              const float v = volume.value(i, j, k);
-              mn = std::min(mn, v);
-              mx = std::max(mx, v);
-            }
-        const std::size_t index =
-            cx + std::size_t(f.cells[0]) * (cy + std::size_t(f.cells[1]) * cz);
-        f.cellMin[index] = mn;
-        f.cellMax[index] = mx;
-      }
-  });
+  switch (volume.type()) {
+    case VoxelType::UInt8: cellRanges(volume.data<std::uint8_t>(), n, f); break;
+    case VoxelType::Int16: cellRanges(volume.data<std::int16_t>(), n, f); break;
+    case VoxelType::UInt16: cellRanges(volume.data<std::uint16_t>(), n, f); break;
+    case VoxelType::Float32: cellRanges(volume.data<float>(), n, f); break;
+  }
   return f;
 }
 
@@ -126,20 +166,25 @@ const OwnerVolume& StepCache::owners(int step, const std::vector<int>& priority)
     owner.narrow.assign(count, 0xff);
   else
     owner.wide.assign(count, kNoOwner);
+  // A row (j, k) of voxels is runs of 8 in brick order, 512 apart: the row's first voxel's
+  // brick index plus (i >> 3) * 512 + (i & 7).
   auto fill = [&](int o, const std::vector<std::uint8_t>* inside) {
-    parallelFor(0, n[2], [&](int k) {
-      for (int j = 0; j < n[1]; ++j)
-        for (int i = 0; i < n[0]; ++i) {
-          if (inside &&
-              !(*inside)[std::size_t(i) + std::size_t(n[0]) * (j + std::size_t(n[1]) * k)])
-            continue;
-          const std::size_t b = brickedIndex(cells, {i, j, k});
-          if (narrow)
-            owner.narrow[b] = std::uint8_t(o);
-          else
-            owner.wide[b] = std::uint16_t(o);
+    auto write = [&](auto* owners, auto id) {
+      parallelFor(0, n[2], [&](int k) {
+        for (int j = 0; j < n[1]; ++j) {
+          auto* row = owners + brickedIndex(cells, {0, j, k});
+          const std::uint8_t* in =
+              inside ? inside->data() + std::size_t(n[0]) * (std::size_t(j) + std::size_t(n[1]) * k)
+                     : nullptr;
+          for (int i = 0; i < n[0]; ++i)
+            if (!in || in[i]) row[std::size_t(i >> 3) * 512 + std::size_t(i & 7)] = id;
         }
-    });
+      });
+    };
+    if (narrow)
+      write(owner.narrow.data(), std::uint8_t(o));
+    else
+      write(owner.wide.data(), std::uint16_t(o));
   };
   // Lowest priority first, so higher-priority objects overwrite.
   for (auto it = priority.rbegin(); it != priority.rend(); ++it) {

@@ -229,5 +229,44 @@ TEST(StepCache, OwnerBoxesAreInCellCoordinates) {
   EXPECT_EQ(boxes[0].hi, (std::array<int, 3>{2, 0, 0}));
 }
 
+// makeFieldData's range of every macrocell (its voxels and one more on each side, clamped to the
+// grid) is the min and max over exactly those voxels, for every voxel type, with partial cells
+// and one-voxel-thin axes; a sample skipped by a too-narrow range would be one of opacity > 0.
+TEST(FieldData, CellRangesAreTheMinAndMaxOfTheCellAndItsBorder) {
+  const std::uint32_t seed = test::testSeed();
+  std::mt19937 rng(seed);
+  const std::array<std::array<int, 3>, 3> sizes{{{21, 17, 10}, {1, 9, 16}, {33, 1, 2}}};
+  for (VoxelType type : {VoxelType::UInt8, VoxelType::Int16, VoxelType::UInt16, VoxelType::Float32})
+    for (const auto& dims : sizes) {
+      Grid grid;
+      grid.dims = dims;
+      Volume volume(grid, type);
+      std::uniform_real_distribution<float> value(type == VoxelType::Int16 ? -30000.0f : 0.0f,
+                                                  type == VoxelType::UInt8 ? 255.0f : 30000.0f);
+      for (std::size_t v = 0; v < grid.voxelCount(); ++v) volume.setValueAt(v, value(rng));
+      const fast::FieldData f = fast::makeFieldData(volume);
+      ASSERT_EQ(f.cells, fast::macrocellCounts(dims));
+      for (int cz = 0; cz < f.cells[2]; ++cz)
+        for (int cy = 0; cy < f.cells[1]; ++cy)
+          for (int cx = 0; cx < f.cells[0]; ++cx) {
+            const int c[3] = {cx, cy, cz};
+            float mn = INFINITY, mx = -INFINITY;
+            for (int k = std::max(0, 8 * c[2] - 1); k <= std::min(dims[2] - 1, 8 * c[2] + 8); ++k)
+              for (int j = std::max(0, 8 * c[1] - 1); j <= std::min(dims[1] - 1, 8 * c[1] + 8); ++j)
+                for (int i = std::max(0, 8 * c[0] - 1); i <= std::min(dims[0] - 1, 8 * c[0] + 8);
+                     ++i) {
+                  mn = std::min(mn, volume.value(i, j, k));
+                  mx = std::max(mx, volume.value(i, j, k));
+                }
+            const std::size_t index =
+                std::size_t(cx) + std::size_t(f.cells[0]) * (cy + std::size_t(f.cells[1]) * cz);
+            ASSERT_EQ(f.cellMin[index], mn) << voxelTypeName(type) << " cell " << cx << "," << cy
+                                            << "," << cz << " seed " << seed;
+            ASSERT_EQ(f.cellMax[index], mx) << voxelTypeName(type) << " cell " << cx << "," << cy
+                                            << "," << cz << " seed " << seed;
+          }
+    }
+}
+
 }  // namespace
 }  // namespace idvr
