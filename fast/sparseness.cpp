@@ -3,6 +3,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <limits>
 
 #include <tbb/parallel_for.h>
 #include <glm/glm.hpp>
@@ -136,19 +138,26 @@ void withReader(const Volume& field, const Body& body) {
 }
 
 // A voxel in a thinning order: its sort key (gradient, later curvature, magnitude), its tie key
-// (dispersedKey of its coordinates over the grid: unique per voxel) and its index.
+// (dispersedKey of its coordinates over the grid: unique per voxel) and its index. Tie and Index
+// are 32-bit where the grid allows (16 bytes a voxel instead of 24: the sort's memory and
+// traffic, twice over with its merge buffer, are most of a thinned object's set-up).
+template <typename Tie, typename Index>
 struct RankedVoxel {
   double key;
-  long tie;
-  std::size_t index;
+  Tie tie;
+  Index index;
   bool operator<(const RankedVoxel& other) const {  // descending key, then ascending tie
     return key != other.key ? key > other.key : tie < other.tie;
   }
 };
+using CompactVoxel = RankedVoxel<std::uint32_t, std::uint32_t>;
+using WideVoxel = RankedVoxel<long, std::size_t>;
+static_assert(sizeof(CompactVoxel) == 16);
 
 // Sorts by RankedVoxel's total order: chunks sorted in parallel, then merged pairwise in
 // parallel rounds. The order is total, so the result is std::sort's whatever the chunks.
-void parallelSort(std::vector<RankedVoxel>& v, std::size_t count) {
+template <typename Voxel>
+void parallelSort(std::vector<Voxel>& v, std::size_t count) {
   const std::size_t chunks = std::clamp<std::size_t>(count / 4096, 1, 16);
   std::vector<std::size_t> bounds(chunks + 1);
   for (std::size_t c = 0; c <= chunks; ++c) bounds[c] = count * c / chunks;
@@ -156,8 +165,8 @@ void parallelSort(std::vector<RankedVoxel>& v, std::size_t count) {
     std::sort(v.begin() + std::ptrdiff_t(bounds[std::size_t(c)]),
               v.begin() + std::ptrdiff_t(bounds[std::size_t(c) + 1]));
   });
-  std::vector<RankedVoxel> buffer(chunks > 1 ? count : 0);
-  std::vector<RankedVoxel>*from = &v, *to = &buffer;
+  std::vector<Voxel> buffer(chunks > 1 ? count : 0);
+  std::vector<Voxel>*from = &v, *to = &buffer;
   for (std::size_t width = 1; width < chunks; width *= 2) {
     const int pairs = int((chunks + 2 * width - 1) / (2 * width));
     parallelFor(0, pairs, [&](int p) {
@@ -198,8 +207,13 @@ std::vector<int> screenDoorRanks(int period) {
   return rank;
 }
 
-std::vector<double> thinningRanks(const Volume& field, const std::vector<std::uint8_t>& inside,
-                                  double surfaceFraction) {
+namespace {
+
+template <typename Voxel>
+std::vector<double> thinningRanksWith(const Volume& field, const std::vector<std::uint8_t>& inside,
+                                      double surfaceFraction) {
+  using Tie = decltype(Voxel::tie);
+  using Index = decltype(Voxel::index);
   std::vector<double> rank(inside.size(), 1.0);
   const auto& dims = field.dims();
   const glm::dmat3 A = gradientToWorld(field.grid());
@@ -211,29 +225,29 @@ std::vector<double> thinningRanks(const Volume& field, const std::vector<std::ui
   // Gradient keys per slice in parallel (each slice's list in voxel order), then concatenated.
   // The curvature is computed only for the voxels the second sort orders (the strongest
   // gradients): the rest never read it.
-  std::vector<std::vector<RankedVoxel>> slices(static_cast<std::size_t>(dims[2]));
+  std::vector<std::vector<Voxel>> slices(static_cast<std::size_t>(dims[2]));
   withReader(field, [&](const auto& f) {
     parallelFor(0, dims[2], [&](int k) {
-      std::vector<RankedVoxel>& slice = slices[std::size_t(k)];
+      std::vector<Voxel>& slice = slices[std::size_t(k)];
       for (int j = 0; j < dims[1]; ++j)
         for (int i = 0; i < dims[0]; ++i) {
           const std::size_t v = field.index(i, j, k);
           if (!inside[v]) continue;
           const glm::dvec3 gw = worldGradient(f, A, Stencil(dims, i, j, k));
-          slice.push_back(
-              {glm::length(gw),
-               spread[std::size_t(i)] << 2 | spread[std::size_t(j)] << 1 | spread[std::size_t(k)],
-               v});
+          slice.push_back({glm::length(gw),
+                           Tie(spread[std::size_t(i)] << 2 | spread[std::size_t(j)] << 1 |
+                               spread[std::size_t(k)]),
+                           Index(v)});
         }
     });
   });
-  std::vector<RankedVoxel> voxels;
+  std::vector<Voxel> voxels;
   std::size_t total = 0;
   for (const auto& s : slices) total += s.size();
   voxels.reserve(total);
   for (auto& s : slices) {
     voxels.insert(voxels.end(), s.begin(), s.end());
-    std::vector<RankedVoxel>().swap(s);
+    std::vector<Voxel>().swap(s);
   }
   if (voxels.empty()) return rank;
   parallelSort(voxels, voxels.size());
@@ -245,7 +259,7 @@ std::vector<double> thinningRanks(const Volume& field, const std::vector<std::ui
       parallelFor(0, blocks, [&](int b) {
         const std::size_t end = std::min(surface, std::size_t(b + 1) * 4096);
         for (std::size_t r = std::size_t(b) * 4096; r < end; ++r) {
-          RankedVoxel& voxel = voxels[r];
+          Voxel& voxel = voxels[r];
           const std::size_t v = voxel.index;
           const int i = int(v % std::size_t(dims[0]));
           const int j = int(v / std::size_t(dims[0]) % std::size_t(dims[1]));
@@ -263,6 +277,18 @@ std::vector<double> thinningRanks(const Volume& field, const std::vector<std::ui
   const double count = double(voxels.size());
   for (std::size_t r = 0; r < voxels.size(); ++r) rank[voxels[r].index] = double(r) / count;
   return rank;
+}
+
+}  // namespace
+
+std::vector<double> thinningRanks(const Volume& field, const std::vector<std::uint8_t>& inside,
+                                  double surfaceFraction) {
+  // The tie key has 3 bits per bit of the largest axis: 30 bits up to 1024 voxels per axis.
+  const auto& dims = field.dims();
+  const bool compact = std::max({dims[0], dims[1], dims[2]}) <= 1024 &&
+                       field.grid().voxelCount() <= std::numeric_limits<std::uint32_t>::max();
+  return compact ? thinningRanksWith<CompactVoxel>(field, inside, surfaceFraction)
+                 : thinningRanksWith<WideVoxel>(field, inside, surfaceFraction);
 }
 
 }  // namespace idvr::fast

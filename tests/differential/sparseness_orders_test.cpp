@@ -30,19 +30,20 @@ TEST(SparsenessOrders, ScreenDoorRanksMatchTheReference) {
 // Random fields (few distinct values, so that many voxels tie), a constant one (every voxel
 // ties) and odd, non-cubic grids; random object masks; every voxel type (the fast backend reads
 // each through its own typed reader); a rotated, sheared grid (world-space keys mix the axes);
-// and grids large enough that the fast sort works in several chunks (4096 voxels each, at most
-// 16) and merges them.
+// grids large enough that the fast sort works in several chunks (4096 voxels each, at most 16)
+// and merges them; and an axis over 1024 voxels, where the fast sort's voxels take 64-bit tie
+// keys (33 bits here) instead of 32-bit ones.
 TEST(SparsenessOrders, ThinningRanksMatchTheReference) {
   const std::uint32_t seed = test::testSeed();
   std::mt19937 rng(seed);
-  const std::array<std::array<int, 3>, 5> sizes{
-      {{9, 7, 5}, {16, 3, 11}, {8, 8, 8}, {40, 36, 28}, {72, 64, 21}}};
+  const std::array<std::array<int, 3>, 6> sizes{
+      {{9, 7, 5}, {16, 3, 11}, {8, 8, 8}, {40, 36, 28}, {72, 64, 21}, {1100, 3, 4}}};
   const VoxelType types[] = {VoxelType::Float32, VoxelType::UInt8, VoxelType::Int16,
                              VoxelType::UInt16};
   for (const auto& dims : sizes)
     for (int distinct : {1, 3, 1000})
       for (VoxelType type : types) {
-        const bool large = dims[0] >= 40;
+        const bool large = dims[0] >= 40;  // the chunked grids and the long axis
         // The large grids once per voxel type, the small ones with every type and field.
         if (large && distinct != 1000) continue;
         Grid grid;
