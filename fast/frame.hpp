@@ -16,6 +16,7 @@
 #include "live_region.hpp"
 #include "region_hulls.hpp"
 #include "scene_data.hpp"
+#include "sparseness.hpp"
 
 namespace idvr::fast {
 
@@ -64,7 +65,7 @@ struct Frame {
   const RegionHulls* hulls = nullptr;
   std::vector<const FieldData*> field;                        // per object, null without a field
   std::vector<const std::vector<std::uint8_t>*> contributes;  // per object, null: never skipped
-  std::vector<const std::vector<double>*> thinning;           // per object, thinning scheme only
+  std::vector<const ThinningOrder*> thinning;                 // per object, thinning scheme only
   std::vector<const ScreenDoorTable*> screenDoor;             // per object, screen-door only
   std::vector<ClassifyParams> params;                         // per object, lights filled per ray
   // Inside contributing cells, per trilinear cell (null: off), and per object whether the bits

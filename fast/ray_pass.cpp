@@ -34,8 +34,15 @@ long firstAtDepth(const LatticeRay& r, long from, long to, double depth) {
   return from;
 }
 
+// The thinning order's positions below which object o's samples are drawn at `level`
+// (ThinningOrder::drawnBelow; 0 for other schemes), for `drawn`.
+std::uint64_t thinningBound(const Frame& f, int o, double level) {
+  if (f.object(o).sparseness.scheme != SparsenessScheme::Thinning || !f.thinning[o]) return 0;
+  return f.thinning[o]->drawnBelow(level);
+}
+
 inline bool drawn(const Frame& f, int o, const std::array<int, 3>& ijk, std::size_t voxel,
-                  double level) {
+                  double level, std::uint64_t thinningBound) {
   if (level >= 1.0) return true;
   const Sparseness& sp = f.object(o).sparseness;
   if (sp.scheme == SparsenessScheme::ScreenDoor) {
@@ -47,8 +54,8 @@ inline bool drawn(const Frame& f, int o, const std::array<int, 3>& ijk, std::siz
     return table.threshold[std::size_t(i)] < level;
   }
   if (sp.scheme == SparsenessScheme::Thinning) {
-    const std::vector<double>& ranks = *f.thinning[o];
-    return !ranks.empty() && ranks[voxel] < level;
+    const ThinningOrder& order = *f.thinning[o];  // rank < level: position < thinningBound
+    return !order.position.empty() && order.position[voxel] < thinningBound;
   }
   return true;
 }
@@ -71,7 +78,8 @@ LiveQuery liveQuery(const Frame& f, const LatticeRay& r) {
 }
 
 // `drawn`'s test for the samples of a ray at sparseness level `level` < 1 of object o, for
-// drawnSamples; thresholds stays null when no sample is drawn (thinning without an order).
+// drawnSamples; thresholds and positions stay null when no sample is drawn (thinning without an
+// order).
 DrawnQuery drawnQuery(const Frame& f, int o, const LatticeRay& r, const std::array<int, 3>& dims,
                       double level) {
   DrawnQuery q;
@@ -86,9 +94,9 @@ DrawnQuery drawnQuery(const Frame& f, int o, const LatticeRay& r, const std::arr
     q.thresholds = table.threshold.data();
     q.period = double(table.period);
   } else {
-    const std::vector<double>& ranks = *f.thinning[o];
-    q.thinning = true;
-    q.thresholds = ranks.empty() ? nullptr : ranks.data();
+    const ThinningOrder& order = *f.thinning[o];
+    q.positions = order.position.empty() ? nullptr : order.position.data();
+    q.bound = std::int64_t(order.drawnBelow(level));
     q.nx = double(dims[0]);
     q.ny = double(dims[1]);
   }
@@ -307,9 +315,10 @@ long emitEvents(const Frame& f, int x, int y, const LatticeWalker& walker, const
     // first one at or past the front depth is where it would stop the ray; without one, any
     // drawn one ends the open segment.
     std::array<int, 3> ijk{};
+    const std::uint64_t bound = thinningBound(f, o, rule.level);
     auto drawnAt = [&](long j) {
       walker.voxelOf(j, ijk);
-      return drawn(f, o, ijk, walker.voxelIndex(ijk), rule.level);
+      return drawn(f, o, ijk, walker.voxelIndex(ijk), rule.level, bound);
     };
     const long atDepth = firstAtDepth(r, k, end, state.occludingUntil);
     for (long j = atDepth; j <= end; ++j)
@@ -497,7 +506,7 @@ long emitEvents(const Frame& f, int x, int y, const LatticeWalker& walker, const
   std::int64_t drawnK[kDrawnRunCapacity + 16];
   while (j <= end && work < budget) {
     const int count = int(std::min<long>(end - j + 1, kDrawnRunCapacity));
-    const int n = query.thresholds ? drawnSamples(query, j, count, drawnK) : 0;
+    const int n = query.thresholds || query.positions ? drawnSamples(query, j, count, drawnK) : 0;
     j += count;
     for (int i = 0; i < n; ++i) {
       const long q = long(drawnK[i]);

@@ -380,7 +380,7 @@ class FastRenderer final : public Renderer {
  private:
   // The per-step caches and hulls are kept for the steps of the last kRetainedSteps frames and
   // for step 0 (also the key of fields with one step): a time sequence through a long series
-  // would otherwise hold every step's (the owners 1 B per voxel, thinning ranks 8 B).
+  // would otherwise hold every step's (the owners 1 B per voxel, thinning orders 4 B).
   static constexpr std::size_t kRetainedSteps = 2;
   void retainRecentSteps(int step) {
     recentSteps_.erase(std::remove(recentSteps_.begin(), recentSteps_.end(), step),

@@ -657,13 +657,12 @@ const SampleBits& StepCache::sampleBits(int step, const std::vector<Covered>& ob
   return sampleBits_.emplace(step, std::move(result)).first->second;
 }
 
-const std::vector<double>& StepCache::thinning(int object, int step,
-                                               const std::vector<int>& priority) {
+const ThinningOrder& StepCache::thinning(int object, int step, const std::vector<int>& priority) {
   std::lock_guard lock(mutex_);
   const auto key = std::pair{object, step};
   if (auto it = thinning_.find(key); it != thinning_.end()) return it->second;
   const Object& obj = scene_.objects[object];
-  std::vector<double> ranks;
+  ThinningOrder order;
   if (obj.appearance.field >= 0) {
     // The voxels whose centres belong to the object under the priority rule, as the reference
     // decides them (regionVoxels, proxies included at the step's time).
@@ -678,10 +677,10 @@ const std::vector<double>& StepCache::thinning(int object, int step,
       }
       if (o == object) break;
     }
-    ranks = thinningRanks(scene_.volumes[obj.appearance.field].at(step), owned,
+    order = thinningOrder(scene_.volumes[obj.appearance.field].at(step), owned,
                           obj.sparseness.thinningSurfaceFraction);
   }
-  return thinning_.emplace(key, std::move(ranks)).first->second;
+  return thinning_.emplace(key, std::move(order)).first->second;
 }
 
 namespace {

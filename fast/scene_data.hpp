@@ -13,6 +13,7 @@
 
 #include "idvr/scene.hpp"
 #include "kernels.hpp"
+#include "sparseness.hpp"
 
 namespace idvr::fast {
 
@@ -139,8 +140,9 @@ class StepCache {
   const SampleBits& sampleBits(int step, const std::vector<Covered>& objects);
   // The zero blocks of a field (scene volume `volume`) at a step, computed on the first call.
   const ZeroBlocks& zeroBlocks(int volume, int step, const FieldData& field);
-  // The reference's thinning order for the object at the step (reproduced in sparseness.cpp).
-  const std::vector<double>& thinning(int object, int step, const std::vector<int>& priority);
+  // The reference's thinning order for the object at the step (reproduced in sparseness.cpp;
+  // empty for an object without a field).
+  const ThinningOrder& thinning(int object, int step, const std::vector<int>& priority);
 
   // Drops what is held for every step not in `keep` (a step is the `step` argument above). The
   // references handed out for a dropped step die with it, so no one may hold them: the renderer
@@ -157,7 +159,7 @@ class StepCache {
   std::map<int, std::vector<CellBox>> ownerBoxes_;
   std::map<std::pair<int, std::vector<std::uint8_t>>, std::vector<std::uint16_t>> keptCellOwners_;
   std::map<std::pair<int, int>, std::vector<std::uint8_t>> contributes_;
-  std::map<std::pair<int, int>, std::vector<double>> thinning_;
+  std::map<std::pair<int, int>, ThinningOrder> thinning_;
   std::map<int, SampleBits> sampleBits_;
   std::map<std::pair<int, int>, ZeroBlocks> zeroBlocks_;
 };

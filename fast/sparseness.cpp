@@ -5,9 +5,12 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <string>
 
 #include <tbb/parallel_for.h>
 #include <glm/glm.hpp>
+
+#include "idvr/error.hpp"
 
 namespace idvr::fast {
 
@@ -210,11 +213,11 @@ std::vector<int> screenDoorRanks(int period) {
 namespace {
 
 template <typename Voxel>
-std::vector<double> thinningRanksWith(const Volume& field, const std::vector<std::uint8_t>& inside,
-                                      double surfaceFraction) {
+ThinningOrder thinningOrderWith(const Volume& field, const std::vector<std::uint8_t>& inside,
+                                double surfaceFraction) {
   using Tie = decltype(Voxel::tie);
   using Index = decltype(Voxel::index);
-  std::vector<double> rank(inside.size(), 1.0);
+  ThinningOrder order;
   const auto& dims = field.dims();
   const glm::dmat3 A = gradientToWorld(field.grid());
   const int bits = bitsFor(std::max({dims[0], dims[1], dims[2]}));
@@ -249,7 +252,13 @@ std::vector<double> thinningRanksWith(const Volume& field, const std::vector<std
     voxels.insert(voxels.end(), s.begin(), s.end());
     std::vector<Voxel>().swap(s);
   }
-  if (voxels.empty()) return rank;
+  if (voxels.size() >= std::numeric_limits<std::uint32_t>::max())
+    throw RenderError("volume thinning orders at most 4294967294 voxels per object; this one has " +
+                      std::to_string(voxels.size()));
+  order.count = std::uint32_t(voxels.size());
+  order.position.assign(inside.size() + 1, order.count);
+  order.position.back() = 0;
+  if (voxels.empty()) return order;
   parallelSort(voxels, voxels.size());
   const std::size_t surface =
       std::size_t(std::llround(std::clamp(surfaceFraction, 0.0, 1.0) * double(voxels.size())));
@@ -274,21 +283,39 @@ std::vector<double> thinningRanksWith(const Volume& field, const std::vector<std
     });
     parallelSort(voxels, surface);
   }
-  const double count = double(voxels.size());
-  for (std::size_t r = 0; r < voxels.size(); ++r) rank[voxels[r].index] = double(r) / count;
-  return rank;
+  const int blocks = int((voxels.size() + 65535) / 65536);
+  parallelFor(0, blocks, [&](int b) {
+    const std::size_t end = std::min(voxels.size(), std::size_t(b + 1) * 65536);
+    for (std::size_t r = std::size_t(b) * 65536; r < end; ++r)
+      order.position[voxels[r].index] = std::uint32_t(r);
+  });
+  return order;
 }
 
 }  // namespace
 
-std::vector<double> thinningRanks(const Volume& field, const std::vector<std::uint8_t>& inside,
-                                  double surfaceFraction) {
+std::uint64_t ThinningOrder::drawnBelow(double level) const {
+  if (!(level > 0.0)) return 0;  // no rank is below it (NaN neither)
+  if (count == 0) return 1.0 < level ? 1 : 0;
+  // rank(p) = p / count rounds monotonically in p: the first p whose rank is not below the level,
+  // from an estimate that is off by at most a few positions (and clamped to 0 .. count + 1).
+  const double n = double(count);
+  auto below = [&](std::uint64_t p) { return double(p) / n < level; };
+  const double estimate = std::ceil(std::clamp(level, 0.0, 2.0) * n);
+  std::uint64_t p = std::uint64_t(std::clamp(estimate, 0.0, n + 1.0));
+  while (p > 0 && !below(p - 1)) --p;
+  while (p <= count && below(p)) ++p;
+  return p;
+}
+
+ThinningOrder thinningOrder(const Volume& field, const std::vector<std::uint8_t>& inside,
+                            double surfaceFraction) {
   // The tie key has 3 bits per bit of the largest axis: 30 bits up to 1024 voxels per axis.
   const auto& dims = field.dims();
   const bool compact = std::max({dims[0], dims[1], dims[2]}) <= 1024 &&
                        field.grid().voxelCount() <= std::numeric_limits<std::uint32_t>::max();
-  return compact ? thinningRanksWith<CompactVoxel>(field, inside, surfaceFraction)
-                 : thinningRanksWith<WideVoxel>(field, inside, surfaceFraction);
+  return compact ? thinningOrderWith<CompactVoxel>(field, inside, surfaceFraction)
+                 : thinningOrderWith<WideVoxel>(field, inside, surfaceFraction);
 }
 
 }  // namespace idvr::fast

@@ -60,7 +60,8 @@ int DrawnSamplesImpl(const DrawnQuery& q, long k0, int count, std::int64_t* draw
     for (int a = 0; a < 3; ++a)  // floor(u + ½) is the scalar truncation: u + ½ >= 0 in the grid
       voxel[a] = hn::Floor((hn::Set(d, q.origin[a]) + t * hn::Set(d, q.direction[a])) + half);
     hn::Vec<decltype(d)> index;
-    if (q.thinning) {
+    const bool thinning = q.positions != nullptr;
+    if (thinning) {
       index = voxel[0] + hn::Set(d, q.nx) * (voxel[1] + hn::Set(d, q.ny) * voxel[2]);
     } else {
       // v mod P = v − P·floor((v + ½)·(1/P)), exact for these non-negative integers v below
@@ -84,8 +85,20 @@ int DrawnSamplesImpl(const DrawnQuery& q, long k0, int count, std::int64_t* draw
 #endif
     // Lanes past the run read entry 0, which exists.
     const auto safe = hn::IfThenElseZero(hn::RebindMask(di, inRun), wide);
-    const auto threshold = hn::GatherIndex(d, q.thresholds, safe);
-    const auto isDrawn = hn::And(inRun, hn::Lt(threshold, level));
+    hn::Mask<decltype(d)> below;
+    if (thinning) {
+      // No 32-bit gather with 64-bit indices: 8 bytes from the entry's byte offset (the entry
+      // and the next, or the slack after the last), of which the low 4 are the entry (x86 and
+      // every other target Highway builds here is little-endian).
+      static_assert(__BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__);
+      const auto pair = hn::GatherOffset(di, reinterpret_cast<const std::int64_t*>(q.positions),
+                                         hn::ShiftLeft<2>(safe));
+      const auto position = hn::And(pair, hn::Set(di, std::int64_t(0xffffffff)));
+      below = hn::RebindMask(d, hn::Lt(position, hn::Set(di, q.bound)));
+    } else {
+      below = hn::Lt(hn::GatherIndex(d, q.thresholds, safe), level);
+    }
+    const auto isDrawn = hn::And(inRun, below);
 #if HWY_TARGET <= HWY_AVX3
     const auto k = hn::Set(di, std::int64_t(k0 + j)) + hn::Iota(di, 0);
     written += int(hn::CompressStore(k, hn::RebindMask(di, isDrawn), di, drawn + written));

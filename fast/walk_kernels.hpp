@@ -29,17 +29,21 @@ void nearestVoxelsInCell(const CellRunQuery& query, long k0, int dir, int count,
                          std::int32_t* local);
 
 // The screen door's and volume thinning's per-sample test (ray_pass.cpp, `drawn`) over a run of
-// lattice points, several per instruction: a sample at sparseness level `level` < 1 is drawn when
-// the threshold of its nearest voxel is below the level. Screen door: the threshold is
-// table[(x mod P) + P·((y mod P) + P·(z mod P))]; thinning: ranks[x + nx·(y + ny·z)].
+// lattice points, several per instruction. Screen door: a sample at sparseness level `level` < 1
+// is drawn when table[(x mod P) + P·((y mod P) + P·(z mod P))] of its nearest voxel is below the
+// level. Thinning: when positions[x + nx·(y + ny·z)] (ThinningOrder::position) is below `bound`
+// (ThinningOrder::drawnBelow(level): the same decision as rank < level).
 struct DrawnQuery {
   double origin[3] = {0.0, 0.0, 0.0};  // the ray in index space
   double direction[3] = {0.0, 0.0, 0.0};
   double dt = 1.0;
   double level = 0.0;
-  const double* thresholds = nullptr;  // screen door: P³ entries; thinning: one per voxel
-  bool thinning = false;
-  double period = 1.0;        // screen door: P
+  const double* thresholds = nullptr;  // screen door: P³ entries
+  double period = 1.0;                 // screen door: P
+  // Thinning (when set): one entry per voxel and one of read slack after the last, which the
+  // kernel's 64-bit gathers of 32-bit entries read.
+  const std::uint32_t* positions = nullptr;
+  std::int64_t bound = 0;
   double nx = 0.0, ny = 0.0;  // thinning: the grid's voxels along x and y
 };
 

@@ -1,7 +1,8 @@
 // drawnSamples (fast/walk_kernels.hpp), the SIMD screen-door and thinning test over a run of
 // lattice points, against the per-sample rule written out here in scalar code: the nearest
-// voxel floor(origin + k·Δt·direction + ½), its screen-door cell entry or its thinning rank, and
-// "drawn when the threshold is below the level". Seeded random rays, grids, periods (powers of
+// voxel floor(origin + k·Δt·direction + ½), its screen-door cell entry below the level, or its
+// thinning position below the bound (32-bit entries, read by 64-bit gathers: the next entry and
+// the slack after the last must not count). Seeded random rays, grids, periods (powers of
 // two and not, a few above 32 on grids of 100 to 260 voxels) and levels, on every Highway target
 // this CPU has.
 #include <gtest/gtest.h>
@@ -24,7 +25,9 @@ using idvr::fast::kDrawnRunCapacity;
 struct Case {
   std::array<int, 3> dims{};
   DrawnQuery query;
+  bool thinning = false;
   std::vector<double> thresholds;
+  std::vector<std::uint32_t> positions;
   long k0 = 0;
   int count = 0;
 };
@@ -50,10 +53,12 @@ std::vector<std::int64_t> expectedDrawn(const Case& c) {
     std::array<int, 3> v{};
     for (int a = 0; a < 3; ++a) v[a] = int(coordinate(q, k, a) + 0.5);
     const std::size_t index =
-        q.thinning ? std::size_t(v[0]) + std::size_t(c.dims[0]) *
+        c.thinning ? std::size_t(v[0]) + std::size_t(c.dims[0]) *
                                              (std::size_t(v[1]) + std::size_t(c.dims[1]) * v[2])
                    : std::size_t(v[0] % p + p * (v[1] % p + p * (v[2] % p)));
-    if (c.thresholds[index] < q.level) out.push_back(k);
+    const bool drawn =
+        c.thinning ? std::int64_t(c.positions[index]) < q.bound : c.thresholds[index] < q.level;
+    if (drawn) out.push_back(k);
   }
   return out;
 }
@@ -66,12 +71,12 @@ bool makeCase(std::mt19937& rng, Case& c) {
   for (int a = 0; a < 3; ++a) c.dims[a] = side(rng);
   DrawnQuery& q = c.query;
   q = DrawnQuery{};
-  q.thinning = unit(rng) < 0.5;
+  c.thinning = unit(rng) < 0.5;
   q.period = double(periods(rng));
   // Now and then a screen door of a period above the parser's 32 (drawnSamples takes any) on a
   // grid that reaches several of its multiples: at 49, floor(v·(1/P)) without the kernel's half
   // is already wrong at v = 49, 98 and 147 (the smallest period where it is).
-  if (!q.thinning && unit(rng) < 0.1) {
+  if (!c.thinning && unit(rng) < 0.1) {
     const int large[] = {33, 40, 48, 49};
     q.period = double(large[std::uniform_int_distribution<int>(0, 3)(rng)]);
     for (int a = 0; a < 3; ++a) c.dims[a] = std::uniform_int_distribution<int>(100, 260)(rng);
@@ -86,13 +91,29 @@ bool makeCase(std::mt19937& rng, Case& c) {
     q.direction[a] = signed1(rng);
   }
   if (unit(rng) < 0.2) q.direction[std::uniform_int_distribution<int>(0, 2)(rng)] = 0.0;
-  const std::size_t entries = q.thinning ? std::size_t(c.dims[0]) * c.dims[1] * c.dims[2]
-                                         : std::size_t(q.period * q.period * q.period);
-  c.thresholds.resize(entries);
-  // Thresholds on a grid of eighths too, so that some equal the level exactly.
-  for (double& t : c.thresholds)
-    t = unit(rng) < 0.2 ? std::uniform_int_distribution<int>(0, 8)(rng) / 8.0 : unit(rng);
-  q.thresholds = c.thresholds.data();
+  if (c.thinning) {
+    // Positions of an order of up to 1000 voxels, or of up to 2^32 - 2 (the high bits set), a
+    // bound anywhere from below the first to past the last, equal to some positions; the slack
+    // entry (0 in ThinningOrder) set here to all ones, which no lane may take for its own.
+    const std::uint32_t count =
+        unit(rng) < 0.2 ? std::uint32_t(4294967294u - std::uint32_t(unit(rng) * 1000.0)) : 1000u;
+    std::uniform_int_distribution<std::uint32_t> position(0, count);
+    c.positions.resize(std::size_t(c.dims[0]) * c.dims[1] * c.dims[2]);
+    for (std::uint32_t& e : c.positions) e = position(rng);
+    c.positions.push_back(0xffffffffu);
+    q.bound =
+        unit(rng) < 0.5
+            ? std::int64_t(
+                  c.positions[std::size_t(unit(rng) * 0.999 * double(c.positions.size() - 1))])
+            : std::int64_t(position(rng)) + (unit(rng) < 0.1 ? 1 : 0);
+    q.positions = c.positions.data();
+  } else {
+    c.thresholds.resize(std::size_t(q.period * q.period * q.period));
+    // Thresholds on a grid of eighths too, so that some equal the level exactly.
+    for (double& t : c.thresholds)
+      t = unit(rng) < 0.2 ? std::uniform_int_distribution<int>(0, 8)(rng) / 8.0 : unit(rng);
+    q.thresholds = c.thresholds.data();
+  }
   // Lattice point 0 is the origin, inside; the run is a stretch of the points after it that
   // stay inside (the ray's points inside a convex grid are consecutive).
   long last = 0;
@@ -125,8 +146,8 @@ TEST(DrawnSamples, MatchesThePerSampleScreenDoorAndThinningRule) {
       if (got != expected) {
         ++failures;
         ADD_FAILURE() << "seed " << seed << ", target " << target << ", case " << caseIndex
-                      << (c.query.thinning ? " (thinning" : " (screen door, period ")
-                      << (c.query.thinning ? 0 : int(c.query.period)) << "), run of " << c.count
+                      << (c.thinning ? " (thinning" : " (screen door, period ")
+                      << (c.thinning ? 0 : int(c.query.period)) << "), run of " << c.count
                       << " from k = " << c.k0 << ": " << n << " drawn, expected "
                       << expected.size();
       }

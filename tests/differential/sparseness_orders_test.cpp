@@ -69,13 +69,67 @@ TEST(SparsenessOrders, ThinningRanksMatchTheReference) {
         for (auto& in : inside) in = rng() % 4 != 0;
         for (double fraction : {0.0, 0.25, 1.0}) {
           const std::vector<double> expected = reference::thinningRanks(field, inside, fraction);
-          const std::vector<double> actual = fast::thinningRanks(field, inside, fraction);
+          const fast::ThinningOrder order = fast::thinningOrder(field, inside, fraction);
+          std::vector<double> actual(expected.size());
+          for (std::size_t v = 0; v < actual.size(); ++v) actual[v] = order.rank(v);
+          ASSERT_EQ(order.position.size(), expected.size() + 1) << "the slack entry";
           ASSERT_EQ(actual, expected)
               << "seed " << seed << " grid " << dims[0] << "x" << dims[1] << "x" << dims[2]
               << " type " << voxelTypeName(type) << " distinct values " << distinct
               << " surface fraction " << fraction;
         }
       }
+}
+
+// The drawn test compares a voxel's position with drawnBelow(level) where the reference compares
+// its rank position / count with the level: drawnBelow must count exactly the positions 0 ..
+// count whose rank (as double divides it) is below the level. Every count up to 300 at levels
+// at, just beside and between the ranks; large counts near the levels' rounding; none, NaN,
+// negative and past 1.
+TEST(SparsenessOrders, DrawnBelowCountsThePositionsWhoseRankIsBelowTheLevel) {
+  auto check = [](std::uint32_t count, double level) {
+    fast::ThinningOrder order;
+    order.count = count;
+    std::uint64_t expected = 0;
+    if (count == 0) {
+      expected = 1.0 < level ? 1 : 0;
+    } else {
+      // The ranks grow with the position: count the prefix below the level.
+      auto rank = [&](std::uint64_t p) { return double(p) / double(count); };
+      std::uint64_t lo = 0, hi = std::uint64_t(count) + 1;  // first p whose rank is not below
+      while (lo < hi) {
+        const std::uint64_t mid = lo + (hi - lo) / 2;
+        (rank(mid) < level ? lo : hi) = rank(mid) < level ? mid + 1 : mid;
+      }
+      expected = lo;
+      if (expected > 0) {
+        ASSERT_LT(rank(expected - 1), level);
+      }
+      if (expected <= count) {
+        ASSERT_FALSE(rank(expected) < level);
+      }
+    }
+    ASSERT_EQ(order.drawnBelow(level), expected) << "count " << count << " level " << level;
+  };
+  for (std::uint32_t count = 0; count <= 300; ++count)
+    for (std::uint32_t p = 0; p <= count + 1; ++p) {
+      const double at = count ? double(p) / double(count) : double(p);
+      for (double level : {at, std::nextafter(at, 0.0), std::nextafter(at, 2.0),
+                           at + 0.5 / std::max(1.0, double(count))})
+        check(count, level);
+    }
+  std::mt19937 rng(test::testSeed());
+  std::uniform_int_distribution<std::uint32_t> large(1u << 20, 4294967294u);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  for (int n = 0; n < 2000; ++n) {
+    const std::uint32_t count = large(rng);
+    const std::uint32_t p = std::uniform_int_distribution<std::uint32_t>(0, count)(rng);
+    const double at = double(p) / double(count);
+    for (double level : {at, std::nextafter(at, 0.0), std::nextafter(at, 2.0), unit(rng)})
+      check(count, level);
+  }
+  for (double level : {std::nan(""), -1.0, 0.0, 1.0, std::nextafter(1.0, 2.0), 7.0})
+    for (std::uint32_t count : {0u, 1u, 5u, 4294967294u}) check(count, level);
 }
 
 }  // namespace
