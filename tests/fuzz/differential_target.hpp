@@ -540,10 +540,35 @@ inline void lobedProxySince89c45ba(ByteChoices& in, Scene& scene) {
   }
 }
 
+// Since 12216bb, drawn after everything else and off past the input's end: a scene of two or
+// more time steps gets two to four more, each step's volumes those of an earlier step (another
+// than the step before, so that neighbouring steps differ wherever the series does), and a
+// sequence of three to six frame times, mostly the steps' own, for one renderer to step through.
+// The fast renderer keeps the per-step caches of the last two frames' steps and step 0 only
+// (docs/fast.md, "Per-step caches"), so the sequence drops steps and comes back to some.
+inline void sequenceSince12216bb(ByteChoices& in, Scene& scene, std::vector<double>& sequence) {
+  if (scene.times.size() < 2 || !in.extra(25)) return;
+  const int more = 2 + in.pick(3);
+  for (int step = 0; step < more; ++step) {
+    const std::size_t count = scene.times.size();
+    scene.times.push_back(scene.times.back() + in.range(0.25, 2.0));
+    // One earlier step for every series, not the last one.
+    const std::size_t from = std::size_t(in.pick(int(count) - 1));
+    for (VolumeSeries& series : scene.volumes)
+      if (series.steps.size() == count) series.steps.push_back(series.steps[from]);
+  }
+  const int frames = 3 + in.pick(4);
+  for (int f = 0; f < frames; ++f)
+    sequence.push_back(in.chance(75) ? scene.times[std::size_t(in.pick(int(scene.times.size())))]
+                                     : in.range(scene.times.front(), scene.times.back()));
+}
+
 // `another`: a second frame for the same renderer (another view, mode, size or step), when the
-// input asks for one; its choices are drawn whether or not the caller wants it.
+// input asks for one; its choices are drawn whether or not the caller wants it. `sequence`: the
+// times of more frames for it (sequenceSince12216bb), drawn likewise.
 inline std::shared_ptr<const Scene> randomScene(ByteChoices& in,
-                                                std::optional<FrameRequest>* another = nullptr) {
+                                                std::optional<FrameRequest>* another = nullptr,
+                                                std::vector<double>* sequence = nullptr) {
   Grid grid;
   for (int a = 0; a < 3; ++a) {
     grid.dims[a] = 2 + in.pick(11);
@@ -756,8 +781,11 @@ inline std::shared_ptr<const Scene> randomScene(ByteChoices& in,
   relabelSince23dc0be(in, scene);
   lowerThresholdSince23dc0be(in, scene);
   lobedProxySince89c45ba(in, scene);
+  std::vector<double> times;
+  sequenceSince12216bb(in, scene, times);
   validateScene(scene);
   if (another) *another = secondFrame;
+  if (sequence) *sequence = times;
   return std::make_shared<const Scene>(std::move(scene));
 }
 
@@ -816,8 +844,9 @@ inline int fuzzDifferential(const std::uint8_t* data, std::size_t size) {
   ByteChoices in(data, size);
   std::shared_ptr<const Scene> scene;
   std::optional<FrameRequest> another;
+  std::vector<double> sequence;
   try {
-    scene = randomScene(in, &another);
+    scene = randomScene(in, &another, &sequence);
   } catch (const InputError& e) {
     // A scene the generator should not have made: nothing to compare. IDVR_FUZZ_VERBOSE says why.
     if (std::getenv("IDVR_FUZZ_VERBOSE")) std::fprintf(stderr, "differential: %s\n", e.what());
@@ -917,6 +946,26 @@ inline int fuzzDifferential(const std::uint8_t* data, std::size_t size) {
       expectAgreement(reference::makeRenderer(scene)->render(next), again,
                       what + " (the second frame)",
                       outliersFor(next.mode.value_or(scene->compositing.mode)));
+    }
+
+    // A time sequence through more steps than the renderer keeps caches for: every frame is a
+    // fresh renderer's, bit for bit, AOVs included, at most three steps stay cached, and the
+    // first frame's time, drawn again after its step's caches were dropped, gives that frame.
+    for (double time : sequence) {
+      FrameRequest at = request;
+      at.time = time;
+      const RenderResult again = fastRenderer->render(at);
+      const RenderResult fresh = fast::makeRenderer(scene, exactProxies)->render(at);
+      const std::string what = mode + ", sequence frame at time " + std::to_string(time);
+      expectSameImage(fresh.image, again.image, what + ": the renderer's earlier frames");
+      expectSameAovs(fresh, again, what + ": the renderer's earlier frames");
+      if (again.stats.cachedSteps > 3)
+        fail(what + ": " + std::to_string(again.stats.cachedSteps) + " steps cached");
+    }
+    if (!sequence.empty()) {
+      const RenderResult back = fastRenderer->render(request);
+      expectSameImage(fastResult.image, back.image, mode + ": the first frame after a sequence");
+      expectSameAovs(fastResult, back, mode + ": the first frame after a sequence");
     }
   }
   return 0;
