@@ -42,7 +42,7 @@ std::uint64_t thinningBound(const Frame& f, int o, double level) {
 }
 
 inline bool drawn(const Frame& f, int o, const std::array<int, 3>& ijk, std::size_t voxel,
-                  double level, std::uint64_t thinningBound) {
+                  double level, std::uint64_t thinnedBelow) {
   if (level >= 1.0) return true;
   const Sparseness& sp = f.object(o).sparseness;
   if (sp.scheme == SparsenessScheme::ScreenDoor) {
@@ -54,8 +54,8 @@ inline bool drawn(const Frame& f, int o, const std::array<int, 3>& ijk, std::siz
     return table.threshold[std::size_t(i)] < level;
   }
   if (sp.scheme == SparsenessScheme::Thinning) {
-    const ThinningOrder& order = *f.thinning[o];  // rank < level: position < thinningBound
-    return !order.position.empty() && order.position[voxel] < thinningBound;
+    const ThinningOrder& order = *f.thinning[o];  // rank < level: position < thinnedBelow
+    return !order.position.empty() && order.position[voxel] < thinnedBelow;
   }
   return true;
 }
