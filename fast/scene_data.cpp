@@ -610,49 +610,61 @@ const SampleBits& StepCache::sampleBits(int step, const std::vector<Covered>& ob
   const std::size_t slice = std::size_t(n[0]) * n[1];
   // Cell (x, y, z) interpolates voxels x .. x + 1, y .. y + 1, z .. z + 1 (one voxel on an axis
   // of one). It stays clear only when, for every part, all eight lie in one zero span.
-  parallelFor(0, result.cells[2], [&](int bz) {
-    const int z = lo[2] + bz;
-    std::vector<std::uint8_t> ids(parts.size() * 2 * slice);
-    const int z1 = std::min(z + 1, n[2] - 1);
+  // Runs of planes per task, so that each slice's span ids serve the planes below and above it
+  // (computed once per slice and run, not twice).
+  auto idsOf = [&](int z, std::vector<std::uint8_t>& ids) {
     for (std::size_t p = 0; p < parts.size(); ++p) {
       const Part& part = parts[p];
-      spanIds(*part.view, z, part.spans, part.margin, part.table, ids.data() + 2 * p * slice);
-      spanIds(*part.view, z1, part.spans, part.margin, part.table,
-              ids.data() + (2 * p + 1) * slice);
+      spanIds(*part.view, z, part.spans, part.margin, part.table, ids.data() + p * slice);
     }
-    std::size_t wordIndex = std::size_t(-1);
-    std::uint64_t word = 0;
-    auto flush = [&] {
-      // Planes of cells share the words at their ends: OR them in atomically.
-      if (wordIndex != std::size_t(-1) && word != 0)
-        __atomic_fetch_or(&result.words[wordIndex], word, __ATOMIC_RELAXED);
-    };
-    for (int by = 0; by < result.cells[1]; ++by) {
-      const int y = lo[1] + by, y1 = std::min(y + 1, n[1] - 1);
-      for (int bx = 0; bx < result.cells[0]; ++bx) {
-        const int x = lo[0] + bx, x1 = std::min(x + 1, n[0] - 1);
-        bool live = parts.empty();
-        for (std::size_t p = 0; p < parts.size() && !live; ++p) {
-          const std::uint8_t* a = ids.data() + 2 * p * slice;
-          const std::uint8_t* b = a + slice;
-          const std::size_t i00 = std::size_t(y) * n[0], i10 = std::size_t(y1) * n[0];
-          const std::uint8_t id = a[i00 + x];
-          live = id == 0 || a[i00 + x1] != id || a[i10 + x] != id || a[i10 + x1] != id ||
-                 b[i00 + x] != id || b[i00 + x1] != id || b[i10 + x] != id || b[i10 + x1] != id;
-        }
-        if (!live) continue;
-        const std::size_t c = std::size_t(bx) + std::size_t(result.cells[0]) *
-                                                    (by + std::size_t(result.cells[1]) * bz);
-        if (c / 64 != wordIndex) {
+  };
+  parallelForRange(
+      tbb::blocked_range<int>(0, result.cells[2], 8), [&](const tbb::blocked_range<int>& planes) {
+        std::vector<std::uint8_t> lower(parts.size() * slice), upper(lower.size());
+        idsOf(lo[2] + planes.begin(), lower);
+        for (int bz = planes.begin(); bz < planes.end(); ++bz) {
+          const int z = lo[2] + bz;
+          const int z1 = std::min(z + 1, n[2] - 1);
+          if (z1 == z)
+            upper = lower;
+          else
+            idsOf(z1, upper);
+          std::size_t wordIndex = std::size_t(-1);
+          std::uint64_t word = 0;
+          auto flush = [&] {
+            // Planes of cells share the words at their ends: OR them in atomically.
+            if (wordIndex != std::size_t(-1) && word != 0)
+              __atomic_fetch_or(&result.words[wordIndex], word, __ATOMIC_RELAXED);
+          };
+          for (int by = 0; by < result.cells[1]; ++by) {
+            const int y = lo[1] + by, y1 = std::min(y + 1, n[1] - 1);
+            for (int bx = 0; bx < result.cells[0]; ++bx) {
+              const int x = lo[0] + bx, x1 = std::min(x + 1, n[0] - 1);
+              bool live = parts.empty();
+              for (std::size_t p = 0; p < parts.size() && !live; ++p) {
+                const std::uint8_t* a = lower.data() + p * slice;
+                const std::uint8_t* b = upper.data() + p * slice;
+                const std::size_t i00 = std::size_t(y) * n[0], i10 = std::size_t(y1) * n[0];
+                const std::uint8_t id = a[i00 + x];
+                live = id == 0 || a[i00 + x1] != id || a[i10 + x] != id || a[i10 + x1] != id ||
+                       b[i00 + x] != id || b[i00 + x1] != id || b[i10 + x] != id ||
+                       b[i10 + x1] != id;
+              }
+              if (!live) continue;
+              const std::size_t c = std::size_t(bx) + std::size_t(result.cells[0]) *
+                                                          (by + std::size_t(result.cells[1]) * bz);
+              if (c / 64 != wordIndex) {
+                flush();
+                wordIndex = c / 64;
+                word = 0;
+              }
+              word |= std::uint64_t(1) << (c % 64);
+            }
+          }
           flush();
-          wordIndex = c / 64;
-          word = 0;
+          std::swap(lower, upper);  // the next plane's lower slice is this one's upper
         }
-        word |= std::uint64_t(1) << (c % 64);
-      }
-    }
-    flush();
-  });
+      });
   markAllLive(result, n, macrocells, contributing);
   return sampleBits_.emplace(step, std::move(result)).first->second;
 }

@@ -136,6 +136,64 @@ TEST(StepCache, AllLiveBlocksHoldOnlySamplesOfLiveCells) {
   EXPECT_GT(unmarked, 0);
 }
 
+// A trilinear cell's sample bit is clear only where the transfer function has opacity 0 over the
+// whole range of the eight voxels it interpolates (a clear cell's samples are never classified),
+// and clear wherever those eight are one value of opacity 0 (the bits do skip). A tilted wave
+// along every axis, so that the slice above a cell differs from the one below; float and 8-bit
+// voxels (integer voxels take their span ids from a table).
+TEST(StepCache, SampleBitsAreClearExactlyWhereTheCellCannotBeSeen) {
+  for (VoxelType type : {VoxelType::Float32, VoxelType::UInt8}) {
+    Grid grid;
+    grid.dims = {37, 29, 43};
+    Volume field(grid, type);
+    const float scale = type == VoxelType::UInt8 ? 255.0f : 1.0f;
+    for (int k = 0; k < grid.dims[2]; ++k)
+      for (int j = 0; j < grid.dims[1]; ++j)
+        for (int i = 0; i < grid.dims[0]; ++i) {
+          const double wave = 0.5 + 0.5 * std::sin((0.37 * i + 0.61 * j + k) / 3.0);
+          // Plateaus of one value below the ramp: cells of eight equal voxels.
+          field.setValueAt(field.index(i, j, k), scale * float(wave < 0.3 ? 0.1 : wave));
+        }
+    test::SceneBuilder b;
+    const TransferFunction tf = test::rampTf(0.45f * scale, 0.9f * scale, {1, 1, 1}, 0.8f);
+    b.setRest(b.addField("field", field), tf);
+    b.orbit(0, 0);
+    const std::shared_ptr<const Scene> scene = b.build();
+    fast::StepCache cache(*scene);
+    const fast::FieldData data = fast::makeFieldData(scene->volumes[0].at(0));
+    const std::vector<std::uint8_t>& contributes = cache.contributes(0, 0, data);
+    const fast::SampleBits& bits = cache.sampleBits(0, {{0, &data, &contributes}});
+    int clear = 0, set = 0;
+    for (int z = 0; z < bits.cells[2]; ++z)
+      for (int y = 0; y < bits.cells[1]; ++y)
+        for (int x = 0; x < bits.cells[0]; ++x) {
+          const int c0[3] = {bits.lo[0] + x, bits.lo[1] + y, bits.lo[2] + z};
+          float lo = INFINITY, hi = -INFINITY;
+          for (int corner = 0; corner < 8; ++corner) {
+            const float v = field.value(std::min(c0[0] + (corner & 1), grid.dims[0] - 1),
+                                        std::min(c0[1] + (corner >> 1 & 1), grid.dims[1] - 1),
+                                        std::min(c0[2] + (corner >> 2 & 1), grid.dims[2] - 1));
+            lo = std::min(lo, v);
+            hi = std::max(hi, v);
+          }
+          const std::size_t c =
+              std::size_t(x) +
+              std::size_t(bits.cells[0]) * (std::size_t(y) + std::size_t(bits.cells[1]) * z);
+          const bool live = (bits.words[c / 64] >> (c % 64)) & 1;
+          (live ? set : clear) += 1;
+          if (!live)
+            ASSERT_EQ(tf.maxOpacity(lo, hi), 0.0f)
+                << voxelTypeName(type) << " cell " << c0[0] << "," << c0[1] << "," << c0[2]
+                << " is clear, but its voxels span " << lo << " .. " << hi;
+          if (lo == hi && tf.maxOpacity(lo, hi) == 0.0f)
+            ASSERT_FALSE(live) << voxelTypeName(type) << " cell " << c0[0] << "," << c0[1] << ","
+                               << c0[2] << " of one invisible value is live";
+        }
+    EXPECT_GT(clear, 1000) << voxelTypeName(type);
+    EXPECT_GT(set, 1000) << voxelTypeName(type);
+  }
+}
+
 TEST(StepCache, ZeroBlocksHoldOnlySamplesThatReadZeros) {
   // A zero field with a few nonzero voxels (in float also a -0 and a denormal-sized value, in the
   // integer types a 1 or a -1) through partial macrocells: a block marked zero at any level holds
