@@ -695,55 +695,36 @@ const ThinningOrder& StepCache::thinning(int object, int step, const std::vector
   return thinning_.emplace(key, std::move(order)).first->second;
 }
 
-namespace {
-
-bool kept(const std::vector<int>& keep, int step) {
-  return std::find(keep.begin(), keep.end(), step) != keep.end();
-}
-
-// Erases the entries of a map whose key's step (`stepOf(key)`) is not kept.
-template <typename Map, typename StepOf>
-void eraseSteps(Map& map, const std::vector<int>& keep, StepOf stepOf) {
-  for (auto it = map.begin(); it != map.end();)
-    it = kept(keep, stepOf(it->first)) ? std::next(it) : map.erase(it);
-}
-
-template <typename Map, typename StepOf>
-void addSteps(const Map& map, std::vector<int>& steps, StepOf stepOf) {
-  for (const auto& entry : map) steps.push_back(stepOf(entry.first));
-}
-
-}  // namespace
-
-void StepCache::retainOnly(const std::vector<int>& keep) {
-  std::lock_guard lock(mutex_);
+template <typename Visit>
+void StepCache::forEachStepMap(const Visit& visit) {
   auto step = [](int s) { return s; };
   auto first = [](const auto& key) { return key.first; };
   auto second = [](const auto& key) { return key.second; };
-  eraseSteps(owners_, keep, step);
-  eraseSteps(cellOwners_, keep, step);
-  eraseSteps(ownerBoxes_, keep, step);
-  eraseSteps(keptCellOwners_, keep, first);
-  eraseSteps(contributes_, keep, second);
-  eraseSteps(thinning_, keep, second);
-  eraseSteps(sampleBits_, keep, step);
-  eraseSteps(zeroBlocks_, keep, second);
+  visit(owners_, step);
+  visit(cellOwners_, step);
+  visit(ownerBoxes_, step);
+  visit(keptCellOwners_, first);
+  visit(contributes_, second);
+  visit(thinning_, second);
+  visit(sampleBits_, step);
+  visit(zeroBlocks_, second);
+}
+
+void StepCache::retainOnly(const std::vector<int>& keep) {
+  std::lock_guard lock(mutex_);
+  forEachStepMap([&](auto& map, const auto& stepOf) {
+    for (auto it = map.begin(); it != map.end();)
+      it = std::find(keep.begin(), keep.end(), stepOf(it->first)) != keep.end() ? std::next(it)
+                                                                                : map.erase(it);
+  });
 }
 
 std::vector<int> StepCache::heldSteps() {
   std::lock_guard lock(mutex_);
   std::vector<int> steps;
-  auto step = [](int s) { return s; };
-  auto first = [](const auto& key) { return key.first; };
-  auto second = [](const auto& key) { return key.second; };
-  addSteps(owners_, steps, step);
-  addSteps(cellOwners_, steps, step);
-  addSteps(ownerBoxes_, steps, step);
-  addSteps(keptCellOwners_, steps, first);
-  addSteps(contributes_, steps, second);
-  addSteps(thinning_, steps, second);
-  addSteps(sampleBits_, steps, step);
-  addSteps(zeroBlocks_, steps, second);
+  forEachStepMap([&](const auto& map, const auto& stepOf) {
+    for (const auto& entry : map) steps.push_back(stepOf(entry.first));
+  });
   std::sort(steps.begin(), steps.end());
   steps.erase(std::unique(steps.begin(), steps.end()), steps.end());
   return steps;

@@ -152,6 +152,10 @@ class StepCache {
   std::vector<int> heldSteps();
 
  private:
+  // Calls visit(map, stepOf) for every per-step map, stepOf(key) naming the key's step.
+  template <typename Visit>
+  void forEachStepMap(const Visit& visit);
+
   const Scene& scene_;
   std::mutex mutex_;
   std::map<int, OwnerVolume> owners_;

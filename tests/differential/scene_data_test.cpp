@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <memory>
 #include <random>
 #include <vector>
 
@@ -34,6 +35,24 @@ int randomCornerInBlock(std::mt19937& rng, int n, int level, int block) {
   const float f = std::min(std::max(float(u), 0.0f), float(n - 1));
   return int(std::min(std::floor(f), float(std::max(n - 2, 0))));
 }
+
+// The sample bits of a scene whose rest renders `field` with `tf`, and what they refer to.
+struct RestSampleBits {
+  std::shared_ptr<const Scene> scene;
+  std::unique_ptr<fast::StepCache> cache;
+  fast::FieldData data;
+  const fast::SampleBits* bits = nullptr;
+  RestSampleBits(const Volume& field, const TransferFunction& tf) {
+    test::SceneBuilder b;
+    b.setRest(b.addField("field", field), tf);
+    b.orbit(0, 0);
+    scene = b.build();
+    cache = std::make_unique<fast::StepCache>(*scene);
+    data = fast::makeFieldData(scene->volumes[0].at(0));
+    const std::vector<std::uint8_t>& contributes = cache->contributes(0, 0, data);
+    bits = &cache->sampleBits(0, {{0, &data, &contributes}});
+  }
+};
 
 TEST(StepCache, CellOwnersNameTheOneOwnerOfUniformCells) {
   // 3 x 2 x 2 macrocells, the last column of cells partial (4 voxels wide): x < 8 is label 1,
@@ -87,14 +106,8 @@ TEST(StepCache, AllLiveBlocksHoldOnlySamplesOfLiveCells) {
       for (int i = 0; i < 37; ++i)
         field.setValueAt(field.index(i, j, k),
                          float(0.5 + 0.5 * std::sin((i + 0.61 * j + 0.37 * k) / 4.0)));
-  test::SceneBuilder b;
-  b.setRest(b.addField("field", field), test::rampTf(0.45f, 0.9f, {1, 1, 1}, 0.8f));
-  b.orbit(0, 0);
-  const std::shared_ptr<const Scene> scene = b.build();
-  fast::StepCache cache(*scene);
-  const fast::FieldData data = fast::makeFieldData(scene->volumes[0].at(0));
-  const std::vector<std::uint8_t>& contributes = cache.contributes(0, 0, data);
-  const fast::SampleBits& bits = cache.sampleBits(0, {{0, &data, &contributes}});
+  const RestSampleBits rest(field, test::rampTf(0.45f, 0.9f, {1, 1, 1}, 0.8f));
+  const fast::SampleBits& bits = *rest.bits;
   ASSERT_FALSE(bits.allLive.levels.empty());
   const std::uint32_t seed = test::testSeed();
   std::mt19937 rng(seed);
@@ -154,15 +167,9 @@ TEST(StepCache, SampleBitsAreClearExactlyWhereTheCellCannotBeSeen) {
           // Plateaus of one value below the ramp: cells of eight equal voxels.
           field.setValueAt(field.index(i, j, k), scale * float(wave < 0.3 ? 0.1 : wave));
         }
-    test::SceneBuilder b;
     const TransferFunction tf = test::rampTf(0.45f * scale, 0.9f * scale, {1, 1, 1}, 0.8f);
-    b.setRest(b.addField("field", field), tf);
-    b.orbit(0, 0);
-    const std::shared_ptr<const Scene> scene = b.build();
-    fast::StepCache cache(*scene);
-    const fast::FieldData data = fast::makeFieldData(scene->volumes[0].at(0));
-    const std::vector<std::uint8_t>& contributes = cache.contributes(0, 0, data);
-    const fast::SampleBits& bits = cache.sampleBits(0, {{0, &data, &contributes}});
+    const RestSampleBits rest(field, tf);
+    const fast::SampleBits& bits = *rest.bits;
     int clear = 0, set = 0;
     for (int z = 0; z < bits.cells[2]; ++z)
       for (int y = 0; y < bits.cells[1]; ++y)
@@ -181,13 +188,15 @@ TEST(StepCache, SampleBitsAreClearExactlyWhereTheCellCannotBeSeen) {
               std::size_t(bits.cells[0]) * (std::size_t(y) + std::size_t(bits.cells[1]) * z);
           const bool live = (bits.words[c / 64] >> (c % 64)) & 1;
           (live ? set : clear) += 1;
-          if (!live)
+          if (!live) {
             ASSERT_EQ(tf.maxOpacity(lo, hi), 0.0f)
                 << voxelTypeName(type) << " cell " << c0[0] << "," << c0[1] << "," << c0[2]
                 << " is clear, but its voxels span " << lo << " .. " << hi;
-          if (lo == hi && tf.maxOpacity(lo, hi) == 0.0f)
+          }
+          if (lo == hi && tf.maxOpacity(lo, hi) == 0.0f) {
             ASSERT_FALSE(live) << voxelTypeName(type) << " cell " << c0[0] << "," << c0[1] << ","
                                << c0[2] << " of one invisible value is live";
+          }
         }
     EXPECT_GT(clear, 1000) << voxelTypeName(type);
     EXPECT_GT(set, 1000) << voxelTypeName(type);
