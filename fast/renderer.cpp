@@ -73,6 +73,14 @@ class FastRenderer final : public Renderer {
     }
     for (const Object& obj : scene_->objects)
       tfs_.push_back(makeTransferData(obj.appearance.transferFunction));
+    auto varies = [&](int volume) { return scene_->volumes[std::size_t(volume)].steps.size() > 1; };
+    for (const Object& obj : scene_->objects) {
+      if (const auto* labels = std::get_if<LabelRegion>(&obj.region))
+        ownersVary_ = ownersVary_ || varies(labels->volume);
+      if (const auto* ranges = std::get_if<ValueRangeRegion>(&obj.region))
+        for (const ValueRange& range : ranges->ranges)
+          ownersVary_ = ownersVary_ || varies(range.volume);
+    }
     for (const Object& obj : scene_->objects) {
       const int p = obj.sparseness.screenDoorPeriod;
       if (obj.sparseness.scheme == SparsenessScheme::ScreenDoor && p > 0 && !screenDoor_.count(p))
@@ -117,10 +125,14 @@ class FastRenderer final : public Renderer {
     f.walk.worldToIndex = f.worldToIndex;
     f.walk.dt = f.frame.sampleDistance;
     f.walk.forward = f.frame.camera.forward();
-    const OwnerVolume& owners = cache_.owners(f.frame.step, f.priority);
+    // The owners, and what derives from them (cell owners, owner boxes, hulls), differ between
+    // steps only where a label or value-range region reads a volume of more than one step;
+    // otherwise every step's are step 0's (proxies own samples per frame, not in the owners).
+    const int ownerStep = ownersVary_ ? f.frame.step : 0;
+    const OwnerVolume& owners = cache_.owners(ownerStep, f.priority);
     f.walk.owners = owners.wide.empty() ? nullptr : owners.wide.data();
     f.walk.narrowOwners = owners.narrow.empty() ? nullptr : owners.narrow.data();
-    f.walk.cellOwners = cache_.cellOwners(f.frame.step, f.priority).data();
+    f.walk.cellOwners = cache_.cellOwners(ownerStep, f.priority).data();
     f.walk.rankOf = f.rankOf;
     f.walk.objectCount = n;
     f.walk.proxies = f.proxies;
@@ -242,7 +254,7 @@ class FastRenderer final : public Renderer {
         if (!keep[o]) f.bottomObjects.push_back(o);
       }
       f.upperWalk = f.walk;
-      f.upperWalk.cellOwners = cache_.keptCellOwners(f.frame.step, f.priority, keep).data();
+      f.upperWalk.cellOwners = cache_.keptCellOwners(ownerStep, f.priority, keep).data();
       f.upperPyramid =
           buildCellPyramid(f.walk.cells, f.upperWalk.cellOwners,
                            std::vector<const std::vector<std::uint8_t>*>(n, nullptr), true);
@@ -259,7 +271,7 @@ class FastRenderer final : public Renderer {
                        f.frame.mode == CompositingMode::MimpConical);
     }
     if (f.frame.mode != CompositingMode::Dvr || request.auxiliaryOutputs) {  // the footprint pass
-      const std::vector<CellBox>& boxes = cache_.ownerBoxes(f.frame.step, f.priority);
+      const std::vector<CellBox>& boxes = cache_.ownerBoxes(ownerStep, f.priority);
       f.ownerCells = &boxes;
       f.extent.assign(n, Frame::Extent::Unbounded);
       f.boxLo.assign(n, glm::dvec3(0.0));
@@ -282,7 +294,7 @@ class FastRenderer final : public Renderer {
           any = any || hulled[o];
         }
         if (any) {
-          hulls_.prepare(f.frame.step, f.grid, owners, boxes, hulled);
+          hulls_.prepare(ownerStep, f.grid, owners, boxes, hulled);
           if (hulls_.hullCount() > 0) f.hulls = &hulls_;
         }
       }
@@ -404,6 +416,7 @@ class FastRenderer final : public Renderer {
   std::mutex frameMutex_;
   std::vector<glm::vec4> vpimcOccluders_;
   std::vector<int> recentSteps_;  // most recent first
+  bool ownersVary_ = false;       // some label or value-range region reads a time series
 };
 
 }  // namespace

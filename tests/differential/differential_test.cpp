@@ -1214,6 +1214,49 @@ TEST(FastDifferential, TimeSequenceKeepsAFewStepsCaches) {
   EXPECT_GE(mostHeld, 2u) << "a step before the current one is kept";
 }
 
+// Static volumes under a moving proxy: the scene has six times, but the voxel owners (labels and
+// value ranges read volumes of one step) and what derives from them are step 0's at every time,
+// so the renderer keeps one step's data however many times it draws, and every frame is the
+// reference's. Keyed by the frame's step (as before December 18) it holds three.
+TEST(FastDifferential, StaticVolumesKeepOneStepsCachesUnderAMovingProxy) {
+  const SwirlPhantom swirl = makeSwirlPhantom(24, 1);
+  SceneBuilder b;
+  const int pressure = b.addField("pressure", swirl.pressure[0]);
+  const int moisture = b.addField("moisture", swirl.moisture[0]);
+  const glm::dvec3 c(11.5);
+  b.addProxyObject("probe", 8.0, tessellateBox(c - glm::dvec3(3.0), c + glm::dvec3(3.0)), moisture,
+                   test::rampTf(0.3f, 0.9f, glm::vec3(0.2f, 0.5f, 1.0f), 0.6f));
+  b.addRangeObject("core", 4.0, moisture, 0.6f, 1.0f, contextTf(0.3f));
+  b.setRest(pressure, test::rampTf(0.2f, 0.8f, glm::vec3(0.9f, 0.7f, 0.5f), 0.08f));
+  Scene scene = *b.build();
+  scene.times = {0.0, 1.0, 2.0, 3.0, 4.0, 5.0};
+  auto& proxy = std::get<ProxyRegion>(scene.objects[0].region);
+  proxy.keyframes = {{0.0, glm::dvec3(-5.0, 0.0, 0.0), glm::dvec3(0.0), glm::dvec3(1.0)},
+                     {5.0, glm::dvec3(5.0, 2.0, 0.0), glm::dvec3(0.0, 0.0, 40.0), glm::dvec3(1.2)}};
+  setView(scene, View::Perspective, 40);
+  validateScene(scene);
+  const auto shared = std::make_shared<const Scene>(scene);
+  const auto fastRenderer = fast::makeRenderer(shared);
+  const auto referenceRenderer = reference::makeRenderer(shared);
+  std::uint64_t held = 0;
+  for (double time : {0.0, 1.0, 2.0, 3.0, 4.0, 5.0}) {
+    for (CompositingMode mode : {CompositingMode::AimcObject, CompositingMode::Vpimc}) {
+      FrameRequest request;
+      request.time = time;
+      request.mode = mode;
+      const RenderResult ref = referenceRenderer->render(request);
+      const RenderResult fast = fastRenderer->render(request);
+      held = fast.stats.cachedSteps;
+      const ImageDifference d = compareImages(ref.image, fast.image, kMaxError);
+      const std::string name = "static_" + std::to_string(time) + "_" + compositingModeName(mode);
+      const bool ok = withinTolerance(d);
+      EXPECT_TRUE(ok) << name << ": " << describe(d);
+      if (!ok) writeComparisonImages(name, ref.image, fast.image);
+    }
+  }
+  EXPECT_EQ(held, 1u);
+}
+
 // Screen-door periods other than the default 4: a power of two takes the cell position by masks,
 // any other period by division (fast/renderer.cpp, ScreenDoorTable); both against the reference.
 TEST(FastDifferential, ScreenDoorPeriods) {
