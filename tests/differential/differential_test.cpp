@@ -1116,11 +1116,11 @@ TEST(FastDifferential, RegionHullsFollowTheTimeStep) {
     }
 }
 
-// Time series and a keyframed proxy: the step and the proxy's transform follow the frame's time,
-// and the fast renderer's per-step caches and Embree scene must follow them too (one renderer
-// renders every time, in an order that returns to an earlier time).
-TEST(FastDifferential, TimeStepsAndMovingProxy) {
-  const SwirlPhantom swirl = makeSwirlPhantom(24, 3);
+// The swirl phantom's first `steps` steps (times 0, 1, ...): a probe (a proxy box over moisture
+// whose keyframes move it from time 0 to `lastKey`), a core (a moisture range) and the rest
+// (pressure), seen in perspective. Objects in that order.
+Scene swirlProbeScene(int steps, double lastKey) {
+  const SwirlPhantom swirl = makeSwirlPhantom(24, steps);
   SceneBuilder b;
   const int pressure = b.addField("pressure", swirl.pressure[0]);
   const int moisture = b.addField("moisture", swirl.moisture[0]);
@@ -1130,35 +1130,51 @@ TEST(FastDifferential, TimeStepsAndMovingProxy) {
   b.addRangeObject("core", 4.0, moisture, 0.6f, 1.0f, contextTf(0.3f));
   b.setRest(pressure, test::rampTf(0.2f, 0.8f, glm::vec3(0.9f, 0.7f, 0.5f), 0.08f));
   Scene scene = *b.build();
-  for (int s = 1; s < 3; ++s) {
+  for (int s = 1; s < steps; ++s) {
     scene.volumes[pressure].steps.push_back(std::make_shared<const Volume>(swirl.pressure[s]));
     scene.volumes[moisture].steps.push_back(std::make_shared<const Volume>(swirl.moisture[s]));
+    scene.times.push_back(double(s));
   }
-  scene.times = {0.0, 1.0, 2.0};
   auto& proxy = std::get<ProxyRegion>(scene.objects[0].region);
-  proxy.keyframes = {{0.0, glm::dvec3(-5.0, 0.0, 0.0), glm::dvec3(0.0), glm::dvec3(1.0)},
-                     {2.0, glm::dvec3(5.0, 2.0, 0.0), glm::dvec3(0.0, 0.0, 40.0), glm::dvec3(1.2)}};
+  proxy.keyframes = {
+      {0.0, glm::dvec3(-5.0, 0.0, 0.0), glm::dvec3(0.0), glm::dvec3(1.0)},
+      {lastKey, glm::dvec3(5.0, 2.0, 0.0), glm::dvec3(0.0, 0.0, 40.0), glm::dvec3(1.2)}};
+  setView(scene, View::Perspective, 40);
+  return scene;
+}
+
+// One frame of two long-lived renderers (the reference's, the fast one's), which must agree;
+// the fast result, for the caller's checks of its statistics.
+RenderResult expectSameFrame(Renderer& reference, Renderer& fast, double time, CompositingMode mode,
+                             const std::string& prefix) {
+  FrameRequest request;
+  request.time = time;
+  request.mode = mode;
+  const RenderResult ref = reference.render(request);
+  RenderResult result = fast.render(request);
+  EXPECT_EQ(ref.stats.cachedSteps, 0u) << "the reference keeps nothing";
+  const ImageDifference d = compareImages(ref.image, result.image, kMaxError);
+  const std::string name = prefix + std::to_string(time) + "_" + compositingModeName(mode);
+  const bool ok = withinTolerance(d);
+  EXPECT_TRUE(ok) << name << ": " << describe(d);
+  if (!ok) writeComparisonImages(name, ref.image, result.image);
+  return result;
+}
+
+// Time series and a keyframed proxy: the step and the proxy's transform follow the frame's time,
+// and the fast renderer's per-step caches and Embree scene must follow them too (one renderer
+// renders every time, in an order that returns to an earlier time).
+TEST(FastDifferential, TimeStepsAndMovingProxy) {
+  Scene scene = swirlProbeScene(3, 2.0);
   scene.objects[0].sparseness.scheme = SparsenessScheme::Opacity;
   scene.objects[2].sparseness.scheme = SparsenessScheme::Thinning;
-  setView(scene, View::Perspective, 40);
   validateScene(scene);
   const auto shared = std::make_shared<const Scene>(scene);
   const auto fastRenderer = fast::makeRenderer(shared);
   const auto referenceRenderer = reference::makeRenderer(shared);
-  for (double time : {0.0, 1.5, 2.0, 0.5}) {
-    for (CompositingMode mode : {CompositingMode::Dvr, CompositingMode::AimcObject}) {
-      FrameRequest request;
-      request.time = time;
-      request.mode = mode;
-      const Image ref = referenceRenderer->render(request).image;
-      const Image fast = fastRenderer->render(request).image;
-      const ImageDifference d = compareImages(ref, fast, kMaxError);
-      const std::string name = "time_" + std::to_string(time) + "_" + compositingModeName(mode);
-      const bool ok = withinTolerance(d);
-      EXPECT_TRUE(ok) << name << ": " << describe(d);
-      if (!ok) writeComparisonImages(name, ref, fast);
-    }
-  }
+  for (double time : {0.0, 1.5, 2.0, 0.5})
+    for (CompositingMode mode : {CompositingMode::Dvr, CompositingMode::AimcObject})
+      expectSameFrame(*referenceRenderer, *fastRenderer, time, mode, "time_");
   // The frames differ over time (the proxy moved, the step changed), or the test shows nothing.
   FrameRequest early, late;
   late.time = 2.0;
@@ -1193,24 +1209,14 @@ TEST(FastDifferential, TimeSequenceKeepsAFewStepsCaches) {
   const auto fastRenderer = fast::makeRenderer(shared);
   const auto referenceRenderer = reference::makeRenderer(shared);
   std::uint64_t mostHeld = 0;
-  for (double time : {1.0, 2.0, 3.0, 4.0, 1.0, 0.0, 4.0}) {
+  for (double time : {1.0, 2.0, 3.0, 4.0, 1.0, 0.0, 4.0})
     for (CompositingMode mode : {CompositingMode::AimcObject, CompositingMode::Dvr}) {
-      FrameRequest request;
-      request.time = time;
-      request.mode = mode;
-      const RenderResult ref = referenceRenderer->render(request);
-      const RenderResult fast = fastRenderer->render(request);
-      EXPECT_EQ(ref.stats.cachedSteps, 0u);
+      const RenderResult fast =
+          expectSameFrame(*referenceRenderer, *fastRenderer, time, mode, "sequence_");
       EXPECT_GE(fast.stats.cachedSteps, 1u) << "the frame's own step is kept";
       EXPECT_LE(fast.stats.cachedSteps, 3u) << "time " << time;
       mostHeld = std::max(mostHeld, fast.stats.cachedSteps);
-      const ImageDifference d = compareImages(ref.image, fast.image, kMaxError);
-      const std::string name = "sequence_" + std::to_string(time) + "_" + compositingModeName(mode);
-      const bool ok = withinTolerance(d);
-      EXPECT_TRUE(ok) << name << ": " << describe(d);
-      if (!ok) writeComparisonImages(name, ref.image, fast.image);
     }
-  }
   EXPECT_GE(mostHeld, 2u) << "a step before the current one is kept";
 }
 
@@ -1219,41 +1225,17 @@ TEST(FastDifferential, TimeSequenceKeepsAFewStepsCaches) {
 // so the renderer keeps one step's data however many times it draws, and every frame is the
 // reference's. Keyed by the frame's step (as before December 18) it holds three.
 TEST(FastDifferential, StaticVolumesKeepOneStepsCachesUnderAMovingProxy) {
-  const SwirlPhantom swirl = makeSwirlPhantom(24, 1);
-  SceneBuilder b;
-  const int pressure = b.addField("pressure", swirl.pressure[0]);
-  const int moisture = b.addField("moisture", swirl.moisture[0]);
-  const glm::dvec3 c(11.5);
-  b.addProxyObject("probe", 8.0, tessellateBox(c - glm::dvec3(3.0), c + glm::dvec3(3.0)), moisture,
-                   test::rampTf(0.3f, 0.9f, glm::vec3(0.2f, 0.5f, 1.0f), 0.6f));
-  b.addRangeObject("core", 4.0, moisture, 0.6f, 1.0f, contextTf(0.3f));
-  b.setRest(pressure, test::rampTf(0.2f, 0.8f, glm::vec3(0.9f, 0.7f, 0.5f), 0.08f));
-  Scene scene = *b.build();
+  Scene scene = swirlProbeScene(1, 5.0);
   scene.times = {0.0, 1.0, 2.0, 3.0, 4.0, 5.0};
-  auto& proxy = std::get<ProxyRegion>(scene.objects[0].region);
-  proxy.keyframes = {{0.0, glm::dvec3(-5.0, 0.0, 0.0), glm::dvec3(0.0), glm::dvec3(1.0)},
-                     {5.0, glm::dvec3(5.0, 2.0, 0.0), glm::dvec3(0.0, 0.0, 40.0), glm::dvec3(1.2)}};
-  setView(scene, View::Perspective, 40);
   validateScene(scene);
   const auto shared = std::make_shared<const Scene>(scene);
   const auto fastRenderer = fast::makeRenderer(shared);
   const auto referenceRenderer = reference::makeRenderer(shared);
   std::uint64_t held = 0;
-  for (double time : {0.0, 1.0, 2.0, 3.0, 4.0, 5.0}) {
-    for (CompositingMode mode : {CompositingMode::AimcObject, CompositingMode::Vpimc}) {
-      FrameRequest request;
-      request.time = time;
-      request.mode = mode;
-      const RenderResult ref = referenceRenderer->render(request);
-      const RenderResult fast = fastRenderer->render(request);
-      held = fast.stats.cachedSteps;
-      const ImageDifference d = compareImages(ref.image, fast.image, kMaxError);
-      const std::string name = "static_" + std::to_string(time) + "_" + compositingModeName(mode);
-      const bool ok = withinTolerance(d);
-      EXPECT_TRUE(ok) << name << ": " << describe(d);
-      if (!ok) writeComparisonImages(name, ref.image, fast.image);
-    }
-  }
+  for (double time : scene.times)
+    for (CompositingMode mode : {CompositingMode::AimcObject, CompositingMode::Vpimc})
+      held = expectSameFrame(*referenceRenderer, *fastRenderer, time, mode, "static_")
+                 .stats.cachedSteps;
   EXPECT_EQ(held, 1u);
 }
 
