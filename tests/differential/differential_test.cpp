@@ -1184,26 +1184,13 @@ TEST(FastDifferential, TimeStepsAndMovingProxy) {
 }
 
 // A time sequence through more steps than the fast renderer keeps: it holds the per-step data
-// (owners, sample bits, thinning ranks, region hulls) of the last two frames' steps and step 0
+// (owners, sample bits, thinning orders, region hulls) of the last two frames' steps and step 0
 // only, builds a dropped step's again when a frame returns to it, and renders every frame as the
 // reference does. Keeping every step (as before December 18) holds 4 steps after the fourth
 // frame here.
 TEST(FastDifferential, TimeSequenceKeepsAFewStepsCaches) {
-  const int steps = 5;
-  const SwirlPhantom swirl = makeSwirlPhantom(24, steps);
-  SceneBuilder b;
-  const int pressure = b.addField("pressure", swirl.pressure[0]);
-  const int moisture = b.addField("moisture", swirl.moisture[0]);
-  b.addRangeObject("core", 6.0, moisture, 0.6f, 1.0f, contextTf(0.5f));
-  b.setRest(pressure, test::rampTf(0.2f, 0.8f, glm::vec3(0.9f, 0.7f, 0.5f), 0.08f));
-  Scene scene = *b.build();
-  for (int s = 1; s < steps; ++s) {
-    scene.volumes[pressure].steps.push_back(std::make_shared<const Volume>(swirl.pressure[s]));
-    scene.volumes[moisture].steps.push_back(std::make_shared<const Volume>(swirl.moisture[s]));
-    scene.times.push_back(double(s));
-  }
-  scene.objects[1].sparseness.scheme = SparsenessScheme::Thinning;
-  setView(scene, View::Perspective, 40);
+  Scene scene = swirlProbeScene(5, 4.0);
+  scene.objects[2].sparseness.scheme = SparsenessScheme::Thinning;  // the rest
   validateScene(scene);
   const auto shared = std::make_shared<const Scene>(scene);
   const auto fastRenderer = fast::makeRenderer(shared);
