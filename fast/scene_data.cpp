@@ -168,7 +168,7 @@ const OwnerVolume& StepCache::owners(int step, const std::vector<int>& priority)
     owner.wide.assign(count, kNoOwner);
   // A row (j, k) of voxels is runs of 8 in brick order, 512 apart: the row's first voxel's
   // brick index plus (i >> 3) * 512 + (i & 7).
-  auto fill = [&](int o, const std::vector<std::uint8_t>* inside) {
+  auto fill = [&](int o, const VoxelFlags* inside) {
     auto write = [&](auto* owners, auto id) {
       parallelFor(0, n[2], [&](int k) {
         for (int j = 0; j < n[1]; ++j) {
@@ -194,7 +194,7 @@ const OwnerVolume& StepCache::owners(int step, const std::vector<int>& priority)
       fill(*it, nullptr);
       continue;
     }
-    const std::vector<std::uint8_t> inside = regionVoxels(scene_, region, step);
+    const VoxelFlags inside = regionVoxels(scene_, region, step);
     fill(*it, &inside);
   }
   return owners_.emplace(step, std::move(owner)).first->second;
@@ -679,9 +679,9 @@ const ThinningOrder& StepCache::thinning(int object, int step, const std::vector
     // The voxels whose centres belong to the object under the priority rule, as the reference
     // decides them (regionVoxels, proxies included at the step's time).
     const std::size_t count = scene_.grid().voxelCount();
-    std::vector<std::uint8_t> owned(count, 0), claimed(count, 0);
+    VoxelFlags owned(count, 0), claimed(count, 0);
     for (int o : priority) {
-      const std::vector<std::uint8_t> region = regionVoxels(scene_, scene_.objects[o].region, step);
+      const VoxelFlags region = regionVoxels(scene_, scene_.objects[o].region, step);
       for (std::size_t v = 0; v < count; ++v) {
         if (!region[v] || claimed[v]) continue;
         claimed[v] = 1;

@@ -11,6 +11,7 @@
 #include <mutex>
 #include <vector>
 
+#include "idvr/large_buffer.hpp"
 #include "idvr/scene.hpp"
 #include "kernels.hpp"
 #include "sparseness.hpp"
@@ -46,8 +47,8 @@ TransferData makeTransferData(const TransferFunction& tf);
 // object that contains it. One byte per voxel when the scene has at most 254 objects (0xff:
 // none), else two (kNoOwner: none). Bricks at the grid's high faces are padded.
 struct OwnerVolume {
-  std::vector<std::uint8_t> narrow;
-  std::vector<std::uint16_t> wide;
+  LargeVector<std::uint8_t> narrow;
+  LargeVector<std::uint16_t> wide;
   std::uint16_t at(std::size_t v) const {
     if (narrow.empty()) return wide[v];
     return narrow[v] == 0xff ? kNoOwner : narrow[v];

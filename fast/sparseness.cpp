@@ -2,6 +2,7 @@
 #include "idvr/parallel.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -157,33 +158,35 @@ using CompactVoxel = RankedVoxel<std::uint32_t, std::uint32_t>;
 using WideVoxel = RankedVoxel<long, std::size_t>;
 static_assert(sizeof(CompactVoxel) == 16);
 
-// Sorts by RankedVoxel's total order: chunks sorted in parallel, then merged pairwise in
-// parallel rounds. The order is total, so the result is std::sort's whatever the chunks.
+// Sorts [lo, hi) by RankedVoxel's total order in place, without a buffer (the voxels are most
+// of a thinned object's set-up memory, and on these VMs every page first touched costs a fault):
+// a quicksort around the median of nine voxels, whose two sides are sorted in parallel, down to
+// `levels` partitions or ranges of 2 kSortLeaf voxels; std::sort below. The order is total, so
+// the result is std::sort's whatever the pivots.
+constexpr std::ptrdiff_t kSortLeaf = 4096;
+
 template <typename Voxel>
-void parallelSort(std::vector<Voxel>& v, std::size_t count) {
-  const std::size_t chunks = std::clamp<std::size_t>(count / 4096, 1, 16);
-  std::vector<std::size_t> bounds(chunks + 1);
-  for (std::size_t c = 0; c <= chunks; ++c) bounds[c] = count * c / chunks;
-  parallelFor(0, int(chunks), [&](int c) {
-    std::sort(v.begin() + std::ptrdiff_t(bounds[std::size_t(c)]),
-              v.begin() + std::ptrdiff_t(bounds[std::size_t(c) + 1]));
-  });
-  std::vector<Voxel> buffer(chunks > 1 ? count : 0);
-  std::vector<Voxel>*from = &v, *to = &buffer;
-  for (std::size_t width = 1; width < chunks; width *= 2) {
-    const int pairs = int((chunks + 2 * width - 1) / (2 * width));
-    parallelFor(0, pairs, [&](int p) {
-      const std::size_t lo = bounds[std::size_t(p) * 2 * width];
-      const std::size_t mid = bounds[std::min(chunks, std::size_t(p) * 2 * width + width)];
-      const std::size_t hi = bounds[std::min(chunks, std::size_t(p + 1) * 2 * width)];
-      std::merge(from->begin() + std::ptrdiff_t(lo), from->begin() + std::ptrdiff_t(mid),
-                 from->begin() + std::ptrdiff_t(mid), from->begin() + std::ptrdiff_t(hi),
-                 to->begin() + std::ptrdiff_t(lo));
-    });
-    std::swap(from, to);
+void parallelSort(Voxel* lo, Voxel* hi, int levels) {
+  const std::ptrdiff_t n = hi - lo;
+  if (levels == 0 || n < 2 * kSortLeaf) {
+    std::sort(lo, hi);
+    return;
   }
-  if (from != &v) std::copy(from->begin(), from->begin() + std::ptrdiff_t(count), v.begin());
+  std::array<Voxel, 9> sample;
+  for (std::ptrdiff_t s = 0; s < 9; ++s) sample[std::size_t(s)] = lo[n * (2 * s + 1) / 18];
+  std::nth_element(sample.begin(), sample.begin() + 4, sample.end());
+  const Voxel pivot = sample[4];
+  Voxel* const mid = std::partition(lo, hi, [&](const Voxel& v) { return v < pivot; });
+  parallelFor(0, 2, [&](int side) {
+    if (side == 0)
+      parallelSort(lo, mid, levels - 1);
+    else
+      parallelSort(mid, hi, levels - 1);
+  });
 }
+
+// Five levels: up to 32 ranges for the two threads, so that an uneven split costs little.
+constexpr int kSortLevels = 5;
 
 }  // namespace
 
@@ -213,7 +216,7 @@ std::vector<int> screenDoorRanks(int period) {
 namespace {
 
 template <typename Voxel>
-ThinningOrder thinningOrderWith(const Volume& field, const std::vector<std::uint8_t>& inside,
+ThinningOrder thinningOrderWith(const Volume& field, std::span<const std::uint8_t> inside,
                                 double surfaceFraction) {
   using Tie = decltype(Voxel::tie);
   using Index = decltype(Voxel::index);
@@ -225,43 +228,55 @@ ThinningOrder thinningOrderWith(const Volume& field, const std::vector<std::uint
   // bits reversed and placed at every third bit: a table per coordinate value.
   std::vector<long> spread(std::size_t(std::max({dims[0], dims[1], dims[2]})));
   for (std::size_t x = 0; x < spread.size(); ++x) spread[x] = dispersedKey(0, 0, int(x), bits);
-  // Gradient keys per slice in parallel (each slice's list in voxel order), then concatenated.
-  // The curvature is computed only for the voxels the second sort orders (the strongest
-  // gradients): the rest never read it.
-  std::vector<std::vector<Voxel>> slices(static_cast<std::size_t>(dims[2]));
+  // Gradient keys per slice in parallel, each slice's voxels in voxel order at its own offset
+  // (counted first, so that the voxels are written once, where they stay). The curvature is
+  // computed only for the voxels the second sort orders (the strongest gradients): the rest
+  // never read it.
+  const int slices = dims[2];
+  const std::size_t perSlice = std::size_t(dims[0]) * std::size_t(dims[1]);
+  std::vector<std::size_t> sliceStart(std::size_t(slices) + 1, 0);
+  parallelFor(0, slices, [&](int k) {
+    const std::uint8_t* in = inside.data() + std::size_t(k) * perSlice;
+    sliceStart[std::size_t(k) + 1] =
+        std::size_t(std::count_if(in, in + perSlice, [](std::uint8_t flag) { return flag != 0; }));
+  });
+  for (int k = 0; k < slices; ++k) sliceStart[std::size_t(k) + 1] += sliceStart[std::size_t(k)];
+  const std::size_t total = sliceStart.back();
+  if (total >= std::numeric_limits<std::uint32_t>::max())
+    throw RenderError("volume thinning orders at most 4294967294 voxels per object; this one has " +
+                      std::to_string(total));
+  // Left uninitialised (RankedVoxel is trivial): every entry is written by its slice.
+  std::vector<Voxel, UninitialisedLargeAllocator<Voxel>> voxels(total);
   withReader(field, [&](const auto& f) {
-    parallelFor(0, dims[2], [&](int k) {
-      std::vector<Voxel>& slice = slices[std::size_t(k)];
+    parallelFor(0, slices, [&](int k) {
+      Voxel* out = voxels.data() + sliceStart[std::size_t(k)];
       for (int j = 0; j < dims[1]; ++j)
         for (int i = 0; i < dims[0]; ++i) {
           const std::size_t v = field.index(i, j, k);
           if (!inside[v]) continue;
           const glm::dvec3 gw = worldGradient(f, A, Stencil(dims, i, j, k));
-          slice.push_back({glm::length(gw),
-                           Tie(spread[std::size_t(i)] << 2 | spread[std::size_t(j)] << 1 |
-                               spread[std::size_t(k)]),
-                           Index(v)});
+          *out++ = {glm::length(gw),
+                    Tie(spread[std::size_t(i)] << 2 | spread[std::size_t(j)] << 1 |
+                        spread[std::size_t(k)]),
+                    Index(v)};
         }
     });
   });
-  std::vector<Voxel> voxels;
-  std::size_t total = 0;
-  for (const auto& s : slices) total += s.size();
-  voxels.reserve(total);
-  for (auto& s : slices) {
-    voxels.insert(voxels.end(), s.begin(), s.end());
-    std::vector<Voxel>().swap(s);
-  }
-  if (voxels.size() >= std::numeric_limits<std::uint32_t>::max())
-    throw RenderError("volume thinning orders at most 4294967294 voxels per object; this one has " +
-                      std::to_string(voxels.size()));
-  order.count = std::uint32_t(voxels.size());
-  order.position.assign(inside.size() + 1, order.count);
+  order.count = std::uint32_t(total);
+  // Uninitialised, then written once per entry in parallel: the voxels outside here, those
+  // inside at the end, at their places in the order.
+  order.position.resize(inside.size() + 1);
   order.position.back() = 0;
-  if (voxels.empty()) return order;
-  parallelSort(voxels, voxels.size());
+  const int voxelBlocks = int((inside.size() + 65535) / 65536);
+  parallelFor(0, voxelBlocks, [&](int b) {
+    const std::size_t end = std::min(inside.size(), std::size_t(b + 1) * 65536);
+    for (std::size_t v = std::size_t(b) * 65536; v < end; ++v)
+      if (!inside[v]) order.position[v] = order.count;
+  });
+  if (total == 0) return order;
+  parallelSort(voxels.data(), voxels.data() + total, kSortLevels);
   const std::size_t surface =
-      std::size_t(std::llround(std::clamp(surfaceFraction, 0.0, 1.0) * double(voxels.size())));
+      std::size_t(std::llround(std::clamp(surfaceFraction, 0.0, 1.0) * double(total)));
   if (surface > 0) {
     withReader(field, [&](const auto& f) {
       const int blocks = int((surface + 4095) / 4096);
@@ -281,11 +296,11 @@ ThinningOrder thinningOrderWith(const Volume& field, const std::vector<std::uint
         }
       });
     });
-    parallelSort(voxels, surface);
+    parallelSort(voxels.data(), voxels.data() + surface, kSortLevels);
   }
-  const int blocks = int((voxels.size() + 65535) / 65536);
+  const int blocks = int((total + 65535) / 65536);
   parallelFor(0, blocks, [&](int b) {
-    const std::size_t end = std::min(voxels.size(), std::size_t(b + 1) * 65536);
+    const std::size_t end = std::min(total, std::size_t(b + 1) * 65536);
     for (std::size_t r = std::size_t(b) * 65536; r < end; ++r)
       order.position[voxels[r].index] = std::uint32_t(r);
   });
@@ -308,7 +323,7 @@ std::uint64_t ThinningOrder::drawnBelow(double level) const {
   return p;
 }
 
-ThinningOrder thinningOrder(const Volume& field, const std::vector<std::uint8_t>& inside,
+ThinningOrder thinningOrder(const Volume& field, std::span<const std::uint8_t> inside,
                             double surfaceFraction) {
   // The tie key has 3 bits per bit of the largest axis: 30 bits up to 1024 voxels per axis.
   const auto& dims = field.dims();

@@ -6,8 +6,10 @@
 
 #include <array>
 #include <cstdint>
+#include <span>
 #include <vector>
 
+#include "idvr/large_buffer.hpp"
 #include "idvr/volume.hpp"
 
 namespace idvr::fast {
@@ -22,7 +24,8 @@ std::vector<int> screenDoorRanks(int period);
 // grows with the position, that is a position below drawnBelow(S). 4 bytes a voxel where the
 // ranks took 8.
 struct ThinningOrder {
-  std::vector<std::uint32_t> position;  // per voxel, and one more entry (0) of read slack
+  // Per voxel, and one more entry (0) of read slack.
+  std::vector<std::uint32_t, UninitialisedLargeAllocator<std::uint32_t>> position;
   std::uint32_t count = 0;
   // The reference's rank of voxel v: position / count (1 where the object has no voxel).
   double rank(std::size_t v) const { return count ? double(position[v]) / double(count) : 1.0; }
@@ -31,7 +34,7 @@ struct ThinningOrder {
 };
 
 // The object's thinning order; RenderError when the object has 2^32 - 1 voxels or more.
-ThinningOrder thinningOrder(const Volume& field, const std::vector<std::uint8_t>& inside,
+ThinningOrder thinningOrder(const Volume& field, std::span<const std::uint8_t> inside,
                             double surfaceFraction);
 
 }  // namespace idvr::fast

@@ -42,8 +42,7 @@ class ThinningCache {
   static std::vector<std::uint8_t> ownedVoxels(const FrameContext& c, int object) {
     std::vector<std::uint8_t> owned(c.grid.voxelCount(), 0), claimed(c.grid.voxelCount(), 0);
     for (int o : c.priority) {
-      const std::vector<std::uint8_t> region =
-          regionVoxels(*c.scene, c.object(o).region, c.frame.step);
+      const VoxelFlags region = regionVoxels(*c.scene, c.object(o).region, c.frame.step);
       for (std::size_t v = 0; v < owned.size(); ++v) {
         if (!region[v] || claimed[v]) continue;
         claimed[v] = 1;

@@ -233,8 +233,8 @@ namespace {
 // ray starting outside the mesh. Triangles are binned by the rows their bounds cover, so each
 // row tests only the triangles it can hit. Centres within rounding of the surface may go either
 // way, exactly as for insideMesh.
-std::vector<std::uint8_t> voxelsInsideMesh(const Grid& grid, const TriangleMesh& worldMesh) {
-  std::vector<std::uint8_t> result(grid.voxelCount(), 0);
+VoxelFlags voxelsInsideMesh(const Grid& grid, const TriangleMesh& worldMesh) {
+  VoxelFlags result(grid.voxelCount(), 0);
   if (worldMesh.empty() || result.empty()) return result;
   const TriangleMesh mesh = worldMesh.transformed(grid.worldToIndex());
   struct Bounds {
@@ -308,8 +308,7 @@ const Volume& regionVolume(const Scene& scene, int index, int step, const char* 
 // table over their type's values (keep runs once per possible value, not once per voxel), in
 // parallel z slices: the labels of a 7 M-voxel atlas took 0.1 s of a frame voxel by voxel.
 template <typename Keep>
-void decideVoxels(const Volume& volume, bool intersect, const Keep& keep,
-                  std::vector<std::uint8_t>& result) {
+void decideVoxels(const Volume& volume, bool intersect, const Keep& keep, VoxelFlags& result) {
   const auto& dims = volume.dims();
   const std::size_t slice = std::size_t(dims[0]) * std::size_t(dims[1]);
   auto each = [&](const auto& decide) {
@@ -338,7 +337,7 @@ void decideVoxels(const Volume& volume, bool intersect, const Keep& keep,
 
 }  // namespace
 
-std::vector<std::uint8_t> regionVoxels(const Scene& scene, const Region& region, int step) {
+VoxelFlags regionVoxels(const Scene& scene, const Region& region, int step) {
   const std::string file = scene.file.string();
   if (scene.volumes.empty() || scene.volumes.front().steps.empty())
     throw InputError(file, "volumes", "the scene has no volumes");
@@ -348,12 +347,12 @@ std::vector<std::uint8_t> regionVoxels(const Scene& scene, const Region& region,
   const std::size_t count = grid.voxelCount();
   return std::visit(
       Overloaded{
-          [&](const RestRegion&) { return std::vector<std::uint8_t>(count, 1); },
+          [&](const RestRegion&) { return VoxelFlags(count, 1); },
           [&](const LabelRegion& labels) {
             const Volume& volume = regionVolume(scene, labels.volume, step, "labels");
             std::vector<int> sorted = labels.labels;
             std::sort(sorted.begin(), sorted.end());
-            std::vector<std::uint8_t> result(count, 0);
+            VoxelFlags result(count, 0);
             decideVoxels(
                 volume, false,
                 [&](float value) {
@@ -366,7 +365,7 @@ std::vector<std::uint8_t> regionVoxels(const Scene& scene, const Region& region,
             return result;
           },
           [&](const ValueRangeRegion& ranges) {
-            std::vector<std::uint8_t> result(count, 1);
+            VoxelFlags result(count, 1);
             for (const ValueRange& range : ranges.ranges) {
               const Volume& volume = regionVolume(scene, range.volume, step, "ranges");
               decideVoxels(

@@ -37,7 +37,7 @@ std::string valueSpan(const VolumeSeries& series) {
 
 bool anyVoxel(const Scene& scene, const Region& region) {
   for (int step = 0; step < std::max(1, scene.stepCount()); ++step) {
-    const std::vector<std::uint8_t> inside = regionVoxels(scene, region, step);
+    const VoxelFlags inside = regionVoxels(scene, region, step);
     if (std::find(inside.begin(), inside.end(), std::uint8_t(1)) != inside.end()) return true;
   }
   return false;

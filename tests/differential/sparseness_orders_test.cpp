@@ -30,9 +30,10 @@ TEST(SparsenessOrders, ScreenDoorRanksMatchTheReference) {
 // Random fields (few distinct values, so that many voxels tie), a constant one (every voxel
 // ties) and odd, non-cubic grids; random object masks; every voxel type (the fast backend reads
 // each through its own typed reader); a rotated, sheared grid (world-space keys mix the axes);
-// grids large enough that the fast sort works in several chunks (4096 voxels each, at most 16)
-// and merges them; and an axis over 1024 voxels, where the fast sort's voxels take 64-bit tie
-// keys (33 bits here) instead of 32-bit ones.
+// grids large enough that the fast sort partitions them several levels deep (ranges of 8192
+// voxels or more are split around a pivot, the sides sorted in parallel); and an axis over 1024
+// voxels, where the fast sort's voxels take 64-bit tie keys (33 bits here) instead of 32-bit
+// ones.
 TEST(SparsenessOrders, ThinningRanksMatchTheReference) {
   const std::uint32_t seed = test::testSeed();
   std::mt19937 rng(seed);

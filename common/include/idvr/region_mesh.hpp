@@ -9,6 +9,7 @@
 #include <functional>
 #include <vector>
 
+#include "idvr/large_buffer.hpp"
 #include "idvr/mesh.hpp"
 #include "idvr/scene.hpp"
 #include "idvr/volume.hpp"
@@ -26,7 +27,7 @@ TriangleMesh regionBoundaryMesh(const Grid& grid, const std::vector<std::uint8_t
 // label value, value ranges by the stored values, proxies by the voxel centre inside the mesh
 // moved by transformAt(scene.times[step]), the rest region everywhere. InputError for a volume
 // index or step out of range.
-std::vector<std::uint8_t> regionVoxels(const Scene& scene, const Region& region, int step);
+VoxelFlags regionVoxels(const Scene& scene, const Region& region, int step);
 
 // Nearest voxel of a continuous index-space position, or false when outside the grid
 // (the cell of voxel i is [i - 0.5, i + 0.5)).

@@ -12,6 +12,8 @@
 
 #include <glm/glm.hpp>
 
+#include "idvr/large_buffer.hpp"
+
 namespace idvr {
 
 enum class VoxelType : std::uint8_t { UInt8, Int16, UInt16, Float32 };
@@ -113,7 +115,7 @@ class Volume {
  private:
   Grid grid_;
   VoxelType type_ = VoxelType::UInt8;
-  std::vector<std::uint8_t> bytes_;
+  LargeVector<std::uint8_t> bytes_;
 };
 
 }  // namespace idvr
