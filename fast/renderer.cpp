@@ -80,6 +80,8 @@ class FastRenderer final : public Renderer {
       if (const auto* ranges = std::get_if<ValueRangeRegion>(&obj.region))
         for (const ValueRange& range : ranges->ranges)
           ownersVary_ = ownersVary_ || varies(range.volume);
+      if (const auto* proxy = std::get_if<ProxyRegion>(&obj.region))
+        proxiesMove_ = proxiesMove_ || proxy->keyframes.size() > 1;
     }
     for (const Object& obj : scene_->objects) {
       const int p = obj.sparseness.screenDoorPeriod;
@@ -182,8 +184,14 @@ class FastRenderer final : public Renderer {
       p.shininess = sh.shininess;
       p.shadingFadeInverse =
           f.field[o] && f.field[o]->shadingFade > 0.0 ? float(1.0 / f.field[o]->shadingFade) : 0.0f;
-      if (obj.sparseness.scheme == SparsenessScheme::Thinning)
-        f.thinning[o] = &cache_.thinning(o, f.frame.step, f.priority);
+      if (obj.sparseness.scheme == SparsenessScheme::Thinning) {
+        // The order reads the object's field at the step and the voxels it owns there, proxies
+        // placed at the step's time: step 0's at every step when none of them varies.
+        const bool fieldVaries =
+            obj.appearance.field >= 0 && fields_[obj.appearance.field].size() > 1;
+        const bool varies = fieldVaries || ownersVary_ || proxiesMove_;
+        f.thinning[o] = &cache_.thinning(o, varies ? f.frame.step : 0, f.priority);
+      }
       if (obj.sparseness.scheme == SparsenessScheme::ScreenDoor)
         f.screenDoor[o] = &screenDoor_.at(obj.sparseness.screenDoorPeriod);
     }
@@ -417,6 +425,7 @@ class FastRenderer final : public Renderer {
   std::vector<glm::vec4> vpimcOccluders_;
   std::vector<int> recentSteps_;  // most recent first
   bool ownersVary_ = false;       // some label or value-range region reads a time series
+  bool proxiesMove_ = false;      // some proxy has two keyframes or more: its voxels move
 };
 
 }  // namespace

@@ -1226,6 +1226,35 @@ TEST(FastDifferential, StaticVolumesKeepOneStepsCachesUnderAMovingProxy) {
   EXPECT_EQ(held, 1u);
 }
 
+// Static volumes and the rest thinned: its thinning order reads the rest's field (one step) and
+// the voxels the rest owns, which a proxy that does not move (one keyframe) leaves the same at
+// every time, so the order is step 0's at every time, as is every other per-step table: one
+// step held over six times (three when the order is keyed by the frame's step, as before
+// December 18). With the proxy moving, the rest's voxels move with it, so each time builds its
+// own order; every frame is the reference's either way.
+TEST(FastDifferential, StaticThinnedScenesKeepOneStepsCaches) {
+  for (const bool moving : {false, true}) {
+    Scene scene = swirlProbeScene(1, 5.0);
+    scene.times = {0.0, 1.0, 2.0, 3.0, 4.0, 5.0};
+    scene.objects[2].sparseness.scheme = SparsenessScheme::Thinning;  // the rest
+    if (!moving) std::get<ProxyRegion>(scene.objects[0].region).keyframes.resize(1);
+    validateScene(scene);
+    const auto shared = std::make_shared<const Scene>(scene);
+    const auto fastRenderer = fast::makeRenderer(shared);
+    const auto referenceRenderer = reference::makeRenderer(shared);
+    std::uint64_t mostHeld = 0;
+    for (double time : scene.times)
+      for (CompositingMode mode : {CompositingMode::AimcObject, CompositingMode::Vpimc})
+        mostHeld = std::max(mostHeld, expectSameFrame(*referenceRenderer, *fastRenderer, time, mode,
+                                                      moving ? "thinned_moving_" : "thinned_")
+                                          .stats.cachedSteps);
+    if (moving)
+      EXPECT_GE(mostHeld, 2u) << "the moving proxy's times have orders of their own";
+    else
+      EXPECT_EQ(mostHeld, 1u);
+  }
+}
+
 // Screen-door periods other than the default 4: a power of two takes the cell position by masks,
 // any other period by division (fast/renderer.cpp, ScreenDoorTable); both against the reference.
 TEST(FastDifferential, ScreenDoorPeriods) {
