@@ -679,16 +679,25 @@ const ThinningOrder& StepCache::thinning(int object, int step, const std::vector
     // The voxels whose centres belong to the object under the priority rule, as the reference
     // decides them (regionVoxels, proxies included at the step's time).
     const std::size_t count = scene_.grid().voxelCount();
-    VoxelFlags owned(count, 0), claimed(count, 0);
+    const int blocks = int((count + 65535) / 65536);
+    auto eachVoxel = [&](const auto& body) {
+      parallelFor(0, blocks, [&](int b) {
+        const std::size_t end = std::min(count, std::size_t(b + 1) * 65536);
+        for (std::size_t v = std::size_t(b) * 65536; v < end; ++v) body(v);
+      });
+    };
+    // What the objects before it in the priority order claim, then its own region less that.
+    VoxelFlags claimed(count, 0), owned;
     for (int o : priority) {
-      const VoxelFlags region = regionVoxels(scene_, scene_.objects[o].region, step);
-      for (std::size_t v = 0; v < count; ++v) {
-        if (!region[v] || claimed[v]) continue;
-        claimed[v] = 1;
-        if (o == object) owned[v] = 1;
+      VoxelFlags region = regionVoxels(scene_, scene_.objects[o].region, step);
+      if (o == object) {
+        eachVoxel([&](std::size_t v) { region[v] = region[v] && !claimed[v]; });
+        owned = std::move(region);
+        break;
       }
-      if (o == object) break;
+      eachVoxel([&](std::size_t v) { claimed[v] = claimed[v] | region[v]; });
     }
+    if (owned.empty()) owned.assign(count, 0);  // not in the priority order: it owns nothing
     order = thinningOrder(scene_.volumes[obj.appearance.field].at(step), owned,
                           obj.sparseness.thinningSurfaceFraction);
   }
