@@ -1207,6 +1207,22 @@ TEST(FastDifferential, TimeSequenceKeepsAFewStepsCaches) {
   EXPECT_GE(mostHeld, 2u) << "a step before the current one is kept";
 }
 
+// Renders every time of the scene (AImC object space and VPImC) with one renderer per backend,
+// every frame the reference's; the most time steps the fast renderer held after a frame.
+std::uint64_t mostStepsHeldOverTime(Scene scene, const std::string& prefix) {
+  validateScene(scene);
+  const auto shared = std::make_shared<const Scene>(scene);
+  const auto fastRenderer = fast::makeRenderer(shared);
+  const auto referenceRenderer = reference::makeRenderer(shared);
+  std::uint64_t most = 0;
+  for (double time : scene.times)
+    for (CompositingMode mode : {CompositingMode::AimcObject, CompositingMode::Vpimc})
+      most = std::max(
+          most,
+          expectSameFrame(*referenceRenderer, *fastRenderer, time, mode, prefix).stats.cachedSteps);
+  return most;
+}
+
 // Static volumes under a moving proxy: the scene has six times, but the voxel owners (labels and
 // value ranges read volumes of one step) and what derives from them are step 0's at every time,
 // so the renderer keeps one step's data however many times it draws, and every frame is the
@@ -1214,16 +1230,7 @@ TEST(FastDifferential, TimeSequenceKeepsAFewStepsCaches) {
 TEST(FastDifferential, StaticVolumesKeepOneStepsCachesUnderAMovingProxy) {
   Scene scene = swirlProbeScene(1, 5.0);
   scene.times = {0.0, 1.0, 2.0, 3.0, 4.0, 5.0};
-  validateScene(scene);
-  const auto shared = std::make_shared<const Scene>(scene);
-  const auto fastRenderer = fast::makeRenderer(shared);
-  const auto referenceRenderer = reference::makeRenderer(shared);
-  std::uint64_t held = 0;
-  for (double time : scene.times)
-    for (CompositingMode mode : {CompositingMode::AimcObject, CompositingMode::Vpimc})
-      held = expectSameFrame(*referenceRenderer, *fastRenderer, time, mode, "static_")
-                 .stats.cachedSteps;
-  EXPECT_EQ(held, 1u);
+  EXPECT_EQ(mostStepsHeldOverTime(scene, "static_"), 1u);
 }
 
 // Static volumes and the rest thinned: its thinning order reads the rest's field (one step) and
@@ -1238,20 +1245,12 @@ TEST(FastDifferential, StaticThinnedScenesKeepOneStepsCaches) {
     scene.times = {0.0, 1.0, 2.0, 3.0, 4.0, 5.0};
     scene.objects[2].sparseness.scheme = SparsenessScheme::Thinning;  // the rest
     if (!moving) std::get<ProxyRegion>(scene.objects[0].region).keyframes.resize(1);
-    validateScene(scene);
-    const auto shared = std::make_shared<const Scene>(scene);
-    const auto fastRenderer = fast::makeRenderer(shared);
-    const auto referenceRenderer = reference::makeRenderer(shared);
-    std::uint64_t mostHeld = 0;
-    for (double time : scene.times)
-      for (CompositingMode mode : {CompositingMode::AimcObject, CompositingMode::Vpimc})
-        mostHeld = std::max(mostHeld, expectSameFrame(*referenceRenderer, *fastRenderer, time, mode,
-                                                      moving ? "thinned_moving_" : "thinned_")
-                                          .stats.cachedSteps);
+    const std::uint64_t held =
+        mostStepsHeldOverTime(scene, moving ? "thinned_moving_" : "thinned_");
     if (moving)
-      EXPECT_GE(mostHeld, 2u) << "the moving proxy's times have orders of their own";
+      EXPECT_GE(held, 2u) << "the moving proxy's times have orders of their own";
     else
-      EXPECT_EQ(mostHeld, 1u);
+      EXPECT_EQ(held, 1u);
   }
 }
 
