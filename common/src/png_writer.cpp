@@ -33,6 +33,12 @@ bool encode(png_structp png, png_infop info, std::FILE* stream, png_uint_32 widt
   png_set_IHDR(png, info, width, height, 8, PNG_COLOR_TYPE_RGB_ALPHA, PNG_INTERLACE_NONE,
                PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
   png_set_sRGB_gAMA_and_cHRM(png, info, PNG_sRGB_INTENT_PERCEPTUAL);
+  // Fast rather than smallest: zlib level 3 and the Up filter on every row encode a rendered
+  // frame 3-4x faster than libpng's defaults (level 6, a filter chosen per row among all five),
+  // for files about 8% larger (bench write/format:png; docs/cli.md). A turntable writes one per
+  // frame, on one thread, while the other core waits.
+  png_set_compression_level(png, 3);
+  png_set_filter(png, PNG_FILTER_TYPE_BASE, PNG_FILTER_UP);
   png_write_info(png, info);
   png_write_image(png, rows);
   png_write_end(png, info);
