@@ -53,6 +53,8 @@ find_package(CLI11 REQUIRED)
 find_package(ZLIB REQUIRED)
 # PNG slice stacks are read with libpng directly (common/src/png_slice.hpp says why).
 find_package(PNG REQUIRED)
+# Float EXR output (images, AOVs) is written with OpenEXR directly (common/src/exr_writer.hpp).
+find_package(OpenEXR 3 CONFIG REQUIRED)
 # ITKNrrdIO: teem itself, called directly to read NRRD voxels (common/src/volume_io_itk.cpp).
 find_package(ITK REQUIRED COMPONENTS ITKIOImageBase ITKIONIFTI ITKIONRRD ITKNrrdIO ITKIOMeta ITKIOGDCM)
 # Debian 12's OpenImageIO CMake config names /usr/include/opencv4 and fails without it;

@@ -9,7 +9,8 @@ target_compile_options(idvr_common PRIVATE ${IDVR_WARNINGS})
 target_include_directories(idvr_common SYSTEM PRIVATE ${ITK_INCLUDE_DIRS})
 target_link_libraries(idvr_common
   PUBLIC glm::glm TBB::tbb
-  PRIVATE nlohmann_json::nlohmann_json ZLIB::ZLIB PNG::PNG ${ITK_LIBRARIES} ${CMAKE_DL_LIBS})
+  PRIVATE nlohmann_json::nlohmann_json ZLIB::ZLIB PNG::PNG OpenEXR::OpenEXR ${ITK_LIBRARIES}
+          ${CMAKE_DL_LIBS})
 target_compile_definitions(idvr_common PRIVATE ${ITK_DEFINITIONS})
 
 # OpenImageIO in a module of its own, loaded with dlopen on the first image read or written

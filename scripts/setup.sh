@@ -6,7 +6,7 @@ packages=(
   build-essential cmake ninja-build pkg-config git
   libembree-dev libglm-dev libopenimageio-dev libtbb-dev libhwy-dev
   libinsighttoolkit5-dev libgdcm-tools nlohmann-json3-dev libcli11-dev
-  libgtest-dev libgmock-dev libbenchmark-dev zlib1g-dev libpng-dev
+  libgtest-dev libgmock-dev libbenchmark-dev zlib1g-dev libpng-dev libopenexr-dev
   mricron-data python3
 )
 

@@ -17,6 +17,7 @@
 #include <utility>
 #include <vector>
 
+#include "exr_writer.hpp"
 #include "idvr/error.hpp"
 #include "idvr/image.hpp"
 #include "image_library.hpp"
@@ -77,11 +78,14 @@ fs::path temporaryPathFor(const fs::path& path) {
 
 // Writes `pixels` (interleaved, spec.channels per pixel, of spec.format) to a temporary file and
 // renames it into place; on any failure the temporary is removed and InputError names `path`.
-// 8-bit RGBA PNG goes through libpng (png_writer.hpp), everything else through the module.
+// 8-bit RGBA PNG goes through libpng (png_writer.hpp), float EXR through OpenEXR
+// (exr_writer.hpp), everything else through the module.
 void writeAtomically(const fs::path& path, const detail::ImageFileSpec& spec, const void* pixels) {
-  const bool png = kindFromPath(path) == FileKind::Png &&
-                   spec.format == detail::PixelFormat::UInt8 && spec.channels == 4;
-  const detail::ImageLibrary* library = png ? nullptr : &detail::imageLibrary(path);
+  const FileKind kind = kindFromPath(path);
+  const bool png =
+      kind == FileKind::Png && spec.format == detail::PixelFormat::UInt8 && spec.channels == 4;
+  const bool exr = kind == FileKind::Exr && spec.format == detail::PixelFormat::Float32;
+  const detail::ImageLibrary* library = png || exr ? nullptr : &detail::imageLibrary(path);
   const fs::path temporary = temporaryPathFor(path);
   auto fail = [&](std::string why) {
     std::error_code ignored;
@@ -97,9 +101,12 @@ void writeAtomically(const fs::path& path, const detail::ImageFileSpec& spec, co
     throw InputError(path.string(), "", "cannot write image: " + why);
   };
   std::string why;
-  const bool written = png ? detail::writePngRgba8(temporary, spec.width, spec.height,
-                                                   static_cast<const std::uint8_t*>(pixels), why)
-                           : library->write(temporary.c_str(), spec, pixels, why);
+  const bool written =
+      png   ? detail::writePngRgba8(temporary, spec.width, spec.height,
+                                    static_cast<const std::uint8_t*>(pixels), why)
+      : exr ? detail::writeExrFloat(temporary, spec.width, spec.height, spec.channelNames,
+                                    static_cast<const float*>(pixels), why)
+            : library->write(temporary.c_str(), spec, pixels, why);
   if (!written) fail(why);
   std::error_code ec;
   fs::rename(temporary, path, ec);
@@ -138,7 +145,8 @@ detail::ImageFileSpec rgbaSpec(const Image& image, detail::PixelFormat format) {
 }  // namespace
 
 void requireImageLibrary(const fs::path& file) {
-  if (kindFromPath(file) == FileKind::Png) return;  // written with libpng (png_writer.hpp)
+  // PNG is written with libpng (png_writer.hpp), EXR with OpenEXR (exr_writer.hpp).
+  if (kindFromPath(file) == FileKind::Png || kindFromPath(file) == FileKind::Exr) return;
   detail::imageLibrary(file);
 }
 

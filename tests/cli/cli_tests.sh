@@ -487,20 +487,20 @@ JSON
   printf '{"version": 1, "volumes": {' >"$dir/malformed.json"
   check_rejected "malformed JSON" "$out" "malformed.json" -- \
     "$bin" render "$dir/malformed.json" -o "$out"
-  # EXR and TIFF go through a module loaded on demand: without it, the render is refused before
-  # the scene is even read (its field file does not exist here), naming the output and module.
-  # PNG output is written with libpng and needs no module.
+  # TIFF goes through a module loaded on demand: without it, the render is refused before the
+  # scene is even read (its field file does not exist here), naming the output and module. PNG
+  # output is written with libpng, EXR output with OpenEXR: neither needs the module.
   write_scene "$dir/no-field.json" 10 "" "no-such-field.nii.gz"
-  check_rejected "image module missing" "$dir/bad.exr" "cannot load the image library" -- \
-    env IDVR_IMAGE_LIBRARY="$dir/no-such-module.so" "$bin" render "$dir/no-field.json" -o "$dir/bad.exr"
-  check_err_contains "image module missing names the output" "bad.exr"
+  check_rejected "image module missing" "$dir/bad.tif" "cannot load the image library" -- \
+    env IDVR_IMAGE_LIBRARY="$dir/no-such-module.so" "$bin" render "$dir/no-field.json" -o "$dir/bad.tif"
+  check_err_contains "image module missing names the output" "bad.tif"
   check_err_contains "image module missing names the module" "no-such-module.so"
   # A shared library that is not idvr's module is refused too (and unloaded again).
   local zlib
   zlib=$(ldd "$bin" | grep -o '/[^ ]*libz\.so[^ ]*' | head -1)
   if [[ -n $zlib ]]; then
-    check_rejected "image module of another kind" "$dir/bad.exr" "not an idvr image module" -- \
-      env IDVR_IMAGE_LIBRARY="$zlib" "$bin" render "$dir/no-field.json" -o "$dir/bad.exr"
+    check_rejected "image module of another kind" "$dir/bad.tif" "not an idvr image module" -- \
+      env IDVR_IMAGE_LIBRARY="$zlib" "$bin" render "$dir/no-field.json" -o "$dir/bad.tif"
   fi
   # A module named relative to the current folder is loaded from there (dlopen alone would
   # search the library path for a name without a slash).
@@ -508,17 +508,22 @@ JSON
   module=$(find "$(dirname "$bin")/.." -maxdepth 2 -name libidvr_oiio.so | head -1)
   if [[ -n $module ]]; then
     run bash -c 'cd "$(dirname "$1")" && IDVR_IMAGE_LIBRARY=libidvr_oiio.so "$2" render "$3" -o "$4"' \
-      _ "$module" "$bin" "$dir/scene.json" "$dir/relative-module.exr"
+      _ "$module" "$bin" "$dir/scene.json" "$dir/relative-module.tif"
     check_rc "image module by a relative name" 0
-    check_file "image module by a relative name" "$dir/relative-module.exr"
+    check_file "image module by a relative name" "$dir/relative-module.tif"
   else
     fail "image module: libidvr_oiio.so not found near $bin"
   fi
-  # PNG output does not need the module at all: a missing one changes nothing.
+  # PNG and EXR output (AOVs too) do not need the module at all: a missing one changes nothing.
   run env IDVR_IMAGE_LIBRARY="$dir/no-such-module.so" "$bin" render "$dir/scene.json" \
     -o "$dir/without-module.png"
   check_rc "PNG output without the image module" 0
   check_file "PNG output without the image module" "$dir/without-module.png"
+  run env IDVR_IMAGE_LIBRARY="$dir/no-such-module.so" "$bin" render "$dir/scene.json" \
+    -o "$dir/without-module.exr" --aov "$dir/without-module-aov.exr"
+  check_rc "EXR output without the image module" 0
+  check_file "EXR output without the image module" "$dir/without-module.exr"
+  check_file "EXR AOVs without the image module" "$dir/without-module-aov.exr"
   sed 's/"compositing"/"compositng"/' "$dir/scene.json" >"$dir/unknown-key.json"
   check_rejected "unknown key" "$out" "compositng" -- "$bin" render "$dir/unknown-key.json" -o "$out"
   check_err_contains "unknown key names the file" "unknown-key.json"

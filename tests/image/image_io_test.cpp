@@ -170,6 +170,7 @@ TEST(ImageIo, ExrRoundTripIsBitExact) {
   readRaw<float>(path, OIIO::TypeDesc::FLOAT, &spec);
   EXPECT_EQ(spec.format, OIIO::TypeDesc::FLOAT);
   EXPECT_EQ(spec.channelnames, (std::vector<std::string>{"R", "G", "B", "A"}));
+  EXPECT_EQ(spec.get_string_attribute("compression"), "zip");
 
   const Image back = idvr::readImage(path);
   ASSERT_EQ(back.width(), image.width());
@@ -177,6 +178,46 @@ TEST(ImageIo, ExrRoundTripIsBitExact) {
   EXPECT_EQ(std::memcmp(back.pixels().data(), image.pixels().data(),
                         image.pixels().size() * sizeof(glm::vec4)),
             0);
+}
+
+// ZIP compression works on blocks of 16 scanlines, which OpenEXR compresses on its own threads:
+// an image of several blocks, with a last block that is not full, and AOVs beside the colour.
+TEST(ImageIo, ExrOfManyScanlineBlocksRoundTripsBitExact) {
+  const fs::path dir = freshDir("exr_blocks");
+  const int width = 67, height = 53;
+  Image image(width, height);
+  std::uint32_t state = 2024u;
+  auto next = [&] {
+    state = state * 1664525u + 1013904223u;
+    return float(state >> 8) / float(1u << 24) * 4.0f - 1.0f;
+  };
+  for (glm::vec4& p : image.pixels()) p = glm::vec4(next(), next(), next(), next());
+  std::vector<idvr::Channel> channels{{"depth", width, height, {}}, {"level", width, height, {}}};
+  for (idvr::Channel& channel : channels)
+    for (int i = 0; i < width * height; ++i) channel.values.push_back(next() * 1e3f);
+  idvr::writeImage(dir / "image.exr", image);
+  idvr::writeAovs(dir / "aovs.exr", image, channels);
+  EXPECT_EQ(folderEntries(dir), (std::vector<std::string>{"aovs.exr", "image.exr"}));
+  for (const char* name : {"image.exr", "aovs.exr"}) {
+    const Image back = idvr::readImage(dir / name);
+    ASSERT_EQ(back.width(), width) << name;
+    ASSERT_EQ(back.height(), height) << name;
+    EXPECT_EQ(std::memcmp(back.pixels().data(), image.pixels().data(),
+                          image.pixels().size() * sizeof(glm::vec4)),
+              0)
+        << name;
+  }
+  OIIO::ImageSpec spec;
+  const auto data = readRaw<float>(dir / "aovs.exr", OIIO::TypeDesc::FLOAT, &spec);
+  ASSERT_EQ(spec.nchannels, 6);
+  for (std::size_t k = 0; k < channels.size(); ++k) {
+    int c = 0;
+    while (c < spec.nchannels && spec.channelnames[std::size_t(c)] != channels[k].name) ++c;
+    ASSERT_LT(c, spec.nchannels) << channels[k].name;
+    for (int i = 0; i < width * height; ++i)
+      ASSERT_EQ(data[std::size_t(i) * 6 + std::size_t(c)], channels[k].values[std::size_t(i)])
+          << channels[k].name << " pixel " << i;
+  }
 }
 
 TEST(ImageIo, RowZeroIsTheTopOfTheFile) {
