@@ -77,6 +77,10 @@ struct NiftiPayload {
   std::uint64_t voxels = 0;        // the product of dim[1..dim[0]]
   std::uint64_t voxelBytes = 0;    // of the datatype; 0 when it is not one NIfTI defines
   std::string sizeText;            // "8 x 8 x 8"
+  int datatype = 0;                // the NIfTI code: 2 uint8, 4 int16, 512 uint16, 16 float32, ...
+  // The payload is the voxels exactly as ITK's NiftiImageIO would return them: a single-file
+  // NIfTI-1 (n+1) in this machine's byte order, with no scaling (scl_slope 0 or 1, scl_inter 0).
+  bool asStored = false;
 };
 // Reads a NIfTI-1 (or Analyze 7.5) header through zlib (.nii and .nii.gz alike) and, before ITK
 // sees it, rejects what ITK would abort on or silently replace: dim[0] outside 1..7, an axis
@@ -86,7 +90,11 @@ struct NiftiPayload {
 // NIfTI-1 (ITK decides).
 std::optional<NiftiPayload> checkNiftiHeader(const std::filesystem::path& path);
 // InputError unless the data file holds offset + voxels x voxelBytes bytes (inflated, for gzip).
-void checkNiftiPayload(const std::filesystem::path& header, const NiftiPayload& payload);
+// With `voxels` (room for voxels x voxelBytes bytes) and a gzip-compressed data file, the inflated
+// voxels are kept there and true is returned, so that they are inflated once, not a second time
+// by ITK; false when nothing was kept (an uncompressed file is only measured).
+bool checkNiftiPayload(const std::filesystem::path& header, const NiftiPayload& payload,
+                       void* voxels = nullptr);
 
 // For a MetaImage header (.mhd, .mha), before ITK reads it (volume_io_meta.cpp): MetaIO fails
 // with "File cannot be read ... No such file or directory" on any field it cannot parse, and

@@ -101,6 +101,17 @@ bool storedAsIs(Component component) {
          component == Component::USHORT || component == Component::FLOAT;
 }
 
+// The NIfTI datatype code of a component stored as is (0 for any other).
+int niftiDatatypeOf(Component component) {
+  switch (component) {
+    case Component::UCHAR: return 2;
+    case Component::SHORT: return 4;
+    case Component::USHORT: return 512;
+    case Component::FLOAT: return 16;
+    default: return 0;
+  }
+}
+
 void requireScalarSupported(const fs::path& file, const itk::ImageIOBase& io) {
   if (io.GetNumberOfComponents() != 1 || io.GetPixelType() != itk::IOPixelEnum::SCALAR) {
     throw InputError(file.string(), "pixel type",
@@ -285,9 +296,19 @@ Volume readItkFile(const fs::path& path, const VolumeReadOptions& options) {
     // What can be known about the data files is checked first, for messages that name the
     // field; readNrrdVoxels catches the rest without ITK's leak.
     if (nrrd) checkNrrdDataFiles(path, elements, io->GetComponentSize());
-    if (niftiPayload) checkNiftiPayload(path, *niftiPayload);
 
     Volume volume(makeGrid(path, g.dims, g.spacing, g.origin, g.direction), type);
+    // A .nii.gz whose payload ITK would return as stored is inflated once, by the check, straight
+    // into the volume (checkNiftiPayload); any other file the check only measures, and ITK reads.
+    bool voxelsRead = false;
+    if (niftiPayload) {
+      const bool asStored = niftiPayload->asStored && storedAsIs(component) &&
+                            niftiDatatypeOf(component) == niftiPayload->datatype &&
+                            niftiPayload->voxels == elements &&
+                            niftiPayload->voxelBytes == io->GetComponentSize();
+      voxelsRead =
+          checkNiftiPayload(path, *niftiPayload, asStored ? volume.data<std::uint8_t>() : nullptr);
+    }
     const unsigned n = io->GetNumberOfDimensions();
     itk::ImageIORegion region(n);
     for (unsigned axis = 0; axis < n; ++axis) {
@@ -302,7 +323,9 @@ Volume readItkFile(const fs::path& path, const VolumeReadOptions& options) {
         io->Read(target);
       }
     };
-    if (storedAsIs(component)) {
+    if (voxelsRead) {
+      // the check's inflation filled the volume
+    } else if (storedAsIs(component)) {
       readInto(volume.data<std::uint8_t>());
     } else {
       std::vector<std::uint8_t> fileVoxels(fileVoxelBytes);

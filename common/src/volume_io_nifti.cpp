@@ -218,16 +218,20 @@ std::optional<NiftiPayload> checkNiftiHeader(const fs::path& path) {
   payload.voxelBytes = datatypeBytes(h.i16(70));
   payload.voxels = voxels;
   payload.sizeText = sizeText;
+  payload.datatype = h.i16(70);
+  // ITK rescales (to float) unless the slope is 0 or 1 and the intercept 0; NaN is neither.
+  const float slope = h.f32(112), intercept = h.f32(116);
+  payload.asStored = oneFile && !swap && (slope == 0.0f || slope == 1.0f) && intercept == 0.0f;
   return payload;
 }
 
 // Whether the file holds what the header promises. Uncompressed: its size. gzip: the stream is
 // inflated with gzread and the bytes counted. ITK 5.2 cannot be asked instead: its NiftiImageIO
-// ignores the NIfTI library's short-read failure and leaves the missing voxels zero. That costs a
-// second inflation of a .nii.gz (ITK inflates it again to read the voxels), which is fast next to
-// the reading and rendering, and is the only way to know where a gzip stream ends.
-void checkNiftiPayload(const fs::path& header, const NiftiPayload& payload) {
-  if (payload.voxelBytes == 0) return;  // a datatype ITK refuses by name
+// ignores the NIfTI library's short-read failure and leaves the missing voxels zero. Where the
+// caller keeps the voxels inflated here, ITK does not read them again: a second inflation took
+// 60-110 ms of a render's start on the example volumes (ct_head.nii.gz, ch2.nii.gz, BraTS).
+bool checkNiftiPayload(const fs::path& header, const NiftiPayload& payload, void* voxels) {
+  if (payload.voxelBytes == 0) return false;  // a datatype ITK refuses by name
   const std::string file = header.string();
   const std::string dataName = payload.dataFile == header
                                    ? std::string("")
@@ -261,13 +265,22 @@ void checkNiftiPayload(const fs::path& header, const NiftiPayload& payload) {
           file, "size",
           dataName + "truncated: expected " + what + ", found " + std::to_string(size));
     }
-    return;
+    return false;
   }
   std::vector<char> chunk(1 << 17);
   std::uint64_t inflated = 0;
   while (inflated < needed) {
-    const unsigned want = unsigned(std::min<std::uint64_t>(chunk.size(), needed - inflated));
-    const int n = gzread(in.get(), chunk.data(), want);
+    // The bytes before vox_offset, and every byte when the voxels are not kept, go to the chunk;
+    // the voxels straight to `voxels`, in large reads.
+    const bool keep = voxels != nullptr && inflated >= payload.offset;
+    const std::uint64_t room =
+        keep ? std::uint64_t(1) << 30
+             : std::min<std::uint64_t>(chunk.size(), voxels != nullptr && inflated < payload.offset
+                                                         ? payload.offset - inflated
+                                                         : chunk.size());
+    const unsigned want = unsigned(std::min<std::uint64_t>(room, needed - inflated));
+    char* into = keep ? static_cast<char*>(voxels) + (inflated - payload.offset) : chunk.data();
+    const int n = gzread(in.get(), into, want);
     if (n > 0) {
       inflated += std::uint64_t(n);
       continue;
@@ -289,6 +302,7 @@ void checkNiftiPayload(const fs::path& header, const NiftiPayload& payload) {
                          std::to_string(inflated) +
                          (reason.empty() ? "" : " (gzip: " + reason + ")"));
   }
+  return voxels != nullptr;
 }
 
 }  // namespace idvr::detail
