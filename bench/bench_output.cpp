@@ -1,9 +1,10 @@
-// Writing a rendered frame, as `idvr render` does after every frame of a turntable or a time
-// sequence (docs/cli.md): write/format:png/scene:<s>/size:<px>. The frame is the fast backend's
-// image of the scene's own view and mode, rendered once before the timing; each iteration writes
-// it through writeImage, on one thread, as the CLI does. PNG only: it goes through libpng, while
-// TIFF and EXR would load the OpenImageIO module into the process and raise the peak memory that
-// the render benchmarks report.
+// idvr_bench_output: writing a rendered frame, as `idvr render` does after every frame of a
+// turntable or a time sequence (docs/cli.md): write/format:<png|exr>/scene:<s>/size:<px>. The
+// frame is the fast backend's image of the scene's own view and mode, rendered once before the
+// timing; each iteration writes it through writeImage, as the CLI does (PNG by libpng on one
+// thread, EXR by OpenEXR on its thread pool). A binary of its own, so that OpenEXR stays out of
+// idvr_bench, whose peak memory counts every library loaded. TIFF, which loads the OpenImageIO
+// module, is left out.
 #include <unistd.h>
 
 #include <benchmark/benchmark.h>
@@ -51,7 +52,7 @@ void writeFrames(benchmark::State& state, const std::string& sceneName, const st
 
 [[maybe_unused]] const bool kRegistered = [] {
   for (const char* scene : {"ct-head", "engine"})
-    for (const char* format : {"png"})
+    for (const char* format : {"png", "exr"})
       for (int size : {512, 1024}) {
         const std::string name = std::string("write/format:") + format + "/scene:" + scene +
                                  "/size:" + std::to_string(size);

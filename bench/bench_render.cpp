@@ -65,8 +65,9 @@ struct RunSpec {
 };
 
 // The high-water mark before any scene is loaded: the executable and its libraries (ITK,
-// Embree, TBB; OpenImageIO's module is not loaded, as the benchmarks write PNG only, by libpng),
-// which the peak-memory target's 64 MiB allowance is meant to cover.
+// Embree, TBB; OpenImageIO's module is not loaded, and OpenEXR is not linked, as this binary writes
+// no image: idvr_bench_output does), which the peak-memory target's 64 MiB allowance is meant to
+// cover.
 double gBaselineRssMiB = 0.0;
 
 double peakRssMiB() {
