@@ -95,6 +95,11 @@ std::optional<NiftiPayload> checkNiftiHeader(const std::filesystem::path& path);
 // by ITK; false when nothing was kept (an uncompressed file is only measured).
 bool checkNiftiPayload(const std::filesystem::path& header, const NiftiPayload& payload,
                        void* voxels = nullptr);
+// Whether the payload's data file is gzip-compressed and small enough a stream could inflate to
+// offset + voxels x voxelBytes bytes (deflate expands at most about 1032-fold): only then may the
+// volume be allocated before checkNiftiPayload has inflated it, so that a header that claims far
+// more voxels than its file holds still fails before any voxel memory is allocated.
+bool niftiPayloadMayInflate(const NiftiPayload& payload);
 
 // For a MetaImage header (.mhd, .mha), before ITK reads it (volume_io_meta.cpp): MetaIO fails
 // with "File cannot be read ... No such file or directory" on any field it cannot parse, and

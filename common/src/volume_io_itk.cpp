@@ -296,19 +296,18 @@ Volume readItkFile(const fs::path& path, const VolumeReadOptions& options) {
     // What can be known about the data files is checked first, for messages that name the
     // field; readNrrdVoxels catches the rest without ITK's leak.
     if (nrrd) checkNrrdDataFiles(path, elements, io->GetComponentSize());
+    // A .nii.gz whose payload ITK would return as stored is inflated once, by the check, straight
+    // into the volume (checkNiftiPayload); any other file the check only measures before the
+    // volume is allocated, and ITK reads it.
+    const bool inflateIntoVolume =
+        niftiPayload && niftiPayload->asStored && storedAsIs(component) &&
+        niftiDatatypeOf(component) == niftiPayload->datatype && niftiPayload->voxels == elements &&
+        niftiPayload->voxelBytes == io->GetComponentSize() && niftiPayloadMayInflate(*niftiPayload);
+    if (niftiPayload && !inflateIntoVolume) checkNiftiPayload(path, *niftiPayload);
 
     Volume volume(makeGrid(path, g.dims, g.spacing, g.origin, g.direction), type);
-    // A .nii.gz whose payload ITK would return as stored is inflated once, by the check, straight
-    // into the volume (checkNiftiPayload); any other file the check only measures, and ITK reads.
-    bool voxelsRead = false;
-    if (niftiPayload) {
-      const bool asStored = niftiPayload->asStored && storedAsIs(component) &&
-                            niftiDatatypeOf(component) == niftiPayload->datatype &&
-                            niftiPayload->voxels == elements &&
-                            niftiPayload->voxelBytes == io->GetComponentSize();
-      voxelsRead =
-          checkNiftiPayload(path, *niftiPayload, asStored ? volume.data<std::uint8_t>() : nullptr);
-    }
+    const bool voxelsRead =
+        inflateIntoVolume && checkNiftiPayload(path, *niftiPayload, volume.data<std::uint8_t>());
     const unsigned n = io->GetNumberOfDimensions();
     itk::ImageIORegion region(n);
     for (unsigned axis = 0; axis < n; ++axis) {

@@ -10,6 +10,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <fstream>
 #include <limits>
 #include <string>
 #include <vector>
@@ -303,6 +304,20 @@ bool checkNiftiPayload(const fs::path& header, const NiftiPayload& payload, void
                          (reason.empty() ? "" : " (gzip: " + reason + ")"));
   }
   return voxels != nullptr;
+}
+
+bool niftiPayloadMayInflate(const NiftiPayload& payload) {
+  std::ifstream in(payload.dataFile, std::ios::binary);
+  unsigned char magic[2] = {0, 0};
+  in.read(reinterpret_cast<char*>(magic), 2);
+  if (in.gcount() != 2 || magic[0] != 0x1f || magic[1] != 0x8b) return false;
+  std::error_code ec;
+  const std::uint64_t size = fs::file_size(payload.dataFile, ec);
+  if (ec) return false;
+  const unsigned __int128 needed =
+      (unsigned __int128)payload.voxels * payload.voxelBytes + payload.offset;
+  constexpr std::uint64_t kDeflateExpansion = 1100;  // above deflate's 1032, for the headers
+  return needed <= (unsigned __int128)size * kDeflateExpansion + (std::uint64_t(1) << 20);
 }
 
 }  // namespace idvr::detail

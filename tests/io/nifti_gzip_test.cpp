@@ -3,6 +3,7 @@
 // .nii.gz must read exactly as the same bytes uncompressed (.nii), which ITK reads itself.
 #include <gtest/gtest.h>
 
+#include <sys/resource.h>
 #include <zlib.h>
 
 #include <cmath>
@@ -12,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "idvr/error.hpp"
 #include "idvr/volume_io.hpp"
 #include "io_test_helpers.hpp"
 
@@ -100,6 +102,35 @@ TEST_F(NiftiGzip, ScaledVoxelsAreLeftToItk) {
   // ITK applies the scaling, so the stored int16 would be the wrong answer.
   for (std::size_t n = 0; n < 8; ++n)
     EXPECT_EQ(gzipped.valueAt(n), slope * written.valueAt(n) + intercept) << "voxel " << n;
+}
+
+double peakRssMiB() {
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  return double(usage.ru_maxrss) / 1024.0;  // Linux reports KiB
+}
+
+// A header that claims 2 GiB of voxels over a file of a few hundred bytes (within the default
+// memory budget): the read fails on the short payload before the volume is allocated, whether the
+// file is gzipped or not.
+TEST_F(NiftiGzip, AShortPayloadFailsBeforeTheVolumeIsAllocated) {
+  writeVolume(folder_ / "small.nii", pattern(VoxelType::UInt8));
+  std::string bytes = fileBytes(folder_ / "small.nii");
+  const std::int16_t dims[3] = {2048, 1024, 1024};
+  std::memcpy(&bytes[42], dims, sizeof dims);
+  writeBytes(folder_ / "claims.nii", bytes);
+  gzipTo(folder_ / "claims.nii.gz", bytes);
+  const double before = peakRssMiB();
+  for (const char* name : {"claims.nii", "claims.nii.gz"}) {
+    try {
+      readVolume(folder_ / name);
+      ADD_FAILURE() << name << ": no error";
+    } catch (const InputError& e) {
+      EXPECT_EQ(e.field(), "size") << e.what();
+      EXPECT_NE(std::string(e.what()).find("truncated"), std::string::npos) << e.what();
+    }
+  }
+  EXPECT_LT(peakRssMiB() - before, 256.0) << "the 2 GiB volume was allocated";
 }
 
 TEST_F(NiftiGzip, RealVolumesReadAsTheirUncompressedFiles) {
