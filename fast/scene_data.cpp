@@ -621,6 +621,10 @@ const SampleBits& StepCache::sampleBits(int step, const std::vector<Covered>& ob
   parallelForRange(
       tbb::blocked_range<int>(0, result.cells[2], 8), [&](const tbb::blocked_range<int>& planes) {
         std::vector<std::uint8_t> lower(parts.size() * slice), upper(lower.size());
+        std::vector<std::uint8_t> rowLive(std::size_t(result.cells[0]));
+        // Voxel x + 1 of cell x: the grid's last voxel is never a cell's low corner (the box
+        // ends at n - 2), except on an axis of one voxel, whose cells read it twice.
+        const int dx = n[0] > 1 ? 1 : 0;
         idsOf(lo[2] + planes.begin(), lower);
         for (int bz = planes.begin(); bz < planes.end(); ++bz) {
           const int z = lo[2] + bz;
@@ -636,29 +640,44 @@ const SampleBits& StepCache::sampleBits(int step, const std::vector<Covered>& ob
             if (wordIndex != std::size_t(-1) && word != 0)
               __atomic_fetch_or(&result.words[wordIndex], word, __ATOMIC_RELAXED);
           };
+          const int rowCells = result.cells[0];
           for (int by = 0; by < result.cells[1]; ++by) {
             const int y = lo[1] + by, y1 = std::min(y + 1, n[1] - 1);
-            for (int bx = 0; bx < result.cells[0]; ++bx) {
-              const int x = lo[0] + bx, x1 = std::min(x + 1, n[0] - 1);
-              bool live = parts.empty();
-              for (std::size_t p = 0; p < parts.size() && !live; ++p) {
-                const std::uint8_t* a = lower.data() + p * slice;
-                const std::uint8_t* b = upper.data() + p * slice;
-                const std::size_t i00 = std::size_t(y) * n[0], i10 = std::size_t(y1) * n[0];
-                const std::uint8_t id = a[i00 + x];
-                live = id == 0 || a[i00 + x1] != id || a[i10 + x] != id || a[i10 + x1] != id ||
-                       b[i00 + x] != id || b[i00 + x1] != id || b[i10 + x] != id ||
-                       b[i10 + x1] != id;
+            // Per cell of the row, branch-free (so that the compiler vectorises it): 1 where for
+            // some part the eight voxels do not all lie in one zero span (id 0: in none).
+            std::fill(rowLive.begin(), rowLive.end(), std::uint8_t(parts.empty() ? 1 : 0));
+            for (std::size_t p = 0; p < parts.size(); ++p) {
+              const std::size_t x0 = std::size_t(lo[0]);
+              const std::uint8_t* a0 = lower.data() + p * slice + std::size_t(y) * n[0] + x0;
+              const std::uint8_t* a1 = lower.data() + p * slice + std::size_t(y1) * n[0] + x0;
+              const std::uint8_t* b0 = upper.data() + p * slice + std::size_t(y) * n[0] + x0;
+              const std::uint8_t* b1 = upper.data() + p * slice + std::size_t(y1) * n[0] + x0;
+              std::uint8_t* live = rowLive.data();
+              for (int x = 0; x < rowCells; ++x) {
+                const std::uint8_t id = a0[x];
+                live[x] |= std::uint8_t((id == 0) | (a0[x + dx] != id) | (a1[x] != id) |
+                                        (a1[x + dx] != id) | (b0[x] != id) | (b0[x + dx] != id) |
+                                        (b1[x] != id) | (b1[x + dx] != id));
               }
-              if (!live) continue;
-              const std::size_t c = std::size_t(bx) + std::size_t(result.cells[0]) *
-                                                          (by + std::size_t(result.cells[1]) * bz);
-              if (c / 64 != wordIndex) {
-                flush();
-                wordIndex = c / 64;
-                word = 0;
+            }
+            // The row's cells are c0 .. c0 + rowCells - 1: their bits, a word's share at a time.
+            const std::size_t c0 = std::size_t(rowCells) * (by + std::size_t(result.cells[1]) * bz);
+            for (int bx = 0; bx < rowCells;) {
+              const std::size_t c = c0 + std::size_t(bx);
+              const int bit = int(c % 64);
+              const int take = std::min(64 - bit, rowCells - bx);
+              std::uint64_t bits = 0;
+              for (int i = 0; i < take; ++i)
+                bits |= std::uint64_t(rowLive[std::size_t(bx + i)]) << i;
+              if (bits != 0) {
+                if (c / 64 != wordIndex) {
+                  flush();
+                  wordIndex = c / 64;
+                  word = 0;
+                }
+                word |= bits << bit;
               }
-              word |= std::uint64_t(1) << (c % 64);
+              bx += take;
             }
           }
           flush();
