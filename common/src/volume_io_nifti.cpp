@@ -271,16 +271,17 @@ bool checkNiftiPayload(const fs::path& header, const NiftiPayload& payload, void
   std::vector<char> chunk(1 << 17);
   std::uint64_t inflated = 0;
   while (inflated < needed) {
-    // The bytes before vox_offset, and every byte when the voxels are not kept, go to the chunk;
-    // the voxels straight to `voxels`, in large reads.
-    const bool keep = voxels != nullptr && inflated >= payload.offset;
-    const std::uint64_t room =
-        keep ? std::uint64_t(1) << 30
-             : std::min<std::uint64_t>(chunk.size(), voxels != nullptr && inflated < payload.offset
-                                                         ? payload.offset - inflated
-                                                         : chunk.size());
+    // Every byte goes to the chunk, except that kept voxels go straight to `voxels`, in large
+    // reads (and the bytes before vox_offset then stop at it).
+    char* into = chunk.data();
+    std::uint64_t room = chunk.size();
+    if (voxels != nullptr && inflated >= payload.offset) {
+      into = static_cast<char*>(voxels) + (inflated - payload.offset);
+      room = std::uint64_t(1) << 30;
+    } else if (voxels != nullptr) {
+      room = std::min(room, payload.offset - inflated);
+    }
     const unsigned want = unsigned(std::min<std::uint64_t>(room, needed - inflated));
-    char* into = keep ? static_cast<char*>(voxels) + (inflated - payload.offset) : chunk.data();
     const int n = gzread(in.get(), into, want);
     if (n > 0) {
       inflated += std::uint64_t(n);
