@@ -115,16 +115,29 @@ class Compositor {
     flush();
     glm::dvec4& acc = result.colour;
     const double threshold = f_.scene->render.earlyTermination;
-    for (int i = 0; i < e.count; ++i) {
+    // overSample's `over`, carried as the transmittance 1 - A: each sample multiplies it by its
+    // own 1 - α (or τ), so the loop's dependency chain is one multiply per sample instead of
+    // overSample's subtract, multiply and add. The same in exact arithmetic; the rounding
+    // differs by an ulp of the double accumulators (docs/fast.md, "Tolerances and why").
+    double keep = 1.0 - acc.a;
+    glm::dvec3 colour(acc);
+    long stop = -1;
+    int i = 0;
+    for (; i < e.count; ++i) {
       const int lane = e.lane + i;
-      ++result.classified;
-      overSample(acc, r, lane);
-      if (result.colour.a >= threshold && ray.depth(e.k + i) >= occludingUntil) {
+      const float alpha = r.pre[3][lane];
+      for (int c = 0; c < 3; ++c) colour[c] += keep * double(r.pre[c][lane]);
+      keep *= alpha < 0.5f ? 1.0 - double(alpha) : double(r.transmittance[lane]);
+      if (1.0 - keep >= threshold && ray.depth(e.k + i) >= occludingUntil) {
         result.terminated = true;
-        return e.k + i;
+        stop = e.k + i;
+        ++i;
+        break;
       }
     }
-    return -1;
+    result.classified += std::uint64_t(i);
+    acc = glm::dvec4(colour, 1.0 - keep);
+    return stop;
   }
 
   // VPImC: a run of plain-DVR samples of the occluding part, up to the one that brings the

@@ -202,6 +202,9 @@ void pushEvent(WalkState& state, Scratch& sc, Event e) {
   sc.events.push_back(e);
 }
 
+// Runs at least this long get their positions by samplePositions, shorter ones in the loop.
+constexpr int kVectorPositions = 16;
+
 long emitEvents(const Frame& f, int x, int y, const LatticeWalker& walker, const Piece& piece,
                 long k, std::size_t budget, WalkState& state, Scratch& sc, std::size_t& work) {
   int& pendingCut = state.pendingCut;
@@ -378,14 +381,22 @@ long emitEvents(const Frame& f, int x, int y, const LatticeWalker& walker, const
   // event (or the continuation of the last one).
   auto pushRun = [&](long from, long to) {
     const int first = int(slot->count);
-    for (long q = from; q <= to; ++q) {
-      const std::size_t lane = slot->count++;
-      const glm::dvec3 p = r.position(q);
-      for (int a = 0; a < 3; ++a) slot->pos[a][lane] = float(p[a]);
-      slot->level[lane] = kernelLevel;
-      slot->hasNormal[lane] = 0;
-    }
     const int count = int(to - from + 1);
+    if (count >= kVectorPositions) {
+      // The slot's lanes run kMaxLanes past a chunk's work, which the whole vectors fill.
+      samplePositions(&r.origin[0], &r.direction[0], r.dt, from, count, &slot->pos[0][first],
+                      &slot->pos[1][first], &slot->pos[2][first]);
+    } else {
+      for (long q = from; q <= to; ++q) {
+        const glm::dvec3 p = r.position(q);
+        for (int a = 0; a < 3; ++a) slot->pos[a][first + (q - from)] = float(p[a]);
+      }
+    }
+    for (int i = first; i < first + count; ++i) {
+      slot->level[i] = kernelLevel;
+      slot->hasNormal[i] = 0;
+    }
+    slot->count += std::size_t(count);
     work += std::size_t(count);
     state.segmentOpen = !proto.plain;
     state.segmentOwner = o;

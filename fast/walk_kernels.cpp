@@ -175,6 +175,24 @@ std::uint64_t LiveSamplesImpl(const LiveQuery& q, long k0, int count) {
   return gather(cellIndex);
 }
 
+void SamplePositionsImpl(const double* origin, const double* direction, double dt, long k0,
+                         int count, float* x, float* y, float* z) {
+  const hn::ScalableTag<double> d;
+  const hn::Rebind<float, decltype(d)> df;
+  const int N = int(hn::Lanes(d));
+  const auto step = hn::Set(d, dt);
+  float* out[3] = {x, y, z};
+  const hn::Vec<decltype(d)> o[3] = {hn::Set(d, origin[0]), hn::Set(d, origin[1]),
+                                     hn::Set(d, origin[2])};
+  const hn::Vec<decltype(d)> dir[3] = {hn::Set(d, direction[0]), hn::Set(d, direction[1]),
+                                       hn::Set(d, direction[2])};
+  for (int j = 0; j < count; j += N) {
+    // k is an integer below 2^53: exact in double, as double(k) in LatticeRay::t.
+    const auto t = (hn::Set(d, double(k0 + j)) + hn::Iota(d, 0.0)) * step;
+    for (int a = 0; a < 3; ++a) hn::StoreU(hn::DemoteTo(df, o[a] + t * dir[a]), df, out[a] + j);
+  }
+}
+
 }  // namespace HWY_NAMESPACE
 }  // namespace fast
 }  // namespace idvr
@@ -186,6 +204,12 @@ namespace idvr::fast {
 HWY_EXPORT(NearestVoxelsInCellImpl);
 HWY_EXPORT(DrawnSamplesImpl);
 HWY_EXPORT(LiveSamplesImpl);
+HWY_EXPORT(SamplePositionsImpl);
+
+void samplePositions(const double origin[3], const double direction[3], double dt, long k0,
+                     int count, float* x, float* y, float* z) {
+  HWY_DYNAMIC_DISPATCH(SamplePositionsImpl)(origin, direction, dt, k0, count, x, y, z);
+}
 
 std::uint64_t liveSamples(const LiveQuery& query, long k0, int count) {
   return HWY_DYNAMIC_DISPATCH(LiveSamplesImpl)(query, k0, count);

@@ -79,4 +79,11 @@ struct LiveQuery {
 // (count at most 64); the higher bits are clear.
 std::uint64_t liveSamples(const LiveQuery& query, long k0, int count);
 
+// The kernel's sample positions of lattice points k0 .. k0 + count - 1: float(origin[a] +
+// (k·dt)·direction[a]) per axis a, rounding for rounding as the scalar LatticeRay::position
+// rounded to float (and as LiveQuery's points). Writes whole vectors: each of x, y, z must hold
+// count rounded up to a multiple of 8 entries (the lanes past count get the following points).
+void samplePositions(const double origin[3], const double direction[3], double dt, long k0,
+                     int count, float* x, float* y, float* z);
+
 }  // namespace idvr::fast
