@@ -1416,6 +1416,31 @@ TEST(FastDifferential, ShadingFadesInBelowTheFlatGradient) {
   expectMatch(std::make_shared<const Scene>(scene), request, "shading_fade");
 }
 
+// Thick steps through a nearly opaque material, with early termination at exactly 1: each
+// sample's α is 1 - 2.8e-8 in double, which float rounds to 1. The reference's ray becomes
+// exactly opaque only at its third sample (1 - A: 2.8e-8, 7.8e-16, then below half an ulp of 1);
+// a fast backend that took its float 1 - α for the sample's transmittance instead of the
+// kernel's τ would stop every ray at its first sample, two samples early (the differential
+// fuzz target found this in single samples, tests/fuzz/regressions/differential; here the rays'
+// samples come as runs of plain DVR, which the compositor takes in a loop of their own).
+TEST(FastDifferential, NearlyOpaqueThickStepsStopWhereTheReferenceStops) {
+  Grid grid;
+  grid.dims = {12, 12, 12};
+  Volume field(grid, VoxelType::Float32);
+  for (std::size_t v = 0; v < grid.voxelCount(); ++v) field.setValueAt(v, 1000.0f);
+  SceneBuilder b;
+  b.setRest(b.addField("f", field),
+            TransferFunction({{0.0f, glm::vec4(0.8f, 0.6f, 0.4f, 0.99988f)},
+                              {2000.0f, glm::vec4(0.8f, 0.6f, 0.4f, 0.99988f)}}));
+  b.scene().render.sampleDistance = 1.93;
+  b.scene().render.earlyTermination = 1.0;
+  Scene scene = *b.build();
+  setView(scene, View::Perspective, 32);
+  FrameRequest request;
+  request.mode = CompositingMode::Dvr;
+  expectMatch(std::make_shared<const Scene>(scene), request, "nearly_opaque_thick_steps");
+}
+
 // ---- gaps that the December 17 mutation audit of fast/ found (docs/fast.md, "Tests") ----
 
 // A grid turned in world space (an oblique acquisition): the kernel takes the gradient to
