@@ -350,6 +350,38 @@ def images_alike(like):
             corr >= 0.85 and (mcorr is None or corr - mcorr >= 0.3) and diff <= 0.1)
 
 
+# Every symbol of each profile (profile-*.all), summed by the part of the renderer it
+# belongs to: first matching pattern wins.
+PROFILE_GROUPS = [
+    ("SIMD kernel (phase B)", r"ClassifyBatchImpl|classifyBatch"),
+    ("lattice walk", r"LatticeWalker::|[Nn]earestVoxelsInCell|buildCellPyramid"),
+    ("phases A and C (events, lanes, compositing)",
+     r"render tile body|renderPixel|::over\b|sampleRule|emitEvents|Compositor|runKernels|"
+     r"nextChunk|__ieee754_log|setRayLights|PixelRays|drawn|ruleThreshold|needsOf|Event|"
+     r"TBB body of FastRenderer::render|LiveSamples|liveSamples|latticeRangeInBox|"
+     r"SamplePositions|samplePositions"),
+    ("footprint pass and 2D maps",
+     r"traceFootprints|FootprintTracer|GreatestLastDepthSearch|TileHulls|footprintMasks|RegionHulls|rtc|embree|Importance|dilate|"
+     r"boxAverage|chamfer|TileCrossings|ProxyTracer|closestHits"),
+    ("set-up and loading (first frame, volume)",
+     r"makeFieldData|cellRanges|valueRange|StepCache|regionVoxels|regionBoundaryMesh|"
+     r"markAllLive|inflate|do_lookup|"
+     r"_dl_|png|itk|"
+     r"Nifti|nifti|gz|z_|adler|crc"),
+    ("memory (memset, memcpy, allocation)", r"memset|memcpy|memmove|malloc|free|operator new|"
+     r"_int_|page_fault|clear_page"),
+    # What is left of TBB once the inlined loop bodies are named by their functions
+    # (scripts/bench-report.sh): its scheduler, and bodies whose names perf did not demangle.
+    ("TBB scheduling", r"tbb::|TBB body"),
+    ("kernel and hypervisor", r"\[k\]"),
+]
+
+
+def profile_part(symbol):
+    """The part of the renderer a profile's symbol belongs to (PROFILE_GROUPS), or "other"."""
+    return next((g for g, pattern in PROFILE_GROUPS if re.search(pattern, symbol)), "other")
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--results", required=True)
@@ -1378,25 +1410,7 @@ def main():
           "in the profile: `do_lookup_x`, `inflate`, `makeFieldData`, `StepCache::owners` and "
           "`_dl_*` are start-up; `pvm_irq_enable` is the hypervisor's share):")
         w("")
-    # Every symbol of each profile (profile-*.all), summed by the part of the renderer it
-    # belongs to: first matching pattern wins.
-    groups = [
-        ("SIMD kernel (phase B)", r"ClassifyBatchImpl|classifyBatch"),
-        ("lattice walk", r"LatticeWalker::|[Nn]earestVoxelsInCell|buildCellPyramid"),
-        ("phases A and C (events, lanes, compositing)",
-         r"render tile body|renderPixel|::over\b|sampleRule|emitEvents|Compositor|runKernels|"
-         r"nextChunk|__ieee754_log|setRayLights|PixelRays|drawn|ruleThreshold|needsOf|Event"),
-        ("footprint pass and 2D maps",
-         r"traceFootprints|FootprintTracer|GreatestLastDepthSearch|TileHulls|footprintMasks|RegionHulls|rtc|embree|Importance|dilate|"
-         r"boxAverage|chamfer|TileCrossings|ProxyTracer|closestHits"),
-        ("set-up and loading (first frame, volume)",
-         r"makeFieldData|StepCache|regionVoxels|regionBoundaryMesh|inflate|do_lookup|_dl_|png|itk|"
-         r"Nifti|nifti|gz|z_|adler|crc"),
-        ("memory (memset, memcpy, allocation)", r"memset|memcpy|memmove|malloc|free|operator new|"
-         r"_int_|page_fault|clear_page"),
-        ("TBB scheduling", r"tbb::"),
-        ("kernel and hypervisor", r"\[k\]"),
-    ]
+    groups = PROFILE_GROUPS
     breakdown = {}
     for path in profiles:
         name = os.path.basename(path)[len("profile-"):-4]
@@ -1410,7 +1424,7 @@ def main():
             if not m:
                 continue
             share, symbol = float(m.group(1)), m.group(2)
-            group = next((g for g, pattern in groups if re.search(pattern, symbol)), "other")
+            group = profile_part(symbol)
             sums[group] += share
         breakdown[name] = sums
     if breakdown:
@@ -1419,7 +1433,9 @@ def main():
           "(% of the profile's samples; the kernel's gradient lambda counts as kernel, `over`, "
           "`log` (the chunk size) and the inlined tile body as phases A and C; the footprint "
           "pass's own walks are under the lattice walk, whose functions both passes share; "
-          "building the hulls and caches of the first frame is set-up):")
+          "building the hulls and caches of the first frame is set-up; a loop body inlined "
+          "into TBB's `start_for` counts where the function whose loop it is counts, so "
+          "\"TBB scheduling\" is TBB's own scheduler):")
         w("")
         def profile_label(name):
             scene = next((s for s in REAL if name.startswith(s + "-")), None)

@@ -180,7 +180,10 @@ if [[ "${BENCH_SKIP_RUN:-0}" != 1 ]]; then
   run fast-phantoms "scene:$phantoms/backend:fast/" "$SWEEP_REPS" --benchmark_min_time=0.01
   # Where the fast backend's time goes: perf's flat profile of about a second of 1-thread frames
   # of each scene's DVR and its own mode (one set-up frame and the volume's loading included),
-  # when perf is usable.
+  # when perf is usable. A parallelFor body that the compiler inlined into TBB's start_for is
+  # named by the function whose loop it is, before the names are cut to 140 characters (cut,
+  # they read as TBB's own: until December 18 the set-up loops of StepCache counted as "TBB
+  # scheduling").
   if [[ "${BENCH_PROFILE:-1}" == 1 ]] && command -v perf >/dev/null; then
     for spec in engine:dvr engine:aimc-image ct-head:dvr ct-head:vpimc; do
       scene="${spec%%:*}" mode="${spec#*:}"
@@ -193,6 +196,9 @@ if [[ "${BENCH_SKIP_RUN:-0}" != 1 ]]; then
           sed -E 's/tbb::detail::d1::dynamic_grainsize_mode.*(traceFootprints|FootprintTracer).*/TBB body of FootprintTracer::tracePass (footprint rays, inlined)/' |
           sed -E 's/tbb::detail::d1::start_for.*makeFieldData.*/TBB body of fast::makeFieldData (renderer set-up)/' |
           sed -E 's/tbb::detail::d1::start_for.*FastRenderer::render.*/TBB body of FastRenderer::render/' |
+          sed -E 's/tbb::detail::d1::start_for<.*parallel_for_body_wrapper<idvr::parallelFor<((\(anonymous namespace\)|[^(<])*)\(.*/TBB body of \1 (inlined)/' |
+          sed -E 's/_ZN3tbb6detail2d19start_for[^ ]*regionVoxels[^ ]*/TBB body of regionVoxels (inlined)/' |
+          sed -E 's/_ZN3tbb6detail2d19start_for[^ ]*/TBB body (a name perf could not demangle)/' |
           sed -E 's/idvr::fast::\(anonymous namespace\)::FastRenderer::render\(idvr::FrameRequest const&\)::\{lambda\(\)#2\}::operator\(\)\(\) const::\{lambda\(int\)#1\}::operator\(\).*/render tile body (renderPixel: phases A and C, inlined)/' |
           cut -c1-140 >"$OUT.part/profile-$scene-$mode.all" || true
         head -15 "$OUT.part/profile-$scene-$mode.all" >"$OUT.part/profile-$scene-$mode.txt" || true

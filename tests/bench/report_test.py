@@ -159,6 +159,33 @@ class OtherProcesses(unittest.TestCase):
                                                  self.CHILDREN_START, "x", 2))
 
 
+class ProfileParts(unittest.TestCase):
+    """Where a profile's symbol (as scripts/bench-report.sh names it) is counted."""
+
+    def test_tbb_loop_bodies_count_with_the_function_whose_loop_they_are(self):
+        # Until December 18 the set-up loops of StepCache, their names cut to 140 characters
+        # before they were classified, counted as TBB scheduling.
+        self.assertEqual(report.profile_part("TBB body of idvr::fast::StepCache::owners (inlined)"),
+                         "set-up and loading (first frame, volume)")
+        self.assertEqual(report.profile_part("TBB body of regionVoxels (inlined)"),
+                         "set-up and loading (first frame, volume)")
+        self.assertEqual(report.profile_part("TBB body of FastRenderer::render"),
+                         "phases A and C (events, lanes, compositing)")
+        self.assertEqual(
+            report.profile_part("TBB body of FootprintTracer::tracePass (footprint rays, inlined)"),
+            "footprint pass and 2D maps")
+
+    def test_the_scheduler_itself_is_tbb_scheduling(self):
+        self.assertEqual(report.profile_part("[.] tbb::detail::r1::task_dispatcher::receive_or_steal_task"),
+                         "TBB scheduling")
+        self.assertEqual(report.profile_part("TBB body (a name perf could not demangle)"),
+                         "TBB scheduling")
+
+    def test_phase_a_sample_tests_are_phase_a(self):
+        self.assertEqual(report.profile_part("[.] idvr::fast::N_AVX3::LiveSamplesImpl"),
+                         "phases A and C (events, lanes, compositing)")
+
+
 class WholeReport(unittest.TestCase):
     """The thread target of a synthetic run, end to end: the verdict in the table and the
     README block follows the interval, not the median alone."""
