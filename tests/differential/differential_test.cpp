@@ -1424,18 +1424,8 @@ TEST(FastDifferential, ShadingFadesInBelowTheFlatGradient) {
 // fuzz target found this in single samples, tests/fuzz/regressions/differential; here the rays'
 // samples come as runs of plain DVR, which the compositor takes in a loop of their own).
 TEST(FastDifferential, NearlyOpaqueThickStepsStopWhereTheReferenceStops) {
-  Grid grid;
-  grid.dims = {12, 12, 12};
-  Volume field(grid, VoxelType::Float32);
-  for (std::size_t v = 0; v < grid.voxelCount(); ++v) field.setValueAt(v, 1000.0f);
-  SceneBuilder b;
-  b.setRest(b.addField("f", field),
-            TransferFunction({{0.0f, glm::vec4(0.8f, 0.6f, 0.4f, 0.99988f)},
-                              {2000.0f, glm::vec4(0.8f, 0.6f, 0.4f, 0.99988f)}}));
-  b.scene().render.sampleDistance = 1.93;
-  b.scene().render.earlyTermination = 1.0;
-  Scene scene = *b.build();
-  setView(scene, View::Perspective, 32);
+  Scene scene = *test::uniformSlabScene(12, 0.99988f, 1.0);
+  scene.render.sampleDistance = 1.93;  // at opacity unit distance 1
   FrameRequest request;
   request.mode = CompositingMode::Dvr;
   expectMatch(std::make_shared<const Scene>(scene), request, "nearly_opaque_thick_steps");
