@@ -38,6 +38,9 @@ struct MapNeeds {
   // AOVs). Without it the coverage is read only through its dilation (Eq. 2), and the footprint
   // pass leaves out the pixels whose dilated value their neighbours settle.
   bool coverage = true;
+  // The footprint planes themselves once the maps are made (the AOVs). Without it
+  // computeImportanceMaps releases each as soon as the maps have read it.
+  bool footprints = true;
 };
 // The needs of a frame, closed under front => distance => depths, lastDepths => depths and
 // depths => coverage (the footprint pass and the maps are both given this result, so the
@@ -51,6 +54,11 @@ ImportanceMaps computeImportanceMaps(const Scene& scene, const ResolvedFrame& fr
                                      const std::vector<double>& levels,
                                      const std::vector<int>& levelOf, Footprints footprints,
                                      const MapNeeds& needs = MapNeeds{});
+
+// Releases the planes that no sample rule of `mode` and no VPImC correction reads once the maps
+// are made (frames without AOVs): a VPImC frame of two objects then holds 4 planes of the
+// image's size through its rays instead of 10.
+void releaseUnreadMaps(ImportanceMaps& maps, CompositingMode mode, const std::vector<int>& levelOf);
 
 // The countersink normal of level l at pixel (x, y) (unnormalised, as the reference).
 glm::dvec3 countersinkNormal(const Scene& scene, const ResolvedFrame& frame,

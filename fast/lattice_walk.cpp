@@ -377,11 +377,15 @@ void LatticeWalker::enterMixedCell(int dir) {
   // Each axis' nearest voxel is monotone in k, so the points in the cell are a prefix; k_ itself
   // is in it (enterCell found its voxel there).
   int inside = 0;
-  const std::size_t base = cell_ * 512;
-  while (inside < count && local[std::size_t(inside)] >= 0) {
-    runOwners_[std::size_t(inside)] =
-        voxelOwner(ctx(), base + std::size_t(local[std::size_t(inside)]));
-    ++inside;
+  while (inside < count && local[std::size_t(inside)] >= 0) ++inside;
+  // The cell's owners looked up once, then read point by point.
+  const OwnerVolume::CellVoxels voxels = ctx().owners->cellVoxels(cell_);
+  for (int p = 0; p < inside; ++p) {
+    const std::size_t v = std::size_t(local[std::size_t(p)]);
+    runOwners_[std::size_t(p)] = voxels.narrow
+                                     ? (voxels.narrow[v] == 0xff ? kNoOwner : voxels.narrow[v])
+                                 : voxels.wide ? voxels.wide[v]
+                                               : voxels.single;
   }
   runActive_ = true;
   runFirst_ = k_;

@@ -16,13 +16,12 @@
 #include "idvr/camera.hpp"
 #include "idvr/mesh.hpp"
 #include "idvr/volume.hpp"
+#include "owner_volume.hpp"
 #include "walk_kernels.hpp"
 
 namespace idvr::fast {
 
 class ProxyTracer;
-
-inline constexpr std::uint16_t kMixedCell = 0xfffe;  // cell owner: voxels of several owners
 
 // A min-free octree over the macrocells: level 0 codes each cell by its owner and whether that
 // owner's transfer function may contribute there (one code for "no owner", one for "mixed");
@@ -45,10 +44,8 @@ struct WalkContext {
   glm::dmat4 worldToIndex{1.0};
   double dt = 1.0;
   glm::dvec3 forward{0.0, 0.0, -1.0};
-  // Per voxel in brick order (brickedIndex): the owner (kNoOwner: none), or, in scenes of
-  // fewer than 255 objects, narrowOwners with 0xff for none.
-  const std::uint16_t* owners = nullptr;
-  const std::uint8_t* narrowOwners = nullptr;
+  // Per voxel in brick order (brickedIndex): the owner (kNoOwner: none).
+  const OwnerVolume* owners = nullptr;
   const std::uint16_t* cellOwners = nullptr;  // per macrocell: the one owner, kNoOwner, kMixedCell
   const CellPyramid* pyramid = nullptr;
   std::vector<int> rankOf;  // per object: position in the priority order
@@ -72,8 +69,7 @@ inline std::size_t brickedIndex(const std::array<int, 3>& cells, const std::arra
 }
 
 inline std::uint16_t voxelOwner(const WalkContext& c, std::size_t voxel) {
-  if (!c.narrowOwners) return c.owners[voxel];
-  return c.narrowOwners[voxel] == 0xff ? std::uint16_t(0xffff) : c.narrowOwners[voxel];
+  return c.owners->at(voxel);
 }
 
 struct LatticeRay {

@@ -20,6 +20,7 @@
 
 #include "footprints.hpp"
 #include "frame.hpp"
+#include "heap_tuning.hpp"
 #include "idvr/auxiliary_outputs.hpp"
 #include "idvr/error.hpp"
 #include "idvr/frame.hpp"
@@ -132,8 +133,7 @@ class FastRenderer final : public Renderer {
     // otherwise every step's are step 0's (proxies own samples per frame, not in the owners).
     const int ownerStep = ownersVary_ ? f.frame.step : 0;
     const OwnerVolume& owners = cache_.owners(ownerStep, f.priority);
-    f.walk.owners = owners.wide.empty() ? nullptr : owners.wide.data();
-    f.walk.narrowOwners = owners.narrow.empty() ? nullptr : owners.narrow.data();
+    f.walk.owners = &owners;
     f.walk.cellOwners = cache_.cellOwners(ownerStep, f.priority).data();
     f.walk.rankOf = f.rankOf;
     f.walk.objectCount = n;
@@ -337,6 +337,7 @@ class FastRenderer final : public Renderer {
         maps = computeImportanceMaps(scene, f.frame, f.levels, f.levelOf, traceFootprints(f, needs),
                                      needs);
         footprintMs = msSince(footprintStart);
+        if (!request.auxiliaryOutputs) releaseUnreadMaps(maps, f.frame.mode, f.levelOf);
         if (f.frame.mode != CompositingMode::Dvr) f.maps = &maps;
       }
       const int tilesX = (w + kTile - 1) / kTile, tilesY = (h + kTile - 1) / kTile;
@@ -440,6 +441,7 @@ std::unique_ptr<Renderer> makeRenderer(std::shared_ptr<const Scene> scene,
   if (options.kernelPasses < 1 || options.kernelPasses > 4)
     throw RenderError("FastOptions::kernelPasses must be between 1 and 4, not " +
                       std::to_string(options.kernelPasses));
+  keepFrameBuffersOnTheHeap();
   return std::make_unique<FastRenderer>(std::move(scene), options);
 }
 

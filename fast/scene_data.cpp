@@ -6,6 +6,7 @@
 #include <cstring>
 #include <iterator>
 #include <limits>
+#include <memory>
 #include <type_traits>
 
 #include <tbb/parallel_for.h>
@@ -157,46 +158,50 @@ TransferData makeTransferData(const TransferFunction& tf) {
 const OwnerVolume& StepCache::owners(int step, const std::vector<int>& priority) {
   std::lock_guard lock(mutex_);
   if (auto it = owners_.find(step); it != owners_.end()) return it->second;
-  OwnerVolume owner;
   const auto n = scene_.grid().dims;
   const auto cells = macrocellCounts(n);
-  const std::size_t count = std::size_t(cells[0]) * cells[1] * cells[2] * 512;
-  const bool narrow = scene_.objects.size() < 0xff;
-  if (narrow)
-    owner.narrow.assign(count, 0xff);
-  else
-    owner.wide.assign(count, kNoOwner);
-  // A row (j, k) of voxels is runs of 8 in brick order, 512 apart: the row's first voxel's
-  // brick index plus (i >> 3) * 512 + (i & 7).
-  auto fill = [&](int o, const VoxelFlags* inside) {
-    auto write = [&](auto* owners, auto id) {
-      parallelFor(0, n[2], [&](int k) {
-        for (int j = 0; j < n[1]; ++j) {
-          auto* row = owners + brickedIndex(cells, {0, j, k});
-          const std::uint8_t* in =
-              inside ? inside->data() + std::size_t(n[0]) * (std::size_t(j) + std::size_t(n[1]) * k)
-                     : nullptr;
-          for (int i = 0; i < n[0]; ++i)
-            if (!in || in[i]) row[std::size_t(i >> 3) * 512 + std::size_t(i & 7)] = id;
-        }
-      });
-    };
-    if (narrow)
-      write(owner.narrow.data(), std::uint8_t(o));
-    else
-      write(owner.wide.data(), std::uint16_t(o));
-  };
-  // Lowest priority first, so higher-priority objects overwrite.
+  const int side = 1 << kMacrocellShift;
+  // The voxel-region objects in the order they are written, lowest priority first, so that
+  // higher-priority objects overwrite; proxies own no voxels here. Null: the rest region.
+  std::vector<int> order;
+  std::vector<std::unique_ptr<RegionMembership>> members;
   for (auto it = priority.rbegin(); it != priority.rend(); ++it) {
     const Region& region = scene_.objects[*it].region;
     if (std::holds_alternative<ProxyRegion>(region)) continue;
-    if (std::holds_alternative<RestRegion>(region)) {
-      fill(*it, nullptr);
-      continue;
-    }
-    const VoxelFlags inside = regionVoxels(scene_, region, step);
-    fill(*it, &inside);
+    order.push_back(*it);
+    members.push_back(std::holds_alternative<RestRegion>(region)
+                          ? nullptr
+                          : std::make_unique<RegionMembership>(scene_, region, step));
   }
+  // A layer of cells at a time (OwnerVolume::build): its 8 z slices' memberships, then its
+  // owners. A row (j, k) of voxels is runs of 8 in brick order, 512 apart: the row's first
+  // voxel's brick index plus (i >> 3) * 512 + (i & 7).
+  const std::size_t slice = std::size_t(n[0]) * std::size_t(n[1]);
+  auto fill = [&](int cz, auto* layer) {
+    using Owner = std::remove_pointer_t<decltype(layer)>;
+    const int k0 = cz * side, k1 = std::min(n[2], k0 + side);
+    const std::size_t base = brickedIndex(cells, {0, 0, k0});
+    std::vector<std::uint8_t> inside(slice * std::size_t(k1 - k0));
+    for (std::size_t m = 0; m < order.size(); ++m) {
+      if (members[m]) members[m]->decide(k0, k1, inside.data());
+      const Owner id = Owner(order[m]);
+      for (int k = k0; k < k1; ++k)
+        for (int j = 0; j < n[1]; ++j) {
+          Owner* row = layer + (brickedIndex(cells, {0, j, k}) - base);
+          const std::uint8_t* in =
+              members[m] ? inside.data() + slice * std::size_t(k - k0) + std::size_t(n[0]) * j
+                         : nullptr;
+          for (int i = 0; i < n[0]; ++i)
+            if (!in || in[i]) row[std::size_t(i >> 3) * 512 + std::size_t(i & 7)] = id;
+        }
+    }
+  };
+  OwnerVolume owner =
+      scene_.objects.size() < 0xff
+          ? OwnerVolume::build(n, OwnerVolume::LayerFill<std::uint8_t>(
+                                      [&](int cz, std::uint8_t* layer) { fill(cz, layer); }))
+          : OwnerVolume::build(n, OwnerVolume::LayerFill<std::uint16_t>(
+                                      [&](int cz, std::uint16_t* layer) { fill(cz, layer); }));
   return owners_.emplace(step, std::move(owner)).first->second;
 }
 
@@ -205,29 +210,8 @@ const std::vector<std::uint16_t>& StepCache::cellOwners(int step,
   const OwnerVolume& owner = owners(step, priority);
   std::lock_guard lock(mutex_);
   if (auto it = cellOwners_.find(step); it != cellOwners_.end()) return it->second;
-  const auto n = scene_.grid().dims;
-  const auto cells = macrocellCounts(n);
-  const int side = 1 << kMacrocellShift;
-  std::vector<std::uint16_t> result(std::size_t(cells[0]) * cells[1] * cells[2]);
-  parallelFor(0, cells[2], [&](int cz) {
-    for (int cy = 0; cy < cells[1]; ++cy)
-      for (int cx = 0; cx < cells[0]; ++cx) {
-        const std::uint16_t firstOwner =
-            owner.at(brickedIndex(cells, {cx * side, cy * side, cz * side}));
-        std::uint16_t verdict = firstOwner;
-        for (int k = cz * side; k < std::min(n[2], (cz + 1) * side) && verdict != kMixedCell; ++k)
-          for (int j = cy * side; j < std::min(n[1], (cy + 1) * side) && verdict != kMixedCell;
-               ++j) {
-            for (int i = cx * side; i < std::min(n[0], (cx + 1) * side); ++i)
-              if (owner.at(brickedIndex(cells, {i, j, k})) != firstOwner) {
-                verdict = kMixedCell;
-                break;
-              }
-          }
-        result[std::size_t(cx) + std::size_t(cells[0]) * (cy + std::size_t(cells[1]) * cz)] =
-            verdict;
-      }
-  });
+  std::vector<std::uint16_t> result(owner.cellCount());
+  for (std::size_t c = 0; c < result.size(); ++c) result[c] = owner.cellOwner(c);
   return cellOwners_.emplace(step, std::move(result)).first->second;
 }
 

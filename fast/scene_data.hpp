@@ -14,12 +14,12 @@
 #include "idvr/large_buffer.hpp"
 #include "idvr/scene.hpp"
 #include "kernels.hpp"
+#include "owner_volume.hpp"
 #include "sparseness.hpp"
 
 namespace idvr::fast {
 
 inline constexpr int kMacrocellShift = 3;  // 8^3 voxels
-inline constexpr std::uint16_t kNoOwner = 0xffff;
 
 // Macrocells per axis of a grid (the last one may be partial).
 std::array<int, 3> macrocellCounts(const std::array<int, 3>& dims);
@@ -42,18 +42,6 @@ struct TransferData {
   TransferTable table;
 };
 TransferData makeTransferData(const TransferFunction& tf);
-
-// Per voxel, in brick order (lattice_walk.hpp, brickedIndex): the highest-priority voxel-region
-// object that contains it. One byte per voxel when the scene has at most 254 objects (0xff:
-// none), else two (kNoOwner: none). Bricks at the grid's high faces are padded.
-struct OwnerVolume {
-  LargeVector<std::uint8_t> narrow;
-  LargeVector<std::uint16_t> wide;
-  std::uint16_t at(std::size_t v) const {
-    if (narrow.empty()) return wide[v];
-    return narrow[v] == 0xff ? kNoOwner : narrow[v];
-  }
-};
 
 // The macrocells (inclusive, in cell coordinates) that hold an object's voxels: the box of every
 // cell where the object owns at least one voxel. `any` is false when it owns none.

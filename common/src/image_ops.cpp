@@ -80,17 +80,24 @@ Plane dilate(const Plane& inside, double radius) {
   for (int dy = -r; dy <= r; ++dy)
     for (int dx = 0; dx <= r; ++dx)
       if (double(dx * dx + dy * dy) <= r2) halfWidth[dy + r] = dx;
-  std::vector<int> prefix(std::size_t(width + 1) * height, 0);  // inside pixels in [0, x) of y
+  // Row y reads the prefix counts of rows y - r .. y + r only, so they are kept for that window
+  // alone (a ring of 2r + 1 rows at most), not for the whole image: a plane of the image's size
+  // less per call, which computeImportanceMaps makes per object and frame.
+  const int ringRows = std::min(2 * r + 1, std::max(height, 1));
+  std::vector<int> ring(std::size_t(width + 1) * ringRows, 0);  // inside pixels in [0, x) of a row
+  auto prefixRow = [&](int sy) { return ring.data() + std::size_t(width + 1) * (sy % ringRows); };
+  auto countRow = [&](int sy) {
+    int* row = prefixRow(sy);
+    for (int x = 0; x < width; ++x) row[x + 1] = row[x] + (inside.at(x, sy) != 0.0f ? 1 : 0);
+  };
+  for (int sy = 0; sy < std::min(r, height); ++sy) countRow(sy);
   for (int y = 0; y < height; ++y) {
-    int* row = prefix.data() + std::size_t(width + 1) * y;
-    for (int x = 0; x < width; ++x) row[x + 1] = row[x] + (inside.at(x, y) != 0.0f ? 1 : 0);
-  }
-  for (int y = 0; y < height; ++y) {
+    if (y + r < height) countRow(y + r);  // rows below y - r are no longer read
     float* o = out.values.data() + std::size_t(width) * y;
     for (int dy = -r; dy <= r; ++dy) {
       const int w = halfWidth[dy + r], sy = y + dy;
       if (w < 0 || sy < 0 || sy >= height) continue;
-      const int* row = prefix.data() + std::size_t(width + 1) * sy;
+      const int* row = prefixRow(sy);
       if (row[width] == 0) continue;
       auto test = [&](int x) {  // the window [x - w, x + w] clipped to the row
         const int lo = std::max(0, x - w), hi = std::min(width, x + w + 1);
@@ -113,12 +120,17 @@ Plane boxAverage(const Plane& plane, double radius) {
   // Separable: rows, then columns; each in double so the two backends' sums cannot drift. Each
   // pixel's sum starts at 0 and adds the window's terms in ascending offset, skipping those
   // outside the image; the loops run offset by offset over a whole row of sums (so they
-  // vectorise), which adds the same terms in the same order.
+  // vectorise), which adds the same terms in the same order. Output row y reads the row
+  // averages of rows y - r .. y + r only, kept for that window (a ring of 2r + 1 rows at most)
+  // rather than as a plane of the image's size.
   const int width = plane.width, height = plane.height;
   std::vector<double> sum(static_cast<std::size_t>(width));
-  Plane rows(width, height);
-  for (int y = 0; y < height; ++y) {
+  const int ringRows = std::min(2 * r + 1, std::max(height, 1));
+  std::vector<float> ring(std::size_t(width) * ringRows);
+  auto averagedRow = [&](int y) { return ring.data() + std::size_t(width) * (y % ringRows); };
+  auto averageRow = [&](int y) {
     const float* in = plane.values.data() + std::size_t(width) * y;
+    float* row = averagedRow(y);
     std::fill(sum.begin(), sum.end(), 0.0);
     for (int dx = -r; dx <= r; ++dx) {
       const int lo = std::max(0, -dx), hi = std::min(width, width - dx);  // 0 <= x + dx < width
@@ -126,16 +138,18 @@ Plane boxAverage(const Plane& plane, double radius) {
     }
     for (int x = 0; x < width; ++x) {
       const int count = std::min(width - 1, x + r) - std::max(0, x - r) + 1;
-      rows.at(x, y) = float(sum[std::size_t(x)] / count);
+      row[x] = float(sum[std::size_t(x)] / count);
     }
-  }
+  };
   Plane out(width, height);
+  for (int y = 0; y < std::min(r, height); ++y) averageRow(y);
   for (int y = 0; y < height; ++y) {
+    if (y + r < height) averageRow(y + r);  // rows above y - r are no longer read
     std::fill(sum.begin(), sum.end(), 0.0);
     for (int dy = -r; dy <= r; ++dy) {
       const int ny = y + dy;
       if (ny < 0 || ny >= height) continue;
-      const float* in = rows.values.data() + std::size_t(width) * ny;
+      const float* in = averagedRow(ny);
       for (int x = 0; x < width; ++x) sum[std::size_t(x)] += in[x];
     }
     const int count = std::min(height - 1, y + r) - std::max(0, y - r) + 1;

@@ -303,83 +303,118 @@ const Volume& regionVolume(const Scene& scene, int index, int step, const char* 
   return volume;
 }
 
-// Sets result[v] = keep(value) for every voxel v (value as Volume::valueAt gives it), or, with
-// `intersect`, clears result[v] where keep(value) is false. Integer voxels take the answer from a
-// table over their type's values (keep runs once per possible value, not once per voxel), in
-// parallel z slices: the labels of a 7 M-voxel atlas took 0.1 s of a frame voxel by voxel.
-template <typename Keep>
-void decideVoxels(const Volume& volume, bool intersect, const Keep& keep, VoxelFlags& result) {
-  const auto& dims = volume.dims();
-  const std::size_t slice = std::size_t(dims[0]) * std::size_t(dims[1]);
-  auto each = [&](const auto& decide) {
-    parallelFor(0, dims[2], [&](int k) {
-      const std::size_t end = (std::size_t(k) + 1) * slice;
-      for (std::size_t v = std::size_t(k) * slice; v < end; ++v) {
-        const std::uint8_t in = decide(v);
-        result[v] = intersect ? std::uint8_t(result[v] & in) : in;
-      }
-    });
-  };
-  auto byTable = [&](const auto* data, int lowest, int values) {
-    std::vector<std::uint8_t> table(static_cast<std::size_t>(values));
-    for (int i = 0; i < values; ++i) table[std::size_t(i)] = keep(float(lowest + i)) ? 1 : 0;
-    each([&](std::size_t v) { return table[std::size_t(int(data[v]) - lowest)]; });
-  };
-  switch (volume.type()) {
-    case VoxelType::UInt8: byTable(volume.data<std::uint8_t>(), 0, 256); break;
-    case VoxelType::Int16: byTable(volume.data<std::int16_t>(), -32768, 65536); break;
-    case VoxelType::UInt16: byTable(volume.data<std::uint16_t>(), 0, 65536); break;
-    case VoxelType::Float32:
-      each([&](std::size_t v) { return std::uint8_t(keep(volume.valueAt(v)) ? 1 : 0); });
-      break;
-  }
+}  // namespace
+
+namespace {
+
+bool labelKept(const std::vector<int>& sorted, float value) {
+  if (!(std::fabs(value) < 2.0e9f)) return false;  // also NaN; no label is that large
+  return std::binary_search(sorted.begin(), sorted.end(), int(std::lround(double(value))));
 }
 
 }  // namespace
 
-VoxelFlags regionVoxels(const Scene& scene, const Region& region, int step) {
+RegionMembership::RegionMembership(const Scene& scene, const Region& region, int step) {
   const std::string file = scene.file.string();
   if (scene.volumes.empty() || scene.volumes.front().steps.empty())
     throw InputError(file, "volumes", "the scene has no volumes");
   if (step < 0 || step >= std::max(1, scene.stepCount()))
     throw InputError(file, "step", "time step " + std::to_string(step) + " out of range");
   const Grid& grid = scene.grid();
-  const std::size_t count = grid.voxelCount();
-  return std::visit(
-      Overloaded{
-          [&](const RestRegion&) { return VoxelFlags(count, 1); },
-          [&](const LabelRegion& labels) {
-            const Volume& volume = regionVolume(scene, labels.volume, step, "labels");
-            std::vector<int> sorted = labels.labels;
-            std::sort(sorted.begin(), sorted.end());
-            VoxelFlags result(count, 0);
-            decideVoxels(
-                volume, false,
-                [&](float value) {
-                  if (!(std::fabs(value) < 2.0e9f))
-                    return false;  // also NaN; no label is that large
-                  return std::binary_search(sorted.begin(), sorted.end(),
-                                            int(std::lround(double(value))));
-                },
-                result);
-            return result;
-          },
-          [&](const ValueRangeRegion& ranges) {
-            VoxelFlags result(count, 1);
-            for (const ValueRange& range : ranges.ranges) {
-              const Volume& volume = regionVolume(scene, range.volume, step, "ranges");
-              decideVoxels(
-                  volume, true, [&](float value) { return range.lo <= value && value <= range.hi; },
-                  result);
-            }
-            return result;
-          },
-          [&](const ProxyRegion& proxy) {
-            const double time = scene.times.empty() ? 0.0 : scene.times[step];
-            return voxelsInsideMesh(grid, proxy.mesh.transformed(proxy.transformAt(time)));
-          },
-      },
-      region);
+  slice_ = std::size_t(grid.dims[0]) * std::size_t(grid.dims[1]);
+  // Integer voxels take the answer from a table over their type's values (the test runs once
+  // per possible value, not once per voxel): the labels of a 7 M-voxel atlas took 0.1 s of a
+  // frame voxel by voxel.
+  auto makeTest = [&](const Volume& volume, const auto& keep) {
+    Test t;
+    t.volume = &volume;
+    auto table = [&](int lowest, int values) {
+      t.lowest = lowest;
+      t.keep.resize(std::size_t(values));
+      for (int i = 0; i < values; ++i) t.keep[std::size_t(i)] = keep(float(lowest + i)) ? 1 : 0;
+    };
+    switch (volume.type()) {
+      case VoxelType::UInt8: table(0, 256); break;
+      case VoxelType::Int16: table(-32768, 65536); break;
+      case VoxelType::UInt16: table(0, 65536); break;
+      case VoxelType::Float32: break;
+    }
+    return t;
+  };
+  std::visit(Overloaded{
+                 [&](const RestRegion&) { everywhere_ = true; },
+                 [&](const LabelRegion& labels) {
+                   const Volume& volume = regionVolume(scene, labels.volume, step, "labels");
+                   std::vector<int> sorted = labels.labels;
+                   std::sort(sorted.begin(), sorted.end());
+                   Test t = makeTest(volume, [&](float v) { return labelKept(sorted, v); });
+                   t.labels = sorted;
+                   tests_.push_back(std::move(t));
+                 },
+                 [&](const ValueRangeRegion& ranges) {
+                   for (const ValueRange& range : ranges.ranges) {
+                     const Volume& volume = regionVolume(scene, range.volume, step, "ranges");
+                     Test t =
+                         makeTest(volume, [&](float v) { return range.lo <= v && v <= range.hi; });
+                     t.isRange = true;
+                     t.lo = range.lo;
+                     t.hi = range.hi;
+                     tests_.push_back(std::move(t));
+                   }
+                   everywhere_ = ranges.ranges.empty();
+                 },
+                 [&](const ProxyRegion& proxy) {
+                   const double time = scene.times.empty() ? 0.0 : scene.times[step];
+                   whole_ = voxelsInsideMesh(grid, proxy.mesh.transformed(proxy.transformAt(time)));
+                 },
+             },
+             region);
+}
+
+void RegionMembership::decide(int k0, int k1, std::uint8_t* out) const {
+  if (k1 <= k0) return;
+  const std::size_t begin = std::size_t(k0) * slice_, count = std::size_t(k1 - k0) * slice_;
+  if (!whole_.empty()) {
+    std::copy(whole_.begin() + std::ptrdiff_t(begin),
+              whole_.begin() + std::ptrdiff_t(begin + count), out);
+    return;
+  }
+  std::fill(out, out + count, std::uint8_t(everywhere_ || !tests_.empty() ? 1 : 0));
+  if (everywhere_) return;
+  // Each test clears the voxels it rejects, in parallel z slices.
+  for (const Test& t : tests_) {
+    const Volume& volume = *t.volume;
+    auto each = [&](const auto& decide) {
+      parallelFor(k0, k1, [&](int k) {
+        const std::size_t first = std::size_t(k) * slice_;
+        std::uint8_t* row = out + (first - begin);
+        for (std::size_t v = 0; v < slice_; ++v) row[v] &= decide(first + v);
+      });
+    };
+    auto byTable = [&](const auto* data) {
+      each([&](std::size_t v) { return t.keep[std::size_t(int(data[v]) - t.lowest)]; });
+    };
+    switch (volume.type()) {
+      case VoxelType::UInt8: byTable(volume.data<std::uint8_t>()); break;
+      case VoxelType::Int16: byTable(volume.data<std::int16_t>()); break;
+      case VoxelType::UInt16: byTable(volume.data<std::uint16_t>()); break;
+      case VoxelType::Float32:
+        each([&](std::size_t v) {
+          const float value = volume.valueAt(v);
+          return std::uint8_t(
+              (t.isRange ? t.lo <= value && value <= t.hi : labelKept(t.labels, value)) ? 1 : 0);
+        });
+        break;
+    }
+  }
+}
+
+VoxelFlags regionVoxels(const Scene& scene, const Region& region, int step) {
+  const RegionMembership membership(scene, region, step);
+  const Grid& grid = scene.grid();
+  VoxelFlags result(grid.voxelCount(), 0);
+  membership.decide(0, grid.dims[2], result.data());
+  return result;
 }
 
 }  // namespace idvr

@@ -62,6 +62,7 @@ struct WalkCase {
   std::vector<int> priority, rankOf;
   std::vector<std::uint16_t> owners, cellOwners;
   std::vector<std::uint16_t> brickedOwners;  // `owners` in the walk's brick order
+  fast::OwnerVolume ownerVolume;             // the same, as the renderer keeps it
   std::vector<TriangleMesh> proxyMeshes;     // per object, empty for voxel objects
   std::vector<int> proxies;                  // in priority order
   std::vector<std::vector<std::uint8_t>> contributesStorage;
@@ -136,7 +137,8 @@ void finishWalkContext(WalkCase& c, double dt) {
         c.brickedOwners[fast::brickedIndex(cells, {x, y, z})] =
             c.owners[std::size_t(x) +
                      std::size_t(c.grid.dims[0]) * (y + std::size_t(c.grid.dims[1]) * z)];
-  c.walk.owners = c.brickedOwners.data();
+  c.ownerVolume = fast::OwnerVolume::fromBricked(c.grid.dims, c.brickedOwners.data());
+  c.walk.owners = &c.ownerVolume;
   c.walk.cellOwners = c.cellOwners.data();
   c.walk.rankOf = c.rankOf;
   c.walk.objectCount = c.objectCount;
@@ -636,6 +638,51 @@ std::string checkRay(const WalkCase& c, const Ray& ray, WalkStats& stats) {
       return err.str();
     }
   return {};
+}
+
+// The owner volume keeps blocks for mixed cells only (fast/owner_volume.hpp): every voxel inside
+// the grid must still read its own owner, every cell the owner computed here by definition, in
+// both widths, and a mixed cell's padding past the grid "no owner".
+TEST(OwnerVolume, EveryVoxelAndCellReadsItsOwnerInBothWidths) {
+  const std::uint32_t seed = testSeed();
+  std::mt19937 rng(seed);
+  std::size_t mixedCells = 0, singleCells = 0;
+  for (int caseIndex = 0; caseIndex < 60; ++caseIndex) {
+    const std::unique_ptr<WalkCase> c = makeRandomCase(rng, 1.0);
+    const auto& dims = c->grid.dims;
+    const auto cells = c->walk.cells;
+    std::vector<std::uint8_t> narrow(c->brickedOwners.size());
+    for (std::size_t v = 0; v < narrow.size(); ++v)
+      narrow[v] = c->brickedOwners[v] == kNoOwner ? 0xff : std::uint8_t(c->brickedOwners[v]);
+    const fast::OwnerVolume narrowVolume = fast::OwnerVolume::fromBricked(dims, narrow.data());
+    const fast::OwnerVolume& wideVolume = c->ownerVolume;
+    for (const fast::OwnerVolume* volume : {&wideVolume, &narrowVolume}) {
+      const char* width = volume == &narrowVolume ? "narrow" : "wide";
+      ASSERT_EQ(volume->cellCount(), c->cellOwners.size());
+      for (std::size_t cell = 0; cell < c->cellOwners.size(); ++cell)
+        ASSERT_EQ(volume->cellOwner(cell), c->cellOwners[cell])
+            << "seed " << seed << ", case " << caseIndex << ", " << width << ", cell " << cell;
+      for (int z = 0; z < dims[2]; ++z)
+        for (int y = 0; y < dims[1]; ++y)
+          for (int x = 0; x < dims[0]; ++x)
+            ASSERT_EQ(volume->at(fast::brickedIndex(cells, {x, y, z})),
+                      c->owners[c->voxelIndexOf({x, y, z})])
+                << "seed " << seed << ", case " << caseIndex << ", " << width << ", voxel " << x
+                << " " << y << " " << z;
+      for (std::size_t cell = 0; cell < c->cellOwners.size(); ++cell) {
+        if (c->cellOwners[cell] != kMixedCell) continue;
+        for (std::size_t v = cell * 512; v < (cell + 1) * 512; ++v)
+          if (c->brickedOwners[v] == kNoOwner) ASSERT_EQ(volume->at(v), kNoOwner);
+      }
+    }
+    for (const std::uint16_t owner : c->cellOwners)
+      (owner == kMixedCell ? mixedCells : singleCells)++;
+    EXPECT_EQ(c->ownerVolume.mixedCellCount(),
+              std::size_t(std::count(c->cellOwners.begin(), c->cellOwners.end(), kMixedCell)));
+  }
+  std::printf("seed=%u: %zu mixed cells, %zu single-owner cells\n", seed, mixedCells, singleCells);
+  EXPECT_GT(mixedCells, 0u);
+  EXPECT_GT(singleCells, 0u);
 }
 
 void checkRandomScenesPerSample(std::uint32_t seed);

@@ -458,6 +458,53 @@ TEST(RegionVoxels, EveryVoxelTypeGivesTheVoxelByVoxelAnswer) {
   }
 }
 
+// The fast backend's owner volume decides memberships a layer of z slices at a time
+// (RegionMembership::decide): every slab must be the whole grid's answer for its slices, for
+// labels, conjunctions of ranges over two volumes of different types, the rest and no range.
+TEST(RegionMembership, SlabsGiveTheWholeGridsAnswer) {
+  const std::uint32_t seed = testSeed();
+  std::mt19937 rng(seed);
+  Grid grid;
+  grid.dims = {13, 11, 19};
+  Scene scene;
+  scene.file = "slabs.json";
+  std::uniform_int_distribution<int> small(0, 9);
+  scene.volumes.push_back(
+      {"labels", VolumeRole::Field, {makeVolume(grid, VoxelType::Int16, [&](int, int, int) {
+         return float(small(rng));
+       })}});
+  scene.volumes.push_back(
+      {"values", VolumeRole::Field, {makeVolume(grid, VoxelType::Float32, [&](int, int, int) {
+         return float(small(rng)) * 0.5f;
+       })}});
+  const std::vector<Region> regions{
+      LabelRegion{0, {2, 5, 7}},
+      ValueRangeRegion{{{0, 1.5f, 6.0f}, {1, 0.5f, 3.25f}}},
+      RestRegion{},
+      ValueRangeRegion{},
+  };
+  const std::size_t slice = std::size_t(grid.dims[0]) * grid.dims[1];
+  for (std::size_t r = 0; r < regions.size(); ++r) {
+    const VoxelFlags whole = regionVoxels(scene, regions[r], 0);
+    const RegionMembership membership(scene, regions[r], 0);
+    for (int trial = 0; trial < 20; ++trial) {
+      int k0 = std::uniform_int_distribution<int>(0, grid.dims[2] - 1)(rng);
+      int k1 = std::uniform_int_distribution<int>(k0 + 1, grid.dims[2])(rng);
+      std::vector<std::uint8_t> slab(slice * std::size_t(k1 - k0), 7);
+      membership.decide(k0, k1, slab.data());
+      for (std::size_t v = 0; v < slab.size(); ++v)
+        ASSERT_EQ(slab[v], whole[std::size_t(k0) * slice + v])
+            << "seed " << seed << ", region " << r << ", slices " << k0 << ".." << k1 << ", voxel "
+            << v;
+    }
+    if (r < 2) {  // the tests select some voxels, not all
+      const auto in = std::count(whole.begin(), whole.end(), std::uint8_t(1));
+      EXPECT_GT(in, 0) << r;
+      EXPECT_LT(std::size_t(in), whole.size()) << r;
+    }
+  }
+}
+
 TEST(RegionVoxels, MovingProxySphereMatchesTheAnalyticSphere) {
   const Scene scene = testScene();
   const Grid& grid = scene.grid();

@@ -29,6 +29,33 @@ TriangleMesh regionBoundaryMesh(const Grid& grid, const std::vector<std::uint8_t
 // index or step out of range.
 VoxelFlags regionVoxels(const Scene& scene, const Region& region, int step);
 
+// The same membership, decided for a range of z slices at a time: for a table built a slab at a
+// time (the fast backend's owner volume) without a whole grid of flags per object. The lookup
+// tables of integer volumes are made once, here; InputError as regionVoxels. A proxy's voxels
+// are decided whole, here, and copied out per slab.
+class RegionMembership {
+ public:
+  RegionMembership(const Scene& scene, const Region& region, int step);
+  // out[(k - k0) * nx * ny + j * nx + i] for z slices k0 <= k < k1.
+  void decide(int k0, int k1, std::uint8_t* out) const;
+
+ private:
+  // One test of a value range or label set: keep[value - lowest] for integer volumes, else
+  // the predicate on the stored float.
+  struct Test {
+    const Volume* volume = nullptr;
+    std::vector<std::uint8_t> keep;
+    int lowest = 0;
+    float lo = 0.0f, hi = 0.0f;  // float volumes, value ranges
+    std::vector<int> labels;     // float volumes, labels (sorted)
+    bool isRange = false;
+  };
+  std::size_t slice_ = 0;
+  bool everywhere_ = false;
+  std::vector<Test> tests_;  // all must hold (labels: one test)
+  VoxelFlags whole_;         // proxies
+};
+
 // Nearest voxel of a continuous index-space position, or false when outside the grid
 // (the cell of voxel i is [i - 0.5, i + 0.5)).
 bool nearestVoxel(const Grid& grid, const glm::dvec3& indexPos, std::array<int, 3>& voxel);
