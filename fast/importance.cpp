@@ -50,8 +50,8 @@ ImportanceMaps computeImportanceMaps(const Scene& scene, const ResolvedFrame& fr
   Footprints& fp = m.footprints;
   // Planes of the image's size are the frame's largest allocations after the volumes: each is
   // made when first written and, where nothing after it reads it (needs.footprints false), a
-  // footprint plane is released once read, so fewer are held at once (docs/fast.md, "Peak
-  // memory"). The maps are the same in any order of these steps.
+  // footprint plane is released once read, so fewer are held at once (docs/fast.md, "Frame
+  // planes"). The maps are the same in any order of these steps.
   auto release = [](std::vector<Plane>& planes) { std::vector<Plane>().swap(planes); };
 
   // The per-pixel loops below run by rows on the frame's threads: every pixel's arithmetic is
