@@ -305,14 +305,11 @@ const Volume& regionVolume(const Scene& scene, int index, int step, const char* 
 
 }  // namespace
 
-namespace {
-
-bool labelKept(const std::vector<int>& sorted, float value) {
+bool RegionMembership::passes(const Test& t, float value) {
+  if (t.isRange) return t.lo <= value && value <= t.hi;
   if (!(std::fabs(value) < 2.0e9f)) return false;  // also NaN; no label is that large
-  return std::binary_search(sorted.begin(), sorted.end(), int(std::lround(double(value))));
+  return std::binary_search(t.labels.begin(), t.labels.end(), int(std::lround(double(value))));
 }
-
-}  // namespace
 
 RegionMembership::RegionMembership(const Scene& scene, const Region& region, int step) {
   const std::string file = scene.file.string();
@@ -325,41 +322,37 @@ RegionMembership::RegionMembership(const Scene& scene, const Region& region, int
   // Integer voxels take the answer from a table over their type's values (the test runs once
   // per possible value, not once per voxel): the labels of a 7 M-voxel atlas took 0.1 s of a
   // frame voxel by voxel.
-  auto makeTest = [&](const Volume& volume, const auto& keep) {
-    Test t;
-    t.volume = &volume;
+  auto addTest = [&](Test t) {
     auto table = [&](int lowest, int values) {
       t.lowest = lowest;
       t.keep.resize(std::size_t(values));
-      for (int i = 0; i < values; ++i) t.keep[std::size_t(i)] = keep(float(lowest + i)) ? 1 : 0;
+      for (int i = 0; i < values; ++i) t.keep[std::size_t(i)] = passes(t, float(lowest + i));
     };
-    switch (volume.type()) {
+    switch (t.volume->type()) {
       case VoxelType::UInt8: table(0, 256); break;
       case VoxelType::Int16: table(-32768, 65536); break;
       case VoxelType::UInt16: table(0, 65536); break;
       case VoxelType::Float32: break;
     }
-    return t;
+    tests_.push_back(std::move(t));
   };
   std::visit(Overloaded{
                  [&](const RestRegion&) { everywhere_ = true; },
                  [&](const LabelRegion& labels) {
-                   const Volume& volume = regionVolume(scene, labels.volume, step, "labels");
-                   std::vector<int> sorted = labels.labels;
-                   std::sort(sorted.begin(), sorted.end());
-                   Test t = makeTest(volume, [&](float v) { return labelKept(sorted, v); });
-                   t.labels = sorted;
-                   tests_.push_back(std::move(t));
+                   Test t;
+                   t.volume = &regionVolume(scene, labels.volume, step, "labels");
+                   t.labels = labels.labels;
+                   std::sort(t.labels.begin(), t.labels.end());
+                   addTest(std::move(t));
                  },
                  [&](const ValueRangeRegion& ranges) {
                    for (const ValueRange& range : ranges.ranges) {
-                     const Volume& volume = regionVolume(scene, range.volume, step, "ranges");
-                     Test t =
-                         makeTest(volume, [&](float v) { return range.lo <= v && v <= range.hi; });
+                     Test t;
+                     t.volume = &regionVolume(scene, range.volume, step, "ranges");
                      t.isRange = true;
                      t.lo = range.lo;
                      t.hi = range.hi;
-                     tests_.push_back(std::move(t));
+                     addTest(std::move(t));
                    }
                    everywhere_ = ranges.ranges.empty();
                  },
@@ -399,11 +392,7 @@ void RegionMembership::decide(int k0, int k1, std::uint8_t* out) const {
       case VoxelType::Int16: byTable(volume.data<std::int16_t>()); break;
       case VoxelType::UInt16: byTable(volume.data<std::uint16_t>()); break;
       case VoxelType::Float32:
-        each([&](std::size_t v) {
-          const float value = volume.valueAt(v);
-          return std::uint8_t(
-              (t.isRange ? t.lo <= value && value <= t.hi : labelKept(t.labels, value)) ? 1 : 0);
-        });
+        each([&](std::size_t v) { return std::uint8_t(passes(t, volume.valueAt(v)) ? 1 : 0); });
         break;
     }
   }

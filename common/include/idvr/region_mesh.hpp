@@ -40,16 +40,17 @@ class RegionMembership {
   void decide(int k0, int k1, std::uint8_t* out) const;
 
  private:
-  // One test of a value range or label set: keep[value - lowest] for integer volumes, else
-  // the predicate on the stored float.
+  // One test of a value range (lo <= value <= hi) or a label set (the value rounded half away
+  // from zero is one of `labels`); integer volumes read the answer from keep[value - lowest].
   struct Test {
     const Volume* volume = nullptr;
+    bool isRange = false;
+    float lo = 0.0f, hi = 0.0f;
+    std::vector<int> labels;  // sorted
     std::vector<std::uint8_t> keep;
     int lowest = 0;
-    float lo = 0.0f, hi = 0.0f;  // float volumes, value ranges
-    std::vector<int> labels;     // float volumes, labels (sorted)
-    bool isRange = false;
   };
+  static bool passes(const Test& t, float value);
   std::size_t slice_ = 0;
   bool everywhere_ = false;
   std::vector<Test> tests_;  // all must hold (labels: one test)
