@@ -3,7 +3,6 @@
 #include <algorithm>
 
 #include "idvr/parallel.hpp"
-#include "lattice_walk.hpp"
 #include "scene_data.hpp"
 
 namespace idvr::fast {
